@@ -1,0 +1,317 @@
+//! The interactive window: winit 0.30 + egui over the same render seam as headless output.
+//! Drag with the left mouse button to orbit, scroll to zoom. The full panels come later; this
+//! window already edits the settings tree that scene files and `--set` write.
+
+mod panel;
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, EventLoop};
+use winit::window::{Window, WindowId};
+
+use crate::camera::{CameraPath, OrbitController};
+use crate::gpu::{GpuContext, GpuOptions, GpuTimer};
+use crate::render::{FrameInputs, FrameRenderer};
+use crate::scene::{sample_particles, LoadedScene};
+use crate::settings::Settings;
+use crate::sim::ParticleBuffers;
+
+/// Opens the platform event loop if a display is reachable; says why not otherwise.
+pub fn display_available() -> Result<EventLoop<()>, String> {
+    #[cfg(all(unix, not(target_os = "macos")))]
+    {
+        let set = |v: &str| std::env::var_os(v).is_some_and(|s| !s.is_empty());
+        if !set("DISPLAY") && !set("WAYLAND_DISPLAY") {
+            return Err("neither DISPLAY nor WAYLAND_DISPLAY is set".into());
+        }
+    }
+    EventLoop::new().map_err(|e| format!("cannot open the event loop: {e}"))
+}
+
+/// Runs the window until it is closed.
+pub fn run_window(
+    event_loop: EventLoop<()>,
+    scene: LoadedScene,
+    path: CameraPath,
+    gpu: GpuOptions,
+) -> anyhow::Result<()> {
+    let mut app = App {
+        settings: scene.settings.clone(),
+        scene,
+        start_camera: path.camera_at(0.0),
+        gpu,
+        state: None,
+        error: None,
+    };
+    event_loop.run_app(&mut app)?;
+    match app.error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+struct App {
+    scene: LoadedScene,
+    settings: Settings,
+    start_camera: crate::camera::Camera,
+    gpu: GpuOptions,
+    state: Option<WindowState>,
+    error: Option<anyhow::Error>,
+}
+
+struct WindowState {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    ctx: GpuContext,
+    renderer: FrameRenderer,
+    particles: ParticleBuffers,
+    timer: GpuTimer,
+    egui_ctx: egui::Context,
+    egui_state: egui_winit::State,
+    egui_renderer: egui_wgpu::Renderer,
+    orbit: OrbitController,
+    dragging: bool,
+    cursor: Option<(f64, f64)>,
+    last_frame: Instant,
+    frame_ms: f32,
+}
+
+impl App {
+    fn init(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<WindowState> {
+        let attrs = Window::default_attributes()
+            .with_title(format!("sphlux — {}", self.settings.name))
+            .with_inner_size(winit::dpi::PhysicalSize::new(
+                self.settings.output.width.max(640),
+                self.settings.output.height.max(400),
+            ));
+        let window = Arc::new(event_loop.create_window(attrs)?);
+        let instance = GpuContext::create_instance();
+        let surface = instance.create_surface(window.clone())?;
+        let ctx = pollster::block_on(GpuContext::new(instance, Some(&surface), &self.gpu))?;
+        let caps = surface.get_capabilities(&ctx.adapter);
+        let format = caps
+            .formats
+            .iter()
+            .copied()
+            .find(|f| f.is_srgb())
+            .or_else(|| caps.formats.first().copied())
+            .ok_or_else(|| {
+                anyhow::anyhow!("the window surface supports no formats on this adapter")
+            })?;
+        let size = window.inner_size();
+        let config = wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            format,
+            width: size.width.max(1),
+            height: size.height.max(1),
+            present_mode: wgpu::PresentMode::AutoVsync,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: caps.alpha_modes[0],
+            view_formats: vec![],
+            color_space: wgpu::SurfaceColorSpace::Auto,
+        };
+        surface.configure(&ctx.device, &config);
+        let set = sample_particles(&self.settings);
+        let particles = ParticleBuffers::upload(&ctx, &set, set.len());
+        let renderer = FrameRenderer::new(&ctx, format);
+        let timer = GpuTimer::new(&ctx, 8);
+        let egui_ctx = egui::Context::default();
+        let egui_state = egui_winit::State::new(
+            egui_ctx.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(ctx.device.limits().max_texture_dimension_2d as usize),
+        );
+        let egui_renderer = egui_wgpu::Renderer::new(&ctx.device, format, Default::default());
+        Ok(WindowState {
+            window,
+            surface,
+            config,
+            ctx,
+            renderer,
+            particles,
+            timer,
+            egui_ctx,
+            egui_state,
+            egui_renderer,
+            orbit: OrbitController::from_camera(&self.start_camera),
+            dragging: false,
+            cursor: None,
+            last_frame: Instant::now(),
+            frame_ms: 0.0,
+        })
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.state.is_some() {
+            return;
+        }
+        match self.init(event_loop) {
+            Ok(s) => self.state = Some(s),
+            Err(e) => {
+                self.error = Some(e);
+                event_loop.exit();
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(st) = self.state.as_mut() else {
+            return;
+        };
+        let consumed = st.egui_state.on_window_event(&st.window, &event).consumed;
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(size) => {
+                st.config.width = size.width.max(1);
+                st.config.height = size.height.max(1);
+                st.surface.configure(&st.ctx.device, &st.config);
+            }
+            WindowEvent::MouseInput {
+                state,
+                button: MouseButton::Left,
+                ..
+            } => st.dragging = state == ElementState::Pressed && !consumed,
+            WindowEvent::CursorMoved { position, .. } => {
+                if let (true, Some((x, y))) = (st.dragging, st.cursor) {
+                    st.orbit
+                        .drag((position.x - x) as f32, (position.y - y) as f32);
+                }
+                st.cursor = Some((position.x, position.y));
+            }
+            WindowEvent::MouseWheel { delta, .. } if !consumed => {
+                let lines = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
+                };
+                st.orbit.zoom(lines);
+            }
+            WindowEvent::RedrawRequested => {
+                if let Err(e) = redraw(st, &mut self.settings, &self.scene) {
+                    self.error = Some(e);
+                    event_loop.exit();
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
+        if let Some(st) = &self.state {
+            st.window.request_redraw();
+        }
+    }
+}
+
+fn redraw(
+    st: &mut WindowState,
+    settings: &mut Settings,
+    scene: &LoadedScene,
+) -> anyhow::Result<()> {
+    let frame = match st.surface.get_current_texture() {
+        wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
+        wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+            st.surface.configure(&st.ctx.device, &st.config);
+            return Ok(());
+        }
+        wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
+            return Ok(())
+        }
+        other => anyhow::bail!(
+            "cannot draw to the window: {other:?}. Update the GPU driver or run with --headless."
+        ),
+    };
+    let view = frame.texture.create_view(&Default::default());
+    let size = (st.config.width, st.config.height);
+
+    // UI first, so this frame already shows its edits.
+    let raw = st.egui_state.take_egui_input(&st.window);
+    let stats = panel::Stats {
+        particles: st.particles.count,
+        frame_ms: st.frame_ms,
+        adapter: &st.ctx.summary.name,
+        scene: &scene.source,
+    };
+    let full = st
+        .egui_ctx
+        .run_ui(raw, |ui| panel::ui(ui, settings, &stats));
+    st.egui_state
+        .handle_platform_output(&st.window, full.platform_output);
+    let prims = st.egui_ctx.tessellate(full.shapes, full.pixels_per_point);
+
+    st.timer.begin_frame();
+    let mut encoder = st.ctx.device.create_command_encoder(&Default::default());
+    let camera = st.orbit.camera();
+    st.renderer.render(
+        &st.ctx,
+        &mut encoder,
+        &view,
+        size,
+        &FrameInputs {
+            camera: &camera,
+            settings: &settings.render,
+            particle_spacing: settings.simulation.particle_spacing,
+            particles: &st.particles,
+        },
+        &mut st.timer,
+    );
+
+    let screen = egui_wgpu::ScreenDescriptor {
+        size_in_pixels: [size.0, size.1],
+        pixels_per_point: full.pixels_per_point,
+    };
+    for (id, deltas) in &full.textures_delta.set {
+        for delta in deltas {
+            st.egui_renderer
+                .update_texture(&st.ctx.device, &st.ctx.queue, *id, delta);
+        }
+    }
+    let extra = st.egui_renderer.update_buffers(
+        &st.ctx.device,
+        &st.ctx.queue,
+        &mut encoder,
+        &prims,
+        &screen,
+    );
+    {
+        let mut pass = encoder
+            .begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("egui"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Load,
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            })
+            .forget_lifetime();
+        st.egui_renderer.render(&mut pass, &prims, &screen);
+    }
+    for id in &full.textures_delta.free {
+        st.egui_renderer.free_texture(id);
+    }
+    st.ctx
+        .queue
+        .submit(extra.into_iter().chain([encoder.finish()]));
+    st.ctx.queue.present(frame);
+    st.ctx.check_errors()?;
+    let now = Instant::now();
+    st.frame_ms = 0.9 * st.frame_ms + 0.1 * (now - st.last_frame).as_secs_f32() * 1e3;
+    st.last_frame = now;
+    Ok(())
+}

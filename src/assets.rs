@@ -1,0 +1,51 @@
+//! Assets compiled into the binary, so a release build runs from any directory.
+//! The files live under `assets/` at the repository root.
+
+/// One embedded text asset.
+pub struct EmbeddedAsset {
+    /// Path relative to `assets/`, e.g. `scenes/dam_break.toml`.
+    pub path: &'static str,
+    pub text: &'static str,
+}
+
+macro_rules! embed {
+    ($($p:literal),* $(,)?) => {
+        &[$(EmbeddedAsset { path: $p, text: include_str!(concat!("../assets/", $p)) }),*]
+    };
+}
+
+/// Built-in scenes, listed by `sphlux --list-scenes`. The first one is the default.
+pub const SCENES: &[EmbeddedAsset] = embed!(
+    "scenes/dam_break.toml",
+    "scenes/dye_drop.toml",
+    "scenes/checker_tank.toml",
+    "scenes/radial_concentration.toml",
+    "scenes/tiny.toml",
+);
+
+/// Example camera paths, referable from scenes by their path (e.g. `camera_paths/flyby.toml`).
+pub const CAMERA_PATHS: &[EmbeddedAsset] =
+    embed!("camera_paths/flyby.toml", "camera_paths/orbit_tank.toml",);
+
+/// Colour maps / transfer functions, referable by name (`viridis`) from `render.colormap`.
+pub const TRANSFER_FUNCTIONS: &[EmbeddedAsset] = embed!(
+    "transfer_functions/viridis.toml",
+    "transfer_functions/inferno.toml",
+    "transfer_functions/coolwarm.toml",
+    "transfer_functions/grayscale.toml",
+);
+
+/// Name of the default scene (`cargo run --release` renders it).
+pub const DEFAULT_SCENE: &str = "dam_break";
+
+/// File stem of an asset path: `scenes/dam_break.toml` → `dam_break`.
+pub fn stem(path: &str) -> &str {
+    let file = path.rsplit('/').next().unwrap_or(path);
+    file.strip_suffix(".toml").unwrap_or(file)
+}
+
+/// Finds an embedded asset by stem or by path relative to `assets/`.
+pub fn find<'a>(list: &'a [EmbeddedAsset], name: &str) -> Option<&'a EmbeddedAsset> {
+    let name = name.strip_prefix("assets/").unwrap_or(name);
+    list.iter().find(|a| a.path == name || stem(a.path) == name)
+}

@@ -1,0 +1,100 @@
+//! Command line (clap derive).
+
+use std::path::PathBuf;
+
+use clap::Parser;
+
+/// sphlux: SPH fluid transport on the GPU with live volume, particle and flow visualisation.
+///
+/// Without --headless, sphlux opens a window when a display is reachable; otherwise it says so
+/// and renders the scene's camera path headlessly to --out.
+#[derive(Parser, Debug, Clone, Default)]
+#[command(version, about, long_about = None)]
+pub struct Cli {
+    /// Render the camera path to image files instead of opening a window.
+    #[arg(long)]
+    pub headless: bool,
+
+    /// Built-in scene name (see --list-scenes) or path to a scene file.
+    #[arg(long, value_name = "NAME|PATH")]
+    pub scene: Option<String>,
+
+    /// Camera path file (overrides the scene's camera).
+    #[arg(long, value_name = "PATH")]
+    pub camera_path: Option<PathBuf>,
+
+    /// Number of frames to render (default: the camera path's duration × fps).
+    #[arg(long, value_name = "N")]
+    pub frames: Option<u32>,
+
+    /// Image size, e.g. 1280x720.
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+
+    /// Frames per second of simulated and camera time.
+    #[arg(long, value_name = "F")]
+    pub fps: Option<f32>,
+
+    /// Output directory for frames and run.json.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+
+    /// Override a setting by its dotted path, e.g. --set render.color_by=temperature.
+    /// Repeatable; applied after the other flags.
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub set: Vec<String>,
+
+    /// List the built-in scenes and exit.
+    #[arg(long)]
+    pub list_scenes: bool,
+
+    /// Use the first GPU adapter whose name contains this text (also WGPU_ADAPTER_NAME).
+    #[arg(long, value_name = "NAME")]
+    pub adapter: Option<String>,
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("\"{s}\" is not WIDTHxHEIGHT, e.g. 1280x720"))?;
+    let p = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("\"{s}\" is not WIDTHxHEIGHT, e.g. 1280x720"))
+    };
+    Ok((p(w)?, p(h)?))
+}
+
+impl Cli {
+    /// The flags that stand for settings, as `--set` assignments (applied before `--set`).
+    pub fn setting_overrides(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if let Some(n) = self.frames {
+            out.push(format!("output.frames={n}"));
+        }
+        if let Some((w, h)) = self.size {
+            out.push(format!("output.width={w}"));
+            out.push(format!("output.height={h}"));
+        }
+        if let Some(f) = self.fps {
+            out.push(format!("output.fps={f}"));
+        }
+        if let Some(dir) = &self.out {
+            out.push(format!(
+                "output.dir={}",
+                toml_string(&dir.to_string_lossy())
+            ));
+        }
+        if let Some(p) = &self.camera_path {
+            // Relative to the working directory, whatever the scene's directory.
+            let p = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
+            out.push(format!("camera.file={}", toml_string(&p.to_string_lossy())));
+        }
+        out
+    }
+}
+
+/// A TOML string literal.
+fn toml_string(s: &str) -> String {
+    toml::Value::String(s.to_string()).to_string()
+}

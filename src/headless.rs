@@ -1,0 +1,223 @@
+//! Headless output: the camera path rendered frame by frame to `DIR/frame_NNNNN.png`, plus
+//! `DIR/run.json` (scene, settings after overrides, adapter, per-frame times).
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use serde::Serialize;
+
+use crate::camera::CameraPath;
+use crate::gpu::{GpuContext, GpuOptions, GpuTimer, PassTiming};
+use crate::output::{write_atomic, write_png_atomic};
+use crate::render::{FrameInputs, FrameRenderer, OffscreenTarget, OFFSCREEN_FORMAT};
+use crate::scene::{sample_particles, LoadedScene};
+use crate::sim::ParticleBuffers;
+
+/// One frame's record in `run.json`.
+#[derive(Serialize, Debug, Clone)]
+pub struct FrameRecord {
+    pub index: u32,
+    pub file: String,
+    /// Scene time in seconds.
+    pub time_s: f32,
+    /// Wall-clock time for render, readback and PNG write.
+    pub wall_ms: f64,
+    /// GPU time per pass (empty where timestamp queries are unsupported).
+    pub gpu: Vec<PassTiming>,
+}
+
+/// Contents of `run.json`.
+#[derive(Serialize, Debug, Clone)]
+pub struct RunReport {
+    pub sphlux_version: &'static str,
+    pub scene: String,
+    pub scene_source: String,
+    pub adapter: crate::gpu::AdapterSummary,
+    pub particles: u32,
+    pub width: u32,
+    pub height: u32,
+    pub fps: f32,
+    pub frames: Vec<FrameRecord>,
+    pub total_s: f64,
+    /// The settings tree after every override: replaying it reproduces the run.
+    pub settings: serde_json::Value,
+}
+
+/// Number of frames to render: `output.frames`, or the camera path's duration × fps (at least 1).
+pub fn frame_count(scene: &LoadedScene, path: &CameraPath) -> u32 {
+    let o = &scene.settings.output;
+    if o.frames > 0 {
+        o.frames
+    } else {
+        ((path.duration() * o.fps).round() as u32).max(1)
+    }
+}
+
+/// Progress on a terminal as a bar, otherwise as plain lines.
+enum Progress {
+    Bar(indicatif::ProgressBar),
+    Lines { total: u32, every: u32 },
+}
+
+impl Progress {
+    fn new(total: u32) -> Self {
+        if std::io::stderr().is_terminal() {
+            let bar = indicatif::ProgressBar::new(total as u64);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {pos}/{len} frames  {per_sec}  eta {eta}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            Progress::Bar(bar)
+        } else {
+            Progress::Lines {
+                total,
+                every: (total / 10).max(1),
+            }
+        }
+    }
+    fn frame_done(&self, index: u32, ms: f64) {
+        match self {
+            Progress::Bar(b) => b.inc(1),
+            Progress::Lines { total, every } => {
+                let done = index + 1;
+                if done % every == 0 || done == *total {
+                    eprintln!(
+                        "frame {done}/{total} ({:.0}%), last {ms:.0} ms",
+                        100.0 * done as f64 / *total as f64
+                    );
+                }
+            }
+        }
+    }
+    fn finish(&self) {
+        if let Progress::Bar(b) = self {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// Removes `frame_NNNNN.png` files of an earlier, longer run so the directory holds one sequence.
+fn remove_stale_frames(dir: &Path, keep: u32) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(name) = name.to_str() else { continue };
+        let Some(num) = name
+            .strip_prefix("frame_")
+            .and_then(|n| n.strip_suffix(".png"))
+        else {
+            continue;
+        };
+        if num.len() == 5
+            && num.parse::<u32>().is_ok_and(|n| n >= keep)
+            && std::fs::remove_file(e.path()).is_ok()
+        {
+            removed += 1;
+        }
+    }
+    removed
+}
+
+/// Renders every frame of `path` for `scene` into `scene.settings.output.dir`.
+pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::Result<RunReport> {
+    let started = Instant::now();
+    let settings = &scene.settings;
+    let out_dir = PathBuf::from(&settings.output.dir);
+    let frames = frame_count(scene, path);
+    let (width, height) = (settings.output.width, settings.output.height);
+
+    let ctx = GpuContext::new_headless(gpu)?;
+    let set = sample_particles(settings);
+    if set.is_empty() {
+        log::warn!(
+            "scene \"{}\" has no fluid particles; frames show the background only",
+            settings.name
+        );
+    }
+    log::info!(
+        "scene \"{}\": {} particles, {frames} frames at {width}x{height} → {}",
+        settings.name,
+        set.len(),
+        out_dir.display()
+    );
+    let particles = ParticleBuffers::upload(&ctx, &set, set.len());
+    let mut renderer = FrameRenderer::new(&ctx, OFFSCREEN_FORMAT);
+    let target = OffscreenTarget::new(&ctx, width, height);
+    let mut timer = GpuTimer::new(&ctx, 8);
+    ctx.check_errors()?;
+
+    std::fs::create_dir_all(&out_dir)
+        .with_context(|| format!("creating output directory {}", out_dir.display()))?;
+    let stale = remove_stale_frames(&out_dir, frames);
+    if stale > 0 {
+        log::info!(
+            "removed {stale} frame files of an earlier run from {}",
+            out_dir.display()
+        );
+    }
+
+    let progress = Progress::new(frames);
+    let mut records = Vec::with_capacity(frames as usize);
+    for index in 0..frames {
+        let t0 = Instant::now();
+        let time_s = index as f32 / settings.output.fps;
+        let camera = path.camera_at(time_s);
+        timer.begin_frame();
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        renderer.render(
+            &ctx,
+            &mut encoder,
+            &target.view,
+            target.size,
+            &FrameInputs {
+                camera: &camera,
+                settings: &settings.render,
+                particle_spacing: settings.simulation.particle_spacing,
+                particles: &particles,
+            },
+            &mut timer,
+        );
+        timer.resolve(&mut encoder);
+        ctx.queue.submit([encoder.finish()]);
+        let image = target.read(&ctx)?;
+        let gpu_times = timer.read(&ctx);
+        ctx.check_errors()?;
+        let file = format!("frame_{index:05}.png");
+        write_png_atomic(&out_dir.join(&file), &image)?;
+        let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
+        progress.frame_done(index, wall_ms);
+        records.push(FrameRecord {
+            index,
+            file,
+            time_s,
+            wall_ms,
+            gpu: gpu_times,
+        });
+    }
+    progress.finish();
+
+    let report = RunReport {
+        sphlux_version: env!("CARGO_PKG_VERSION"),
+        scene: settings.name.clone(),
+        scene_source: scene.source.clone(),
+        adapter: ctx.summary.clone(),
+        particles: particles.count,
+        width,
+        height,
+        fps: settings.output.fps,
+        frames: records,
+        total_s: started.elapsed().as_secs_f64(),
+        settings: serde_json::to_value(settings)?,
+    };
+    let json = serde_json::to_vec_pretty(&report)?;
+    write_atomic(&out_dir.join("run.json"), &json)
+        .with_context(|| format!("writing {}/run.json", out_dir.display()))?;
+    Ok(report)
+}

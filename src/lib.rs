@@ -1,0 +1,23 @@
+//! sphlux: GPU SPH fluid transport with live visualisation, after Hochstetter (2018).
+//!
+//! Module map (see `../shared/ARCHITECTURE.md`):
+//! - [`settings`]: the one serde settings tree (scene file, `--set`, panels) and its errors;
+//! - [`scene`]: built-in scenes and sampling of fluid blocks into particles;
+//! - [`camera`]: cameras, camera paths (keyframes, orbit) and the mouse orbit controller;
+//! - [`gpu`]: adapter/device creation, readback, timing queries, shader loading;
+//! - [`sim`]: the particle state on the GPU (the solver of ch. 3 lands here);
+//! - [`render`]: the render seam `FrameRenderer::render(target, ...)` and its passes;
+//! - [`headless`]: camera path → frames → PNG files + `run.json`;
+//! - [`app`]: the interactive winit + egui window.
+
+pub mod app;
+pub mod assets;
+pub mod camera;
+pub mod cli;
+pub mod gpu;
+pub mod headless;
+pub mod output;
+pub mod render;
+pub mod scene;
+pub mod settings;
+pub mod sim;

@@ -1,0 +1,65 @@
+use std::process::ExitCode;
+
+use clap::Parser;
+
+use sphlux::cli::Cli;
+use sphlux::gpu::GpuOptions;
+use sphlux::{app, assets, headless, scene, settings};
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(
+        env_logger::Env::default().default_filter_or("info,wgpu_core=warn,wgpu_hal=warn,naga=warn"),
+    )
+    .format_timestamp(None)
+    .init();
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    if cli.list_scenes {
+        let scenes = scene::list_builtin();
+        let width = scenes.iter().map(|(n, _)| n.len()).max().unwrap_or(0);
+        for (name, description) in scenes {
+            println!("{name:width$}  {description}");
+        }
+        return Ok(());
+    }
+    let name = cli.scene.as_deref().unwrap_or(assets::DEFAULT_SCENE);
+    let mut loaded = scene::load(name)?;
+    let mut overrides = cli.setting_overrides();
+    overrides.extend(cli.set.iter().cloned());
+    loaded.settings = settings::apply_overrides(loaded.settings, &overrides)?;
+    // Resolve the camera path before anything is written, so a bad one leaves no frames.
+    let path = loaded.camera_path()?;
+    let gpu = GpuOptions {
+        adapter_name: cli.adapter.clone(),
+    };
+    if !cli.headless {
+        match app::display_available() {
+            Ok(event_loop) => return app::run_window(event_loop, loaded, path, gpu),
+            Err(why) => eprintln!(
+                "no display ({why}): rendering headless to {}",
+                loaded.settings.output.dir
+            ),
+        }
+    }
+    let report = headless::run(&loaded, &path, &gpu)?;
+    eprintln!(
+        "wrote {} frames of \"{}\" ({} particles, {}x{}) to {} in {:.1} s",
+        report.frames.len(),
+        report.scene,
+        report.particles,
+        report.width,
+        report.height,
+        loaded.settings.output.dir,
+        report.total_s
+    );
+    Ok(())
+}

@@ -1,0 +1,114 @@
+//! Colour maps (1-D transfer functions): files in `assets/transfer_functions/` list sRGB colours
+//! evenly spaced over [0, 1]; they are expanded into a 256-entry linear-RGB table shared by the
+//! GPU (a storage buffer) and the CPU reference.
+
+use serde::Deserialize;
+
+use crate::settings::{parse_with_spans, SettingsError};
+
+/// Entries in the lookup table.
+pub const LUT_SIZE: usize = 256;
+
+/// A colour map file.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct ColorMapFile {
+    #[serde(default)]
+    name: String,
+    #[serde(default)]
+    description: String,
+    /// sRGB colours as `#rrggbb`, evenly spaced from 0 to 1 (at least two).
+    colors: Vec<String>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct ColorMap {
+    pub name: String,
+    pub description: String,
+    /// Linear RGBA, `LUT_SIZE` entries.
+    pub lut: Vec<[f32; 4]>,
+}
+
+fn parse_hex(s: &str) -> Option<[f32; 3]> {
+    let h = s.strip_prefix('#')?;
+    if h.len() != 6 {
+        return None;
+    }
+    let v = u32::from_str_radix(h, 16).ok()?;
+    Some(
+        [
+            (v >> 16) as f32,
+            ((v >> 8) & 0xff) as f32,
+            (v & 0xff) as f32,
+        ]
+        .map(|c| c / 255.0),
+    )
+}
+
+impl ColorMap {
+    /// Parses a colour map file.
+    pub fn parse(text: &str, file: &str) -> Result<Self, SettingsError> {
+        let f: ColorMapFile = parse_with_spans(text, file)?;
+        let invalid = |message: String| SettingsError::Invalid {
+            file: file.into(),
+            pos: None,
+            field: Some("colors".into()),
+            message,
+        };
+        if f.colors.len() < 2 {
+            return Err(invalid("needs at least two colours".into()));
+        }
+        let stops = f
+            .colors
+            .iter()
+            .map(|c| {
+                parse_hex(c).ok_or_else(|| invalid(format!("\"{c}\" is not a #rrggbb colour")))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let segments = (stops.len() - 1) as f32;
+        let lut = (0..LUT_SIZE)
+            .map(|i| {
+                let x = i as f32 / (LUT_SIZE - 1) as f32 * segments;
+                let k = (x.floor() as usize).min(stops.len() - 2);
+                let f = x - k as f32;
+                let c: [f32; 3] =
+                    std::array::from_fn(|j| stops[k][j] + f * (stops[k + 1][j] - stops[k][j]));
+                [
+                    super::srgb_to_linear(c[0]),
+                    super::srgb_to_linear(c[1]),
+                    super::srgb_to_linear(c[2]),
+                    1.0,
+                ]
+            })
+            .collect();
+        Ok(Self {
+            name: f.name,
+            description: f.description,
+            lut,
+        })
+    }
+
+    /// A built-in map by name (`viridis`) or a colour map file by path.
+    pub fn resolve(name_or_path: &str) -> Result<Self, SettingsError> {
+        if let Some(asset) = crate::assets::find(crate::assets::TRANSFER_FUNCTIONS, name_or_path) {
+            let mut map = Self::parse(asset.text, &format!("assets/{}", asset.path))?;
+            if map.name.is_empty() {
+                map.name = crate::assets::stem(asset.path).into();
+            }
+            return Ok(map);
+        }
+        let text = std::fs::read_to_string(name_or_path).map_err(|source| SettingsError::Io {
+            file: name_or_path.into(),
+            source,
+        })?;
+        Self::parse(&text, name_or_path)
+    }
+
+    /// Linear RGB at `t` in [0, 1], interpolating the table (same as `sample_colormap` in WGSL).
+    pub fn sample(&self, t: f32) -> [f32; 3] {
+        let x = t.clamp(0.0, 1.0) * (LUT_SIZE - 1) as f32;
+        let i = (x.floor() as usize).min(LUT_SIZE - 2);
+        let f = x - i as f32;
+        std::array::from_fn(|j| self.lut[i][j] + f * (self.lut[i + 1][j] - self.lut[i][j]))
+    }
+}

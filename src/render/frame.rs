@@ -1,0 +1,122 @@
+//! The render seam: window and headless output both call [`FrameRenderer::render`] with their
+//! own target view; they differ only in the target and in where camera and settings come from.
+
+use super::particles::{CameraUniform, ParticleParams, ParticleRenderer};
+use crate::camera::Camera;
+use crate::gpu::{GpuContext, GpuTimer};
+use crate::render::srgb_to_linear;
+use crate::settings::{RenderMode, RenderSettings};
+use crate::sim::ParticleBuffers;
+
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// Everything a frame shows.
+pub struct FrameInputs<'a> {
+    pub camera: &'a Camera,
+    pub settings: &'a RenderSettings,
+    pub particle_spacing: f32,
+    pub particles: &'a ParticleBuffers,
+}
+
+/// Owns every pass and the depth buffer; composes them in a fixed order.
+pub struct FrameRenderer {
+    color_format: wgpu::TextureFormat,
+    particles: ParticleRenderer,
+    depth: Option<(wgpu::TextureView, (u32, u32))>,
+}
+
+impl FrameRenderer {
+    pub fn new(ctx: &GpuContext, color_format: wgpu::TextureFormat) -> Self {
+        Self {
+            color_format,
+            particles: ParticleRenderer::new(ctx, color_format, DEPTH_FORMAT),
+            depth: None,
+        }
+    }
+
+    pub fn color_format(&self) -> wgpu::TextureFormat {
+        self.color_format
+    }
+
+    fn depth_view(&mut self, ctx: &GpuContext, size: (u32, u32)) -> wgpu::TextureView {
+        if self.depth.as_ref().is_none_or(|(_, s)| *s != size) {
+            let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("depth"),
+                size: wgpu::Extent3d {
+                    width: size.0.max(1),
+                    height: size.1.max(1),
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: DEPTH_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            });
+            self.depth = Some((texture.create_view(&Default::default()), size));
+        }
+        self.depth.as_ref().expect("created above").0.clone()
+    }
+
+    /// Records the frame into `encoder`, drawing into `target` (of `size` pixels and the
+    /// colour format given at creation).
+    pub fn render(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        size: (u32, u32),
+        frame: &FrameInputs<'_>,
+        timer: &mut GpuTimer,
+    ) {
+        let depth = self.depth_view(ctx, size);
+        let s = frame.settings;
+        let camera = CameraUniform::new(frame.camera, size.0, size.1);
+        let range = frame.particles.range(s.color_by);
+        let params = ParticleParams::new(
+            s,
+            frame.particle_spacing,
+            [range.min, range.max],
+            frame.particles.count,
+        );
+        match s.mode {
+            RenderMode::Particles => {
+                self.particles
+                    .prepare(ctx, &camera, &params, &s.colormap, frame.particles)
+            }
+        }
+        let bg = s.background.map(|c| srgb_to_linear(c) as f64);
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("particles"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: bg[0],
+                        g: bg[1],
+                        b: bg[2],
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: timer.render_pass_writes("particles"),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        match s.mode {
+            RenderMode::Particles => self.particles.draw(&mut pass, frame.particles.count),
+        }
+    }
+}

@@ -1,0 +1,164 @@
+//! Scene files: finding them (built-in name or path), resolving their camera path and sampling
+//! their fluid blocks into particles.
+
+mod sampling;
+
+pub use sampling::{sample_particles, ParticleSet};
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+
+use crate::assets;
+use crate::camera::CameraPath;
+use crate::settings::{self, Boundary, Settings, SettingsError, Shape};
+
+/// A parsed, validated scene and where it came from.
+#[derive(Clone, Debug)]
+pub struct LoadedScene {
+    pub settings: Settings,
+    /// File name used in messages (`assets/scenes/dam_break.toml` for built-ins).
+    pub source: String,
+    /// Directory that relative paths in the scene are resolved against; `None` for built-ins.
+    pub base_dir: Option<PathBuf>,
+}
+
+/// One line per built-in scene: `name  description`.
+pub fn list_builtin() -> Vec<(String, String)> {
+    assets::SCENES
+        .iter()
+        .map(|a| {
+            let name = assets::stem(a.path).to_string();
+            let desc = settings::parse_settings(a.text, a.path, &name)
+                .map(|s| s.description)
+                .unwrap_or_else(|e| format!("(broken: {e})"));
+            (name, desc)
+        })
+        .collect()
+}
+
+/// Loads `name_or_path`: an existing file, or else a built-in scene name.
+pub fn load(name_or_path: &str) -> Result<LoadedScene, SettingsError> {
+    let path = Path::new(name_or_path);
+    if path.is_file() {
+        let text = std::fs::read_to_string(path).map_err(|source| SettingsError::Io {
+            file: name_or_path.to_string(),
+            source,
+        })?;
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
+        let settings = settings::parse_settings(&text, name_or_path, stem)?;
+        return Ok(LoadedScene {
+            settings,
+            source: name_or_path.to_string(),
+            base_dir: path.parent().map(Path::to_path_buf),
+        });
+    }
+    if let Some(asset) = assets::find(assets::SCENES, name_or_path) {
+        let source = format!("assets/{}", asset.path);
+        let settings = settings::parse_settings(asset.text, &source, assets::stem(asset.path))?;
+        return Ok(LoadedScene {
+            settings,
+            source,
+            base_dir: None,
+        });
+    }
+    if name_or_path.ends_with(".toml") || name_or_path.contains('/') {
+        return Err(SettingsError::Io {
+            file: name_or_path.to_string(),
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+        });
+    }
+    Err(SettingsError::UnknownScene {
+        name: name_or_path.to_string(),
+        available: assets::SCENES
+            .iter()
+            .map(|a| assets::stem(a.path).to_string())
+            .collect(),
+    })
+}
+
+/// Reads a camera path file: a path relative to `base_dir` or the working directory, or a
+/// built-in one (`camera_paths/flyby.toml` or `flyby`).
+pub fn load_camera_path(file: &str, base_dir: Option<&Path>) -> Result<CameraPath, SettingsError> {
+    let candidates = base_dir
+        .map(|d| d.join(file))
+        .into_iter()
+        .chain(std::iter::once(PathBuf::from(file)));
+    for candidate in candidates {
+        if candidate.is_file() {
+            let shown = candidate.display().to_string();
+            let text = std::fs::read_to_string(&candidate).map_err(|source| SettingsError::Io {
+                file: shown.clone(),
+                source,
+            })?;
+            return settings::load_camera_path_file(&text, &shown);
+        }
+    }
+    if let Some(asset) = assets::find(assets::CAMERA_PATHS, file) {
+        return settings::load_camera_path_file(asset.text, &format!("assets/{}", asset.path));
+    }
+    Err(SettingsError::Io {
+        file: file.to_string(),
+        source: std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            "no such camera path file (nor a built-in one)",
+        ),
+    })
+}
+
+impl LoadedScene {
+    /// The camera path: the file if one is named, else the inline orbit or keyframes, else an
+    /// orbit that frames the scene.
+    pub fn camera_path(&self) -> Result<CameraPath, SettingsError> {
+        let cam = &self.settings.camera;
+        if let Some(file) = &cam.file {
+            return load_camera_path(file, self.base_dir.as_deref());
+        }
+        if cam.orbit.is_none() && cam.keyframes.is_empty() {
+            let (min, max) = scene_bounds(&self.settings);
+            return Ok(CameraPath::default_for_bounds(min, max));
+        }
+        CameraPath::from_parts(cam.orbit.clone(), cam.keyframes.clone()).map_err(|message| {
+            SettingsError::Invalid {
+                file: self.source.clone(),
+                pos: None,
+                field: Some("camera".into()),
+                message,
+            }
+        })
+    }
+}
+
+/// Axis-aligned bounds of everything in the scene (fluid blocks and boundaries).
+pub fn scene_bounds(settings: &Settings) -> (Vec3, Vec3) {
+    let mut min = Vec3::splat(f32::INFINITY);
+    let mut max = Vec3::splat(f32::NEG_INFINITY);
+    let mut add = |lo: Vec3, hi: Vec3| {
+        min = min.min(lo);
+        max = max.max(hi);
+    };
+    let shape_box = |s: &Shape| match s {
+        Shape::Box { min, max } => (Vec3::from(*min), Vec3::from(*max)),
+        Shape::Sphere { center, radius } => {
+            (Vec3::from(*center) - *radius, Vec3::from(*center) + *radius)
+        }
+    };
+    for f in &settings.fluids {
+        let (lo, hi) = shape_box(&f.shape);
+        add(lo, hi);
+    }
+    for b in &settings.boundaries {
+        match b {
+            Boundary::Container { min, max, .. } | Boundary::Box { min, max } => {
+                add(Vec3::from(*min), Vec3::from(*max))
+            }
+            Boundary::Sphere { center, radius } => {
+                add(Vec3::from(*center) - *radius, Vec3::from(*center) + *radius)
+            }
+        }
+    }
+    if !min.is_finite() {
+        return (Vec3::ZERO, Vec3::ONE);
+    }
+    (min, max)
+}

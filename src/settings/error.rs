@@ -1,0 +1,98 @@
+use std::fmt;
+
+/// A 1-based line and column in a source file, with the text of that line for context.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SourcePos {
+    pub line: usize,
+    pub column: usize,
+    pub line_text: String,
+}
+
+impl SourcePos {
+    /// Position of byte `offset` in `text`.
+    pub fn from_offset(text: &str, offset: usize) -> Self {
+        let offset = offset.min(text.len());
+        let before = &text[..text.floor_char_boundary(offset)];
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        let column = before[line_start..].chars().count() + 1;
+        let line_text = text[line_start..].lines().next().unwrap_or("").to_string();
+        Self {
+            line,
+            column,
+            line_text,
+        }
+    }
+}
+
+/// Errors in scene files, camera path files and `--set` overrides.
+#[derive(Debug, thiserror::Error)]
+pub enum SettingsError {
+    /// The file parses badly or holds a bad value; `field` is the dotted path where known.
+    #[error("{}", fmt_parse(file, pos.as_ref(), field.as_deref(), message))]
+    Invalid {
+        file: String,
+        pos: Option<SourcePos>,
+        field: Option<String>,
+        message: String,
+    },
+    #[error("cannot read {file}: {source}")]
+    Io {
+        file: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("--set {assignment}: {message}")]
+    Override { assignment: String, message: String },
+    #[error("unknown scene \"{name}\": not a file and not a built-in scene (built in: {})", available.join(", "))]
+    UnknownScene {
+        name: String,
+        available: Vec<String>,
+    },
+}
+
+fn fmt_parse(file: &str, pos: Option<&SourcePos>, field: Option<&str>, message: &str) -> String {
+    let mut s = String::new();
+    use fmt::Write;
+    let _ = match pos {
+        Some(p) => write!(s, "{file}:{}:{}: ", p.line, p.column),
+        None => write!(s, "{file}: "),
+    };
+    if let Some(f) = field {
+        let _ = write!(s, "field `{f}`: ");
+    }
+    s.push_str(message);
+    if let Some(p) = pos {
+        let gutter = p.line.to_string();
+        let caret_pad: String = p
+            .line_text
+            .chars()
+            .take(p.column.saturating_sub(1))
+            .map(|c| if c == '\t' { '\t' } else { ' ' })
+            .collect();
+        let _ = write!(
+            s,
+            "\n {gutter} | {}\n {} | {caret_pad}^",
+            p.line_text,
+            " ".repeat(gutter.len())
+        );
+    }
+    s
+}
+
+impl SettingsError {
+    /// Line and column of the problem, where it has one.
+    pub fn position(&self) -> Option<(usize, usize)> {
+        match self {
+            SettingsError::Invalid { pos: Some(p), .. } => Some((p.line, p.column)),
+            _ => None,
+        }
+    }
+    /// Dotted field path of the problem, where it has one.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            SettingsError::Invalid { field, .. } => field.as_deref(),
+            _ => None,
+        }
+    }
+}

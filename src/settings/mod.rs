@@ -1,0 +1,606 @@
+//! The one settings tree. A scene file is this tree written as TOML; `--set key.path=value`
+//! and the egui panels edit the same tree, so every interactive session can be replayed headless.
+//!
+//! Every field has a default (documented on the field and in `README.md`); unknown keys are
+//! errors that name the key and its position.
+
+mod error;
+mod overrides;
+mod source;
+
+pub use error::{SettingsError, SourcePos};
+pub use overrides::{apply_override, apply_overrides, parse_override};
+pub use source::{load_camera_path_file, parse_settings, parse_with_spans};
+
+use serde::{Deserialize, Serialize};
+
+/// Root of the settings tree (= the contents of a scene file).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Settings {
+    /// Scene name shown in lists and written to `run.json`. Default: file stem.
+    pub name: String,
+    /// One-line description for `--list-scenes`.
+    pub description: String,
+    pub simulation: SimulationSettings,
+    /// Fluid and solid materials, referenced by name from fluid blocks.
+    pub materials: Vec<Material>,
+    /// Blocks of fluid sampled into particles at `simulation.particle_spacing`.
+    pub fluids: Vec<FluidBlock>,
+    /// Static boundaries (sampled into boundary particles by the solver).
+    pub boundaries: Vec<Boundary>,
+    pub render: RenderSettings,
+    pub output: OutputSettings,
+    pub camera: CameraSettings,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            name: String::new(),
+            description: String::new(),
+            simulation: SimulationSettings::default(),
+            materials: vec![Material::default()],
+            fluids: Vec::new(),
+            boundaries: Vec::new(),
+            render: RenderSettings::default(),
+            output: OutputSettings::default(),
+            camera: CameraSettings::default(),
+        }
+    }
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulationSettings {
+    /// Rest spacing of fluid particles in metres. Default 0.02.
+    pub particle_spacing: f32,
+    /// Smoothing length h as a multiple of the particle spacing. Default 2.0.
+    pub smoothing_ratio: f32,
+    /// Gravity in m/s². Default [0, -9.81, 0].
+    pub gravity: [f32; 3],
+    pub time_step: TimeStepSettings,
+}
+
+impl Default for SimulationSettings {
+    fn default() -> Self {
+        Self {
+            particle_spacing: 0.02,
+            smoothing_ratio: 2.0,
+            gravity: [0.0, -9.81, 0.0],
+            time_step: TimeStepSettings::default(),
+        }
+    }
+}
+
+/// Limits of the adaptive time step (CFL conditions, Eq. 2.13).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimeStepSettings {
+    /// Smallest time step in seconds. Default 1e-5.
+    pub min: f32,
+    /// Largest time step in seconds. Default 4e-3.
+    pub max: f32,
+    /// Velocity CFL number λv. Default 0.4.
+    pub cfl_velocity: f32,
+    /// Acceleration CFL number λa. Default 0.25.
+    pub cfl_acceleration: f32,
+}
+
+impl Default for TimeStepSettings {
+    fn default() -> Self {
+        Self {
+            min: 1e-5,
+            max: 4e-3,
+            cfl_velocity: 0.4,
+            cfl_acceleration: 0.25,
+        }
+    }
+}
+
+/// Material parameters (ch. 3). Defaults are water at 20 °C.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Material {
+    /// Name referenced by `fluids[].material`. Default "water".
+    pub name: String,
+    /// Rest density ρ0 in kg/m³. Default 1000.
+    pub rest_density: f32,
+    /// Artificial viscosity coefficient α (Eq. 3.15). Default 0.02.
+    pub viscosity: f32,
+    /// Surface tension coefficient γ (Akinci 2013, Eq. 3.16). Default 0.0728.
+    pub surface_tension: f32,
+    /// Concentration diffusivity D in m²/s (Eq. 3.19). Default 1e-4 (exaggerated for visibility).
+    pub diffusivity: f32,
+    /// Heat conductivity k in W/(m·K) (Eq. 3.20). Default 0.6.
+    pub heat_conductivity: f32,
+    /// Specific heat capacity c_p in J/(kg·K). Default 4186.
+    pub heat_capacity: f32,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self {
+            name: "water".into(),
+            rest_density: 1000.0,
+            viscosity: 0.02,
+            surface_tension: 0.0728,
+            diffusivity: 1e-4,
+            heat_conductivity: 0.6,
+            heat_capacity: 4186.0,
+        }
+    }
+}
+
+/// A block of fluid.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FluidBlock {
+    /// Material name. Default "water".
+    pub material: String,
+    /// Region filled with particles. Default: unit box.
+    pub shape: Shape,
+    /// Initial velocity in m/s. Default [0, 0, 0].
+    pub velocity: [f32; 3],
+    /// Initial concentration field. Default constant 0.
+    pub concentration: FieldInit,
+    /// Initial temperature field in °C. Default constant 20.
+    pub temperature: FieldInit,
+}
+
+impl Default for FluidBlock {
+    fn default() -> Self {
+        Self {
+            material: "water".into(),
+            shape: Shape::default(),
+            velocity: [0.0; 3],
+            concentration: FieldInit::Constant { value: 0.0 },
+            temperature: FieldInit::Constant { value: 20.0 },
+        }
+    }
+}
+
+/// A solid region: `{ kind = "box", min = [..], max = [..] }` or
+/// `{ kind = "sphere", center = [..], radius = r }`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Shape {
+    Box { min: [f32; 3], max: [f32; 3] },
+    Sphere { center: [f32; 3], radius: f32 },
+}
+
+impl Default for Shape {
+    fn default() -> Self {
+        Shape::Box {
+            min: [0.0; 3],
+            max: [1.0; 3],
+        }
+    }
+}
+
+/// An initial scalar field over a fluid block.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FieldInit {
+    /// The same value everywhere.
+    Constant { value: f32 },
+    /// `start_value` at `start`, `end_value` at `end`, linear along start→end, clamped beyond.
+    Linear {
+        start: [f32; 3],
+        end: [f32; 3],
+        start_value: f32,
+        end_value: f32,
+    },
+    /// A 3-D checker board of cubes with edge `cell`, alternating `low` and `high`.
+    Checker {
+        cell: f32,
+        low: f32,
+        high: f32,
+        #[serde(default)]
+        origin: [f32; 3],
+    },
+    /// `inner` at `center`, rising linearly to `outer` at distance `radius`, clamped beyond.
+    Radial {
+        center: [f32; 3],
+        radius: f32,
+        inner: f32,
+        outer: f32,
+    },
+}
+
+impl FieldInit {
+    /// Value of the field at point `p`.
+    pub fn eval(&self, p: [f32; 3]) -> f32 {
+        let p = glam::Vec3::from(p);
+        match self {
+            FieldInit::Constant { value } => *value,
+            FieldInit::Linear {
+                start,
+                end,
+                start_value,
+                end_value,
+            } => {
+                let a = glam::Vec3::from(*start);
+                let d = glam::Vec3::from(*end) - a;
+                let s =
+                    ((p - a).dot(d) / d.length_squared().max(f32::MIN_POSITIVE)).clamp(0.0, 1.0);
+                start_value + s * (end_value - start_value)
+            }
+            FieldInit::Checker {
+                cell,
+                low,
+                high,
+                origin,
+            } => {
+                let q = ((p - glam::Vec3::from(*origin)) / *cell).floor();
+                let parity = (q.x as i64 + q.y as i64 + q.z as i64).rem_euclid(2);
+                if parity == 0 {
+                    *low
+                } else {
+                    *high
+                }
+            }
+            FieldInit::Radial {
+                center,
+                radius,
+                inner,
+                outer,
+            } => {
+                let s = (p.distance(glam::Vec3::from(*center)) / radius).clamp(0.0, 1.0);
+                inner + s * (outer - inner)
+            }
+        }
+    }
+}
+
+/// A static boundary.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Boundary {
+    /// The container: fluid stays inside the box `min`..`max`; `open_top` leaves the +y face open.
+    Container {
+        min: [f32; 3],
+        max: [f32; 3],
+        #[serde(default)]
+        open_top: bool,
+    },
+    /// A solid box obstacle.
+    Box { min: [f32; 3], max: [f32; 3] },
+    /// A solid sphere obstacle.
+    Sphere { center: [f32; 3], radius: f32 },
+}
+
+/// What the frame shows.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum RenderMode {
+    /// Particles as lit sphere impostors.
+    Particles,
+}
+
+/// The particle quantity mapped through the colour map.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Quantity {
+    Concentration,
+    Temperature,
+    Speed,
+    Material,
+}
+
+impl Quantity {
+    pub const ALL: [Quantity; 4] = [
+        Quantity::Concentration,
+        Quantity::Temperature,
+        Quantity::Speed,
+        Quantity::Material,
+    ];
+    /// Index used by the shaders (`quantity` in particles.wgsl).
+    pub fn index(self) -> u32 {
+        self as u32
+    }
+    pub fn label(self) -> &'static str {
+        match self {
+            Quantity::Concentration => "concentration",
+            Quantity::Temperature => "temperature",
+            Quantity::Speed => "speed",
+            Quantity::Material => "material",
+        }
+    }
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSettings {
+    /// Render mode. Default "particles".
+    pub mode: RenderMode,
+    /// Quantity shown through the colour map. Default "concentration".
+    pub color_by: Quantity,
+    /// Colour map name (see `assets/transfer_functions/`) or a path to a colour map file.
+    /// Default "viridis".
+    pub colormap: String,
+    /// Value range mapped onto the colour map; `[0, 0]` means: the range of the initial data.
+    /// Default [0, 0].
+    pub range: [f32; 2],
+    /// Impostor radius as a multiple of half the particle spacing. Default 1.0.
+    pub particle_scale: f32,
+    /// Background colour (sRGB, 0..1). Default [0.08, 0.09, 0.11].
+    pub background: [f32; 3],
+    /// Direction towards the light in view space (x right, y up, z towards the viewer).
+    /// Default [0.4, 0.6, 0.7].
+    pub light_direction: [f32; 3],
+    /// Ambient light fraction. Default 0.25.
+    pub ambient: f32,
+    /// Specular highlight strength. Default 0.3.
+    pub specular: f32,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self {
+            mode: RenderMode::Particles,
+            color_by: Quantity::Concentration,
+            colormap: "viridis".into(),
+            range: [0.0, 0.0],
+            particle_scale: 1.0,
+            background: [0.08, 0.09, 0.11],
+            light_direction: [0.4, 0.6, 0.7],
+            ambient: 0.25,
+            specular: 0.3,
+        }
+    }
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSettings {
+    /// Number of frames rendered headless; 0 means: the camera path's duration × fps.
+    /// Default 0.
+    pub frames: u32,
+    /// Frames per second of simulated and camera time. Default 30.
+    pub fps: f32,
+    /// Image width in pixels. Default 960.
+    pub width: u32,
+    /// Image height in pixels. Default 540.
+    pub height: u32,
+    /// Output directory for headless frames. Default "out".
+    pub dir: String,
+}
+
+impl Default for OutputSettings {
+    fn default() -> Self {
+        Self {
+            frames: 0,
+            fps: 30.0,
+            width: 960,
+            height: 540,
+            dir: "out".into(),
+        }
+    }
+}
+
+/// The camera path: a file (`file = "camera_paths/flyby.toml"`, relative to the scene file or
+/// a built-in path), or inline `[camera.orbit]` or `[[camera.keyframes]]`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraSettings {
+    /// Camera path file; overrides `orbit` and `keyframes`. Default: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// Orbit shorthand. Default: none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub orbit: Option<crate::camera::Orbit>,
+    /// Keyframes. Default: none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub keyframes: Vec<crate::camera::Keyframe>,
+}
+
+/// A problem found after parsing: `path` is the dotted field path (`fluids.0.shape.radius`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Invalid {
+    pub path: String,
+    pub message: String,
+}
+
+fn finite3(v: &[f32; 3]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+impl Settings {
+    /// Checks values that parse but make no sense. Returns the first problem.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        let bad = |path: String, message: String| Err(Invalid { path, message });
+        let s = &self.simulation;
+        if !(s.particle_spacing.is_finite() && s.particle_spacing > 0.0) {
+            return bad(
+                "simulation.particle_spacing".into(),
+                "must be a positive number of metres".into(),
+            );
+        }
+        if !(s.smoothing_ratio >= 1.0 && s.smoothing_ratio <= 4.0) {
+            return bad(
+                "simulation.smoothing_ratio".into(),
+                "must lie in [1, 4]".into(),
+            );
+        }
+        if !finite3(&s.gravity) {
+            return bad("simulation.gravity".into(), "must be finite".into());
+        }
+        let ts = &s.time_step;
+        if !(ts.min > 0.0 && ts.max >= ts.min) {
+            return bad(
+                "simulation.time_step.max".into(),
+                "time step limits need 0 < min <= max".into(),
+            );
+        }
+        for (i, m) in self.materials.iter().enumerate() {
+            if m.name.is_empty() {
+                return bad(format!("materials.{i}.name"), "must not be empty".into());
+            }
+            if self.materials[..i].iter().any(|o| o.name == m.name) {
+                return bad(
+                    format!("materials.{i}.name"),
+                    format!("material \"{}\" is defined twice", m.name),
+                );
+            }
+            for (field, v) in [
+                ("rest_density", m.rest_density),
+                ("heat_capacity", m.heat_capacity),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return bad(format!("materials.{i}.{field}"), "must be positive".into());
+                }
+            }
+            for (field, v) in [
+                ("viscosity", m.viscosity),
+                ("surface_tension", m.surface_tension),
+                ("diffusivity", m.diffusivity),
+                ("heat_conductivity", m.heat_conductivity),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return bad(
+                        format!("materials.{i}.{field}"),
+                        "must not be negative".into(),
+                    );
+                }
+            }
+        }
+        for (i, f) in self.fluids.iter().enumerate() {
+            if !self.materials.iter().any(|m| m.name == f.material) {
+                let names: Vec<_> = self.materials.iter().map(|m| m.name.as_str()).collect();
+                return bad(
+                    format!("fluids.{i}.material"),
+                    format!(
+                        "unknown material \"{}\" (defined: {})",
+                        f.material,
+                        names.join(", ")
+                    ),
+                );
+            }
+            check_shape(&f.shape, &format!("fluids.{i}.shape"))?;
+            for (name, field) in [
+                ("concentration", &f.concentration),
+                ("temperature", &f.temperature),
+            ] {
+                let path = format!("fluids.{i}.{name}");
+                match field {
+                    FieldInit::Checker { cell, .. } if !(*cell > 0.0) => {
+                        return bad(format!("{path}.cell"), "must be positive".into())
+                    }
+                    FieldInit::Radial { radius, .. } if !(*radius > 0.0) => {
+                        return bad(format!("{path}.radius"), "must be positive".into())
+                    }
+                    FieldInit::Linear { start, end, .. } if start == end => {
+                        return bad(format!("{path}.end"), "must differ from start".into())
+                    }
+                    _ => {}
+                }
+            }
+        }
+        for (i, b) in self.boundaries.iter().enumerate() {
+            let path = format!("boundaries.{i}");
+            match b {
+                Boundary::Container { min, max, .. } | Boundary::Box { min, max } => {
+                    check_box(min, max, &path)?
+                }
+                Boundary::Sphere { radius, .. } if !(*radius > 0.0) => {
+                    return bad(format!("{path}.radius"), "must be positive".into())
+                }
+                Boundary::Sphere { .. } => {}
+            }
+        }
+        let r = &self.render;
+        if !(r.particle_scale > 0.0 && r.particle_scale <= 10.0) {
+            return bad("render.particle_scale".into(), "must lie in (0, 10]".into());
+        }
+        if !(r.range[0].is_finite() && r.range[1].is_finite() && r.range[1] >= r.range[0]) {
+            return bad(
+                "render.range".into(),
+                "needs [low, high] with low <= high".into(),
+            );
+        }
+        if r.background.iter().any(|c| !(0.0..=1.0).contains(c)) {
+            return bad(
+                "render.background".into(),
+                "components must lie in [0, 1]".into(),
+            );
+        }
+        if crate::render::colormap::ColorMap::resolve(&r.colormap).is_err() {
+            let names: Vec<_> = crate::assets::TRANSFER_FUNCTIONS
+                .iter()
+                .map(|a| crate::assets::stem(a.path))
+                .collect();
+            return bad(
+                "render.colormap".into(),
+                format!(
+                    "unknown colour map \"{}\" (built in: {})",
+                    r.colormap,
+                    names.join(", ")
+                ),
+            );
+        }
+        let o = &self.output;
+        if !(o.fps.is_finite() && o.fps > 0.0 && o.fps <= 1000.0) {
+            return bad("output.fps".into(), "must lie in (0, 1000]".into());
+        }
+        for (field, v) in [("width", o.width), ("height", o.height)] {
+            if !(8..=8192).contains(&v) {
+                return bad(
+                    format!("output.{field}"),
+                    "must lie in 8..=8192 pixels".into(),
+                );
+            }
+        }
+        if o.frames > 100_000 {
+            return bad("output.frames".into(), "at most 100000 frames".into());
+        }
+        if let Some(orbit) = &self.camera.orbit {
+            orbit.validate().map_err(|(f, m)| Invalid {
+                path: format!("camera.orbit.{f}"),
+                message: m,
+            })?;
+        }
+        crate::camera::validate_keyframes(&self.camera.keyframes).map_err(|(i, f, m)| Invalid {
+            path: format!("camera.keyframes.{i}.{f}"),
+            message: m,
+        })?;
+        Ok(())
+    }
+}
+
+fn check_box(min: &[f32; 3], max: &[f32; 3], path: &str) -> Result<(), Invalid> {
+    if !finite3(min) || !finite3(max) {
+        return Err(Invalid {
+            path: format!("{path}.min"),
+            message: "must be finite".into(),
+        });
+    }
+    if (0..3).any(|k| max[k] <= min[k]) {
+        return Err(Invalid {
+            path: format!("{path}.max"),
+            message: format!("max {max:?} must exceed min {min:?} in every axis"),
+        });
+    }
+    Ok(())
+}
+
+fn check_shape(shape: &Shape, path: &str) -> Result<(), Invalid> {
+    match shape {
+        Shape::Box { min, max } => check_box(min, max, path),
+        Shape::Sphere { center, radius } => {
+            if !finite3(center) {
+                return Err(Invalid {
+                    path: format!("{path}.center"),
+                    message: "must be finite".into(),
+                });
+            }
+            if !(*radius > 0.0 && radius.is_finite()) {
+                return Err(Invalid {
+                    path: format!("{path}.radius"),
+                    message: "must be positive".into(),
+                });
+            }
+            Ok(())
+        }
+    }
+}

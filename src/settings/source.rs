@@ -1,0 +1,177 @@
+//! Parsing TOML files into the settings tree, with positions for every error.
+
+use serde::de::DeserializeOwned;
+use toml::de::{DeTable, DeValue};
+use toml::Spanned;
+
+use super::{Invalid, SettingsError, SourcePos};
+
+/// Parses `text` (read from `file`, used in messages) as `T`, mapping errors to
+/// file:line:column and the dotted field path at that position.
+pub fn parse_with_spans<T: DeserializeOwned>(text: &str, file: &str) -> Result<T, SettingsError> {
+    toml::from_str::<T>(text).map_err(|e| {
+        let span = e.span();
+        let field = span
+            .clone()
+            .and_then(|s| DeTable::parse(text).ok().map(|t| path_at(&t, s.start)))
+            .filter(|p| !p.is_empty());
+        SettingsError::Invalid {
+            file: file.to_string(),
+            pos: span.map(|s| SourcePos::from_offset(text, s.start)),
+            field,
+            message: e.message().trim().to_string(),
+        }
+    })
+}
+
+/// Parses and validates a scene file. `file` names the source in messages; the scene name
+/// defaults to `default_name` when the file sets none.
+pub fn parse_settings(
+    text: &str,
+    file: &str,
+    default_name: &str,
+) -> Result<super::Settings, SettingsError> {
+    let mut settings: super::Settings = parse_with_spans(text, file)?;
+    if settings.name.is_empty() {
+        settings.name = default_name.to_string();
+    }
+    settings
+        .validate()
+        .map_err(|inv| invalid_at(text, file, inv))?;
+    Ok(settings)
+}
+
+/// Loads a camera path file (top level `[orbit]` or `[[keyframes]]`).
+pub fn load_camera_path_file(
+    text: &str,
+    file: &str,
+) -> Result<crate::camera::CameraPath, SettingsError> {
+    let spec: crate::camera::CameraPathFile = parse_with_spans(text, file)?;
+    if let Some(orbit) = &spec.orbit {
+        orbit.validate().map_err(|(f, m)| {
+            invalid_at(
+                text,
+                file,
+                Invalid {
+                    path: format!("orbit.{f}"),
+                    message: m,
+                },
+            )
+        })?;
+    }
+    crate::camera::validate_keyframes(&spec.keyframes).map_err(|(i, f, m)| {
+        invalid_at(
+            text,
+            file,
+            Invalid {
+                path: format!("keyframes.{i}.{f}"),
+                message: m,
+            },
+        )
+    })?;
+    crate::camera::CameraPath::from_parts(spec.orbit, spec.keyframes).map_err(|m| {
+        SettingsError::Invalid {
+            file: file.into(),
+            pos: None,
+            field: None,
+            message: m,
+        }
+    })
+}
+
+/// Turns a validation problem into an error positioned at its field (or the closest
+/// enclosing key that the file spells out, when the field was left at its default).
+pub(crate) fn invalid_at(text: &str, file: &str, inv: Invalid) -> SettingsError {
+    let pos = DeTable::parse(text)
+        .ok()
+        .and_then(|t| span_of(&t, &inv.path))
+        .map(|start| SourcePos::from_offset(text, start));
+    SettingsError::Invalid {
+        file: file.to_string(),
+        pos,
+        field: Some(inv.path),
+        message: inv.message,
+    }
+}
+
+/// Byte offset of the deepest spelled-out key along a dotted path (`fluids.0.shape.max`).
+fn span_of(root: &Spanned<DeTable<'_>>, path: &str) -> Option<usize> {
+    let mut best = None;
+    let mut table = Some(root.get_ref());
+    let mut array: Option<&toml::de::DeArray<'_>> = None;
+    for part in path.split('.') {
+        let next: &Spanned<DeValue<'_>> = if let Some(t) = table {
+            let (k, v) = t.iter().find(|(k, _)| k.get_ref().as_ref() == part)?;
+            best = Some(k.span().start);
+            v
+        } else if let (Some(a), Ok(i)) = (array, part.parse::<usize>()) {
+            let v = a.get(i)?;
+            best = Some(v.span().start);
+            v
+        } else {
+            break;
+        };
+        table = None;
+        array = None;
+        match next.get_ref() {
+            DeValue::Table(t) => table = Some(t),
+            DeValue::Array(a) => array = Some(a),
+            _ => {}
+        }
+        if table.is_none() && array.is_none() {
+            break;
+        }
+    }
+    // Tables written as `[[fluids]]` have header spans; prefer a key inside when the path ends
+    // at one of their fields, which the loop above already did.
+    best
+}
+
+/// Dotted path of the innermost key/value whose span contains `offset`. Searches every
+/// branch, since tables written as `[[fluids]]` carry only their header's span.
+fn path_at(root: &Spanned<DeTable<'_>>, offset: usize) -> String {
+    fn children<'a, 'i>(value: &'a DeValue<'i>) -> Vec<(String, &'a Spanned<DeValue<'i>>)> {
+        match value {
+            DeValue::Table(t) => t
+                .iter()
+                .map(|(k, v)| (k.get_ref().to_string(), v))
+                .collect(),
+            DeValue::Array(a) => a
+                .iter()
+                .enumerate()
+                .map(|(i, v)| (i.to_string(), v))
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+    fn find(
+        value: &DeValue<'_>,
+        offset: usize,
+        key_spans: Option<&DeTable<'_>>,
+    ) -> Option<Vec<String>> {
+        for (name, v) in children(value) {
+            let key_hit = key_spans
+                .and_then(|t| t.iter().find(|(k, _)| k.get_ref().as_ref() == name))
+                .is_some_and(|(k, _)| k.span().contains(&offset));
+            let inner_keys = match v.get_ref() {
+                DeValue::Table(t) => Some(t),
+                _ => None,
+            };
+            if key_hit || v.span().contains(&offset) {
+                let mut p = vec![name];
+                p.extend(find(v.get_ref(), offset, inner_keys).unwrap_or_default());
+                return Some(p);
+            }
+            if let Some(rest) = find(v.get_ref(), offset, inner_keys) {
+                let mut p = vec![name];
+                p.extend(rest);
+                return Some(p);
+            }
+        }
+        None
+    }
+    let table = DeValue::Table(root.get_ref().clone());
+    find(&table, offset, Some(root.get_ref()))
+        .unwrap_or_default()
+        .join(".")
+}

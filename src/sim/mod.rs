@@ -1,0 +1,6 @@
+//! Simulation state on the GPU (dissertation ch. 3). This issue provides the particle buffers
+//! that the renderer reads; the SPH solver passes (grid, PCISPH, transport) build on them.
+
+mod state;
+
+pub use state::{ParticleBuffers, QuantityRange};

@@ -1,0 +1,108 @@
+//! Particle buffers, structure of arrays so that each pass touches only the fields it needs
+//! and neighbouring threads read neighbouring words.
+
+use glam::Vec4;
+
+use crate::gpu::GpuContext;
+use crate::scene::ParticleSet;
+use crate::settings::Quantity;
+
+/// GPU particle state. Capacity can exceed the live count so that later stages can add and
+/// remove particles without reallocating.
+pub struct ParticleBuffers {
+    /// `vec4<f32>`: xyz position in metres, w mass weight (1 = a full particle).
+    pub position: wgpu::Buffer,
+    /// `vec4<f32>`: xyz velocity in m/s, w unused.
+    pub velocity: wgpu::Buffer,
+    /// `f32` concentration.
+    pub concentration: wgpu::Buffer,
+    /// `f32` temperature in °C.
+    pub temperature: wgpu::Buffer,
+    /// `u32` material index.
+    pub material: wgpu::Buffer,
+    pub capacity: u32,
+    pub count: u32,
+    /// Value ranges of the initial data, for automatic colour-map ranges.
+    pub ranges: [QuantityRange; 4],
+}
+
+/// Smallest and largest value of one quantity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QuantityRange {
+    pub min: f32,
+    pub max: f32,
+}
+
+impl QuantityRange {
+    fn of(values: impl Iterator<Item = f32>) -> Self {
+        let (min, max) = values.fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+        if !min.is_finite() {
+            return Self { min: 0.0, max: 1.0 };
+        }
+        if max - min < 1e-6 {
+            // A constant field: centre it so it maps to the middle of the colour map.
+            return Self {
+                min: min - 0.5,
+                max: max + 0.5,
+            };
+        }
+        Self { min, max }
+    }
+}
+
+fn storage(ctx: &GpuContext, label: &str, bytes: usize) -> wgpu::Buffer {
+    ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes.max(16) as u64,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    })
+}
+
+impl ParticleBuffers {
+    /// Allocates room for `capacity` particles and uploads `set` (which must fit).
+    pub fn upload(ctx: &GpuContext, set: &ParticleSet, capacity: usize) -> Self {
+        let capacity = capacity.max(set.len()).max(1);
+        let buffers = Self {
+            position: storage(ctx, "particle position", capacity * 16),
+            velocity: storage(ctx, "particle velocity", capacity * 16),
+            concentration: storage(ctx, "particle concentration", capacity * 4),
+            temperature: storage(ctx, "particle temperature", capacity * 4),
+            material: storage(ctx, "particle material", capacity * 4),
+            capacity: capacity as u32,
+            count: set.len() as u32,
+            ranges: [
+                QuantityRange::of(set.concentration.iter().copied()),
+                QuantityRange::of(set.temperature.iter().copied()),
+                QuantityRange::of(set.velocity.iter().map(|v| v.length())),
+                QuantityRange::of(set.material.iter().map(|&m| m as f32)),
+            ],
+        };
+        let pos: Vec<Vec4> = set.position.iter().map(|p| p.extend(1.0)).collect();
+        let vel: Vec<Vec4> = set.velocity.iter().map(|v| v.extend(0.0)).collect();
+        let q = &ctx.queue;
+        q.write_buffer(&buffers.position, 0, bytemuck::cast_slice(&pos));
+        q.write_buffer(&buffers.velocity, 0, bytemuck::cast_slice(&vel));
+        q.write_buffer(
+            &buffers.concentration,
+            0,
+            bytemuck::cast_slice(&set.concentration),
+        );
+        q.write_buffer(
+            &buffers.temperature,
+            0,
+            bytemuck::cast_slice(&set.temperature),
+        );
+        q.write_buffer(&buffers.material, 0, bytemuck::cast_slice(&set.material));
+        buffers
+    }
+
+    /// The automatic colour-map range of `quantity`.
+    pub fn range(&self, quantity: Quantity) -> QuantityRange {
+        self.ranges[quantity.index() as usize]
+    }
+}

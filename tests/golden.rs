@@ -1,0 +1,100 @@
+//! Golden image: frame 0 of the dam break, compared with a committed reference through the
+//! FLIP perceptual metric. On failure the actual image and a FLIP error map are written next to
+//! the test's target directory. `SPHLUX_BLESS=1 cargo test --test golden` rewrites the reference.
+
+use std::path::{Path, PathBuf};
+
+use sphlux::gpu::GpuOptions;
+
+const REFERENCE: &str = "assets/reference/dam_break_frame0_192x108.png";
+/// Mean FLIP error allowed. Renders on other GPUs differ by rasterisation ties at sphere edges;
+/// a wrong colour map or camera gives several times this (see the second test).
+const MAX_MEAN_FLIP: f32 = 0.03;
+
+fn render(dir: &Path, extra: &[&str]) -> image::RgbaImage {
+    let mut loaded = sphlux::scene::load("dam_break").unwrap();
+    let mut sets = vec![
+        "output.frames=1".to_string(),
+        "output.width=192".into(),
+        "output.height=108".into(),
+        format!(
+            "output.dir={}",
+            toml::Value::String(dir.to_string_lossy().into_owned())
+        ),
+    ];
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    loaded.settings = sphlux::settings::apply_overrides(loaded.settings, &sets).unwrap();
+    let path = loaded.camera_path().unwrap();
+    sphlux::headless::run(&loaded, &path, &GpuOptions::default()).unwrap();
+    image::open(dir.join("frame_00000.png")).unwrap().to_rgba8()
+}
+
+fn rgb(img: &image::RgbaImage) -> nv_flip::FlipImageRgb8 {
+    let data: Vec<u8> = img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect();
+    nv_flip::FlipImageRgb8::with_data(img.width(), img.height(), &data)
+}
+
+/// Mean FLIP error and the error map.
+fn flip(reference: &image::RgbaImage, test: &image::RgbaImage) -> (f32, nv_flip::FlipImageFloat) {
+    let map = nv_flip::flip(
+        rgb(reference),
+        rgb(test),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    (nv_flip::FlipPool::from_image(&map).mean(), map)
+}
+
+fn failure_dir() -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("golden-failures");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn dam_break_frame_matches_reference() {
+    let tmp = tempfile::tempdir().unwrap();
+    let actual = render(tmp.path(), &[]);
+    let reference_path = Path::new(env!("CARGO_MANIFEST_DIR")).join(REFERENCE);
+    if std::env::var_os("SPHLUX_BLESS").is_some() {
+        actual.save(&reference_path).unwrap();
+        return;
+    }
+    let reference = image::open(&reference_path)
+        .unwrap_or_else(|e| panic!("{REFERENCE}: {e} (SPHLUX_BLESS=1 writes it)"))
+        .to_rgba8();
+    assert_eq!(reference.dimensions(), actual.dimensions());
+    let (mean, map) = flip(&reference, &actual);
+    if mean > MAX_MEAN_FLIP {
+        let dir = failure_dir();
+        actual.save(dir.join("dam_break_actual.png")).unwrap();
+        let diff = map.apply_color_lut(&nv_flip::magma_lut());
+        image::RgbImage::from_raw(diff.width(), diff.height(), diff.to_vec())
+            .unwrap()
+            .save(dir.join("dam_break_flip.png"))
+            .unwrap();
+        panic!(
+            "mean FLIP {mean:.4} > {MAX_MEAN_FLIP}: see {}/dam_break_actual.png and dam_break_flip.png",
+            dir.display()
+        );
+    }
+}
+
+#[test]
+fn metric_separates_a_different_rendering() {
+    // The threshold must be able to fail: a different colour map, or a camera a little later on
+    // its path, both exceed it against the reference.
+    let reference_path = Path::new(env!("CARGO_MANIFEST_DIR")).join(REFERENCE);
+    let Ok(reference) = image::open(&reference_path) else {
+        panic!("{REFERENCE} missing (SPHLUX_BLESS=1 writes it)");
+    };
+    let reference = reference.to_rgba8();
+    for extra in ["render.colormap=grayscale", "camera.orbit.start_deg=-5.0"] {
+        let tmp = tempfile::tempdir().unwrap();
+        let other = render(tmp.path(), &[extra]);
+        let (mean, _) = flip(&reference, &other);
+        assert!(
+            mean > MAX_MEAN_FLIP,
+            "{extra}: mean FLIP {mean:.4} does not exceed {MAX_MEAN_FLIP}"
+        );
+    }
+}

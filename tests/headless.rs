@@ -1,0 +1,179 @@
+//! End to end: the binary renders a tiny scene headless, and bad input leaves no frames.
+
+use std::path::Path;
+use std::process::Command;
+
+fn sphlux() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_sphlux"));
+    // Headless whatever the test machine has.
+    c.env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY");
+    c
+}
+
+fn frames_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.starts_with("frame_"))
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+#[test]
+fn renders_two_frames_and_a_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let result = sphlux()
+        .args([
+            "--headless",
+            "--scene",
+            "tiny",
+            "--frames",
+            "2",
+            "--size",
+            "64x64",
+            "--out",
+        ])
+        .arg(&out)
+        .args([
+            "--set",
+            "render.color_by=temperature",
+            "--set",
+            "render.colormap=inferno",
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(result.status.success(), "{stderr}");
+    assert_eq!(frames_in(&out), ["frame_00000.png", "frame_00001.png"]);
+    let mut images = Vec::new();
+    for f in frames_in(&out) {
+        let img = image::open(out.join(&f)).unwrap().to_rgba8();
+        assert_eq!(img.dimensions(), (64, 64));
+        // Something besides the background is drawn.
+        let first = *img.get_pixel(0, 0);
+        assert!(
+            img.pixels().filter(|p| **p != first).count() > 100,
+            "{f} shows nothing"
+        );
+        images.push(img);
+    }
+    assert_ne!(images[0], images[1], "the camera moves between frames");
+    // No temporary files are left behind.
+    assert!(std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .all(|e| !e.file_name().to_string_lossy().contains(".tmp")));
+
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(report["scene"], "tiny");
+    assert_eq!(report["frames"].as_array().unwrap().len(), 2);
+    assert_eq!(report["frames"][1]["file"], "frame_00001.png");
+    assert!(report["frames"][0]["wall_ms"].as_f64().unwrap() > 0.0);
+    assert!(!report["adapter"]["name"].as_str().unwrap().is_empty());
+    assert_eq!(report["settings"]["render"]["color_by"], "temperature");
+    assert_eq!(report["settings"]["render"]["colormap"], "inferno");
+    assert_eq!(report["settings"]["output"]["width"], 64);
+    assert_eq!(report["particles"], 216);
+}
+
+#[test]
+fn bad_scene_fails_with_position_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("broken.toml");
+    std::fs::write(&scene, "[render]\ncolor_by = \"concentration\"\nglow = 1\n").unwrap();
+    let out = dir.path().join("out");
+    let result = sphlux()
+        .args(["--headless", "--scene"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(!result.status.success());
+    assert!(
+        stderr.contains("broken.toml:3:1") && stderr.contains("glow"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "output written for a bad scene");
+}
+
+#[test]
+fn bad_camera_path_and_override_fail_before_any_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cam.toml");
+    std::fs::write(&path, "[orbit]\ncenter = [0, 0, 0]\nradius = -2.0\n").unwrap();
+    let out = dir.path().join("out");
+    let result = sphlux()
+        .args(["--headless", "--scene", "tiny", "--camera-path"])
+        .arg(&path)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(!result.status.success());
+    assert!(
+        stderr.contains("cam.toml:3:1") && stderr.contains("orbit.radius"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+
+    let result = sphlux()
+        .args([
+            "--headless",
+            "--scene",
+            "tiny",
+            "--set",
+            "render.nope=1",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(!result.status.success());
+    assert!(
+        stderr.contains("render.nope") && stderr.contains("nope"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn lists_scenes() {
+    let result = sphlux().arg("--list-scenes").output().unwrap();
+    assert!(result.status.success());
+    let stdout = String::from_utf8_lossy(&result.stdout);
+    for name in [
+        "dam_break",
+        "dye_drop",
+        "checker_tank",
+        "radial_concentration",
+    ] {
+        assert!(
+            stdout.lines().any(|l| l.starts_with(name)),
+            "{name} missing:\n{stdout}"
+        );
+    }
+}
+
+#[test]
+fn unknown_scene_names_the_alternatives() {
+    let result = sphlux()
+        .args(["--headless", "--scene", "no_such_scene"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(!result.status.success());
+    assert!(
+        stderr.contains("no_such_scene") && stderr.contains("dam_break"),
+        "{stderr}"
+    );
+}

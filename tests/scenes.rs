@@ -1,0 +1,185 @@
+//! Scene files: built-ins parse, errors name file, line, column and field, `--set` edits the tree,
+//! initial fields and sampling follow their definitions.
+
+use sphlux::scene;
+use sphlux::settings::{self, apply_override, parse_settings, FieldInit, Settings};
+
+#[test]
+fn every_builtin_scene_parses_and_has_particles() {
+    let list = scene::list_builtin();
+    assert!(list.len() >= 4);
+    for name in [
+        "dam_break",
+        "dye_drop",
+        "checker_tank",
+        "radial_concentration",
+    ] {
+        let loaded = scene::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(loaded.settings.name, name);
+        assert!(
+            !loaded.settings.description.is_empty(),
+            "{name} has no description"
+        );
+        assert!(
+            !scene::sample_particles(&loaded.settings).is_empty(),
+            "{name} has no particles"
+        );
+        loaded
+            .camera_path()
+            .unwrap_or_else(|e| panic!("{name}: camera path: {e}"));
+    }
+    for (name, desc) in list {
+        assert!(!desc.starts_with("(broken"), "{name}: {desc}");
+    }
+}
+
+#[test]
+fn unknown_key_is_named_with_its_position() {
+    let text = "name = \"x\"\n\n[render]\ncolor_by = \"speed\"\nshininess = 3\n";
+    let e = parse_settings(text, "scene.toml", "x").unwrap_err();
+    let msg = e.to_string();
+    assert_eq!(e.position(), Some((5, 1)), "{msg}");
+    assert!(msg.starts_with("scene.toml:5:1:"), "{msg}");
+    assert!(msg.contains("shininess"), "{msg}");
+}
+
+#[test]
+fn malformed_file_reports_line_and_column() {
+    let text = "[simulation]\nparticle_spacing = 0.02\ngravity = [0, -9.81, 0\n";
+    let e = parse_settings(text, "bad.toml", "bad").unwrap_err();
+    let (line, _col) = e.position().expect("a position");
+    assert!(line >= 3, "{e}");
+    assert!(e.to_string().starts_with("bad.toml:"), "{e}");
+}
+
+#[test]
+fn wrong_type_names_the_field() {
+    let text = "[output]\nwidth = \"wide\"\n";
+    let e = parse_settings(text, "t.toml", "t").unwrap_err();
+    assert_eq!(e.position().map(|p| p.0), Some(2), "{e}");
+    assert_eq!(e.field(), Some("output.width"), "{e}");
+}
+
+#[test]
+fn invalid_value_names_field_and_line() {
+    let text = "[[fluids]]\nshape = { kind = \"box\", min = [0, 0, 0], max = [1, 1, 1] }\n\n[[fluids]]\nmaterial = \"water\"\nshape = { kind = \"sphere\", center = [0, 0, 0], radius = -1.0 }\n";
+    let e = parse_settings(text, "v.toml", "v").unwrap_err();
+    assert_eq!(e.field(), Some("fluids.1.shape.radius"), "{e}");
+    assert_eq!(e.position().map(|p| p.0), Some(6), "{e}");
+
+    let text = "[[fluids]]\nmaterial = \"honey\"\n";
+    let e = parse_settings(text, "m.toml", "m").unwrap_err();
+    assert_eq!(e.field(), Some("fluids.0.material"));
+    assert_eq!(e.position().map(|p| p.0), Some(2), "{e}");
+    assert!(e.to_string().contains("honey"));
+}
+
+#[test]
+fn defaults_fill_an_empty_scene() {
+    let s = parse_settings("", "empty.toml", "empty").unwrap();
+    assert_eq!(
+        s,
+        Settings {
+            name: "empty".into(),
+            ..Settings::default()
+        }
+    );
+    assert_eq!(s.simulation.time_step.cfl_velocity, 0.4);
+    assert_eq!(s.simulation.time_step.cfl_acceleration, 0.25);
+}
+
+#[test]
+fn overrides_edit_the_tree_by_dotted_path() {
+    let base = scene::load("dam_break").unwrap().settings;
+    let s = apply_override(&base, "render.color_by=temperature").unwrap();
+    assert_eq!(s.render.color_by, settings::Quantity::Temperature);
+    let s = apply_override(&s, "output.fps=24").unwrap();
+    assert_eq!(s.output.fps, 24.0);
+    let s = apply_override(&s, "render.range=[0, 2.5]").unwrap();
+    assert_eq!(s.render.range, [0.0, 2.5]);
+    let s = apply_override(&s, "fluids.0.velocity=[1, 0, 0]").unwrap();
+    assert_eq!(s.fluids[0].velocity, [1.0, 0.0, 0.0]);
+    let s = apply_override(&s, "camera.file=camera_paths/flyby.toml").unwrap();
+    assert_eq!(s.camera.file.as_deref(), Some("camera_paths/flyby.toml"));
+    // Untouched values stay.
+    assert_eq!(s.simulation, base.simulation);
+}
+
+#[test]
+fn overrides_reject_unknown_paths_and_bad_values() {
+    let base = Settings::default();
+    for (assignment, needle) in [
+        ("render.colour_by=speed", "colour_by"),
+        ("render.color_by=sideways", "sideways"),
+        ("output.width=wide", "output.width"),
+        ("output.width=0", "output.width"),
+        ("fluids.3.material=oil", "out of range"),
+        ("render.ambient.x=1", "not a table"),
+        ("render", "key.path=value"),
+    ] {
+        let e = apply_override(&base, assignment).expect_err(assignment);
+        let msg = e.to_string();
+        assert!(
+            msg.contains(assignment) && msg.contains(needle),
+            "{assignment}: {msg}"
+        );
+    }
+}
+
+#[test]
+fn field_inits_follow_their_definitions() {
+    let linear = FieldInit::Linear {
+        start: [0.0, 0.0, 0.0],
+        end: [0.0, 2.0, 0.0],
+        start_value: 1.0,
+        end_value: 3.0,
+    };
+    assert_eq!(linear.eval([5.0, 1.0, -2.0]), 2.0);
+    assert_eq!(linear.eval([0.0, 9.0, 0.0]), 3.0);
+    let checker = FieldInit::Checker {
+        cell: 0.5,
+        low: 0.0,
+        high: 1.0,
+        origin: [0.0; 3],
+    };
+    assert_eq!(checker.eval([0.25, 0.25, 0.25]), 0.0);
+    assert_eq!(checker.eval([0.75, 0.25, 0.25]), 1.0);
+    assert_eq!(checker.eval([0.75, 0.75, 0.25]), 0.0);
+    assert_eq!(checker.eval([-0.25, 0.25, 0.25]), 1.0);
+    let radial = FieldInit::Radial {
+        center: [1.0, 0.0, 0.0],
+        radius: 2.0,
+        inner: 0.0,
+        outer: 1.0,
+    };
+    assert_eq!(radial.eval([1.0, 0.0, 0.0]), 0.0);
+    assert!((radial.eval([1.0, 1.0, 0.0]) - 0.5).abs() < 1e-6);
+    assert_eq!(radial.eval([9.0, 0.0, 0.0]), 1.0);
+}
+
+#[test]
+fn sampling_fills_blocks_at_the_spacing() {
+    let text = "[simulation]\nparticle_spacing = 0.1\n\n[[fluids]]\nshape = { kind = \"box\", min = [0, 0, 0], max = [0.5, 0.3, 0.2] }\n\n[[fluids]]\nshape = { kind = \"sphere\", center = [2, 0, 0], radius = 0.3 }\n";
+    let s = parse_settings(text, "s.toml", "s").unwrap();
+    let p = scene::sample_particles(&s);
+    // Box: 5 × 3 × 2 lattice points. Sphere: lattice points (±0.05, ±0.15, ±0.25) within r = 0.3.
+    let in_sphere = {
+        let c = [-0.25f32, -0.15, -0.05, 0.05, 0.15, 0.25];
+        let mut n = 0;
+        for x in c {
+            for y in c {
+                for z in c {
+                    if (x * x + y * y + z * z).sqrt() <= 0.3 {
+                        n += 1;
+                    }
+                }
+            }
+        }
+        n
+    };
+    assert_eq!(p.len(), 30 + in_sphere);
+    let min = p.position[..30]
+        .iter()
+        .fold(glam::Vec3::INFINITY, |a, &b| a.min(b));
+    assert!((min - glam::Vec3::splat(0.05)).length() < 1e-5);
+}

@@ -1,0 +1,99 @@
+//! Every WGSL file in shaders/ parses and validates with naga, and every `#[repr(C)]` GPU struct
+//! matches its WGSL twin in size and member offsets.
+
+use std::mem::{offset_of, size_of};
+use std::path::Path;
+
+use sphlux::render::particles::{CameraUniform, ParticleParams};
+
+fn validate(path: &Path) -> Result<naga::Module, String> {
+    let src = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+    let module = naga::front::wgsl::parse_str(&src).map_err(|e| e.emit_to_string(&src))?;
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .map_err(|e| e.emit_to_string(&src))?;
+    Ok(module)
+}
+
+#[test]
+fn every_shader_validates() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .expect("shaders/ exists")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "wgsl"))
+        .collect();
+    files.sort();
+    assert!(!files.is_empty(), "no .wgsl files in {}", dir.display());
+    let failures: Vec<String> = files
+        .iter()
+        .filter_map(|f| validate(f).err().map(|e| format!("{}:\n{e}", f.display())))
+        .collect();
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+}
+
+#[test]
+fn compiled_in_sources_match_files() {
+    let file = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/particles.wgsl"),
+    )
+    .unwrap();
+    assert_eq!(file, sphlux::gpu::shaders::PARTICLES);
+}
+
+/// Size and (name, offset) of every member of WGSL struct `name`.
+fn wgsl_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
+    for (_, ty) in module.types.iter() {
+        if ty.name.as_deref() == Some(name) {
+            if let naga::TypeInner::Struct { members, span } = &ty.inner {
+                return (
+                    *span,
+                    members
+                        .iter()
+                        .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                        .collect(),
+                );
+            }
+        }
+    }
+    panic!("struct {name} not found in WGSL");
+}
+
+macro_rules! assert_layout {
+    ($module:expr, $wgsl:literal, $rust:ty, [$($field:ident),* $(,)?]) => {{
+        let (size, members) = wgsl_layout($module, $wgsl);
+        assert_eq!(size as usize, size_of::<$rust>(), "size of {} vs WGSL {}", stringify!($rust), $wgsl);
+        let rust: Vec<(String, u32)> = vec![$((stringify!($field).to_string(), offset_of!($rust, $field) as u32)),*];
+        assert_eq!(members, rust, "members of {} vs WGSL {}", stringify!($rust), $wgsl);
+    }};
+}
+
+#[test]
+fn gpu_structs_match_wgsl() {
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/particles.wgsl")).unwrap();
+    assert_layout!(&module, "Camera", CameraUniform, [view, proj, viewport]);
+    assert_layout!(
+        &module,
+        "ParticleParams",
+        ParticleParams,
+        [radius, quantity, range_min, range_max, light, shading]
+    );
+}
+
+#[test]
+fn a_broken_shader_is_rejected() {
+    // The validator above must be able to fail: a type error in otherwise valid WGSL.
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.wgsl");
+    std::fs::write(
+        &bad,
+        "@fragment fn fs() -> @location(0) vec4<f32> { return vec3(1.0); }",
+    )
+    .unwrap();
+    assert!(validate(&bad).is_err());
+}
