@@ -84,7 +84,7 @@ impl Progress {
             Progress::Bar(b) => b.inc(1),
             Progress::Lines { total, every } => {
                 let done = index + 1;
-                if done % every == 0 || done == *total {
+                if done.is_multiple_of(*every) || done == *total {
                     eprintln!(
                         "frame {done}/{total} ({:.0}%), last {ms:.0} ms",
                         100.0 * done as f64 / *total as f64
@@ -179,6 +179,7 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
             &FrameInputs {
                 camera: &camera,
                 settings: &settings.render,
+                boundaries: &settings.boundaries,
                 particle_spacing: settings.simulation.particle_spacing,
                 particles: &particles,
             },

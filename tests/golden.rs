@@ -64,6 +64,7 @@ fn dam_break_frame_matches_reference() {
         .to_rgba8();
     assert_eq!(reference.dimensions(), actual.dimensions());
     let (mean, map) = flip(&reference, &actual);
+    eprintln!("dam break frame 0: mean FLIP {mean:.5} against {REFERENCE}");
     if mean > MAX_MEAN_FLIP {
         let dir = failure_dir();
         actual.save(dir.join("dam_break_actual.png")).unwrap();
@@ -92,6 +93,7 @@ fn metric_separates_a_different_rendering() {
         let tmp = tempfile::tempdir().unwrap();
         let other = render(tmp.path(), &[extra]);
         let (mean, _) = flip(&reference, &other);
+        eprintln!("{extra}: mean FLIP {mean:.4}");
         assert!(
             mean > MAX_MEAN_FLIP,
             "{extra}: mean FLIP {mean:.4} does not exceed {MAX_MEAN_FLIP}"

@@ -65,6 +65,7 @@ fn render_both(quantity: Quantity, width: u32, height: u32) -> (Vec<u8>, Vec<u8>
         &FrameInputs {
             camera: &camera,
             settings: &settings,
+            boundaries: &[],
             particle_spacing: spacing,
             particles: &buffers,
         },
@@ -186,4 +187,88 @@ fn colour_maps_hit_their_end_colours() {
     }
     let bad = ColorMap::parse("colors = [\"#12345\", \"#000000\"]", "bad.toml").unwrap_err();
     assert!(bad.to_string().contains("#12345"));
+}
+
+#[test]
+fn boundary_outlines_land_where_the_edges_project() {
+    use sphlux::render::bounds::boundary_lines;
+    use sphlux::settings::Boundary;
+    let ctx = gpu();
+    let (w, h) = (96u32, 72u32);
+    let boundaries = [Boundary::Container {
+        min: [-0.5, -0.4, -0.3],
+        max: [0.5, 0.4, 0.3],
+        open_top: false,
+    }];
+    let settings = RenderSettings {
+        boundary_color: [1.0, 1.0, 1.0],
+        background: [0.0, 0.0, 0.0],
+        ..Default::default()
+    };
+    let camera = Camera {
+        eye: Vec3::new(1.2, 0.9, 1.6),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_deg: 50.0,
+    };
+    let empty = ParticleBuffers::upload(&ctx, &ParticleSet::default(), 1);
+    let mut renderer = FrameRenderer::new(&ctx, OFFSCREEN_FORMAT);
+    let target = OffscreenTarget::new(&ctx, w, h);
+    let mut timer = GpuTimer::new(&ctx, 4);
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    renderer.render(
+        &ctx,
+        &mut encoder,
+        &target.view,
+        target.size,
+        &FrameInputs {
+            camera: &camera,
+            settings: &settings,
+            boundaries: &boundaries,
+            particle_spacing: 0.1,
+            particles: &empty,
+        },
+        &mut timer,
+    );
+    ctx.queue.submit([encoder.finish()]);
+    let img = target.read(&ctx).unwrap();
+    let lines = boundary_lines(&boundaries);
+    assert_eq!(lines.len(), 12);
+    // CPU projection of points along each edge: a lit pixel lies within one pixel of each.
+    let u = CameraUniform::new(&camera, w, h);
+    let vp = u.proj() * u.view();
+    let lit = |x: i32, y: i32| {
+        (x - 1..=x + 1).any(|xx| {
+            (y - 1..=y + 1).any(|yy| {
+                xx >= 0
+                    && yy >= 0
+                    && (xx as u32) < w
+                    && (yy as u32) < h
+                    && img.get_pixel(xx as u32, yy as u32)[0] > 200
+            })
+        })
+    };
+    let mut checked = 0;
+    for [a, b] in &lines {
+        for s in [0.25f32, 0.5, 0.75] {
+            let clip = vp * a.lerp(*b, s).extend(1.0);
+            let ndc = clip.truncate() / clip.w;
+            let (x, y) = (
+                (ndc.x * 0.5 + 0.5) * w as f32,
+                (0.5 - ndc.y * 0.5) * h as f32,
+            );
+            assert!(
+                lit(x as i32, y as i32),
+                "edge {a}→{b} at {s}: pixel ({x:.1}, {y:.1}) not lit"
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 36);
+    // Lines are thin: most of the image stays background.
+    let lit_count = img.pixels().filter(|p| p[0] > 200).count();
+    assert!(
+        lit_count > 150 && lit_count < (w * h / 5) as usize,
+        "{lit_count} lit pixels"
+    );
 }

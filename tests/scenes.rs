@@ -178,6 +178,12 @@ fn sampling_fills_blocks_at_the_spacing() {
         n
     };
     assert_eq!(p.len(), 30 + in_sphere);
+    // Spacings that do not divide exactly in binary still give the full lattice: 20 × 40 × 20.
+    let text = "[simulation]\nparticle_spacing = 0.01\n[[fluids]]\nshape = { kind = \"box\", min = [0, 0, 0], max = [0.2, 0.4, 0.2] }\n";
+    assert_eq!(
+        scene::sample_particles(&parse_settings(text, "d.toml", "d").unwrap()).len(),
+        16000
+    );
     let min = p.position[..30]
         .iter()
         .fold(glam::Vec3::INFINITY, |a, &b| a.min(b));

@@ -4,6 +4,7 @@
 use std::mem::{offset_of, size_of};
 use std::path::Path;
 
+use sphlux::render::bounds::BoundsParams;
 use sphlux::render::particles::{CameraUniform, ParticleParams};
 
 fn validate(path: &Path) -> Result<naga::Module, String> {
@@ -83,6 +84,10 @@ fn gpu_structs_match_wgsl() {
         ParticleParams,
         [radius, quantity, range_min, range_max, light, shading]
     );
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/bounds.wgsl")).unwrap();
+    assert_layout!(&module, "Camera", CameraUniform, [view, proj, viewport]);
+    assert_layout!(&module, "BoundsParams", BoundsParams, [color]);
 }
 
 #[test]

@@ -93,15 +93,17 @@ impl App {
         let surface = instance.create_surface(window.clone())?;
         let ctx = pollster::block_on(GpuContext::new(instance, Some(&surface), &self.gpu))?;
         let caps = surface.get_capabilities(&ctx.adapter);
+        // The surface is configured with a plain (non-sRGB) format, as egui wants, and the scene
+        // renders through an sRGB view of the same texture, as headless output does.
         let format = caps
             .formats
-            .iter()
+            .first()
             .copied()
-            .find(|f| f.is_srgb())
-            .or_else(|| caps.formats.first().copied())
             .ok_or_else(|| {
                 anyhow::anyhow!("the window surface supports no formats on this adapter")
-            })?;
+            })?
+            .remove_srgb_suffix();
+        let scene_format = format.add_srgb_suffix();
         let size = window.inner_size();
         let config = wgpu::SurfaceConfiguration {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
@@ -111,13 +113,17 @@ impl App {
             present_mode: wgpu::PresentMode::AutoVsync,
             desired_maximum_frame_latency: 2,
             alpha_mode: caps.alpha_modes[0],
-            view_formats: vec![],
+            view_formats: if scene_format != format {
+                vec![scene_format]
+            } else {
+                vec![]
+            },
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
         surface.configure(&ctx.device, &config);
         let set = sample_particles(&self.settings);
         let particles = ParticleBuffers::upload(&ctx, &set, set.len());
-        let renderer = FrameRenderer::new(&ctx, format);
+        let renderer = FrameRenderer::new(&ctx, scene_format);
         let timer = GpuTimer::new(&ctx, 8);
         let egui_ctx = egui::Context::default();
         let egui_state = egui_winit::State::new(
@@ -230,6 +236,10 @@ fn redraw(
         ),
     };
     let view = frame.texture.create_view(&Default::default());
+    let scene_view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
+        format: Some(st.renderer.color_format()),
+        ..Default::default()
+    });
     let size = (st.config.width, st.config.height);
 
     // UI first, so this frame already shows its edits.
@@ -253,11 +263,12 @@ fn redraw(
     st.renderer.render(
         &st.ctx,
         &mut encoder,
-        &view,
+        &scene_view,
         size,
         &FrameInputs {
             camera: &camera,
             settings: &settings.render,
+            boundaries: &settings.boundaries,
             particle_spacing: settings.simulation.particle_spacing,
             particles: &st.particles,
         },

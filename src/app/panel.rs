@@ -41,6 +41,7 @@ pub fn ui(ui: &mut egui::Ui, settings: &mut Settings, stats: &Stats<'_>) {
             ui.add(egui::Slider::new(&mut r.particle_scale, 0.2..=3.0).text("particle size"));
             ui.add(egui::Slider::new(&mut r.ambient, 0.0..=1.0).text("ambient"));
             ui.add(egui::Slider::new(&mut r.specular, 0.0..=1.0).text("specular"));
+            ui.checkbox(&mut r.show_boundaries, "show boundaries");
             ui.small("drag: orbit · wheel: zoom");
         });
 }

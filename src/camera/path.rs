@@ -76,7 +76,7 @@ impl Orbit {
         if !(self.duration.is_finite() && self.duration > 0.0) {
             return Err(("duration", "must be positive".into()));
         }
-        if !(self.elevation_deg.abs() < 89.9) {
+        if !self.elevation_deg.is_finite() || self.elevation_deg.abs() >= 89.9 {
             return Err(("elevation_deg", "must lie in (-89.9, 89.9) degrees".into()));
         }
         if !self.turns.is_finite() {

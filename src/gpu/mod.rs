@@ -12,6 +12,7 @@ pub use timing::{GpuTimer, PassTiming};
 /// (the naga test validates each file there).
 pub mod shaders {
     pub const PARTICLES: &str = include_str!("../../shaders/particles.wgsl");
+    pub const BOUNDS: &str = include_str!("../../shaders/bounds.wgsl");
 }
 
 /// Creates a shader module from WGSL source.

@@ -1,11 +1,12 @@
 //! The render seam: window and headless output both call [`FrameRenderer::render`] with their
 //! own target view; they differ only in the target and in where camera and settings come from.
 
+use super::bounds::BoundsRenderer;
 use super::particles::{CameraUniform, ParticleParams, ParticleRenderer};
 use crate::camera::Camera;
 use crate::gpu::{GpuContext, GpuTimer};
 use crate::render::srgb_to_linear;
-use crate::settings::{RenderMode, RenderSettings};
+use crate::settings::{Boundary, RenderMode, RenderSettings};
 use crate::sim::ParticleBuffers;
 
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -14,6 +15,8 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 pub struct FrameInputs<'a> {
     pub camera: &'a Camera,
     pub settings: &'a RenderSettings,
+    /// Outlined when `settings.show_boundaries`.
+    pub boundaries: &'a [Boundary],
     pub particle_spacing: f32,
     pub particles: &'a ParticleBuffers,
 }
@@ -22,6 +25,7 @@ pub struct FrameInputs<'a> {
 pub struct FrameRenderer {
     color_format: wgpu::TextureFormat,
     particles: ParticleRenderer,
+    bounds: BoundsRenderer,
     depth: Option<(wgpu::TextureView, (u32, u32))>,
 }
 
@@ -30,6 +34,7 @@ impl FrameRenderer {
         Self {
             color_format,
             particles: ParticleRenderer::new(ctx, color_format, DEPTH_FORMAT),
+            bounds: BoundsRenderer::new(ctx, color_format, DEPTH_FORMAT),
             depth: None,
         }
     }
@@ -86,9 +91,18 @@ impl FrameRenderer {
                     .prepare(ctx, &camera, &params, &s.colormap, frame.particles)
             }
         }
+        let show_bounds = s.show_boundaries && !frame.boundaries.is_empty();
+        if show_bounds {
+            self.bounds.prepare(
+                ctx,
+                &camera,
+                s.boundary_color.map(srgb_to_linear),
+                frame.boundaries,
+            );
+        }
         let bg = s.background.map(|c| srgb_to_linear(c) as f64);
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("particles"),
+            label: Some("scene"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                 view: target,
                 depth_slice: None,
@@ -111,12 +125,15 @@ impl FrameRenderer {
                 }),
                 stencil_ops: None,
             }),
-            timestamp_writes: timer.render_pass_writes("particles"),
+            timestamp_writes: timer.render_pass_writes("scene"),
             occlusion_query_set: None,
             multiview_mask: None,
         });
         match s.mode {
             RenderMode::Particles => self.particles.draw(&mut pass, frame.particles.count),
+        }
+        if show_bounds {
+            self.bounds.draw(&mut pass);
         }
     }
 }

@@ -1,6 +1,7 @@
 //! Rendering: the render seam [`FrameRenderer::render`] (used by the window and by headless
 //! output alike) and its passes.
 
+pub mod bounds;
 pub mod colormap;
 mod frame;
 pub mod particles;

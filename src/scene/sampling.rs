@@ -57,7 +57,8 @@ pub fn sample_particles(settings: &Settings) -> ParticleSet {
                     if inside_obstacle(settings, p) {
                         continue;
                     }
-                    let key = (p / s).round().as_ivec3();
+                    // Lattice points sit at cell centres, so floor (not round) names their cell robustly.
+                    let key = (p / s).floor().as_ivec3();
                     if !taken.insert((key.x, key.y, key.z)) {
                         continue;
                     }

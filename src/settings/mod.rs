@@ -333,6 +333,10 @@ pub struct RenderSettings {
     pub ambient: f32,
     /// Specular highlight strength. Default 0.3.
     pub specular: f32,
+    /// Draw the outlines of the boundaries. Default true.
+    pub show_boundaries: bool,
+    /// Outline colour (sRGB, 0..1). Default [0.45, 0.5, 0.55].
+    pub boundary_color: [f32; 3],
 }
 
 impl Default for RenderSettings {
@@ -347,6 +351,8 @@ impl Default for RenderSettings {
             light_direction: [0.4, 0.6, 0.7],
             ambient: 0.25,
             specular: 0.3,
+            show_boundaries: true,
+            boundary_color: [0.45, 0.5, 0.55],
         }
     }
 }
@@ -400,6 +406,11 @@ pub struct CameraSettings {
 pub struct Invalid {
     pub path: String,
     pub message: String,
+}
+
+/// Finite and above zero (false for NaN).
+fn positive(v: f32) -> bool {
+    v.is_finite() && v > 0.0
 }
 
 fn finite3(v: &[f32; 3]) -> bool {
@@ -484,10 +495,10 @@ impl Settings {
             ] {
                 let path = format!("fluids.{i}.{name}");
                 match field {
-                    FieldInit::Checker { cell, .. } if !(*cell > 0.0) => {
+                    FieldInit::Checker { cell, .. } if !positive(*cell) => {
                         return bad(format!("{path}.cell"), "must be positive".into())
                     }
-                    FieldInit::Radial { radius, .. } if !(*radius > 0.0) => {
+                    FieldInit::Radial { radius, .. } if !positive(*radius) => {
                         return bad(format!("{path}.radius"), "must be positive".into())
                     }
                     FieldInit::Linear { start, end, .. } if start == end => {
@@ -503,7 +514,7 @@ impl Settings {
                 Boundary::Container { min, max, .. } | Boundary::Box { min, max } => {
                     check_box(min, max, &path)?
                 }
-                Boundary::Sphere { radius, .. } if !(*radius > 0.0) => {
+                Boundary::Sphere { radius, .. } if !positive(*radius) => {
                     return bad(format!("{path}.radius"), "must be positive".into())
                 }
                 Boundary::Sphere { .. } => {}

@@ -1,0 +1,211 @@
+//! Outlines of the static boundaries, so the fluid is seen in its container.
+//! Shader: `shaders/bounds.wgsl`.
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+
+use super::particles::CameraUniform;
+use crate::gpu::{shader_module, shaders, GpuContext};
+use crate::settings::Boundary;
+
+/// Keep in sync with `BoundsParams` in shaders/bounds.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct BoundsParams {
+    pub color: [f32; 4],
+}
+
+/// Segments per great circle of a sphere boundary.
+const CIRCLE_SEGMENTS: usize = 48;
+
+/// Line-list vertices (pairs) outlining `boundaries`: the 12 edges of each box and container,
+/// three great circles of each sphere.
+pub fn boundary_lines(boundaries: &[Boundary]) -> Vec<[Vec3; 2]> {
+    let mut lines = Vec::new();
+    for b in boundaries {
+        match b {
+            Boundary::Container { min, max, .. } | Boundary::Box { min, max } => {
+                let (lo, hi) = (Vec3::from(*min), Vec3::from(*max));
+                let corner = |i: usize| {
+                    Vec3::new(
+                        if i & 1 == 0 { lo.x } else { hi.x },
+                        if i & 2 == 0 { lo.y } else { hi.y },
+                        if i & 4 == 0 { lo.z } else { hi.z },
+                    )
+                };
+                for i in 0..8 {
+                    for bit in [1, 2, 4] {
+                        if i & bit == 0 {
+                            lines.push([corner(i), corner(i | bit)]);
+                        }
+                    }
+                }
+            }
+            Boundary::Sphere { center, radius } => {
+                let c = Vec3::from(*center);
+                for (u, v) in [(Vec3::X, Vec3::Y), (Vec3::Y, Vec3::Z), (Vec3::Z, Vec3::X)] {
+                    let p = |k: usize| {
+                        let a = k as f32 / CIRCLE_SEGMENTS as f32 * std::f32::consts::TAU;
+                        c + *radius * (a.cos() * u + a.sin() * v)
+                    };
+                    for k in 0..CIRCLE_SEGMENTS {
+                        lines.push([p(k), p(k + 1)]);
+                    }
+                }
+            }
+        }
+    }
+    lines
+}
+
+/// Owns the line pipeline and the vertex buffer of the current boundaries.
+pub struct BoundsRenderer {
+    pipeline: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+    camera: wgpu::Buffer,
+    params: wgpu::Buffer,
+    vertices: Option<wgpu::Buffer>,
+    vertex_count: u32,
+    /// The boundaries the vertex buffer was built from.
+    built_for: Vec<Boundary>,
+}
+
+impl BoundsRenderer {
+    pub fn new(
+        ctx: &GpuContext,
+        color_format: wgpu::TextureFormat,
+        depth_format: wgpu::TextureFormat,
+    ) -> Self {
+        let device = &ctx.device;
+        let uniform_entry = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("bounds"),
+            entries: &[uniform_entry(0), uniform_entry(1)],
+        });
+        let uniform = |label, size: usize| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let camera = uniform("bounds camera", std::mem::size_of::<CameraUniform>());
+        let params = uniform("bounds params", std::mem::size_of::<BoundsParams>());
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("bounds"),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: camera.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: params.as_entire_binding(),
+                },
+            ],
+        });
+        let module = shader_module(device, "bounds.wgsl", shaders::BOUNDS);
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("bounds"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("bounds"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: 12,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x3],
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::LineList,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: depth_format,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(color_format.into())],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        Self {
+            pipeline,
+            bind_group,
+            camera,
+            params,
+            vertices: None,
+            vertex_count: 0,
+            built_for: Vec::new(),
+        }
+    }
+
+    /// Uploads uniforms, and the outline vertices when the boundaries changed.
+    pub fn prepare(
+        &mut self,
+        ctx: &GpuContext,
+        camera: &CameraUniform,
+        color_linear: [f32; 3],
+        boundaries: &[Boundary],
+    ) {
+        ctx.queue
+            .write_buffer(&self.camera, 0, bytemuck::bytes_of(camera));
+        let params = BoundsParams {
+            color: [color_linear[0], color_linear[1], color_linear[2], 1.0],
+        };
+        ctx.queue
+            .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
+        if self.vertices.is_none() || self.built_for != boundaries {
+            let lines = boundary_lines(boundaries);
+            let flat: Vec<[f32; 3]> = lines.iter().flatten().map(|v| v.to_array()).collect();
+            self.vertex_count = flat.len() as u32;
+            self.vertices = (!flat.is_empty()).then(|| {
+                let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("bounds vertices"),
+                    size: (flat.len() * 12) as u64,
+                    usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                ctx.queue
+                    .write_buffer(&buffer, 0, bytemuck::cast_slice(&flat));
+                buffer
+            });
+            self.built_for = boundaries.to_vec();
+        }
+    }
+
+    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
+        if let Some(v) = &self.vertices {
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_vertex_buffer(0, v.slice(..));
+            pass.draw(0..self.vertex_count, 0..1);
+        }
+    }
+}
