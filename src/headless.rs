@@ -147,7 +147,7 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
         set.len(),
         out_dir.display()
     );
-    let particles = ParticleBuffers::upload(&ctx, &set, set.len());
+    let particles = ParticleBuffers::upload(&ctx, &set, set.len())?;
     let mut renderer = FrameRenderer::new(&ctx, OFFSCREEN_FORMAT);
     let target = OffscreenTarget::new(&ctx, width, height);
     let mut timer = GpuTimer::new(&ctx, 8);

@@ -52,7 +52,7 @@ fn render_both(quantity: Quantity, width: u32, height: u32) -> (Vec<u8>, Vec<u8>
         up: Vec3::Y,
         fov_deg: 45.0,
     };
-    let buffers = ParticleBuffers::upload(&ctx, &set, set.len() + 10);
+    let buffers = ParticleBuffers::upload(&ctx, &set, set.len() + 10).unwrap();
     let mut renderer = FrameRenderer::new(&ctx, OFFSCREEN_FORMAT);
     let target = OffscreenTarget::new(&ctx, width, height);
     let mut timer = GpuTimer::new(&ctx, 4);
@@ -211,7 +211,7 @@ fn boundary_outlines_land_where_the_edges_project() {
         up: Vec3::Y,
         fov_deg: 50.0,
     };
-    let empty = ParticleBuffers::upload(&ctx, &ParticleSet::default(), 1);
+    let empty = ParticleBuffers::upload(&ctx, &ParticleSet::default(), 1).unwrap();
     let mut renderer = FrameRenderer::new(&ctx, OFFSCREEN_FORMAT);
     let target = OffscreenTarget::new(&ctx, w, h);
     let mut timer = GpuTimer::new(&ctx, 4);

@@ -189,3 +189,13 @@ fn sampling_fills_blocks_at_the_spacing() {
         .fold(glam::Vec3::INFINITY, |a, &b| a.min(b));
     assert!((min - glam::Vec3::splat(0.05)).length() < 1e-5);
 }
+
+#[test]
+fn absurd_particle_counts_are_refused_before_sampling() {
+    let text = "[simulation]\nparticle_spacing = 0.0001\n\n[[fluids]]\nshape = { kind = \"box\", min = [0, 0, 0], max = [1, 1, 1] }\n";
+    let e = parse_settings(text, "big.toml", "big").unwrap_err();
+    assert_eq!(e.field(), Some("simulation.particle_spacing"), "{e}");
+    assert_eq!(e.position().map(|p| p.0), Some(2), "{e}");
+    let base = scene::load("tiny").unwrap().settings;
+    assert!(apply_override(&base, "simulation.particle_spacing=1e-6").is_err());
+}

@@ -122,7 +122,7 @@ impl App {
         };
         surface.configure(&ctx.device, &config);
         let set = sample_particles(&self.settings);
-        let particles = ParticleBuffers::upload(&ctx, &set, set.len());
+        let particles = ParticleBuffers::upload(&ctx, &set, set.len())?;
         let renderer = FrameRenderer::new(&ctx, scene_format);
         let timer = GpuTimer::new(&ctx, 8);
         let egui_ctx = egui::Context::default();

@@ -60,6 +60,29 @@ pub struct SimulationSettings {
     /// Gravity in m/s². Default [0, -9.81, 0].
     pub gravity: [f32; 3],
     pub time_step: TimeStepSettings,
+    pub pressure: PressureSettings,
+}
+
+/// The PCISPH pressure solve (Solenthaler & Pajarola 2009).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PressureSettings {
+    /// Stop iterating when the average density error is below this fraction of ρ0. Default 0.01.
+    pub eta: f32,
+    /// Fewest iterations per step. Default 3.
+    pub min_iterations: u32,
+    /// Most iterations per step. Default 50.
+    pub max_iterations: u32,
+}
+
+impl Default for PressureSettings {
+    fn default() -> Self {
+        Self {
+            eta: 0.01,
+            min_iterations: 3,
+            max_iterations: 50,
+        }
+    }
 }
 
 impl Default for SimulationSettings {
@@ -69,6 +92,7 @@ impl Default for SimulationSettings {
             smoothing_ratio: 2.0,
             gravity: [0.0, -9.81, 0.0],
             time_step: TimeStepSettings::default(),
+            pressure: PressureSettings::default(),
         }
     }
 }
@@ -106,10 +130,13 @@ pub struct Material {
     pub name: String,
     /// Rest density ρ0 in kg/m³. Default 1000.
     pub rest_density: f32,
-    /// Artificial viscosity coefficient α (Eq. 3.15). Default 0.02.
+    /// Artificial kinematic viscosity ν in m²/s (Eq. 3.15), acting between approaching
+    /// particles. Default 1e-4.
     pub viscosity: f32,
     /// Surface tension coefficient γ (Akinci 2013, Eq. 3.16). Default 0.0728.
     pub surface_tension: f32,
+    /// Adhesion coefficient β towards boundaries (Akinci 2013). Default 0.
+    pub adhesion: f32,
     /// Concentration diffusivity D in m²/s (Eq. 3.19). Default 1e-4 (exaggerated for visibility).
     pub diffusivity: f32,
     /// Heat conductivity k in W/(m·K) (Eq. 3.20). Default 0.6.
@@ -123,8 +150,9 @@ impl Default for Material {
         Self {
             name: "water".into(),
             rest_density: 1000.0,
-            viscosity: 0.02,
+            viscosity: 1e-4,
             surface_tension: 0.0728,
+            adhesion: 0.0,
             diffusivity: 1e-4,
             heat_conductivity: 0.6,
             heat_capacity: 4186.0,
@@ -417,7 +445,29 @@ fn finite3(v: &[f32; 3]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+/// Most fluid particles a scene may sample (keeps a typo in the spacing from exhausting memory).
+pub const MAX_PARTICLES: u64 = 20_000_000;
+
 impl Settings {
+    /// Upper bound of the particles the fluid blocks sample into (lattice points of their
+    /// bounding boxes), computed without sampling.
+    pub fn lattice_points_estimate(&self) -> f64 {
+        let s = self.simulation.particle_spacing as f64;
+        self.fluids
+            .iter()
+            .map(|f| {
+                let extent = match &f.shape {
+                    Shape::Box { min, max } => [0, 1, 2].map(|k| (max[k] - min[k]) as f64),
+                    Shape::Sphere { radius, .. } => [2.0 * *radius as f64; 3],
+                };
+                extent
+                    .iter()
+                    .map(|e| (e / s).max(0.0).floor())
+                    .product::<f64>()
+            })
+            .sum()
+    }
+
     /// Checks values that parse but make no sense. Returns the first problem.
     pub fn validate(&self) -> Result<(), Invalid> {
         let bad = |path: String, message: String| Err(Invalid { path, message });
@@ -444,6 +494,19 @@ impl Settings {
                 "time step limits need 0 < min <= max".into(),
             );
         }
+        let p = &s.pressure;
+        if !(positive(p.eta) && p.eta < 1.0) {
+            return bad(
+                "simulation.pressure.eta".into(),
+                "must lie in (0, 1)".into(),
+            );
+        }
+        if p.min_iterations < 1 || p.max_iterations < p.min_iterations || p.max_iterations > 1000 {
+            return bad(
+                "simulation.pressure.max_iterations".into(),
+                "needs 1 <= min_iterations <= max_iterations <= 1000".into(),
+            );
+        }
         for (i, m) in self.materials.iter().enumerate() {
             if m.name.is_empty() {
                 return bad(format!("materials.{i}.name"), "must not be empty".into());
@@ -465,6 +528,7 @@ impl Settings {
             for (field, v) in [
                 ("viscosity", m.viscosity),
                 ("surface_tension", m.surface_tension),
+                ("adhesion", m.adhesion),
                 ("diffusivity", m.diffusivity),
                 ("heat_conductivity", m.heat_conductivity),
             ] {
@@ -519,6 +583,16 @@ impl Settings {
                 }
                 Boundary::Sphere { .. } => {}
             }
+        }
+        let estimate = self.lattice_points_estimate();
+        if estimate > MAX_PARTICLES as f64 {
+            return bad(
+                "simulation.particle_spacing".into(),
+                format!(
+                    "the fluid blocks would hold about {estimate:.3e} particles at this spacing, more than the \
+                     {MAX_PARTICLES} sphlux allows: increase the spacing or shrink the blocks"
+                ),
+            );
         }
         let r = &self.render;
         if !(r.particle_scale > 0.0 && r.particle_scale <= 10.0) {

@@ -3,7 +3,7 @@
 
 use glam::Vec4;
 
-use crate::gpu::GpuContext;
+use crate::gpu::{GpuContext, GpuError};
 use crate::scene::ParticleSet;
 use crate::settings::Quantity;
 
@@ -64,9 +64,23 @@ fn storage(ctx: &GpuContext, label: &str, bytes: usize) -> wgpu::Buffer {
 }
 
 impl ParticleBuffers {
-    /// Allocates room for `capacity` particles and uploads `set` (which must fit).
-    pub fn upload(ctx: &GpuContext, set: &ParticleSet, capacity: usize) -> Self {
+    /// Allocates room for `capacity` particles (at least `set.len()`) and uploads `set`.
+    /// Fails with advice when the largest buffer exceeds what the adapter can bind.
+    pub fn upload(ctx: &GpuContext, set: &ParticleSet, capacity: usize) -> Result<Self, GpuError> {
         let capacity = capacity.max(set.len()).max(1);
+        let limits = ctx.device.limits();
+        let largest = capacity as u64 * 16;
+        let allowed = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
+        if largest > allowed {
+            return Err(GpuError::Runtime(format!(
+                "{capacity} particles need {} MiB per buffer but this adapter binds at most {} MiB: \
+                 increase simulation.particle_spacing or shrink the fluid blocks",
+                largest >> 20,
+                allowed >> 20
+            )));
+        }
         let buffers = Self {
             position: storage(ctx, "particle position", capacity * 16),
             velocity: storage(ctx, "particle velocity", capacity * 16),
@@ -98,7 +112,7 @@ impl ParticleBuffers {
             bytemuck::cast_slice(&set.temperature),
         );
         q.write_buffer(&buffers.material, 0, bytemuck::cast_slice(&set.material));
-        buffers
+        Ok(buffers)
     }
 
     /// The automatic colour-map range of `quantity`.
