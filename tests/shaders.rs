@@ -22,14 +22,25 @@ fn validate(path: &Path) -> Result<naga::Module, String> {
 #[test]
 fn every_shader_validates() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .expect("shaders/ exists")
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "wgsl"))
-        .collect();
+    // Passes at the top, shared pieces in subfolders (common/): every file validates alone.
+    let mut files = Vec::new();
+    let mut dirs = vec![dir.clone()];
+    while let Some(d) = dirs.pop() {
+        for e in std::fs::read_dir(&d).expect("shaders/ exists").flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                dirs.push(p);
+            } else if p.extension().is_some_and(|x| x == "wgsl") {
+                files.push(p);
+            }
+        }
+    }
     files.sort();
-    assert!(!files.is_empty(), "no .wgsl files in {}", dir.display());
+    assert!(
+        files.len() >= 3,
+        "expected the passes and common/ pieces in {}",
+        dir.display()
+    );
     let failures: Vec<String> = files
         .iter()
         .filter_map(|f| validate(f).err().map(|e| format!("{}:\n{e}", f.display())))

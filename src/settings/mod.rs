@@ -131,7 +131,7 @@ pub struct Material {
     /// Rest density ρ0 in kg/m³. Default 1000.
     pub rest_density: f32,
     /// Artificial kinematic viscosity ν in m²/s (Eq. 3.15), acting between approaching
-    /// particles. Default 1e-4.
+    /// particles. Default 2e-3 (smaller values let a resting tank at 4 ms steps slosh).
     pub viscosity: f32,
     /// Surface tension coefficient γ (Akinci 2013, Eq. 3.16). Default 0.0728.
     pub surface_tension: f32,
@@ -150,7 +150,7 @@ impl Default for Material {
         Self {
             name: "water".into(),
             rest_density: 1000.0,
-            viscosity: 1e-4,
+            viscosity: 2e-3,
             surface_tension: 0.0728,
             adhesion: 0.0,
             diffusivity: 1e-4,

@@ -1,0 +1,488 @@
+//! Plain-Rust CPU reference of one SPH step (Alg. 3.1 of the dissertation), in f64. Tests compare
+//! the GPU solver with it; it follows the same passes in the same order:
+//!
+//! 1. time step from the CFL conditions (Eq. 2.13);
+//! 2. number density and volume (Eq. 3.10, 3.11), boundary volumes after Akinci et al. 2012;
+//! 3. surface normals, non-pressure accelerations (gravity, artificial viscosity Eq. 3.15,
+//!    Akinci 2013 surface tension Eq. 3.16 and adhesion), predicted velocity v* (Eq. 3.13);
+//!    concentration and heat fluxes (Eq. 3.19, 3.20) and the diffusive flux j_d (Eq. 6.13);
+//! 4. PCISPH (Solenthaler & Pajarola 2009) until the average density error is below η;
+//! 5. Euler–Cromer integration (Eq. 3.14), clamping to the domain;
+//! 6. surface area (Eq. 3.17, 3.18) for the new positions.
+//!
+//! Sign conventions: x_ij = x_i − x_j and ∇W_ij is the gradient with respect to x_i. The
+//! Laplacian terms are written so that diffusion smooths (Eq. 3.19 and 3.20 print the pair
+//! difference the other way round together with |∇W|), and with the symmetric weight V_i V_j,
+//! so that Σ v_i c_i and Σ m_i C_i T_i are conserved exactly.
+//!
+//! Status: under validation. Kernels, rest-lattice calibration and boundary sampling are tested;
+//! a resting tank does not settle yet at the default settings (mean speed about 0.1 m/s after
+//! 1 s for a 0.2 m tank at s = 0.02 m, at 4 ms and at 1 ms steps alike), so the GPU port and the
+//! validation tests of ch. 3 wait for that to be found.
+
+use glam::{DVec3, Vec3};
+
+use super::kernels::{grad_spiky, grad_spiky_norm, w_adhesion, w_cohesion, w_poly6};
+use super::setup::{SolverParams, SolverSetup};
+
+/// A uniform grid of cell size h over a point set, built by counting sort.
+pub struct Grid {
+    cell: f64,
+    origin: DVec3,
+    dims: [i64; 3],
+    /// `start[c]..start[c + 1]` indexes `order` for cell c.
+    start: Vec<u32>,
+    order: Vec<u32>,
+}
+
+impl Grid {
+    pub fn build(points: &[Vec3], cell: f64) -> Self {
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for p in points {
+            lo = lo.min(p.as_dvec3());
+            hi = hi.max(p.as_dvec3());
+        }
+        if points.is_empty() {
+            lo = DVec3::ZERO;
+            hi = DVec3::ZERO;
+        }
+        let dims_v = ((hi - lo) / cell).floor() + 1.0;
+        let dims = [dims_v.x as i64, dims_v.y as i64, dims_v.z as i64];
+        let mut grid = Self {
+            cell,
+            origin: lo,
+            dims,
+            start: vec![0; (dims[0] * dims[1] * dims[2]) as usize + 1],
+            order: vec![0; points.len()],
+        };
+        let keys: Vec<usize> = points
+            .iter()
+            .map(|p| grid.key(grid.coord(*p)).unwrap())
+            .collect();
+        for &k in &keys {
+            grid.start[k + 1] += 1;
+        }
+        for c in 0..grid.start.len() - 1 {
+            grid.start[c + 1] += grid.start[c];
+        }
+        let mut fill = grid.start.clone();
+        for (i, &k) in keys.iter().enumerate() {
+            grid.order[fill[k] as usize] = i as u32;
+            fill[k] += 1;
+        }
+        grid
+    }
+
+    fn coord(&self, p: Vec3) -> [i64; 3] {
+        let q = ((p.as_dvec3() - self.origin) / self.cell).floor();
+        [q.x as i64, q.y as i64, q.z as i64]
+    }
+
+    fn key(&self, c: [i64; 3]) -> Option<usize> {
+        if (0..3).any(|k| c[k] < 0 || c[k] >= self.dims[k]) {
+            return None;
+        }
+        Some((c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])) as usize)
+    }
+
+    /// Calls `f` with every point in the 27 cells around `p` (a superset of its neighbours).
+    pub fn for_neighbours(&self, p: Vec3, mut f: impl FnMut(usize)) {
+        let c = self.coord(p);
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    if let Some(k) = self.key([c[0] + dx, c[1] + dy, c[2] + dz]) {
+                        for &j in &self.order[self.start[k] as usize..self.start[k + 1] as usize] {
+                            f(j as usize);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Figures of one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepStats {
+    pub dt: f64,
+    pub iterations: u32,
+    /// Average and largest compression (ρ − ρ0)/ρ0 over fluid particles at the last iteration.
+    pub avg_density_error: f64,
+    pub max_density_error: f64,
+    /// Particles clamped back into the domain in this step.
+    pub clamped: u32,
+}
+
+/// Fluid state and derived quantities, structure of arrays.
+#[derive(Clone, Debug, Default)]
+pub struct CpuState {
+    pub x: Vec<DVec3>,
+    pub v: Vec<DVec3>,
+    /// Mass weight w ∈ (0, 1] (Sec. 4.2.1): mass w·m and rest volume w·v.
+    pub w: Vec<f64>,
+    pub material: Vec<u32>,
+    pub c: Vec<f64>,
+    pub t: Vec<f64>,
+    /// Dynamic volume V (Eq. 3.11), density ρ, pressure p.
+    pub volume: Vec<f64>,
+    pub density: Vec<f64>,
+    pub pressure: Vec<f64>,
+    /// Surface area (Eq. 3.18) and surface flag.
+    pub area: Vec<f64>,
+    pub surface: Vec<bool>,
+    /// Diffusive concentration flux j_d (Eq. 6.13).
+    pub jd: Vec<DVec3>,
+    /// Largest acceleration of the last step (for the next CFL time step).
+    pub a_max: f64,
+    pub time: f64,
+}
+
+/// The CPU reference solver.
+pub struct CpuSolver {
+    pub params: SolverParams,
+    pub boundary_x: Vec<DVec3>,
+    pub boundary_v: Vec<f64>,
+    boundary_grid: Grid,
+    pub state: CpuState,
+    /// PCISPH scaling δ·Δt² (Δt-independent), per material.
+    delta_dt2: Vec<f64>,
+}
+
+/// The PCISPH prototype term Σ_j ∇W^ρ_ij · ∇W^p_ij + |Σ_j ∇W^ρ_ij|·|Σ_j ∇W^p_ij| over a full
+/// lattice neighbourhood at spacing s, with the density kernel (poly6) on one side and the
+/// pressure kernel (spiky) on the other, as they enter the density change a pressure step causes.
+pub fn prototype_gradient_sum(spacing: f64, h: f64) -> f64 {
+    let n = (h / spacing).ceil() as i64 + 1;
+    let (mut sum_rho, mut sum_p, mut dot) = (DVec3::ZERO, DVec3::ZERO, 0.0);
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let xij = DVec3::new(i as f64, j as f64, k as f64) * spacing;
+                let g_rho = DVec3::from(super::kernels::grad_poly6(xij.to_array(), h));
+                let g_p = DVec3::from(grad_spiky(xij.to_array(), xij.length(), h));
+                sum_rho += g_rho;
+                sum_p += g_p;
+                dot += g_rho.dot(g_p);
+            }
+        }
+    }
+    dot + sum_rho.length() * sum_p.length()
+}
+
+impl CpuSolver {
+    pub fn new(setup: &SolverSetup) -> Self {
+        let p = &setup.params;
+        let f = &setup.fluid;
+        let n = f.len();
+        let state = CpuState {
+            x: f.position.iter().map(|p| p.as_dvec3()).collect(),
+            v: f.velocity.iter().map(|v| v.as_dvec3()).collect(),
+            w: vec![1.0; n],
+            material: f.material.clone(),
+            c: f.concentration.iter().map(|&c| c as f64).collect(),
+            t: f.temperature.iter().map(|&t| t as f64).collect(),
+            volume: vec![p.rest_volume(); n],
+            density: p_density(p, &f.material),
+            pressure: vec![0.0; n],
+            area: vec![0.0; n],
+            surface: vec![false; n],
+            jd: vec![DVec3::ZERO; n],
+            a_max: p.gravity.length(),
+            time: 0.0,
+        };
+        let k = prototype_gradient_sum(p.spacing, p.h);
+        let v = p.rest_volume();
+        let delta_dt2 = p
+            .materials
+            .iter()
+            .map(|_| 1.0 / (2.0 * v * v * k))
+            .collect();
+        Self {
+            params: p.clone(),
+            boundary_x: setup
+                .boundary
+                .position
+                .iter()
+                .map(|p| p.as_dvec3())
+                .collect(),
+            boundary_v: setup.boundary.volume.iter().map(|&v| v as f64).collect(),
+            boundary_grid: Grid::build(&setup.boundary.position, p.h),
+            state,
+            delta_dt2,
+        }
+    }
+
+    /// The CFL time step (Eq. 2.13), clamped to the limits and to `remaining` seconds.
+    pub fn time_step(&self, remaining: f64) -> f64 {
+        let p = &self.params;
+        let v_max = self.state.v.iter().map(|v| v.length()).fold(0.0, f64::max);
+        let mut dt = p.dt_max;
+        if v_max > 0.0 {
+            dt = dt.min(p.cfl_velocity * p.h / v_max);
+        }
+        if self.state.a_max > 0.0 {
+            dt = dt.min(p.cfl_acceleration * (p.h / self.state.a_max).sqrt());
+        }
+        dt.max(p.dt_min).min(remaining.max(0.0))
+    }
+
+    /// One step of at most `remaining` seconds.
+    pub fn step(&mut self, remaining: f64) -> StepStats {
+        let dt = self.time_step(remaining);
+        let p = self.params.clone();
+        let h = p.h;
+        let s3 = p.rest_volume();
+        let n = self.state.x.len();
+        let pos32: Vec<Vec3> = self.state.x.iter().map(|x| x.as_vec3()).collect();
+        let grid = Grid::build(&pos32, h);
+        let st = &mut self.state;
+        let mat = |i: usize| &p.materials[st_material(&st.material, i)];
+        let rest_v = |w: f64| w * s3;
+
+        // 2. Number density n_i = Σ_j v_j W_ij + Σ_b V_b W_ib; V_i = v_i / n_i; ρ_i = m_i / V_i.
+        let mut number = vec![0.0; n];
+        for i in 0..n {
+            let xi = st.x[i];
+            let mut sum = 0.0;
+            grid.for_neighbours(pos32[i], |j| {
+                sum += rest_v(st.w[j]) * w_poly6((xi - st.x[j]).length_squared(), h);
+            });
+            self.boundary_grid.for_neighbours(pos32[i], |b| {
+                sum += self.boundary_v[b] * w_poly6((xi - self.boundary_x[b]).length_squared(), h);
+            });
+            number[i] = sum;
+        }
+        for (i, &n_i) in number.iter().enumerate() {
+            st.volume[i] = rest_v(st.w[i]) / n_i;
+            st.density[i] = mat(i).rest_density * n_i;
+        }
+
+        // 3. Normals, non-pressure accelerations, predicted velocities, transport fluxes.
+        let mut normal = vec![DVec3::ZERO; n];
+        for i in 0..n {
+            let mut sum = DVec3::ZERO;
+            grid.for_neighbours(pos32[i], |j| {
+                let xij = st.x[i] - st.x[j];
+                sum += st.volume[j] * DVec3::from(grad_spiky(xij.to_array(), xij.length(), h));
+            });
+            normal[i] = h * sum;
+        }
+        let mut v_star = vec![DVec3::ZERO; n];
+        let mut dc = vec![0.0; n];
+        let mut dtemp = vec![0.0; n];
+        let mut a_np = vec![DVec3::ZERO; n];
+        for i in 0..n {
+            let mi = mat(i);
+            let (xi, vi, rho_i) = (st.x[i], st.v[i], st.density[i]);
+            let mass_i = st.w[i] * mi.rest_density * s3;
+            let mut a = p.gravity;
+            let mut flux_c = 0.0;
+            let mut flux_t = 0.0;
+            let mut jd = DVec3::ZERO;
+            grid.for_neighbours(pos32[i], |j| {
+                if j == i {
+                    return;
+                }
+                let xij = xi - st.x[j];
+                let r = xij.length();
+                if r >= h || r <= 0.0 {
+                    return;
+                }
+                let mj = mat(j);
+                let grad = DVec3::from(grad_spiky(xij.to_array(), r, h));
+                let vij = vi - st.v[j];
+                let vx = vij.dot(xij);
+                // Artificial viscosity (Eq. 3.15) between approaching particles, in the form
+                // 2(d+2) ν Σ V_j (v_ij·x_ij)/(r² + 0.01h²) ∇W_ij that matches a kinematic ν.
+                if vx < 0.0 {
+                    let nu = 0.5 * (mi.viscosity + mj.viscosity);
+                    a += 10.0 * nu * st.volume[j] * vx / (r * r + 0.01 * h * h) * grad;
+                }
+                // Surface tension (Eq. 3.16): cohesion and curvature, weighted by K_ij.
+                let k_ij = 2.0 * mi.rest_density / (rho_i + st.density[j]);
+                let gamma = 0.5 * (mi.surface_tension + mj.surface_tension);
+                let mass_j = st.w[j] * mj.rest_density * s3;
+                a -= k_ij * gamma * (mass_j * w_cohesion(r, h) * xij / r + (normal[i] - normal[j]));
+                // Transport: Laplacian with symmetric weights (conservative), harmonic means
+                // of diffusivity and conductivity between materials.
+                let lap = st.volume[i] * st.volume[j] * grad_spiky_norm(r, h) / r;
+                let d_ij = harmonic(mi.diffusivity, mj.diffusivity);
+                flux_c += 2.0 * d_ij * (st.c[j] - st.c[i]) * lap;
+                let kappa = 2.0 * harmonic(mi.heat_conductivity, mj.heat_conductivity);
+                flux_t += kappa * (st.t[j] - st.t[i]) * lap;
+                // Diffusive flux j_d = −D ∇c (Eq. 6.13 with the difference gradient, Eq. 3.6).
+                jd -= d_ij * (st.c[j] - st.c[i]) * 0.5 * (st.volume[i] + st.volume[j]) * grad;
+            });
+            // Boundaries: friction through viscosity, adhesion (Akinci 2013).
+            self.boundary_grid.for_neighbours(pos32[i], |b| {
+                let xib = xi - self.boundary_x[b];
+                let r = xib.length();
+                if r >= h || r <= 0.0 {
+                    return;
+                }
+                let vb = self.boundary_v[b];
+                let vx = vi.dot(xib);
+                if vx < 0.0 {
+                    let grad = DVec3::from(grad_spiky(xib.to_array(), r, h));
+                    a += 10.0 * mi.viscosity * vb * vx / (r * r + 0.01 * h * h) * grad;
+                }
+                a -= mi.adhesion * mi.rest_density * vb * w_adhesion(r, h) * xib / r;
+            });
+            a_np[i] = a;
+            v_star[i] = vi + dt * a;
+            dc[i] = flux_c / rest_v(st.w[i]);
+            dtemp[i] = flux_t / (mass_i * mi.heat_capacity);
+            st.jd[i] = jd;
+        }
+
+        // 4. PCISPH.
+        let mut a_p = vec![DVec3::ZERO; n];
+        st.pressure.iter_mut().for_each(|p| *p = 0.0);
+        let mut predicted = vec![0.0; n];
+        let mut stats = StepStats {
+            dt,
+            ..Default::default()
+        };
+        for iter in 0..p.max_iterations {
+            let xs: Vec<DVec3> = (0..n)
+                .map(|i| st.x[i] + dt * (v_star[i] + dt * a_p[i]))
+                .collect();
+            let (mut err_sum, mut err_max) = (0.0, 0.0f64);
+            for i in 0..n {
+                let mut sum = 0.0;
+                grid.for_neighbours(pos32[i], |j| {
+                    sum += rest_v(st.w[j]) * w_poly6((xs[i] - xs[j]).length_squared(), h);
+                });
+                self.boundary_grid.for_neighbours(pos32[i], |b| {
+                    sum += self.boundary_v[b]
+                        * w_poly6((xs[i] - self.boundary_x[b]).length_squared(), h);
+                });
+                let rho0 = mat(i).rest_density;
+                // The pressure follows the signed error and is clamped at zero (no tension),
+                // so an overshoot can be taken back; only compression counts as error.
+                let signed = rho0 * sum - rho0;
+                let err = signed.max(0.0);
+                predicted[i] = rho0 * sum;
+                let delta = self.delta_dt2[st_material(&st.material, i)] / (dt * dt);
+                st.pressure[i] = (st.pressure[i] + delta * signed).max(0.0);
+                err_sum += err / rho0;
+                err_max = err_max.max(err / rho0);
+            }
+            stats.iterations = iter + 1;
+            stats.avg_density_error = if n > 0 { err_sum / n as f64 } else { 0.0 };
+            stats.max_density_error = err_max;
+            // Pressure accelerations from the updated pressures (ρ0 in the denominators).
+            for i in 0..n {
+                let rho_i = mat(i).rest_density;
+                let pi = st.pressure[i] / (rho_i * rho_i);
+                let mut a = DVec3::ZERO;
+                grid.for_neighbours(pos32[i], |j| {
+                    if j == i {
+                        return;
+                    }
+                    let xij = st.x[i] - st.x[j];
+                    let rho_j = mat(j).rest_density;
+                    let mass_j = st.w[j] * rho_j * s3;
+                    a -= mass_j
+                        * (pi + st.pressure[j] / (rho_j * rho_j))
+                        * DVec3::from(grad_spiky(xij.to_array(), xij.length(), h));
+                });
+                // Boundaries mirror the fluid pressure: ψ_b (p_i/ρ_i² + p_i/ρ_i²) ∇W_ib.
+                self.boundary_grid.for_neighbours(pos32[i], |b| {
+                    let xib = st.x[i] - self.boundary_x[b];
+                    a -= rho_i
+                        * self.boundary_v[b]
+                        * 2.0
+                        * pi
+                        * DVec3::from(grad_spiky(xib.to_array(), xib.length(), h));
+                });
+                a_p[i] = a;
+            }
+            if stats.iterations >= p.min_iterations && stats.avg_density_error < p.eta {
+                break;
+            }
+        }
+
+        // 5. Euler–Cromer integration, clamped to the domain.
+        let mut a_max = 0.0f64;
+        for i in 0..n {
+            let v = v_star[i] + dt * a_p[i];
+            a_max = a_max.max((a_np[i] + a_p[i]).length());
+            let mut x = st.x[i] + dt * v;
+            let mut v = v;
+            let clamped = x.clamp(p.domain_min, p.domain_max);
+            if clamped != x {
+                stats.clamped += 1;
+                for k in 0..3 {
+                    if clamped[k] != x[k] {
+                        v[k] = 0.0;
+                    }
+                }
+                x = clamped;
+            }
+            st.x[i] = x;
+            st.v[i] = v;
+            st.c[i] += dt * dc[i];
+            st.t[i] += dt * dtemp[i];
+        }
+        st.a_max = a_max;
+        st.time += dt;
+        let _ = predicted;
+
+        // 6. Surface area at the new positions.
+        self.surface_area();
+        stats
+    }
+
+    /// Surface area (Eq. 3.17, 3.18) and surface flag, with corrected SPH weights (Eq. 3.12).
+    pub fn surface_area(&mut self) {
+        let h = self.params.h;
+        let d = 0.5 * self.params.spacing;
+        let st = &mut self.state;
+        let n = st.x.len();
+        let pos32: Vec<Vec3> = st.x.iter().map(|x| x.as_vec3()).collect();
+        let grid = Grid::build(&pos32, h);
+        let mut shepard = vec![0.0; n];
+        let mut delta = vec![0.0; n];
+        for i in 0..n {
+            let (mut s, mut centre) = (0.0, DVec3::ZERO);
+            grid.for_neighbours(pos32[i], |j| {
+                let w = st.volume[j] * w_poly6((st.x[i] - st.x[j]).length_squared(), h);
+                s += w;
+                centre += w * st.x[j];
+            });
+            shepard[i] = s;
+            let phi = (st.x[i] - centre / s).length() - d;
+            delta[i] = if phi < 0.0 { (1.0 + phi / d) / d } else { 0.0 };
+            st.surface[i] = phi > -0.5 * d;
+        }
+        for i in 0..n {
+            let mut a = 0.0;
+            grid.for_neighbours(pos32[i], |j| {
+                a += delta[j] * st.volume[j] * w_poly6((st.x[i] - st.x[j]).length_squared(), h);
+            });
+            st.area[i] = st.volume[i] * a / shepard[i];
+        }
+    }
+}
+
+fn st_material(material: &[u32], i: usize) -> usize {
+    material[i] as usize
+}
+
+fn p_density(p: &SolverParams, material: &[u32]) -> Vec<f64> {
+    material
+        .iter()
+        .map(|&m| p.materials[m as usize].rest_density)
+        .collect()
+}
+
+/// 2ab / (a + b), 0 when both are 0.
+fn harmonic(a: f64, b: f64) -> f64 {
+    if a + b > 0.0 {
+        2.0 * a * b / (a + b)
+    } else {
+        0.0
+    }
+}

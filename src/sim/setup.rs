@@ -1,0 +1,238 @@
+//! From a scene's settings to what the solvers (GPU and CPU reference) start from: solver
+//! parameters, fluid particles, boundary particles (Akinci et al. 2012) and the domain.
+
+use glam::{DVec3, Vec3};
+
+use crate::scene::{sample_particles, ParticleSet};
+use crate::settings::{Boundary, Settings};
+
+/// Per-material constants the solver needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaterialParams {
+    pub rest_density: f64,
+    /// Artificial kinematic viscosity ν in m²/s (Eq. 3.15).
+    pub viscosity: f64,
+    /// Surface tension γ (Eq. 3.16).
+    pub surface_tension: f64,
+    /// Adhesion β to boundaries (Akinci et al. 2013).
+    pub adhesion: f64,
+    /// Diffusivity D in m²/s (Eq. 3.19).
+    pub diffusivity: f64,
+    /// Heat conductivity κ in W/(m·K) (Eq. 3.20).
+    pub heat_conductivity: f64,
+    /// Specific heat capacity C in J/(kg·K).
+    pub heat_capacity: f64,
+}
+
+/// Solver parameters derived from the settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverParams {
+    /// Rest particle spacing s.
+    pub spacing: f64,
+    /// Support radius h.
+    pub h: f64,
+    pub gravity: DVec3,
+    pub materials: Vec<MaterialParams>,
+    /// PCISPH: stop when the average density error is below `eta` (fraction of ρ0).
+    pub eta: f64,
+    pub min_iterations: u32,
+    pub max_iterations: u32,
+    pub dt_min: f64,
+    pub dt_max: f64,
+    pub cfl_velocity: f64,
+    pub cfl_acceleration: f64,
+    /// Particles are kept inside this box (clamped and counted when they leave it).
+    pub domain_min: DVec3,
+    pub domain_max: DVec3,
+}
+
+impl SolverParams {
+    /// Rest volume v of a full particle: 1 / Σ_j W_ij over the rest lattice at spacing s, so
+    /// that the number density n_i = Σ_j v_j W_ij (Eq. 3.10) is exactly 1 in a resting bulk.
+    /// (With s³ instead, n = 1.01 at h = 2s and a resting tank starts 1 % compressed.)
+    pub fn rest_volume(&self) -> f64 {
+        rest_volume(self.spacing, self.h)
+    }
+}
+
+/// See [`SolverParams::rest_volume`].
+pub fn rest_volume(spacing: f64, h: f64) -> f64 {
+    let n = (h / spacing).ceil() as i64;
+    let mut sum = 0.0;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let r2 = (i * i + j * j + k * k) as f64 * spacing * spacing;
+                sum += super::kernels::w_poly6(r2, h);
+            }
+        }
+    }
+    1.0 / sum
+}
+
+/// Static boundary particles; their volumes ψ/ρ0 = 1 / Σ_k W_bk over boundary neighbours k.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BoundaryParticles {
+    pub position: Vec<Vec3>,
+    pub volume: Vec<f32>,
+}
+
+/// Everything a solver starts from.
+#[derive(Clone, Debug)]
+pub struct SolverSetup {
+    pub params: SolverParams,
+    pub fluid: ParticleSet,
+    pub boundary: BoundaryParticles,
+}
+
+/// Layers of boundary particles: enough to fill the kernel support next to a wall, so that a
+/// fluid particle at a flat wall sees the same lattice as in the bulk.
+fn boundary_layers(spacing: f64, h: f64) -> usize {
+    (h / spacing).ceil().max(1.0) as usize
+}
+
+/// Samples boundary particles on lattices just outside each wall / inside each solid.
+pub fn sample_boundaries(boundaries: &[Boundary], spacing: f64, h: f64) -> Vec<Vec3> {
+    let s = spacing;
+    let layers = boundary_layers(s, h);
+    let mut out = Vec::new();
+    for b in boundaries {
+        match b {
+            Boundary::Container { min, max, open_top } => {
+                // Layer k lies at distance (k + ½)s outside the wall, so the first one sits s
+                // from the first fluid layer, as on the fluid lattice.
+                let lo = Vec3::from(*min).as_dvec3();
+                let hi = Vec3::from(*max).as_dvec3();
+                let pad = layers as f64 * s;
+                let n = ((hi - lo + 2.0 * pad) / s + 1e-3).floor().as_uvec3();
+                for k in 0..n.z {
+                    for j in 0..n.y {
+                        for i in 0..n.x {
+                            let p = lo - pad + s * (DVec3::new(i as f64, j as f64, k as f64) + 0.5);
+                            let inside = p.cmpgt(lo).all() && p.cmplt(hi).all();
+                            if inside {
+                                continue;
+                            }
+                            // Open top: no lid, and the walls stop at the rim.
+                            if *open_top && p.y > hi.y {
+                                continue;
+                            }
+                            out.push(p.as_vec3());
+                        }
+                    }
+                }
+            }
+            Boundary::Box { min, max } => {
+                let lo = Vec3::from(*min).as_dvec3();
+                let hi = Vec3::from(*max).as_dvec3();
+                let n = ((hi - lo) / s + 1e-3).floor().as_uvec3();
+                for k in 0..n.z {
+                    for j in 0..n.y {
+                        for i in 0..n.x {
+                            let p = lo + s * (DVec3::new(i as f64, j as f64, k as f64) + 0.5);
+                            let depth = (p - lo).min(hi - p).min_element();
+                            if depth < layers as f64 * s {
+                                out.push(p.as_vec3());
+                            }
+                        }
+                    }
+                }
+            }
+            Boundary::Sphere { center, radius } => {
+                let c = Vec3::from(*center).as_dvec3();
+                for layer in 0..layers {
+                    let r = *radius as f64 - (layer as f64 + 0.5) * s;
+                    if r <= 0.0 {
+                        break;
+                    }
+                    // Fibonacci sphere with one point per s² of surface.
+                    let count = ((4.0 * std::f64::consts::PI * r * r) / (s * s))
+                        .round()
+                        .max(1.0) as usize;
+                    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+                    for i in 0..count {
+                        let y = 1.0 - 2.0 * (i as f64 + 0.5) / count as f64;
+                        let rr = (1.0 - y * y).sqrt();
+                        let a = golden * i as f64;
+                        out.push((c + r * DVec3::new(rr * a.cos(), y, rr * a.sin())).as_vec3());
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Boundary volumes V_b = 1 / Σ_k W_bk over boundary neighbours k (Akinci et al. 2012), capped at
+/// the rest volume v. Akinci's volumes correct uneven sampling (denser sampling, smaller
+/// volumes); with several layers the innermost one has boundary neighbours on one side only, and
+/// its uncapped volume of about 2v would count the wall twice (measured: 26 % initial
+/// compression at tank corners without the cap, 1 % with it).
+pub fn boundary_volumes(position: &[Vec3], spacing: f64, h: f64) -> Vec<f32> {
+    let grid = super::reference::Grid::build(position, h);
+    position
+        .iter()
+        .map(|&p| {
+            let mut sum = 0.0;
+            grid.for_neighbours(p, |k| {
+                let d = (p - position[k]).as_dvec3();
+                sum += super::kernels::w_poly6(d.length_squared(), h);
+            });
+            (1.0 / sum).min(rest_volume(spacing, h)) as f32
+        })
+        .collect()
+}
+
+impl SolverSetup {
+    pub fn from_settings(settings: &Settings) -> Self {
+        let sim = &settings.simulation;
+        let spacing = sim.particle_spacing as f64;
+        let h = spacing * sim.smoothing_ratio as f64;
+        let fluid = sample_particles(settings);
+        let boundary_position = sample_boundaries(&settings.boundaries, spacing, h);
+        let boundary = BoundaryParticles {
+            volume: boundary_volumes(&boundary_position, spacing, h),
+            position: boundary_position,
+        };
+        let (lo, hi) = crate::scene::scene_bounds(settings);
+        let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+        // Room above open containers for splashes; a margin of the kernel support elsewhere.
+        let margin = DVec3::splat(2.0 * h);
+        let domain_min = lo - margin;
+        let domain_max = hi + margin + DVec3::new(0.0, 0.5 * (hi.y - lo.y), 0.0);
+        let materials = settings
+            .materials
+            .iter()
+            .map(|m| MaterialParams {
+                rest_density: m.rest_density as f64,
+                viscosity: m.viscosity as f64,
+                surface_tension: m.surface_tension as f64,
+                adhesion: m.adhesion as f64,
+                diffusivity: m.diffusivity as f64,
+                heat_conductivity: m.heat_conductivity as f64,
+                heat_capacity: m.heat_capacity as f64,
+            })
+            .collect();
+        let ts = &sim.time_step;
+        let params = SolverParams {
+            spacing,
+            h,
+            gravity: Vec3::from(sim.gravity).as_dvec3(),
+            materials,
+            eta: sim.pressure.eta as f64,
+            min_iterations: sim.pressure.min_iterations,
+            max_iterations: sim.pressure.max_iterations,
+            dt_min: ts.min as f64,
+            dt_max: ts.max as f64,
+            cfl_velocity: ts.cfl_velocity as f64,
+            cfl_acceleration: ts.cfl_acceleration as f64,
+            domain_min,
+            domain_max,
+        };
+        Self {
+            params,
+            fluid,
+            boundary,
+        }
+    }
+}
