@@ -6,9 +6,17 @@ use std::path::Path;
 
 use sphlux::render::bounds::BoundsParams;
 use sphlux::render::particles::{CameraUniform, ParticleParams};
+use sphlux::sim::gpu_types::{MaterialGpu, ReduceGpu, SimParams, StepState};
+
+/// Reads a WGSL file with its `//!include` pieces resolved from the files in shaders/.
+fn composed(path: &Path) -> Result<String, String> {
+    let src = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    sphlux::gpu::shaders::compose(&src, &|p: &str| std::fs::read_to_string(root.join(p)).ok())
+}
 
 fn validate(path: &Path) -> Result<naga::Module, String> {
-    let src = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+    let src = composed(path)?;
     let module = naga::front::wgsl::parse_str(&src).map_err(|e| e.emit_to_string(&src))?;
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
@@ -22,7 +30,8 @@ fn validate(path: &Path) -> Result<naga::Module, String> {
 #[test]
 fn every_shader_validates() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
-    // Passes at the top, shared pieces in subfolders (common/): every file validates alone.
+    // Passes at the top validate with their includes; shared pieces (common/) are checked
+    // through the passes that include them, and each must be included somewhere.
     let mut files = Vec::new();
     let mut dirs = vec![dir.clone()];
     while let Some(d) = dirs.pop() {
@@ -41,11 +50,29 @@ fn every_shader_validates() {
         "expected the passes and common/ pieces in {}",
         dir.display()
     );
-    let failures: Vec<String> = files
+    let (passes, common): (Vec<_>, Vec<_>) = files.iter().partition(|f| f.parent() == Some(&dir));
+    let failures: Vec<String> = passes
         .iter()
         .filter_map(|f| validate(f).err().map(|e| format!("{}:\n{e}", f.display())))
         .collect();
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+    let sources: Vec<String> = passes
+        .iter()
+        .map(|f| std::fs::read_to_string(f).unwrap())
+        .collect();
+    for piece in common {
+        let name = piece
+            .strip_prefix(&dir)
+            .unwrap()
+            .to_string_lossy()
+            .to_string();
+        assert!(
+            sources
+                .iter()
+                .any(|s| s.contains(&format!("//!include {name}"))),
+            "{name} is included by no pass"
+        );
+    }
 }
 
 #[test]
@@ -55,6 +82,24 @@ fn compiled_in_sources_match_files() {
     )
     .unwrap();
     assert_eq!(file, sphlux::gpu::shaders::PARTICLES);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    for (name, source) in sphlux::gpu::shaders::SPH
+        .iter()
+        .chain(sphlux::gpu::shaders::COMMON)
+    {
+        let file = std::fs::read_to_string(dir.join(name)).unwrap();
+        assert_eq!(&file, source, "{name} differs from its compiled-in copy");
+    }
+    // Every SPH pass file is compiled in.
+    for e in std::fs::read_dir(&dir).unwrap().flatten() {
+        let name = e.file_name().to_string_lossy().to_string();
+        if name.starts_with("sph_") {
+            assert!(
+                sphlux::gpu::shaders::SPH.iter().any(|(n, _)| *n == name),
+                "{name} is not in gpu::shaders::SPH"
+            );
+        }
+    }
 }
 
 /// Size and (name, offset) of every member of WGSL struct `name`.
@@ -99,6 +144,92 @@ fn gpu_structs_match_wgsl() {
         validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/bounds.wgsl")).unwrap();
     assert_layout!(&module, "Camera", CameraUniform, [view, proj, viewport]);
     assert_layout!(&module, "BoundsParams", BoundsParams, [color]);
+
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/sph_time_step.wgsl"))
+            .unwrap();
+    assert_layout!(
+        &module,
+        "Material",
+        MaterialGpu,
+        [
+            rest_density,
+            viscosity,
+            surface_tension,
+            adhesion,
+            diffusivity,
+            heat_conductivity,
+            heat_capacity,
+            _pad
+        ]
+    );
+    assert_layout!(
+        &module,
+        "SimParams",
+        SimParams,
+        [
+            grid_origin,
+            h,
+            grid_dims,
+            cell_count,
+            domain_min,
+            rest_volume,
+            domain_max,
+            spacing,
+            gravity,
+            particle_count,
+            boundary_count,
+            eta,
+            min_iterations,
+            max_iterations,
+            dt_min,
+            dt_max,
+            cfl_velocity,
+            cfl_acceleration,
+            delta_dt2,
+            speed_limit,
+            material_count,
+            partial_count,
+            scan_blocks,
+            particle_groups_x,
+            particle_groups_y,
+            cell_groups_x,
+            cell_groups_y,
+            _pad0,
+            _pad1,
+            _pad2,
+            materials
+        ]
+    );
+    assert_layout!(
+        &module,
+        "StepState",
+        StepState,
+        [
+            dt,
+            time,
+            target_time,
+            iteration,
+            avg_error,
+            max_error,
+            done,
+            step,
+            total_iterations,
+            last_iterations,
+            failure,
+            failed_step,
+            clamped_total,
+            v_max,
+            a_max,
+            stepping
+        ]
+    );
+    assert_layout!(
+        &module,
+        "Reduce",
+        ReduceGpu,
+        [v_max, a_max, clamped, bad, err_max, _pad0, _pad1, _pad2]
+    );
 }
 
 #[test]

@@ -3,6 +3,18 @@
 
 const PI: f32 = 3.14159265358979;
 
+// Integer powers by multiplication: pow() is exp2(y·log2(x)) on many GPUs, a few ulp off,
+// and PCISPH turns density errors of 1e-6 into visible pressure differences.
+fn pow6(h: f32) -> f32 {
+    let h3 = h * h * h;
+    return h3 * h3;
+}
+
+fn pow9(h: f32) -> f32 {
+    let h3 = h * h * h;
+    return h3 * h3 * h3;
+}
+
 // poly6: 315 / (64 π h⁹) (h² − r²)³, r ≤ h.
 fn w_poly6(r2: f32, h: f32) -> f32 {
     let h2 = h * h;
@@ -10,7 +22,7 @@ fn w_poly6(r2: f32, h: f32) -> f32 {
         return 0.0;
     }
     let d = h2 - r2;
-    return 315.0 / (64.0 * PI * pow(h, 9.0)) * d * d * d;
+    return 315.0 / (64.0 * PI * pow9(h)) * d * d * d;
 }
 
 // Gradient of poly6 with respect to x_i: −945 / (32 π h⁹) (h² − r²)² x_ij.
@@ -21,7 +33,7 @@ fn grad_poly6(xij: vec3<f32>, h: f32) -> vec3<f32> {
         return vec3(0.0);
     }
     let d = h2 - r2;
-    return (-945.0 / (32.0 * PI * pow(h, 9.0)) * d * d) * xij;
+    return (-945.0 / (32.0 * PI * pow9(h)) * d * d) * xij;
 }
 
 // Gradient of the spiky kernel 15 / (π h⁶) (h − r)³ with respect to x_i, for x_ij = x_i − x_j.
@@ -30,7 +42,7 @@ fn grad_spiky(xij: vec3<f32>, r: f32, h: f32) -> vec3<f32> {
         return vec3(0.0);
     }
     let d = h - r;
-    return (-45.0 / (PI * pow(h, 6.0)) * d * d / r) * xij;
+    return (-45.0 / (PI * pow6(h)) * d * d / r) * xij;
 }
 
 // |∇W| of the spiky kernel at distance r (the Laplacian discretisation of Eq. 3.9 uses it).
@@ -39,7 +51,7 @@ fn grad_spiky_norm(r: f32, h: f32) -> f32 {
         return 0.0;
     }
     let d = h - r;
-    return 45.0 / (PI * pow(h, 6.0)) * d * d;
+    return 45.0 / (PI * pow6(h)) * d * d;
 }
 
 // Akinci 2013 cohesion kernel C(r).
@@ -48,11 +60,11 @@ fn w_cohesion(r: f32, h: f32) -> f32 {
         return 0.0;
     }
     let a = (h - r) * (h - r) * (h - r) * r * r * r;
-    let s = 32.0 / (PI * pow(h, 9.0));
+    let s = 32.0 / (PI * pow9(h));
     if 2.0 * r > h {
         return s * a;
     }
-    return s * (2.0 * a - pow(h, 6.0) / 64.0);
+    return s * (2.0 * a - pow6(h) / 64.0);
 }
 
 // Akinci 2013 adhesion kernel A(r), non-zero for h/2 < r < h.

@@ -9,10 +9,128 @@ pub use readback::{read_buffer, read_texture_rgba8, ReadbackError};
 pub use timing::{GpuTimer, PassTiming};
 
 /// WGSL sources of every pass, compiled in. Keep in sync with the files in `shaders/`
-/// (the naga test validates each file there).
+/// (the naga test validates each file there, with its includes resolved).
 pub mod shaders {
     pub const PARTICLES: &str = include_str!("../../shaders/particles.wgsl");
     pub const BOUNDS: &str = include_str!("../../shaders/bounds.wgsl");
+
+    /// Shared pieces, pulled into a pass by a line `//!include common/NAME.wgsl`.
+    pub const COMMON: &[(&str, &str)] = &[
+        (
+            "common/kernels.wgsl",
+            include_str!("../../shaders/common/kernels.wgsl"),
+        ),
+        (
+            "common/sph.wgsl",
+            include_str!("../../shaders/common/sph.wgsl"),
+        ),
+        (
+            "common/sph_grid.wgsl",
+            include_str!("../../shaders/common/sph_grid.wgsl"),
+        ),
+        (
+            "common/sph_boundary_grid.wgsl",
+            include_str!("../../shaders/common/sph_boundary_grid.wgsl"),
+        ),
+    ];
+
+    /// The SPH solver's passes (dissertation ch. 3), by file name.
+    pub const SPH: &[(&str, &str)] = &[
+        (
+            "sph_time_step.wgsl",
+            include_str!("../../shaders/sph_time_step.wgsl"),
+        ),
+        (
+            "sph_grid_count.wgsl",
+            include_str!("../../shaders/sph_grid_count.wgsl"),
+        ),
+        ("sph_scan.wgsl", include_str!("../../shaders/sph_scan.wgsl")),
+        (
+            "sph_grid_scatter.wgsl",
+            include_str!("../../shaders/sph_grid_scatter.wgsl"),
+        ),
+        (
+            "sph_grid_sort_cells.wgsl",
+            include_str!("../../shaders/sph_grid_sort_cells.wgsl"),
+        ),
+        (
+            "sph_reorder.wgsl",
+            include_str!("../../shaders/sph_reorder.wgsl"),
+        ),
+        (
+            "sph_density.wgsl",
+            include_str!("../../shaders/sph_density.wgsl"),
+        ),
+        (
+            "sph_normals.wgsl",
+            include_str!("../../shaders/sph_normals.wgsl"),
+        ),
+        (
+            "sph_surface_area.wgsl",
+            include_str!("../../shaders/sph_surface_area.wgsl"),
+        ),
+        (
+            "sph_forces.wgsl",
+            include_str!("../../shaders/sph_forces.wgsl"),
+        ),
+        (
+            "sph_pcisph_predict.wgsl",
+            include_str!("../../shaders/sph_pcisph_predict.wgsl"),
+        ),
+        (
+            "sph_pcisph_control.wgsl",
+            include_str!("../../shaders/sph_pcisph_control.wgsl"),
+        ),
+        (
+            "sph_pcisph_accel.wgsl",
+            include_str!("../../shaders/sph_pcisph_accel.wgsl"),
+        ),
+        (
+            "sph_integrate.wgsl",
+            include_str!("../../shaders/sph_integrate.wgsl"),
+        ),
+    ];
+
+    /// Replaces each `//!include PATH` line of `source` by `lookup(PATH)`, each piece once.
+    pub fn compose(
+        source: &str,
+        lookup: &dyn Fn(&str) -> Option<String>,
+    ) -> Result<String, String> {
+        let mut out = String::with_capacity(source.len() * 2);
+        let mut seen = Vec::new();
+        for line in source.lines() {
+            if let Some(path) = line.trim().strip_prefix("//!include ") {
+                let path = path.trim();
+                if seen.iter().any(|p| p == path) {
+                    continue;
+                }
+                let piece = lookup(path).ok_or_else(|| format!("unknown include `{path}`"))?;
+                out.push_str(&compose(&piece, lookup)?);
+                out.push('\n');
+                seen.push(path.to_string());
+            } else {
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+        Ok(out)
+    }
+
+    /// The compiled-in source of an SPH pass with its includes resolved.
+    pub fn sph(name: &str) -> String {
+        let source = SPH
+            .iter()
+            .find(|(n, _)| *n == name)
+            .unwrap_or_else(|| panic!("no SPH pass {name}"))
+            .1;
+        let lookup = |p: &str| {
+            COMMON
+                .iter()
+                .find(|(n, _)| *n == p)
+                .map(|(_, s)| s.to_string())
+        };
+        compose(source, &lookup).expect("compiled-in includes resolve")
+    }
 }
 
 /// Creates a shader module from WGSL source.

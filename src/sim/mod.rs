@@ -1,6 +1,8 @@
-//! Simulation state on the GPU (dissertation ch. 3). This issue provides the particle buffers
-//! that the renderer reads; the SPH solver passes (grid, PCISPH, transport) build on them.
+//! The SPH simulation (dissertation ch. 3): particle buffers that the renderer reads, the GPU
+//! solver ([`gpu`]), its CPU reference ([`reference`]) and the set-up both start from.
 
+pub mod gpu;
+pub mod gpu_types;
 pub mod kernels;
 pub mod reference;
 pub mod setup;

@@ -1,0 +1,135 @@
+// Declarations shared by the SPH passes (dissertation ch. 3). Rust twins: src/sim/gpu_types.rs
+// (keep in sync; tests/shaders.rs compares sizes and offsets). Included through
+// `//!include common/sph.wgsl`.
+
+const MAX_MATERIALS: u32 = 8u;
+// Threads per workgroup of the per-particle and per-cell passes.
+const WG: u32 = 64u;
+
+struct Material {
+    rest_density: f32,
+    // Artificial kinematic viscosity ν (Eq. 3.15).
+    viscosity: f32,
+    // Surface tension γ (Eq. 3.16) and adhesion β (Akinci et al. 2013).
+    surface_tension: f32,
+    adhesion: f32,
+    // Diffusivity D (Eq. 3.19), heat conductivity κ and capacity C (Eq. 3.20).
+    diffusivity: f32,
+    heat_conductivity: f32,
+    heat_capacity: f32,
+    _pad: f32,
+}
+
+struct SimParams {
+    grid_origin: vec3<f32>,
+    // Support radius h = grid cell size.
+    h: f32,
+    grid_dims: vec3<u32>,
+    cell_count: u32,
+    domain_min: vec3<f32>,
+    // Rest volume v of a full particle (calibrated so that n = 1 in a resting lattice).
+    rest_volume: f32,
+    domain_max: vec3<f32>,
+    spacing: f32,
+    gravity: vec3<f32>,
+    particle_count: u32,
+    boundary_count: u32,
+    // PCISPH: stop when the average compression is below eta, after min and at most max
+    // iterations.
+    eta: f32,
+    min_iterations: u32,
+    max_iterations: u32,
+    dt_min: f32,
+    dt_max: f32,
+    cfl_velocity: f32,
+    cfl_acceleration: f32,
+    // PCISPH scaling δ·Δt² (δ = delta_dt2 / Δt²).
+    delta_dt2: f32,
+    // Speeds above this mean the run exploded.
+    speed_limit: f32,
+    material_count: u32,
+    // Workgroups of the particle dispatch (x·y), i.e. entries in the partial-sum buffer.
+    partial_count: u32,
+    // Blocks of 512 cells in the prefix scan.
+    scan_blocks: u32,
+    // Workgroups per row of the 2-D particle and cell dispatches.
+    particle_groups_x: u32,
+    particle_groups_y: u32,
+    cell_groups_x: u32,
+    cell_groups_y: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+    materials: array<Material, 8>,
+}
+
+// Step bookkeeping, written by the time-step and PCISPH control passes only.
+struct StepState {
+    dt: f32,
+    // Simulated time at the end of the current step, and the time to advance to.
+    time: f32,
+    target_time: f32,
+    // PCISPH iterations of the current step so far.
+    iteration: u32,
+    avg_error: f32,
+    max_error: f32,
+    // 1 once the current step's pressure solve has converged (or the step is skipped).
+    done: u32,
+    // Steps taken since the start.
+    step: u32,
+    total_iterations: u32,
+    last_iterations: u32,
+    // 0 = fine; 1 = non-finite state; 2 = speed above the limit.
+    failure: u32,
+    failed_step: u32,
+    clamped_total: u32,
+    // Largest speed and acceleration the last time step was derived from.
+    v_max: f32,
+    a_max: f32,
+    stepping: u32,
+}
+
+// Atomic reductions of one step (maxima of non-negative floats as their bit patterns).
+struct Reduce {
+    v_max: atomic<u32>,
+    a_max: atomic<u32>,
+    clamped: atomic<u32>,
+    bad: atomic<u32>,
+    err_max: atomic<u32>,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+// Offsets (in u32) of the indirect dispatch arguments.
+const ARGS_PARTICLES: u32 = 0u;
+const ARGS_CELLS: u32 = 3u;
+const ARGS_SCAN: u32 = 6u;
+const ARGS_ONE: u32 = 9u;
+const ARGS_PREDICT: u32 = 12u;
+const ARGS_ACCEL: u32 = 15u;
+
+// Linear thread index of a 2-D dispatch of WG-thread workgroups.
+fn linear_id(gid: vec3<u32>, groups: vec3<u32>) -> u32 {
+    return gid.x + gid.y * groups.x * WG;
+}
+
+fn cell_coord(p: vec3<f32>, origin: vec3<f32>, h: f32, dims: vec3<u32>) -> vec3<i32> {
+    let q = vec3<i32>(floor((p - origin) / h));
+    return clamp(q, vec3<i32>(0), vec3<i32>(dims) - vec3<i32>(1));
+}
+
+fn cell_index(c: vec3<i32>, dims: vec3<u32>) -> u32 {
+    return u32(c.x) + dims.x * (u32(c.y) + dims.y * u32(c.z));
+}
+
+fn is_finite(x: f32) -> bool {
+    return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
+}
+
+fn harmonic(a: f32, b: f32) -> f32 {
+    if a + b > 0.0 {
+        return 2.0 * a * b / (a + b);
+    }
+    return 0.0;
+}

@@ -1,0 +1,109 @@
+// Non-pressure accelerations and transport (Alg. 3.1 lines 8–12): gravity, artificial
+// viscosity between approaching particles (Eq. 3.15, in the 2(d+2)ν form that matches a
+// kinematic viscosity ν, also against boundaries as friction), Akinci 2013 surface tension
+// with cohesion and curvature terms (Eq. 3.16) and adhesion to boundaries; the predicted
+// velocity v* (Eq. 3.13); concentration and heat rates from the conservative Laplacian
+// (Eq. 3.19, 3.20, harmonic means between materials) and the diffusive flux j_d (Eq. 6.13).
+// Resets the pressure for the PCISPH solve.
+//!include common/kernels.wgsl
+//!include common/sph.wgsl
+
+@group(0) @binding(0) var<uniform> params: SimParams;
+@group(0) @binding(1) var<storage, read> state: StepState;
+@group(0) @binding(2) var<storage, read> cells: array<u32>;
+@group(0) @binding(3) var<storage, read> boundary_cells: array<u32>;
+@group(0) @binding(4) var<storage, read> boundary: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read> position: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read> velocity: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read> concentration: array<f32>;
+@group(0) @binding(8) var<storage, read> temperature: array<f32>;
+@group(0) @binding(9) var<storage, read_write> fields: array<vec4<f32>>;
+@group(0) @binding(10) var<storage, read> normals: array<vec4<f32>>;
+@group(0) @binding(11) var<storage, read_write> v_star: array<vec4<f32>>;
+@group(0) @binding(12) var<storage, read_write> dc_dt: array<f32>;
+@group(0) @binding(13) var<storage, read_write> dtemp_dt: array<f32>;
+@group(0) @binding(14) var<storage, read_write> jd: array<vec4<f32>>;
+
+//!include common/sph_grid.wgsl
+//!include common/sph_boundary_grid.wgsl
+
+fn material_of(j: u32) -> u32 {
+    return bitcast<u32>(velocity[j].w);
+}
+
+fn volume(j: u32) -> f32 {
+    let m = material_of(j);
+    return position[j].w * params.rest_volume * params.materials[m].rest_density / fields[j].x;
+}
+
+@compute @workgroup_size(WG)
+fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = linear_id(gid, groups);
+    if i >= params.particle_count {
+        return;
+    }
+    let h = params.h;
+    let mi = params.materials[material_of(i)];
+    let xi = position[i].xyz;
+    let vi = velocity[i].xyz;
+    let rho_i = fields[i].x;
+    let vol_i = volume(i);
+    let ni = normals[i].xyz;
+    let ci = concentration[i];
+    let ti = temperature[i];
+    let c = cell_of(xi);
+    var a = params.gravity;
+    var flux_c = 0.0;
+    var flux_t = 0.0;
+    var j_d = vec3<f32>(0.0);
+    for (var dz = -1; dz <= 1; dz++) {
+        for (var dy = -1; dy <= 1; dy++) {
+            let rr = fluid_row(c, dy, dz);
+            for (var j = rr.x; j < rr.y; j++) {
+                let xij = xi - position[j].xyz;
+                let r = length(xij);
+                if j == i || r >= h || r <= 0.0 {
+                    continue;
+                }
+                let mj = params.materials[material_of(j)];
+                let grad = grad_spiky(xij, r, h);
+                let vol_j = volume(j);
+                let vx = dot(vi - velocity[j].xyz, xij);
+                if vx < 0.0 {
+                    let nu = 0.5 * (mi.viscosity + mj.viscosity);
+                    a += (10.0 * nu * vol_j * vx / (r * r + 0.01 * h * h)) * grad;
+                }
+                let k_ij = 2.0 * mi.rest_density / (rho_i + fields[j].x);
+                let gamma = 0.5 * (mi.surface_tension + mj.surface_tension);
+                let mass_j = position[j].w * mj.rest_density * params.rest_volume;
+                a -= k_ij * gamma * (mass_j * w_cohesion(r, h) * xij / r + (ni - normals[j].xyz));
+                let lap = vol_i * vol_j * grad_spiky_norm(r, h) / r;
+                let d_ij = harmonic(mi.diffusivity, mj.diffusivity);
+                flux_c += 2.0 * d_ij * (concentration[j] - ci) * lap;
+                let kappa = 2.0 * harmonic(mi.heat_conductivity, mj.heat_conductivity);
+                flux_t += kappa * (temperature[j] - ti) * lap;
+                j_d -= (d_ij * (concentration[j] - ci) * 0.5 * (vol_i + vol_j)) * grad;
+            }
+            let rb = boundary_row(c, dy, dz);
+            for (var b = rb.x; b < rb.y; b++) {
+                let xib = xi - boundary[b].xyz;
+                let r = length(xib);
+                if r >= h || r <= 0.0 {
+                    continue;
+                }
+                let vb = boundary[b].w;
+                let vx = dot(vi, xib);
+                if vx < 0.0 {
+                    a += (10.0 * mi.viscosity * vb * vx / (r * r + 0.01 * h * h)) * grad_spiky(xib, r, h);
+                }
+                a -= (mi.adhesion * mi.rest_density * vb * w_adhesion(r, h) / r) * xib;
+            }
+        }
+    }
+    v_star[i] = vec4<f32>(vi + state.dt * a, 0.0);
+    let w = position[i].w;
+    dc_dt[i] = flux_c / (w * params.rest_volume);
+    dtemp_dt[i] = flux_t / (w * mi.rest_density * params.rest_volume * mi.heat_capacity);
+    jd[i] = vec4<f32>(j_d, jd[i].w);
+    fields[i].y = 0.0;
+}

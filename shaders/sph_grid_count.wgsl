@@ -1,0 +1,25 @@
+// Neighbour grid, step 1 of the counting sort: clear the cell counters, then count the
+// particles per cell (atomic increments). Followed by sph_scan.wgsl and sph_grid_scatter.wgsl.
+//!include common/sph.wgsl
+
+@group(0) @binding(0) var<uniform> params: SimParams;
+@group(0) @binding(1) var<storage, read_write> cells: array<atomic<u32>>;
+@group(0) @binding(2) var<storage, read> position: array<vec4<f32>>;
+
+@compute @workgroup_size(WG)
+fn clear(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let c = linear_id(gid, groups);
+    if c < params.cell_count {
+        atomicStore(&cells[c], 0u);
+    }
+}
+
+@compute @workgroup_size(WG)
+fn count(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = linear_id(gid, groups);
+    if i >= params.particle_count {
+        return;
+    }
+    let c = cell_index(cell_coord(position[i].xyz, params.grid_origin, params.h, params.grid_dims), params.grid_dims);
+    atomicAdd(&cells[c], 1u);
+}

@@ -1,0 +1,55 @@
+// PCISPH, step 2 of an iteration (one workgroup): add up the per-workgroup errors in a fixed
+// order, count the iteration and decide convergence (average compression below η after at
+// least min iterations, or max iterations reached). Once converged it zeroes the indirect
+// dispatch arguments of the remaining predict and acceleration passes, so the GPU skips them
+// without a CPU readback.
+//!include common/sph.wgsl
+
+@group(0) @binding(0) var<uniform> params: SimParams;
+@group(0) @binding(1) var<storage, read_write> state: StepState;
+@group(0) @binding(2) var<storage, read> partials: array<f32>;
+@group(0) @binding(3) var<storage, read_write> reduce: Reduce;
+@group(1) @binding(0) var<storage, read_write> args: array<u32>;
+
+const THREADS: u32 = 256u;
+var<workgroup> sums: array<f32, 256>;
+var<workgroup> done_shared: u32;
+
+@compute @workgroup_size(256)
+fn control(@builtin(local_invocation_index) t: u32) {
+    if t == 0u {
+        done_shared = state.done;
+    }
+    let done = workgroupUniformLoad(&done_shared);
+    if done != 0u {
+        // The last iteration's acceleration has run; skip the ones after it.
+        if t == 0u {
+            args[ARGS_ACCEL] = 0u;
+        }
+        return;
+    }
+    var s = 0.0;
+    for (var k = t; k < params.partial_count; k += THREADS) {
+        s += partials[k];
+    }
+    sums[t] = s;
+    workgroupBarrier();
+    for (var o = THREADS / 2u; o > 0u; o = o / 2u) {
+        if t < o {
+            sums[t] += sums[t + o];
+        }
+        workgroupBarrier();
+    }
+    if t == 0u {
+        let iteration = state.iteration + 1u;
+        let avg = sums[0] / f32(max(params.particle_count, 1u));
+        state.iteration = iteration;
+        state.avg_error = avg;
+        state.max_error = bitcast<f32>(atomicExchange(&reduce.err_max, 0u));
+        let converged = iteration >= params.min_iterations && avg < params.eta;
+        if converged || iteration >= params.max_iterations {
+            state.done = 1u;
+            args[ARGS_PREDICT] = 0u;
+        }
+    }
+}

@@ -1,0 +1,69 @@
+// Start of a step (one thread): the CFL time step Δt = min(λv h / v_max, λa √(h / a_max))
+// (Eq. 2.13) within the limits and the time left to the frame's target, and the indirect
+// dispatch arguments of the step's passes: all zero once the target is reached or the run
+// has failed, so extra recorded steps cost nothing.
+//!include common/sph.wgsl
+
+@group(0) @binding(0) var<uniform> params: SimParams;
+@group(0) @binding(1) var<storage, read_write> state: StepState;
+@group(0) @binding(2) var<storage, read_write> reduce: Reduce;
+@group(1) @binding(0) var<storage, read_write> args: array<u32>;
+
+fn set_args(slot: u32, x: u32, y: u32) {
+    args[slot] = x;
+    args[slot + 1u] = y;
+    args[slot + 2u] = 1u;
+}
+
+@compute @workgroup_size(1)
+fn time_step() {
+    let bad = atomicLoad(&reduce.bad);
+    if bad != 0u && state.failure == 0u {
+        state.failure = bad;
+        state.failed_step = state.step;
+    }
+    let remaining = state.target_time - state.time;
+    if state.failure != 0u || remaining <= 0.0 {
+        for (var k = 0u; k < 18u; k++) {
+            args[k] = 0u;
+        }
+        state.stepping = 0u;
+        state.done = 1u;
+        return;
+    }
+    let v_max = bitcast<f32>(atomicLoad(&reduce.v_max));
+    let a_max = bitcast<f32>(atomicLoad(&reduce.a_max));
+    var dt = params.dt_max;
+    if v_max > 0.0 {
+        dt = min(dt, params.cfl_velocity * params.h / v_max);
+    }
+    if a_max > 0.0 {
+        dt = min(dt, params.cfl_acceleration * sqrt(params.h / a_max));
+    }
+    dt = max(dt, params.dt_min);
+    if dt >= remaining {
+        dt = remaining;
+        state.time = state.target_time;
+    } else {
+        state.time = state.time + dt;
+    }
+    state.dt = dt;
+    state.v_max = v_max;
+    state.a_max = a_max;
+    state.stepping = 1u;
+    state.step = state.step + 1u;
+    state.total_iterations = state.total_iterations + state.iteration;
+    state.last_iterations = state.iteration;
+    state.iteration = 0u;
+    state.done = 0u;
+    state.clamped_total = state.clamped_total + atomicExchange(&reduce.clamped, 0u);
+    atomicStore(&reduce.v_max, 0u);
+    atomicStore(&reduce.a_max, 0u);
+    atomicStore(&reduce.err_max, 0u);
+    set_args(ARGS_PARTICLES, params.particle_groups_x, params.particle_groups_y);
+    set_args(ARGS_CELLS, params.cell_groups_x, params.cell_groups_y);
+    set_args(ARGS_SCAN, params.scan_blocks, 1u);
+    set_args(ARGS_ONE, 1u, 1u);
+    set_args(ARGS_PREDICT, params.particle_groups_x, params.particle_groups_y);
+    set_args(ARGS_ACCEL, params.particle_groups_x, params.particle_groups_y);
+}

@@ -1,0 +1,779 @@
+//! The GPU SPH solver: Alg. 3.1 of the dissertation as WGSL compute passes (one file per pass in
+//! `shaders/sph_*.wgsl`), with the CPU reference in [`super::reference`].
+//!
+//! Data flow of one step (all on the GPU, no readback):
+//!
+//! 1. `sph_time_step`: CFL Δt from last step's maxima; indirect dispatch arguments (zero once
+//!    the frame's target time is reached, so a batch of recorded steps ends early for free).
+//! 2. Grid: `sph_grid_count` (clear, count), `sph_scan` (exclusive prefix sum),
+//!    `sph_grid_scatter`, `sph_grid_sort_cells` (deterministic in-cell order), `sph_reorder`
+//!    (state A → cell-ordered working copy B).
+//! 3. `sph_density`, `sph_normals` (normals and surface indicator), `sph_surface_area`.
+//! 4. `sph_forces`: non-pressure accelerations → v*, transport rates, j_d.
+//! 5. PCISPH: `sph_pcisph_predict`, `sph_pcisph_control`, `sph_pcisph_accel` per iteration,
+//!    up to the configured maximum; the control pass zeroes the remaining dispatches.
+//! 6. `sph_integrate`: B + rates → A, maxima and blow-up flags.
+//!
+//! A is [`ParticleBuffers`] (what the renderer reads); during a step its buffers double as
+//! scratch (normals and pressure accelerations in `position`, v* in `velocity`, rates in
+//! `concentration`/`temperature`), which keeps the solver at about 120 bytes per particle.
+
+use bytemuck::Zeroable;
+use glam::{Vec3, Vec4};
+
+use super::gpu_types::{
+    args, dispatch_2d, MaterialGpu, ReduceGpu, SimParams, StepState, MAX_MATERIALS, SCAN_BLOCK,
+    WORKGROUP,
+};
+use super::reference::prototype_gradient_sum;
+use super::setup::SolverSetup;
+use super::ParticleBuffers;
+use crate::gpu::{read_buffer, shaders, GpuContext, GpuError, GpuTimer};
+
+/// Why the simulation cannot go on.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    #[error("{0}")]
+    Setup(String),
+    #[error(
+        "the simulation blew up at step {step} (t = {time:.4} s): {what}.\n  Lower \
+         simulation.time_step.max, raise materials[].viscosity or simulation.pressure.max_iterations, \
+         or use a finer simulation.particle_spacing."
+    )]
+    BlewUp { step: u32, time: f32, what: String },
+}
+
+impl From<crate::gpu::ReadbackError> for SimError {
+    fn from(e: crate::gpu::ReadbackError) -> Self {
+        SimError::Gpu(GpuError::Runtime(e.to_string()))
+    }
+}
+
+/// What [`GpuSolver::advance_to`] did.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct AdvanceStats {
+    pub steps: u32,
+    pub iterations: u32,
+    pub last_dt: f32,
+    pub time: f32,
+    pub avg_density_error: f32,
+    pub max_density_error: f32,
+    pub clamped_total: u32,
+}
+
+/// The particle state read back to the CPU (cell order, as on the GPU).
+#[derive(Clone, Debug, Default)]
+pub struct Snapshot {
+    pub position: Vec<Vec4>,
+    pub velocity: Vec<Vec4>,
+    pub concentration: Vec<f32>,
+    pub temperature: Vec<f32>,
+    pub material: Vec<u32>,
+    /// (density, pressure, surface δ, surface flag) of the last step.
+    pub fields: Vec<Vec4>,
+    /// (diffusive flux j_d, surface area A) of the last step.
+    pub jd: Vec<Vec4>,
+}
+
+struct Pipeline {
+    pipeline: wgpu::ComputePipeline,
+    group0: wgpu::BindGroup,
+    group1: Option<wgpu::BindGroup>,
+}
+
+/// Phases of a step, for per-phase GPU timing.
+pub const PHASES: [&str; 5] = ["grid", "density", "non-pressure", "pcisph", "integrate"];
+
+pub struct GpuSolver {
+    /// The live particle state (state A), in cell order after each step.
+    pub particles: ParticleBuffers,
+    pub params: SimParams,
+    boundary_len: u32,
+    state: wgpu::Buffer,
+    reduce: wgpu::Buffer,
+    args: wgpu::Buffer,
+    fields: wgpu::Buffer,
+    jd: wgpu::Buffer,
+    buffer_bytes: u64,
+    time_step: Pipeline,
+    clear: Pipeline,
+    count: Pipeline,
+    block_totals: Pipeline,
+    scan_totals: Pipeline,
+    scan_blocks: Pipeline,
+    scatter: Pipeline,
+    sort_cells: Pipeline,
+    reorder: Pipeline,
+    density: Pipeline,
+    normals: Pipeline,
+    surface_area: Pipeline,
+    forces: Pipeline,
+    predict: Pipeline,
+    control: Pipeline,
+    accel: Pipeline,
+    integrate: Pipeline,
+    /// Time step of the last batch (to size the next one).
+    last_dt: f32,
+    time: f32,
+}
+
+fn buffer(ctx: &GpuContext, label: &str, bytes: u64, extra: wgpu::BufferUsages) -> wgpu::Buffer {
+    ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes.max(16),
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC
+            | extra,
+        mapped_at_creation: false,
+    })
+}
+
+impl GpuSolver {
+    pub fn new(ctx: &GpuContext, setup: &SolverSetup) -> Result<Self, SimError> {
+        let p = &setup.params;
+        let n = setup.fluid.len() as u32;
+        if p.materials.len() > MAX_MATERIALS {
+            return Err(SimError::Setup(format!(
+                "{} materials given, at most {MAX_MATERIALS} are supported",
+                p.materials.len()
+            )));
+        }
+        let h = p.h as f32;
+        // Grid over the domain (cell size h); the domain already has a margin of 2h.
+        let origin = p.domain_min.as_vec3();
+        let extent = (p.domain_max - p.domain_min).as_vec3();
+        let dims = (extent / h).ceil().as_uvec3().max(glam::UVec3::ONE);
+        let cell_count = dims.x as u64 * dims.y as u64 * dims.z as u64;
+        if cell_count > 64 << 20 {
+            return Err(SimError::Setup(format!(
+                "the neighbour grid would have {cell_count} cells ({}×{}×{}); shrink the scene or \
+                 increase simulation.particle_spacing",
+                dims.x, dims.y, dims.z
+            )));
+        }
+        let cell_count = cell_count as u32;
+        let cell_of = |q: Vec3| -> u32 {
+            let c = ((q - origin) / h)
+                .floor()
+                .as_ivec3()
+                .clamp(glam::IVec3::ZERO, dims.as_ivec3() - 1);
+            c.x as u32 + dims.x * (c.y as u32 + dims.y * c.z as u32)
+        };
+        // Boundary particles sorted by cell once; boundary_cells[c] = end of cell c.
+        let mut border: Vec<(u32, Vec4)> = setup
+            .boundary
+            .position
+            .iter()
+            .zip(&setup.boundary.volume)
+            .map(|(&q, &v)| (cell_of(q), q.extend(v)))
+            .collect();
+        border.sort_by_key(|(c, _)| *c);
+        let mut boundary_cells = vec![0u32; cell_count as usize];
+        for (c, _) in &border {
+            boundary_cells[*c as usize] += 1;
+        }
+        let mut acc = 0;
+        for v in boundary_cells.iter_mut() {
+            acc += *v;
+            *v = acc;
+        }
+        let boundary: Vec<Vec4> = border.iter().map(|(_, v)| *v).collect();
+
+        let (pgx, pgy) = dispatch_2d(n.div_ceil(WORKGROUP));
+        let (cgx, cgy) = dispatch_2d(cell_count.div_ceil(WORKGROUP));
+        let scan_blocks = cell_count.div_ceil(SCAN_BLOCK);
+        let mut materials = [MaterialGpu::zeroed(); MAX_MATERIALS];
+        for (g, m) in materials.iter_mut().zip(&p.materials) {
+            *g = MaterialGpu {
+                rest_density: m.rest_density as f32,
+                viscosity: m.viscosity as f32,
+                surface_tension: m.surface_tension as f32,
+                adhesion: m.adhesion as f32,
+                diffusivity: m.diffusivity as f32,
+                heat_conductivity: m.heat_conductivity as f32,
+                heat_capacity: m.heat_capacity as f32,
+                _pad: 0.0,
+            };
+        }
+        let v = p.rest_volume();
+        let v0_max = setup
+            .fluid
+            .velocity
+            .iter()
+            .map(|v| v.length())
+            .fold(0.0f32, f32::max);
+        let height = (p.domain_max.y - p.domain_min.y) as f32;
+        let g = p.gravity.length() as f32;
+        let params = SimParams {
+            grid_origin: origin.to_array(),
+            h,
+            grid_dims: dims.to_array(),
+            cell_count,
+            domain_min: p.domain_min.as_vec3().to_array(),
+            rest_volume: v as f32,
+            domain_max: p.domain_max.as_vec3().to_array(),
+            spacing: p.spacing as f32,
+            gravity: p.gravity.as_vec3().to_array(),
+            particle_count: n,
+            boundary_count: boundary.len() as u32,
+            eta: p.eta as f32,
+            min_iterations: p.min_iterations,
+            max_iterations: p.max_iterations,
+            dt_min: p.dt_min as f32,
+            dt_max: p.dt_max as f32,
+            cfl_velocity: p.cfl_velocity as f32,
+            cfl_acceleration: p.cfl_acceleration as f32,
+            delta_dt2: (1.0 / (2.0 * v * v * prototype_gradient_sum(p.spacing, p.h))) as f32,
+            speed_limit: speed_limit(g, height, v0_max),
+            material_count: p.materials.len() as u32,
+            partial_count: pgx * pgy,
+            scan_blocks,
+            particle_groups_x: pgx,
+            particle_groups_y: pgy,
+            cell_groups_x: cgx,
+            cell_groups_y: cgy,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
+            materials,
+        };
+
+        let particles = ParticleBuffers::upload(ctx, &setup.fluid, n as usize)?;
+        let cap = particles.capacity as u64;
+        let none = wgpu::BufferUsages::empty();
+        let params_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sph params"),
+            size: std::mem::size_of::<SimParams>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        ctx.queue
+            .write_buffer(&params_buf, 0, bytemuck::bytes_of(&params));
+        let state = buffer(ctx, "sph step state", 64, none);
+        let initial = StepState {
+            done: 1,
+            ..Default::default()
+        };
+        ctx.queue
+            .write_buffer(&state, 0, bytemuck::bytes_of(&initial));
+        let reduce = buffer(ctx, "sph reduce", 32, none);
+        let r0 = ReduceGpu {
+            v_max: v0_max.to_bits(),
+            a_max: g.to_bits(),
+            ..Default::default()
+        };
+        ctx.queue.write_buffer(&reduce, 0, bytemuck::bytes_of(&r0));
+        let args_buf = buffer(
+            ctx,
+            "sph indirect args",
+            args::BYTES,
+            wgpu::BufferUsages::INDIRECT,
+        );
+        let partials = buffer(ctx, "sph partial sums", (pgx * pgy) as u64 * 4, none);
+        let cells = buffer(ctx, "sph cells", cell_count as u64 * 4, none);
+        let block_sums = buffer(ctx, "sph scan block sums", scan_blocks as u64 * 4, none);
+        let sorted_index = buffer(ctx, "sph sorted index", cap * 4, none);
+        let boundary_buf = buffer(ctx, "sph boundary", boundary.len() as u64 * 16, none);
+        ctx.queue
+            .write_buffer(&boundary_buf, 0, bytemuck::cast_slice(&boundary));
+        let boundary_cells_buf = buffer(ctx, "sph boundary cells", cell_count as u64 * 4, none);
+        ctx.queue.write_buffer(
+            &boundary_cells_buf,
+            0,
+            bytemuck::cast_slice(&boundary_cells),
+        );
+        let b_position = buffer(ctx, "sph sorted position", cap * 16, none);
+        let b_velocity = buffer(ctx, "sph sorted velocity", cap * 16, none);
+        let b_concentration = buffer(ctx, "sph sorted concentration", cap * 4, none);
+        let b_temperature = buffer(ctx, "sph sorted temperature", cap * 4, none);
+        let fields = buffer(ctx, "sph fields", cap * 16, none);
+        let jd = buffer(ctx, "sph jd", cap * 16, none);
+        let buffer_bytes = [
+            &particles.position,
+            &particles.velocity,
+            &particles.concentration,
+            &particles.temperature,
+            &particles.material,
+            &params_buf,
+            &state,
+            &reduce,
+            &args_buf,
+            &partials,
+            &cells,
+            &block_sums,
+            &sorted_index,
+            &boundary_buf,
+            &boundary_cells_buf,
+            &b_position,
+            &b_velocity,
+            &b_concentration,
+            &b_temperature,
+            &fields,
+            &jd,
+        ]
+        .iter()
+        .map(|b| b.size())
+        .sum();
+
+        let a = &particles;
+        let mk = |file: &str, entry: &str, g0: &[&wgpu::Buffer], g1: Option<&wgpu::Buffer>| {
+            make_pipeline(ctx, file, entry, g0, g1)
+        };
+        let pb = &params_buf;
+        let time_step = mk(
+            "sph_time_step.wgsl",
+            "time_step",
+            &[pb, &state, &reduce],
+            Some(&args_buf),
+        );
+        let clear = mk("sph_grid_count.wgsl", "clear", &[pb, &cells], None);
+        let count = mk(
+            "sph_grid_count.wgsl",
+            "count",
+            &[pb, &cells, &a.position],
+            None,
+        );
+        let block_totals = mk(
+            "sph_scan.wgsl",
+            "block_totals",
+            &[pb, &cells, &block_sums],
+            None,
+        );
+        // scan_totals does not touch the cells (binding 1), so its layout lacks it.
+        let scan_totals = make_pipeline_sparse(
+            ctx,
+            "sph_scan.wgsl",
+            "scan_totals",
+            &[Some(pb), None, Some(&block_sums)],
+            None,
+        );
+        let scan_blocks_p = mk(
+            "sph_scan.wgsl",
+            "scan_blocks",
+            &[pb, &cells, &block_sums],
+            None,
+        );
+        let scatter = mk(
+            "sph_grid_scatter.wgsl",
+            "scatter",
+            &[pb, &cells, &a.position, &sorted_index],
+            None,
+        );
+        let sort_cells = mk(
+            "sph_grid_sort_cells.wgsl",
+            "sort_cells",
+            &[pb, &cells, &sorted_index],
+            None,
+        );
+        let reorder = mk(
+            "sph_reorder.wgsl",
+            "reorder",
+            &[
+                pb,
+                &sorted_index,
+                &a.position,
+                &a.velocity,
+                &a.concentration,
+                &a.temperature,
+                &a.material,
+                &b_position,
+                &b_velocity,
+                &b_concentration,
+                &b_temperature,
+            ],
+            None,
+        );
+        let density = mk(
+            "sph_density.wgsl",
+            "density",
+            &[
+                pb,
+                &cells,
+                &boundary_cells_buf,
+                &boundary_buf,
+                &b_position,
+                &b_velocity,
+                &fields,
+            ],
+            None,
+        );
+        let normals = mk(
+            "sph_normals.wgsl",
+            "normals_and_surface",
+            &[pb, &cells, &b_position, &b_velocity, &fields, &a.position],
+            None,
+        );
+        let surface_area = mk(
+            "sph_surface_area.wgsl",
+            "surface_area",
+            &[pb, &cells, &b_position, &b_velocity, &fields, &jd],
+            None,
+        );
+        let forces = mk(
+            "sph_forces.wgsl",
+            "forces",
+            &[
+                pb,
+                &state,
+                &cells,
+                &boundary_cells_buf,
+                &boundary_buf,
+                &b_position,
+                &b_velocity,
+                &b_concentration,
+                &b_temperature,
+                &fields,
+                &a.position,
+                &a.velocity,
+                &a.concentration,
+                &a.temperature,
+                &jd,
+            ],
+            None,
+        );
+        let predict = mk(
+            "sph_pcisph_predict.wgsl",
+            "predict",
+            &[
+                pb,
+                &state,
+                &cells,
+                &boundary_cells_buf,
+                &boundary_buf,
+                &b_position,
+                &b_velocity,
+                &a.velocity,
+                &a.position,
+                &fields,
+                &partials,
+                &reduce,
+            ],
+            None,
+        );
+        let control = mk(
+            "sph_pcisph_control.wgsl",
+            "control",
+            &[pb, &state, &partials, &reduce],
+            Some(&args_buf),
+        );
+        let accel = mk(
+            "sph_pcisph_accel.wgsl",
+            "accel",
+            &[
+                pb,
+                &cells,
+                &boundary_cells_buf,
+                &boundary_buf,
+                &b_position,
+                &b_velocity,
+                &fields,
+                &a.position,
+            ],
+            None,
+        );
+        let integrate = mk(
+            "sph_integrate.wgsl",
+            "integrate",
+            &[
+                pb,
+                &state,
+                &b_position,
+                &b_velocity,
+                &b_concentration,
+                &b_temperature,
+                &a.position,
+                &a.velocity,
+                &a.concentration,
+                &a.temperature,
+                &a.material,
+                &reduce,
+            ],
+            None,
+        );
+        ctx.check_errors()?;
+        Ok(Self {
+            particles,
+            params,
+            boundary_len: boundary.len() as u32,
+            state,
+            reduce,
+            args: args_buf,
+            fields,
+            jd,
+            buffer_bytes,
+            time_step,
+            clear,
+            count,
+            block_totals,
+            scan_totals,
+            scan_blocks: scan_blocks_p,
+            scatter,
+            sort_cells,
+            reorder,
+            density,
+            normals,
+            surface_area,
+            forces,
+            predict,
+            control,
+            accel,
+            integrate,
+            last_dt: p.dt_max as f32,
+            time: 0.0,
+        })
+    }
+
+    pub fn particle_count(&self) -> u32 {
+        self.params.particle_count
+    }
+
+    pub fn boundary_count(&self) -> u32 {
+        self.boundary_len
+    }
+
+    /// All GPU memory the solver holds (state, working copy, grid, boundary), in bytes.
+    pub fn gpu_bytes(&self) -> u64 {
+        self.buffer_bytes
+    }
+
+    /// Simulated time reached (as of the last readback).
+    pub fn time(&self) -> f32 {
+        self.time
+    }
+
+    /// Records `steps` steps; steps past the target time do nothing on the GPU. With a timer,
+    /// each phase of the first step gets its own timed pass.
+    pub fn encode_steps(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        steps: u32,
+        mut timer: Option<&mut GpuTimer>,
+    ) {
+        for s in 0..steps {
+            let timed = s == 0 && timer.is_some();
+            let mut phase = 0;
+            let mut pass = |encoder: &mut wgpu::CommandEncoder,
+                            timer: &mut Option<&mut GpuTimer>| {
+                let writes = if timed {
+                    let t = timer.as_mut().map(|t| t.compute_pass_writes(PHASES[phase]));
+                    phase += 1;
+                    t.flatten()
+                } else {
+                    None
+                };
+                encoder
+                    .begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some("sph step"),
+                        timestamp_writes: writes,
+                    })
+                    .forget_lifetime()
+            };
+            {
+                let mut c = pass(encoder, &mut timer);
+                self.direct(&mut c, &self.time_step, 1);
+                self.indirect(&mut c, &self.clear, args::CELLS);
+                self.indirect(&mut c, &self.count, args::PARTICLES);
+                self.indirect(&mut c, &self.block_totals, args::SCAN);
+                self.indirect(&mut c, &self.scan_totals, args::ONE);
+                self.indirect(&mut c, &self.scan_blocks, args::SCAN);
+                self.indirect(&mut c, &self.scatter, args::PARTICLES);
+                self.indirect(&mut c, &self.sort_cells, args::CELLS);
+                self.indirect(&mut c, &self.reorder, args::PARTICLES);
+            }
+            {
+                let mut c = pass(encoder, &mut timer);
+                self.indirect(&mut c, &self.density, args::PARTICLES);
+                self.indirect(&mut c, &self.normals, args::PARTICLES);
+                self.indirect(&mut c, &self.surface_area, args::PARTICLES);
+            }
+            {
+                let mut c = pass(encoder, &mut timer);
+                self.indirect(&mut c, &self.forces, args::PARTICLES);
+            }
+            {
+                let mut c = pass(encoder, &mut timer);
+                for _ in 0..self.params.max_iterations {
+                    self.indirect(&mut c, &self.predict, args::PREDICT);
+                    self.direct(&mut c, &self.control, 1);
+                    self.indirect(&mut c, &self.accel, args::ACCEL);
+                }
+            }
+            {
+                let mut c = pass(encoder, &mut timer);
+                self.indirect(&mut c, &self.integrate, args::PARTICLES);
+            }
+        }
+    }
+
+    fn bind(&self, c: &mut wgpu::ComputePass<'_>, p: &Pipeline) {
+        c.set_pipeline(&p.pipeline);
+        c.set_bind_group(0, &p.group0, &[]);
+        if let Some(g1) = &p.group1 {
+            c.set_bind_group(1, g1, &[]);
+        }
+    }
+
+    fn direct(&self, c: &mut wgpu::ComputePass<'_>, p: &Pipeline, groups: u32) {
+        self.bind(c, p);
+        c.dispatch_workgroups(groups, 1, 1);
+    }
+
+    fn indirect(&self, c: &mut wgpu::ComputePass<'_>, p: &Pipeline, offset: u64) {
+        self.bind(c, p);
+        c.dispatch_workgroups_indirect(&self.args, offset);
+    }
+
+    /// Sets the time the next recorded steps advance to.
+    pub fn set_target_time(&self, ctx: &GpuContext, target: f32) {
+        ctx.queue
+            .write_buffer(&self.state, 8, bytemuck::bytes_of(&target));
+    }
+
+    /// Reads the step bookkeeping (a small readback that waits for the GPU).
+    pub fn read_state(&self, ctx: &GpuContext) -> Result<(StepState, ReduceGpu), SimError> {
+        let s = read_buffer(ctx, &self.state, 64)?;
+        let r = read_buffer(ctx, &self.reduce, 32)?;
+        Ok((
+            *bytemuck::from_bytes::<StepState>(&s),
+            *bytemuck::from_bytes::<ReduceGpu>(&r),
+        ))
+    }
+
+    /// Advances the simulation to `target` seconds in batches of recorded steps, reading the
+    /// step state back once per batch. Fails when the run blew up.
+    pub fn advance_to(&mut self, ctx: &GpuContext, target: f32) -> Result<AdvanceStats, SimError> {
+        self.set_target_time(ctx, target);
+        let (start, _) = self.read_state(ctx)?;
+        let mut stats = AdvanceStats::default();
+        let mut time = start.time;
+        while time < target {
+            let remaining = target - time;
+            let batch =
+                ((remaining / self.last_dt.max(self.params.dt_min).max(1e-6)).ceil() as u32 + 1)
+                    .clamp(1, 64);
+            let mut encoder = ctx.device.create_command_encoder(&Default::default());
+            self.encode_steps(&mut encoder, batch, None);
+            ctx.queue.submit([encoder.finish()]);
+            let (s, r) = self.read_state(ctx)?;
+            ctx.check_errors()?;
+            if s.failure != 0 {
+                return Err(SimError::BlewUp {
+                    step: s.failed_step,
+                    time: s.time,
+                    what: match s.failure {
+                        1 => "positions, velocities, concentrations or temperatures became \
+                              non-finite"
+                            .into(),
+                        _ => format!(
+                            "a particle moved faster than {:.1} m/s",
+                            self.params.speed_limit
+                        ),
+                    },
+                });
+            }
+            if s.step == start.step + stats.steps && s.time == time {
+                // Nothing happened: the step state and the target disagree.
+                break;
+            }
+            stats.steps = s.step - start.step;
+            stats.iterations =
+                s.total_iterations + s.iteration - start.total_iterations - start.iteration;
+            stats.last_dt = s.dt;
+            stats.avg_density_error = s.avg_error;
+            stats.max_density_error = s.max_error;
+            stats.clamped_total = s.clamped_total + r.clamped;
+            self.last_dt = s.dt.max(self.params.dt_min);
+            time = s.time;
+        }
+        self.time = time;
+        stats.time = time;
+        Ok(stats)
+    }
+
+    /// Reads the whole particle state back (tests, export).
+    pub fn snapshot(&self, ctx: &GpuContext) -> Result<Snapshot, SimError> {
+        let n = self.params.particle_count as u64;
+        let a = &self.particles;
+        let v4 = |b: &wgpu::Buffer| -> Result<Vec<Vec4>, SimError> {
+            Ok(bytemuck::cast_slice(&read_buffer(ctx, b, n * 16)?).to_vec())
+        };
+        let f1 = |b: &wgpu::Buffer| -> Result<Vec<f32>, SimError> {
+            Ok(bytemuck::cast_slice(&read_buffer(ctx, b, n * 4)?).to_vec())
+        };
+        Ok(Snapshot {
+            position: v4(&a.position)?,
+            velocity: v4(&a.velocity)?,
+            concentration: f1(&a.concentration)?,
+            temperature: f1(&a.temperature)?,
+            material: bytemuck::cast_slice(&read_buffer(ctx, &a.material, n * 4)?).to_vec(),
+            fields: v4(&self.fields)?,
+            jd: v4(&self.jd)?,
+        })
+    }
+}
+
+/// Speeds above this mean the run exploded: ten times the free-fall speed over the domain
+/// height, plus the fastest initial particle.
+pub fn speed_limit(gravity: f32, height: f32, v0_max: f32) -> f32 {
+    10.0 * (2.0 * gravity * height).sqrt() + 2.0 * v0_max + 1.0
+}
+
+fn make_pipeline(
+    ctx: &GpuContext,
+    file: &str,
+    entry: &str,
+    group0: &[&wgpu::Buffer],
+    group1: Option<&wgpu::Buffer>,
+) -> Pipeline {
+    let group0: Vec<Option<&wgpu::Buffer>> = group0.iter().map(|b| Some(*b)).collect();
+    make_pipeline_sparse(ctx, file, entry, &group0, group1)
+}
+
+/// A compute pipeline with an automatic layout, and its bind groups: `group0[k]` is bound at
+/// binding k (`None` where the entry point does not use binding k).
+fn make_pipeline_sparse(
+    ctx: &GpuContext,
+    file: &str,
+    entry: &str,
+    group0: &[Option<&wgpu::Buffer>],
+    group1: Option<&wgpu::Buffer>,
+) -> Pipeline {
+    let source = shaders::sph(file);
+    let module = crate::gpu::shader_module(&ctx.device, file, &source);
+    let pipeline = ctx
+        .device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(entry),
+            layout: None,
+            module: &module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+    let bind = |group: u32, buffers: &[Option<&wgpu::Buffer>]| {
+        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(entry),
+            layout: &pipeline.get_bind_group_layout(group),
+            entries: &buffers
+                .iter()
+                .enumerate()
+                .filter_map(|(i, b)| {
+                    b.map(|b| wgpu::BindGroupEntry {
+                        binding: i as u32,
+                        resource: b.as_entire_binding(),
+                    })
+                })
+                .collect::<Vec<_>>(),
+        })
+    };
+    let group0 = bind(0, group0);
+    let group1 = group1.map(|b| bind(1, &[Some(b)]));
+    Pipeline {
+        pipeline,
+        group0,
+        group1,
+    }
+}

@@ -1,0 +1,117 @@
+//! `#[repr(C)]` twins of the WGSL structs in `shaders/common/sph.wgsl` (keep in sync;
+//! `tests/shaders.rs` compares sizes and member offsets with naga's layout).
+
+use bytemuck::{Pod, Zeroable};
+
+/// Most fluid materials a scene may define (`MAX_MATERIALS` in WGSL).
+pub const MAX_MATERIALS: usize = 8;
+/// Threads per workgroup of the per-particle and per-cell passes (`WG` in WGSL).
+pub const WORKGROUP: u32 = 64;
+/// Cells per block of the prefix scan (`BLOCK` in sph_scan.wgsl).
+pub const SCAN_BLOCK: u32 = 512;
+
+/// Byte offsets of the indirect dispatch arguments (`ARGS_*` in WGSL, times 4).
+pub mod args {
+    pub const PARTICLES: u64 = 0;
+    pub const CELLS: u64 = 12;
+    pub const SCAN: u64 = 24;
+    pub const ONE: u64 = 36;
+    pub const PREDICT: u64 = 48;
+    pub const ACCEL: u64 = 60;
+    pub const BYTES: u64 = 72;
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct MaterialGpu {
+    pub rest_density: f32,
+    pub viscosity: f32,
+    pub surface_tension: f32,
+    pub adhesion: f32,
+    pub diffusivity: f32,
+    pub heat_conductivity: f32,
+    pub heat_capacity: f32,
+    pub _pad: f32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct SimParams {
+    pub grid_origin: [f32; 3],
+    pub h: f32,
+    pub grid_dims: [u32; 3],
+    pub cell_count: u32,
+    pub domain_min: [f32; 3],
+    pub rest_volume: f32,
+    pub domain_max: [f32; 3],
+    pub spacing: f32,
+    pub gravity: [f32; 3],
+    pub particle_count: u32,
+    pub boundary_count: u32,
+    pub eta: f32,
+    pub min_iterations: u32,
+    pub max_iterations: u32,
+    pub dt_min: f32,
+    pub dt_max: f32,
+    pub cfl_velocity: f32,
+    pub cfl_acceleration: f32,
+    pub delta_dt2: f32,
+    pub speed_limit: f32,
+    pub material_count: u32,
+    pub partial_count: u32,
+    pub scan_blocks: u32,
+    pub particle_groups_x: u32,
+    pub particle_groups_y: u32,
+    pub cell_groups_x: u32,
+    pub cell_groups_y: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+    pub materials: [MaterialGpu; MAX_MATERIALS],
+}
+
+/// Step bookkeeping the GPU keeps (read back once per frame).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct StepState {
+    pub dt: f32,
+    pub time: f32,
+    pub target_time: f32,
+    pub iteration: u32,
+    pub avg_error: f32,
+    pub max_error: f32,
+    pub done: u32,
+    pub step: u32,
+    pub total_iterations: u32,
+    pub last_iterations: u32,
+    pub failure: u32,
+    pub failed_step: u32,
+    pub clamped_total: u32,
+    pub v_max: f32,
+    pub a_max: f32,
+    pub stepping: u32,
+}
+
+/// Atomic per-step reductions (`Reduce` in WGSL; maxima as f32 bit patterns).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct ReduceGpu {
+    pub v_max: u32,
+    pub a_max: u32,
+    pub clamped: u32,
+    pub bad: u32,
+    pub err_max: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+/// Splits `groups` workgroups into a 2-D dispatch (at most 65 535 per dimension).
+pub fn dispatch_2d(groups: u32) -> (u32, u32) {
+    let groups = groups.max(1);
+    if groups <= 65_535 {
+        (groups, 1)
+    } else {
+        (65_535, groups.div_ceil(65_535))
+    }
+}
