@@ -1,6 +1,7 @@
 // PCISPH, step 3 of an iteration: pressure accelerations from the corrected pressures,
 // a_i = −Σ_j m_j (p_i/ρ0_i² + p_j/ρ0_j²) ∇W_ij − Σ_b ψ_b 2 p_i/ρ0_i² ∇W_ib (Eq. 3.7 with ρ0 in
-// the denominators, as PCISPH derives δ; the boundary mirrors the fluid pressure, Akinci 2012).
+// the denominators, as PCISPH derives δ; the boundary mirrors the fluid pressure, Akinci 2012),
+// scaled so that the gradient of a linear pressure field is exact on the rest lattice.
 //!include common/kernels.wgsl
 //!include common/sph.wgsl
 
@@ -47,5 +48,5 @@ fn accel(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
             }
         }
     }
-    a_pressure[i] = vec4<f32>(a, 0.0);
+    a_pressure[i] = vec4<f32>(params.pressure_gradient_scale * a, 0.0);
 }

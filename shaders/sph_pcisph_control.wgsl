@@ -2,7 +2,9 @@
 // order, count the iteration and decide convergence (average compression below η after at
 // least min iterations, or max iterations reached). Once converged it zeroes the indirect
 // dispatch arguments of the remaining predict and acceleration passes, so the GPU skips them
-// without a CPU readback.
+// without a CPU readback. The CPU records fewer iterations than the maximum when recent
+// steps needed fewer (empty dispatches still cost time on some drivers); a step that runs out
+// of recorded iterations is counted, and the next batch records the maximum.
 //!include common/sph.wgsl
 
 @group(0) @binding(0) var<uniform> params: SimParams;
@@ -47,9 +49,14 @@ fn control(@builtin(local_invocation_index) t: u32) {
         state.avg_error = avg;
         state.max_error = bitcast<f32>(atomicExchange(&reduce.err_max, 0u));
         let converged = iteration >= params.min_iterations && avg < params.eta;
-        if converged || iteration >= params.max_iterations {
+        let last = iteration >= min(params.max_iterations, state.recorded_iterations);
+        if converged || last {
             state.done = 1u;
             args[ARGS_PREDICT] = 0u;
+            state.peak_iterations = max(state.peak_iterations, iteration);
+            if !converged && iteration < params.max_iterations {
+                state.capped_steps = state.capped_steps + 1u;
+            }
         }
     }
 }

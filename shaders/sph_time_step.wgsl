@@ -41,10 +41,16 @@ fn time_step() {
         dt = min(dt, params.cfl_acceleration * sqrt(params.h / a_max));
     }
     dt = max(dt, params.dt_min);
-    if dt >= remaining {
+    // Spread the time left evenly over the steps it needs, so the last step before a frame is
+    // never tiny: PCISPH removes the remaining compression within one step, and a tiny step
+    // would turn that into a huge velocity.
+    // (A remainder within 0.1 % of one step is one step: rounding of the accumulated time.)
+    let steps_left = ceil(remaining / dt - 1e-3);
+    if steps_left <= 1.0 {
         dt = remaining;
         state.time = state.target_time;
     } else {
+        dt = remaining / steps_left;
         state.time = state.time + dt;
     }
     state.dt = dt;

@@ -11,6 +11,9 @@ use clap::Parser;
 #[derive(Parser, Debug, Clone, Default)]
 #[command(version, about, long_about = None)]
 pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+
     /// Render the camera path to image files instead of opening a window.
     #[arg(long)]
     pub headless: bool,
@@ -44,6 +47,10 @@ pub struct Cli {
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub set: Vec<String>,
 
+    /// Also write the particle state of every rendered frame as VTK files to this directory.
+    #[arg(long, value_name = "DIR")]
+    pub export: Option<PathBuf>,
+
     /// List the built-in scenes and exit.
     #[arg(long)]
     pub list_scenes: bool,
@@ -51,6 +58,38 @@ pub struct Cli {
     /// Use the first GPU adapter whose name contains this text (also WGPU_ADAPTER_NAME).
     #[arg(long, value_name = "NAME")]
     pub adapter: Option<String>,
+}
+
+#[derive(clap::Subcommand, Debug, Clone)]
+pub enum Command {
+    /// Measure a stage: `sphlux bench sph [--particles N ...] [--json]`.
+    Bench(BenchArgs),
+}
+
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BenchWhat {
+    /// The SPH solver on dam breaks of several sizes.
+    Sph,
+}
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct BenchArgs {
+    pub what: BenchWhat,
+    /// Fluid particle counts (approximate), e.g. --particles 10000 50000 100000.
+    #[arg(long, num_args = 1.., value_name = "N")]
+    pub particles: Vec<u32>,
+    /// Steps measured per size.
+    #[arg(long, default_value_t = 20)]
+    pub steps: u32,
+    /// Largest time step in seconds.
+    #[arg(long, default_value_t = 0.005)]
+    pub dt_max: f32,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Settings overrides for the benchmark scene, as with the main command.
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub set: Vec<String>,
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -82,6 +121,12 @@ impl Cli {
         if let Some(dir) = &self.out {
             out.push(format!(
                 "output.dir={}",
+                toml_string(&dir.to_string_lossy())
+            ));
+        }
+        if let Some(dir) = &self.export {
+            out.push(format!(
+                "output.export_dir={}",
                 toml_string(&dir.to_string_lossy())
             ));
         }

@@ -13,6 +13,8 @@ use crate::gpu::{GpuContext, GpuOptions, GpuTimer, PassTiming};
 use crate::output::{write_atomic, write_png_atomic};
 use crate::render::{FrameInputs, FrameRenderer, OffscreenTarget, OFFSCREEN_FORMAT};
 use crate::scene::{sample_particles, LoadedScene};
+use crate::sim::gpu::{AdvanceStats, GpuSolver};
+use crate::sim::setup::SolverSetup;
 use crate::sim::ParticleBuffers;
 
 /// One frame's record in `run.json`.
@@ -26,6 +28,9 @@ pub struct FrameRecord {
     pub wall_ms: f64,
     /// GPU time per pass (empty where timestamp queries are unsupported).
     pub gpu: Vec<PassTiming>,
+    /// Simulation work done to reach this frame (absent when the solver is off).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub simulation: Option<AdvanceStats>,
 }
 
 /// Contents of `run.json`.
@@ -147,7 +152,15 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
         set.len(),
         out_dir.display()
     );
-    let particles = ParticleBuffers::upload(&ctx, &set, set.len())?;
+    let mut solver = if settings.simulation.enabled {
+        Some(GpuSolver::new(&ctx, &SolverSetup::from_settings(settings))?)
+    } else {
+        None
+    };
+    let still = match solver {
+        Some(_) => None,
+        None => Some(ParticleBuffers::upload(&ctx, &set, set.len())?),
+    };
     let mut renderer = FrameRenderer::new(&ctx, OFFSCREEN_FORMAT);
     let target = OffscreenTarget::new(&ctx, width, height);
     let mut timer = GpuTimer::new(&ctx, 8);
@@ -169,6 +182,27 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
         let t0 = Instant::now();
         let time_s = index as f32 / settings.output.fps;
         let camera = path.camera_at(time_s);
+        let simulation = match solver.as_mut() {
+            Some(s) if index > 0 => Some(s.advance_to(&ctx, time_s)?),
+            _ => None,
+        };
+        if !settings.output.export_dir.is_empty() {
+            if let Some(s) = solver.as_ref() {
+                let snap = s.snapshot(&ctx)?;
+                let title = format!("sphlux {} t={time_s:.4}s", settings.name);
+                crate::export::write_vtk(
+                    Path::new(&settings.output.export_dir),
+                    index,
+                    &snap,
+                    &title,
+                )?;
+            }
+        }
+        let particles = match (&solver, &still) {
+            (Some(s), _) => &s.particles,
+            (None, Some(p)) => p,
+            (None, None) => unreachable!("either the solver or the still particles exist"),
+        };
         timer.begin_frame();
         let mut encoder = ctx.device.create_command_encoder(&Default::default());
         renderer.render(
@@ -181,7 +215,7 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
                 settings: &settings.render,
                 boundaries: &settings.boundaries,
                 particle_spacing: settings.simulation.particle_spacing,
-                particles: &particles,
+                particles,
             },
             &mut timer,
         );
@@ -200,6 +234,7 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
             time_s,
             wall_ms,
             gpu: gpu_times,
+            simulation,
         });
     }
     progress.finish();
@@ -209,7 +244,7 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
         scene: settings.name.clone(),
         scene_source: scene.source.clone(),
         adapter: ctx.summary.clone(),
-        particles: particles.count,
+        particles: set.len() as u32,
         width,
         height,
         fps: settings.output.fps,

@@ -5,15 +5,18 @@
 //! - [`scene`]: built-in scenes and sampling of fluid blocks into particles;
 //! - [`camera`]: cameras, camera paths (keyframes, orbit) and the mouse orbit controller;
 //! - [`gpu`]: adapter/device creation, readback, timing queries, shader loading;
-//! - [`sim`]: the particle state on the GPU (the solver of ch. 3 lands here);
+//! - [`sim`]: the SPH solver of ch. 3 on the GPU, its CPU reference and set-up;
+//! - [`bench`]: `sphlux bench ...` measurements;
 //! - [`render`]: the render seam `FrameRenderer::render(target, ...)` and its passes;
 //! - [`headless`]: camera path → frames → PNG files + `run.json`;
 //! - [`app`]: the interactive winit + egui window.
 
 pub mod app;
 pub mod assets;
+pub mod bench;
 pub mod camera;
 pub mod cli;
+pub mod export;
 pub mod gpu;
 pub mod headless;
 pub mod output;

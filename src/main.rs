@@ -2,9 +2,9 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use sphlux::cli::Cli;
+use sphlux::cli::{Cli, Command};
 use sphlux::gpu::GpuOptions;
-use sphlux::{app, assets, headless, scene, settings};
+use sphlux::{app, assets, bench, headless, scene, settings};
 
 fn main() -> ExitCode {
     env_logger::Builder::from_env(
@@ -23,6 +23,27 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
+    let gpu = GpuOptions {
+        adapter_name: cli.adapter.clone(),
+    };
+    if let Some(Command::Bench(b)) = &cli.command {
+        let mut opts = bench::SphBenchOptions {
+            steps: b.steps,
+            dt_max: b.dt_max,
+            overrides: b.set.clone(),
+            ..Default::default()
+        };
+        if !b.particles.is_empty() {
+            opts.particles = b.particles.clone();
+        }
+        let report = bench::run_sph(&gpu, &opts, !b.json)?;
+        if b.json {
+            println!("{}", serde_json::to_string_pretty(&report)?);
+        } else {
+            print!("{}", bench::format_report(&report));
+        }
+        return Ok(());
+    }
     if cli.list_scenes {
         let scenes = scene::list_builtin();
         let width = scenes.iter().map(|(n, _)| n.len()).max().unwrap_or(0);
@@ -38,9 +59,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     loaded.settings = settings::apply_overrides(loaded.settings, &overrides)?;
     // Resolve the camera path before anything is written, so a bad one leaves no frames.
     let path = loaded.camera_path()?;
-    let gpu = GpuOptions {
-        adapter_name: cli.adapter.clone(),
-    };
     if !cli.headless {
         match app::display_available() {
             Ok(event_loop) => return app::run_window(event_loop, loaded, path, gpu),

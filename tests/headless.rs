@@ -177,3 +177,75 @@ fn unknown_scene_names_the_alternatives() {
         "{stderr}"
     );
 }
+
+#[test]
+fn export_writes_vtk_that_reads_back_and_the_fluid_moves() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let vtk = dir.path().join("vtk");
+    let result = sphlux()
+        .args([
+            "--headless",
+            "--scene",
+            "tiny",
+            "--frames",
+            "3",
+            "--size",
+            "32x32",
+            "--fps",
+            "10",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .arg("--export")
+        .arg(&vtk)
+        .output()
+        .unwrap();
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let read = |k: u32| {
+        let bytes = std::fs::read(vtk.join(format!("particles_{k:05}.vtk"))).unwrap();
+        sphlux::export::decode_vtk(&bytes).unwrap()
+    };
+    let (first, last) = (read(0), read(2));
+    // tiny: 6×6×6 particles.
+    assert_eq!(first.points.len(), 216);
+    let names: Vec<&str> = first.arrays.iter().map(|(n, _)| n.as_str()).collect();
+    for (name, _) in sphlux::export::ARRAYS {
+        assert!(names.contains(&name), "{name} missing from {names:?}");
+    }
+    let array = |v: &sphlux::export::VtkParticles, name: &str| -> Vec<f32> {
+        v.arrays.iter().find(|(n, _)| n == name).unwrap().1.clone()
+    };
+    // The block falls under gravity: 0.2 s later its lowest point is lower, its particles move.
+    let low = |v: &sphlux::export::VtkParticles| {
+        v.points.iter().map(|p| p[1]).fold(f32::INFINITY, f32::min)
+    };
+    let top = |v: &sphlux::export::VtkParticles| {
+        v.points
+            .iter()
+            .map(|p| p[1])
+            .fold(f32::NEG_INFINITY, f32::max)
+    };
+    assert!(
+        top(&last) < top(&first) - 0.05,
+        "the block did not fall: {} → {}",
+        top(&first),
+        top(&last)
+    );
+    assert!(low(&last) < low(&first));
+    let speeds = array(&last, "velocity");
+    assert!(speeds.chunks(3).any(|v| v[1] < -0.5));
+    // Densities near ρ0 (inside) and concentration from the scene's checker board (0 or 1).
+    let density = array(&last, "density");
+    assert!(density
+        .iter()
+        .all(|d| d.is_finite() && *d > 100.0 && *d < 1500.0));
+    assert!(array(&first, "concentration")
+        .iter()
+        .all(|c| *c == 0.0 || *c == 1.0));
+    assert!(array(&first, "mass_weight").iter().all(|w| *w == 1.0));
+}

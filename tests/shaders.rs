@@ -195,7 +195,7 @@ fn gpu_structs_match_wgsl() {
             particle_groups_y,
             cell_groups_x,
             cell_groups_y,
-            _pad0,
+            pressure_gradient_scale,
             _pad1,
             _pad2,
             materials
@@ -221,7 +221,10 @@ fn gpu_structs_match_wgsl() {
             clamped_total,
             v_max,
             a_max,
-            stepping
+            stepping,
+            recorded_iterations,
+            capped_steps,
+            peak_iterations
         ]
     );
     assert_layout!(

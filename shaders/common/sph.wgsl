@@ -57,7 +57,8 @@ struct SimParams {
     particle_groups_y: u32,
     cell_groups_x: u32,
     cell_groups_y: u32,
-    _pad0: u32,
+    // Makes the pressure gradient exact for linear fields on the rest lattice.
+    pressure_gradient_scale: f32,
     _pad1: u32,
     _pad2: u32,
     materials: array<Material, 8>,
@@ -87,6 +88,12 @@ struct StepState {
     v_max: f32,
     a_max: f32,
     stepping: u32,
+    // PCISPH iterations recorded per step in the current batch (written by the CPU): a solve
+    // still above η when they run out ends there and counts as capped.
+    recorded_iterations: u32,
+    capped_steps: u32,
+    // Most iterations any step took since the CPU last reset it.
+    peak_iterations: u32,
 }
 
 // Atomic reductions of one step (maxima of non-negative floats as their bit patterns).

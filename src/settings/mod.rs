@@ -53,6 +53,8 @@ impl Default for Settings {
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimulationSettings {
+    /// Run the solver; false keeps the initial particles (static scenes). Default true.
+    pub enabled: bool,
     /// Rest spacing of fluid particles in metres. Default 0.02.
     pub particle_spacing: f32,
     /// Smoothing length h as a multiple of the particle spacing. Default 2.0.
@@ -88,6 +90,7 @@ impl Default for PressureSettings {
 impl Default for SimulationSettings {
     fn default() -> Self {
         Self {
+            enabled: true,
             particle_spacing: 0.02,
             smoothing_ratio: 2.0,
             gravity: [0.0, -9.81, 0.0],
@@ -399,6 +402,9 @@ pub struct OutputSettings {
     pub height: u32,
     /// Output directory for headless frames. Default "out".
     pub dir: String,
+    /// Where to write the particle state of every rendered frame as VTK files
+    /// (`particles_NNNNN.vtk`, ParaView opens them); empty = no export. Default "".
+    pub export_dir: String,
 }
 
 impl Default for OutputSettings {
@@ -409,6 +415,7 @@ impl Default for OutputSettings {
             width: 960,
             height: 540,
             dir: "out".into(),
+            export_dir: String::new(),
         }
     }
 }

@@ -61,6 +61,9 @@ pub struct AdvanceStats {
     pub avg_density_error: f32,
     pub max_density_error: f32,
     pub clamped_total: u32,
+    /// Steps whose pressure solve ran out of recorded iterations (the next batch records the
+    /// maximum).
+    pub capped_steps: u32,
 }
 
 /// The particle state read back to the CPU (cell order, as on the GPU).
@@ -114,6 +117,8 @@ pub struct GpuSolver {
     control: Pipeline,
     accel: Pipeline,
     integrate: Pipeline,
+    /// PCISPH iterations recorded per step (see sph_pcisph_control.wgsl).
+    recorded_iterations: u32,
     /// Time step of the last batch (to size the next one).
     last_dt: f32,
     time: f32,
@@ -226,7 +231,12 @@ impl GpuSolver {
             dt_max: p.dt_max as f32,
             cfl_velocity: p.cfl_velocity as f32,
             cfl_acceleration: p.cfl_acceleration as f32,
-            delta_dt2: (1.0 / (2.0 * v * v * prototype_gradient_sum(p.spacing, p.h))) as f32,
+            delta_dt2: (1.0
+                / (2.0
+                    * v
+                    * v
+                    * prototype_gradient_sum(p.spacing, p.h)
+                    * p.pressure_gradient_scale())) as f32,
             speed_limit: speed_limit(g, height, v0_max),
             material_count: p.materials.len() as u32,
             partial_count: pgx * pgy,
@@ -235,7 +245,7 @@ impl GpuSolver {
             particle_groups_y: pgy,
             cell_groups_x: cgx,
             cell_groups_y: cgy,
-            _pad0: 0,
+            pressure_gradient_scale: p.pressure_gradient_scale() as f32,
             _pad1: 0,
             _pad2: 0,
             materials,
@@ -252,9 +262,15 @@ impl GpuSolver {
         });
         ctx.queue
             .write_buffer(&params_buf, 0, bytemuck::bytes_of(&params));
-        let state = buffer(ctx, "sph step state", 64, none);
+        let state = buffer(
+            ctx,
+            "sph step state",
+            std::mem::size_of::<StepState>() as u64,
+            none,
+        );
         let initial = StepState {
             done: 1,
+            recorded_iterations: p.max_iterations,
             ..Default::default()
         };
         ctx.queue
@@ -521,6 +537,7 @@ impl GpuSolver {
             control,
             accel,
             integrate,
+            recorded_iterations: p.max_iterations,
             last_dt: p.dt_max as f32,
             time: 0.0,
         })
@@ -595,7 +612,7 @@ impl GpuSolver {
             }
             {
                 let mut c = pass(encoder, &mut timer);
-                for _ in 0..self.params.max_iterations {
+                for _ in 0..self.recorded_iterations.min(self.params.max_iterations) {
                     self.indirect(&mut c, &self.predict, args::PREDICT);
                     self.direct(&mut c, &self.control, 1);
                     self.indirect(&mut c, &self.accel, args::ACCEL);
@@ -632,9 +649,36 @@ impl GpuSolver {
             .write_buffer(&self.state, 8, bytemuck::bytes_of(&target));
     }
 
+    /// Tells the GPU how many PCISPH iterations the next batch records per step, and resets
+    /// the peak-iteration counter.
+    fn set_recorded_iterations(&self, ctx: &GpuContext) {
+        let offset = std::mem::offset_of!(StepState, recorded_iterations) as u64;
+        ctx.queue.write_buffer(
+            &self.state,
+            offset,
+            bytemuck::bytes_of(&self.recorded_iterations),
+        );
+        let peak = std::mem::offset_of!(StepState, peak_iterations) as u64;
+        ctx.queue
+            .write_buffer(&self.state, peak, bytemuck::bytes_of(&0u32));
+    }
+
+    /// Records the maximum after a batch in which a step ran out of recorded iterations,
+    /// otherwise a few more than the most any step of the batch needed.
+    fn adapt_recorded_iterations(&mut self, before: &StepState, after: &StepState) {
+        let max = self.params.max_iterations;
+        self.recorded_iterations = if after.capped_steps > before.capped_steps {
+            max
+        } else {
+            (after.peak_iterations + 3)
+                .max(self.params.min_iterations + 2)
+                .min(max)
+        };
+    }
+
     /// Reads the step bookkeeping (a small readback that waits for the GPU).
     pub fn read_state(&self, ctx: &GpuContext) -> Result<(StepState, ReduceGpu), SimError> {
-        let s = read_buffer(ctx, &self.state, 64)?;
+        let s = read_buffer(ctx, &self.state, std::mem::size_of::<StepState>() as u64)?;
         let r = read_buffer(ctx, &self.reduce, 32)?;
         Ok((
             *bytemuck::from_bytes::<StepState>(&s),
@@ -647,6 +691,7 @@ impl GpuSolver {
     pub fn advance_to(&mut self, ctx: &GpuContext, target: f32) -> Result<AdvanceStats, SimError> {
         self.set_target_time(ctx, target);
         let (start, _) = self.read_state(ctx)?;
+        let mut prev = start;
         let mut stats = AdvanceStats::default();
         let mut time = start.time;
         while time < target {
@@ -654,10 +699,13 @@ impl GpuSolver {
             let batch =
                 ((remaining / self.last_dt.max(self.params.dt_min).max(1e-6)).ceil() as u32 + 1)
                     .clamp(1, 64);
+            self.set_recorded_iterations(ctx);
             let mut encoder = ctx.device.create_command_encoder(&Default::default());
             self.encode_steps(&mut encoder, batch, None);
             ctx.queue.submit([encoder.finish()]);
             let (s, r) = self.read_state(ctx)?;
+            self.adapt_recorded_iterations(&prev, &s);
+            prev = s;
             ctx.check_errors()?;
             if s.failure != 0 {
                 return Err(SimError::BlewUp {
@@ -685,12 +733,41 @@ impl GpuSolver {
             stats.avg_density_error = s.avg_error;
             stats.max_density_error = s.max_error;
             stats.clamped_total = s.clamped_total + r.clamped;
+            stats.capped_steps = s.capped_steps - start.capped_steps;
             self.last_dt = s.dt.max(self.params.dt_min);
             time = s.time;
         }
         self.time = time;
         stats.time = time;
         Ok(stats)
+    }
+
+    /// Runs `steps` steps towards `target` in one batch (no intermediate readback) and
+    /// returns the step state before and after.
+    pub fn run_batch(
+        &mut self,
+        ctx: &GpuContext,
+        steps: u32,
+        target: f32,
+        timer: Option<&mut GpuTimer>,
+    ) -> Result<(StepState, StepState), SimError> {
+        let (before, _) = self.read_state(ctx)?;
+        self.set_target_time(ctx, target);
+        self.set_recorded_iterations(ctx);
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        match timer {
+            Some(t) => {
+                self.encode_steps(&mut encoder, steps, Some(&mut *t));
+                t.resolve(&mut encoder);
+            }
+            None => self.encode_steps(&mut encoder, steps, None),
+        }
+        ctx.queue.submit([encoder.finish()]);
+        let (after, _) = self.read_state(ctx)?;
+        ctx.check_errors()?;
+        self.adapt_recorded_iterations(&before, &after);
+        self.time = after.time;
+        Ok((before, after))
     }
 
     /// Reads the whole particle state back (tests, export).

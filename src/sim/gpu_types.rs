@@ -64,7 +64,7 @@ pub struct SimParams {
     pub particle_groups_y: u32,
     pub cell_groups_x: u32,
     pub cell_groups_y: u32,
-    pub _pad0: u32,
+    pub pressure_gradient_scale: f32,
     pub _pad1: u32,
     pub _pad2: u32,
     pub materials: [MaterialGpu; MAX_MATERIALS],
@@ -90,6 +90,9 @@ pub struct StepState {
     pub v_max: f32,
     pub a_max: f32,
     pub stepping: u32,
+    pub recorded_iterations: u32,
+    pub capped_steps: u32,
+    pub peak_iterations: u32,
 }
 
 /// Atomic per-step reductions (`Reduce` in WGSL; maxima as f32 bit patterns).

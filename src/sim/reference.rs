@@ -146,6 +146,8 @@ pub struct CpuSolver {
     pub state: CpuState,
     /// PCISPH scaling δ·Δt² (Δt-independent), per material.
     delta_dt2: Vec<f64>,
+    /// Pressure-gradient correction (see `setup::pressure_gradient_scale`).
+    grad_scale: f64,
 }
 
 /// The PCISPH prototype term Σ_j ∇W^ρ_ij · ∇W^p_ij + |Σ_j ∇W^ρ_ij|·|Σ_j ∇W^p_ij| over a full
@@ -190,7 +192,9 @@ impl CpuSolver {
             a_max: p.gravity.length(),
             time: 0.0,
         };
-        let k = prototype_gradient_sum(p.spacing, p.h);
+        let grad_scale = p.pressure_gradient_scale();
+        // The pressure gradient is scaled by grad_scale, so is the density response to it.
+        let k = prototype_gradient_sum(p.spacing, p.h) * grad_scale;
         let v = p.rest_volume();
         let delta_dt2 = p
             .materials
@@ -209,10 +213,12 @@ impl CpuSolver {
             boundary_grid: Grid::build(&setup.boundary.position, p.h),
             state,
             delta_dt2,
+            grad_scale,
         }
     }
 
-    /// The CFL time step (Eq. 2.13), clamped to the limits and to `remaining` seconds.
+    /// The CFL time step (Eq. 2.13) within the limits, spread evenly over the steps needed to
+    /// cover `remaining` seconds (as the GPU's sph_time_step.wgsl does), so that no step is tiny.
     pub fn time_step(&self, remaining: f64) -> f64 {
         let p = &self.params;
         let v_max = self.state.v.iter().map(|v| v.length()).fold(0.0, f64::max);
@@ -223,7 +229,14 @@ impl CpuSolver {
         if self.state.a_max > 0.0 {
             dt = dt.min(p.cfl_acceleration * (p.h / self.state.a_max).sqrt());
         }
-        dt.max(p.dt_min).min(remaining.max(0.0))
+        dt = dt.max(p.dt_min);
+        let remaining = remaining.max(0.0);
+        let steps = (remaining / dt - 1e-3).ceil();
+        if steps <= 1.0 {
+            remaining
+        } else {
+            remaining / steps
+        }
     }
 
     /// One step of at most `remaining` seconds.
@@ -382,7 +395,7 @@ impl CpuSolver {
                         * pi
                         * DVec3::from(grad_spiky(xib.to_array(), xib.length(), h));
                 });
-                a_p[i] = a;
+                a_p[i] = self.grad_scale * a;
             }
             if stats.iterations >= p.min_iterations && stats.avg_density_error < p.eta {
                 break;

@@ -53,6 +53,31 @@ impl SolverParams {
     pub fn rest_volume(&self) -> f64 {
         rest_volume(self.spacing, self.h)
     }
+
+    /// See [`pressure_gradient_scale`].
+    pub fn pressure_gradient_scale(&self) -> f64 {
+        pressure_gradient_scale(self.spacing, self.h)
+    }
+}
+
+/// The factor that makes the SPH pressure gradient Σ_j v (p_j − p_i) ∇W_ij (spiky kernel)
+/// exact for a linear pressure field on the rest lattice: 1 / (−Σ_j v (x_ij)_y (∇W_ij)_y). At
+/// h = 2s the uncorrected gradient is 5.3 % short, so a resting column would need 5.6 % more
+/// than hydrostatic pressure to stand (measured in the hydrostatic tank before the correction).
+pub fn pressure_gradient_scale(spacing: f64, h: f64) -> f64 {
+    let n = (h / spacing).ceil() as i64;
+    let v = rest_volume(spacing, h);
+    let mut g = 0.0;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let x = [i as f64 * spacing, j as f64 * spacing, k as f64 * spacing];
+                let r = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+                g -= v * x[1] * super::kernels::grad_spiky(x, r, h)[1];
+            }
+        }
+    }
+    1.0 / g
 }
 
 /// See [`SolverParams::rest_volume`].
@@ -196,8 +221,18 @@ impl SolverSetup {
         };
         let (lo, hi) = crate::scene::scene_bounds(settings);
         let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
-        // Room above open containers for splashes; a margin of the kernel support elsewhere.
-        let margin = DVec3::splat(2.0 * h);
+        // Room above open containers for splashes; a margin of the kernel support elsewhere,
+        // and room to move in every direction for fluid without a container.
+        let contained = settings
+            .boundaries
+            .iter()
+            .any(|b| matches!(b, Boundary::Container { .. }));
+        let extent = (hi - lo).max_element();
+        let margin = DVec3::splat(if contained {
+            2.0 * h
+        } else {
+            2.0 * h + 0.5 * extent
+        });
         let domain_min = lo - margin;
         let domain_max = hi + margin + DVec3::new(0.0, 0.5 * (hi.y - lo.y), 0.0);
         let materials = settings

@@ -1,0 +1,406 @@
+//! Validation of the GPU SPH solver against analytic solutions and experiment (dissertation
+//! ch. 3; issue 3). Sizes are chosen so that each test takes seconds on the software GPU; the
+//! measured errors are printed (run with `--nocapture`) for the closing notes.
+
+use glam::{DVec3, Vec4};
+use sphlux::gpu::GpuContext;
+use sphlux::settings::parse_settings;
+use sphlux::sim::gpu::{GpuSolver, SimError, Snapshot};
+use sphlux::sim::setup::SolverSetup;
+
+fn gpu() -> GpuContext {
+    GpuContext::new_headless(&Default::default())
+        .expect("a GPU adapter (CI installs mesa-vulkan-drivers)")
+}
+
+fn setup(text: &str) -> SolverSetup {
+    SolverSetup::from_settings(&parse_settings(text, "validation.toml", "validation").unwrap())
+}
+
+fn erf(x: f64) -> f64 {
+    // Abramowitz & Stegun 7.1.26 (|error| < 1.5e-7).
+    let t = 1.0 / (1.0 + 0.3275911 * x.abs());
+    let y = 1.0
+        - (((((1.061405429 * t - 1.453152027) * t) + 1.421413741) * t - 0.284496736) * t
+            + 0.254829592)
+            * t
+            * (-x * x).exp();
+    if x >= 0.0 {
+        y
+    } else {
+        -y
+    }
+}
+
+#[test]
+fn hydrostatic_tank_settles_with_linear_pressure() {
+    // 10×10×10 particles in a 0.2 m tank. Viscosity 0.01 m²/s damps the collapse of the cubic
+    // start lattice within the settling second; no surface tension (its cohesion adds a
+    // Laplace-like pressure that the hydrostatic law does not have).
+    let s = 0.02;
+    let setup = setup(
+        r#"
+[simulation]
+particle_spacing = 0.02
+[[materials]]
+name = "water"
+viscosity = 0.01
+surface_tension = 0.0
+[[fluids]]
+shape = { kind = "box", min = [0, 0, 0], max = [0.2, 0.2, 0.2] }
+[[boundaries]]
+kind = "container"
+min = [0, 0, 0]
+max = [0.2, 0.3, 0.2]
+open_top = true
+"#,
+    );
+    let ctx = gpu();
+    let mut solver = GpuSolver::new(&ctx, &setup).unwrap();
+    let last = solver.advance_to(&ctx, 1.5).unwrap();
+    // Average the interior pressure profile over 0.5 s of further snapshots.
+    let rho0 = 1000.0;
+    let g = 9.81;
+    let mut bins = vec![(0.0f64, 0usize); 10];
+    let mut surface_y = Vec::new();
+    let (mut err_avg, mut err_max) = (0.0f64, 0.0f64);
+    let snapshots = 10;
+    for k in 1..=snapshots {
+        let stats = solver.advance_to(&ctx, 1.5 + 0.05 * k as f32).unwrap();
+        err_avg = err_avg.max(stats.avg_density_error as f64);
+        err_max = err_max.max(stats.max_density_error as f64);
+        let snap = solver.snapshot(&ctx).unwrap();
+        for (x, f) in snap.position.iter().zip(&snap.fields) {
+            // Away from the walls: the central 0.1 m × 0.1 m column.
+            if !((0.05..0.15).contains(&x.x) && (0.05..0.15).contains(&x.z)) {
+                continue;
+            }
+            if f.w > 0.5 && x.y > 0.1 {
+                surface_y.push(x.y as f64);
+            }
+            let b = ((x.y as f64 / s) as usize).min(9);
+            bins[b].0 += f.y as f64;
+            bins[b].1 += 1;
+        }
+        for x in &snap.position {
+            assert!(
+                x.y > -0.005
+                    && x.y < 0.3
+                    && (-0.005..0.205).contains(&x.x)
+                    && (-0.005..0.205).contains(&x.z),
+                "a particle left the tank: {x}"
+            );
+        }
+    }
+    assert_eq!(
+        last.clamped_total, 0,
+        "particles were clamped to the domain"
+    );
+    // The free surface lies half a spacing above the top particle layer.
+    let top = surface_y.iter().sum::<f64>() / surface_y.len() as f64 + 0.5 * s;
+    let mut worst = 0.0f64;
+    let mut rows = Vec::new();
+    for (b, (p, n)) in bins.iter().enumerate() {
+        let y = (b as f64 + 0.5) * s;
+        let depth = top - y;
+        // Away from the floor (one support radius) and below the surface layers.
+        if *n == 0 || y < 2.0 * s || depth < 3.0 * s {
+            continue;
+        }
+        let measured = p / *n as f64;
+        let expected = rho0 * g * depth;
+        let rel = (measured - expected).abs() / expected;
+        rows.push(format!(
+            "y {y:.3}: p {measured:7.1} Pa, ρ0 g (H − y) {expected:7.1} Pa, {:+.1} %",
+            100.0 * (measured / expected - 1.0)
+        ));
+        worst = worst.max(rel);
+    }
+    eprintln!(
+        "hydrostatic: surface H = {top:.4} m, mean compression {:.3} %, max {:.2} %, worst pressure deviation {:.1} %\n  {}",
+        100.0 * err_avg,
+        100.0 * err_max,
+        100.0 * worst,
+        rows.join("\n  ")
+    );
+    assert!(rows.len() >= 4, "too few depth bins compared");
+    assert!(err_avg < 0.01, "mean compression {err_avg} above η");
+    assert!(err_max < 0.05, "max compression {err_max}");
+    assert!(
+        worst < 0.10,
+        "pressure deviates {:.1} % from ρ0 g (H − y)",
+        100.0 * worst
+    );
+}
+
+#[test]
+fn dam_break_front_follows_martin_moyce() {
+    // The Martin & Moyce (1952) column: a = 0.05715 m wide, 2a high, here 10 particles across
+    // (s = a/10) and 10 deep, in a tank 5a long: 2000 particles, about 50 steps.
+    let a = 0.05715f64;
+    let s = a / 10.0;
+    let depth = 10.0 * s;
+    let text = format!(
+        r#"
+[simulation]
+particle_spacing = {s}
+[[materials]]
+name = "water"
+viscosity = {nu}
+[[fluids]]
+shape = {{ kind = "box", min = [0, 0, 0], max = [{a}, {h}, {depth}] }}
+[[boundaries]]
+kind = "container"
+min = [0, 0, 0]
+max = [{len}, {top}, {depth}]
+open_top = true
+"#,
+        h = 2.0 * a,
+        // Artificial viscosity of 5e-4 m²/s: with the default 2e-3 the front lags the
+        // experiment by 8–12 % for T > 2 (wall and floor friction at this coarse resolution).
+        nu = 5e-4,
+        len = 5.0 * a,
+        top = 3.0 * a
+    );
+    // A copy of ../shared/data/martin_moyce_1952.csv, so that CI's clean clone has it.
+    let data = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/martin_moyce_1952.csv"),
+    )
+    .expect("tests/data/martin_moyce_1952.csv");
+    let front: Vec<(f64, f64)> = data
+        .lines()
+        .filter_map(|l| l.strip_prefix("front,"))
+        .map(|l| {
+            let (t, z) = l.split_once(',').unwrap();
+            (t.parse().unwrap(), z.parse().unwrap())
+        })
+        .filter(|(t, _)| *t <= 2.5)
+        .collect();
+    assert!(front.len() >= 8);
+    let ctx = gpu();
+    let setup = setup(&text);
+    let mut solver = GpuSolver::new(&ctx, &setup).unwrap();
+    let g = 9.81f64;
+    let scale = (2.0 * g / a).sqrt();
+    let mut worst = 0.0f64;
+    let mut rows = Vec::new();
+    for (t_nd, z_measured) in &front {
+        solver.advance_to(&ctx, (t_nd / scale) as f32).unwrap();
+        let snap = solver.snapshot(&ctx).unwrap();
+        // Front: the largest x of the fluid, plus half a spacing.
+        let x_front = snap.position.iter().map(|p| p.x as f64).fold(0.0, f64::max) + 0.5 * s;
+        let z = x_front / a;
+        let rel = (z - z_measured).abs() / z_measured;
+        worst = worst.max(rel);
+        rows.push(format!(
+            "T {t_nd:.2}: Z sim {z:.2}, measured {z_measured:.2} ({:+.1} %)",
+            100.0 * (z / z_measured - 1.0)
+        ));
+    }
+    eprintln!(
+        "dam break front (s = a/10, {} particles): worst {:.1} %\n  {}",
+        solver.particle_count(),
+        100.0 * worst,
+        rows.join("\n  ")
+    );
+    assert!(
+        worst < 0.10,
+        "front deviates {:.1} % from Martin & Moyce",
+        100.0 * worst
+    );
+}
+
+/// A fluid block at rest without gravity or walls: nothing moves, only transport acts.
+fn still_block(extra_material: &str, fluids: &str, steps_dt: f32) -> String {
+    format!(
+        r#"
+[simulation]
+particle_spacing = 0.01
+gravity = [0, 0, 0]
+time_step = {{ max = {steps_dt} }}
+{extra_material}
+{fluids}
+"#
+    )
+}
+
+fn concentration_total(s: &Snapshot) -> f64 {
+    // Σ v_i c_i with v_i = w_i v (the conserved amount).
+    s.position
+        .iter()
+        .zip(&s.concentration)
+        .map(|(p, &c)| p.w as f64 * c as f64)
+        .sum()
+}
+
+#[test]
+fn concentration_step_diffuses_like_erf_and_is_conserved() {
+    let d = 1e-3;
+    let text = still_block(
+        &format!("[[materials]]\nname = \"water\"\nsurface_tension = 0.0\ndiffusivity = {d}\n"),
+        "[[fluids]]\nshape = { kind = \"box\", min = [0, 0, 0], max = [0.16, 0.06, 0.06] }\nconcentration = { kind = \"constant\", value = 0.0 }\n\
+         [[fluids]]\nshape = { kind = \"box\", min = [0.16, 0, 0], max = [0.32, 0.06, 0.06] }\nconcentration = { kind = \"constant\", value = 1.0 }\n",
+        0.004,
+    );
+    let ctx = gpu();
+    let setup = setup(&text);
+    let mut solver = GpuSolver::new(&ctx, &setup).unwrap();
+    let start = solver.snapshot(&ctx).unwrap();
+    let total0 = concentration_total(&start);
+    let t = 1.0f64;
+    let stats = solver.advance_to(&ctx, t as f32).unwrap();
+    let snap = solver.snapshot(&ctx).unwrap();
+    // Compare the profile along x (interior particles, away from the block's y/z faces, where
+    // the neighbourhood is complete) with the erf solution.
+    let x0 = 0.16;
+    let (mut num, mut den) = (0.0, 0.0);
+    let mut max_abs = 0.0f64;
+    for (p, &c) in snap.position.iter().zip(&snap.concentration) {
+        let interior = (0.02..0.04).contains(&p.y)
+            && (0.02..0.04).contains(&p.z)
+            && (0.04..0.28).contains(&p.x);
+        if !interior {
+            continue;
+        }
+        let exact = 0.5 + 0.5 * erf((p.x as f64 - x0) / (2.0 * (d * t).sqrt()));
+        num += (c as f64 - exact).powi(2);
+        den += exact.powi(2);
+        max_abs = max_abs.max((c as f64 - exact).abs());
+    }
+    let l2 = (num / den).sqrt();
+    let moved = snap.velocity.iter().map(|v| v.length()).fold(0.0, f32::max);
+    // Conservation over 1000 steps (t = 4 s at Δt = 4 ms).
+    let more = solver.advance_to(&ctx, 4.0).unwrap();
+    let total = concentration_total(&solver.snapshot(&ctx).unwrap());
+    let drift = (total - total0).abs() / total0;
+    eprintln!(
+        "diffusion: {} steps to t = 1 s, L2 error {:.2} %, max |Δc| {max_abs:.3}, max speed {moved:.1e} m/s; \
+         Σ v c drift after {} steps {drift:.1e}",
+        stats.steps,
+        100.0 * l2,
+        stats.steps + more.steps
+    );
+    assert!(stats.steps + more.steps >= 1000);
+    assert!(l2 < 0.03, "L2 error {l2} against erf");
+    assert!(drift < 1e-5, "total concentration drifts by {drift}");
+}
+
+#[test]
+fn heat_contact_temperature_and_total_heat() {
+    // Two blocks at 0 °C and 30 °C with conductivities 1000 and 4000 W/(m K) (artificially
+    // large so that diffusion lengths reach several spacings in 0.5 s), C = 1000 J/(kg K): the
+    // contact temperature of two semi-infinite bodies is (e1 T1 + e2 T2) / (e1 + e2) with
+    // effusivity e = √(κ ρ C), here exactly 20 °C.
+    let text = still_block(
+        "[[materials]]\nname = \"a\"\nsurface_tension = 0.0\nheat_conductivity = 1000.0\nheat_capacity = 1000.0\n\
+         [[materials]]\nname = \"b\"\nsurface_tension = 0.0\nheat_conductivity = 4000.0\nheat_capacity = 1000.0\n",
+        "[[fluids]]\nmaterial = \"a\"\nshape = { kind = \"box\", min = [0, 0, 0], max = [0.2, 0.06, 0.06] }\ntemperature = { kind = \"constant\", value = 0.0 }\n\
+         [[fluids]]\nmaterial = \"b\"\nshape = { kind = \"box\", min = [0.2, 0, 0], max = [0.4, 0.06, 0.06] }\ntemperature = { kind = \"constant\", value = 30.0 }\n",
+        0.004,
+    );
+    let ctx = gpu();
+    let setup = setup(&text);
+    let mut solver = GpuSolver::new(&ctx, &setup).unwrap();
+    let heat = |s: &Snapshot| -> f64 {
+        // Σ m C T, m = w ρ0 v (same ρ0 and C for both materials here).
+        s.position
+            .iter()
+            .zip(&s.temperature)
+            .map(|(p, &t)| p.w as f64 * t as f64)
+            .sum()
+    };
+    let q0 = heat(&solver.snapshot(&ctx).unwrap());
+    solver.advance_to(&ctx, 0.5).unwrap();
+    let snap = solver.snapshot(&ctx).unwrap();
+    // Interface temperature: the mean of the two particle layers next to x = 0.2, interior only.
+    let (mut sum, mut n) = (0.0, 0);
+    for (p, &t) in snap.position.iter().zip(&snap.temperature) {
+        if (p.x - 0.2).abs() < 0.01 && (0.02..0.04).contains(&p.y) && (0.02..0.04).contains(&p.z) {
+            sum += t as f64;
+            n += 1;
+        }
+    }
+    let t_contact = sum / n as f64;
+    let drift = (heat(&snap) - q0).abs() / q0;
+    eprintln!("heat: contact temperature {t_contact:.2} °C (analytic 20.00), total heat drift {drift:.1e}");
+    assert!(n >= 4);
+    assert!(
+        (t_contact - 20.0).abs() < 1.0,
+        "contact temperature {t_contact}"
+    );
+    assert!(drift < 1e-5, "total heat drifts by {drift}");
+}
+
+#[test]
+fn momentum_is_conserved_without_gravity_and_walls() {
+    let text = still_block(
+        "[[materials]]\nname = \"water\"\n",
+        "[[fluids]]\nshape = { kind = \"box\", min = [0, 0, 0], max = [0.08, 0.06, 0.06] }\nvelocity = [0.3, 0.05, 0]\n\
+         [[fluids]]\nshape = { kind = \"box\", min = [0.1, 0, 0], max = [0.18, 0.06, 0.06] }\nvelocity = [-0.3, -0.05, 0]\n",
+        0.002,
+    );
+    let ctx = gpu();
+    let setup = setup(&text);
+    let mut solver = GpuSolver::new(&ctx, &setup).unwrap();
+    let momentum = |s: &Snapshot| -> (DVec3, f64) {
+        s.position.iter().zip(&s.velocity).fold(
+            (DVec3::ZERO, 0.0),
+            |(p, a), (x, v): (&Vec4, &Vec4)| {
+                let m = x.w as f64;
+                (
+                    p + m * v.truncate().as_dvec3(),
+                    a + m * v.truncate().length() as f64,
+                )
+            },
+        )
+    };
+    let (p0, a0) = momentum(&solver.snapshot(&ctx).unwrap());
+    let stats = solver.advance_to(&ctx, 0.15).unwrap();
+    let snap = solver.snapshot(&ctx).unwrap();
+    let (p1, _) = momentum(&snap);
+    let rel = (p1 - p0).length() / a0;
+    let touched = snap.velocity.iter().filter(|v| v.x.abs() < 0.15).count();
+    eprintln!("momentum: |ΔP| / Σ m|v| = {rel:.1e} after {} steps ({touched} particles slowed by the collision)", stats.steps);
+    assert_eq!(stats.clamped_total, 0, "particles reached the domain edge");
+    assert!(touched > 50, "the blocks did not collide");
+    assert!(rel < 1e-5, "momentum changed by {rel}");
+}
+
+#[test]
+fn a_blow_up_stops_the_run_with_a_message() {
+    // CFL numbers far beyond stability and a 50 ms step cap: the dam break explodes.
+    let text = r#"
+[simulation]
+particle_spacing = 0.02
+time_step = { max = 0.05, cfl_velocity = 20.0, cfl_acceleration = 20.0 }
+pressure = { min_iterations = 3, max_iterations = 3 }
+[[fluids]]
+shape = { kind = "box", min = [0, 0, 0], max = [0.2, 0.4, 0.2] }
+[[boundaries]]
+kind = "container"
+min = [0, 0, 0]
+max = [0.8, 0.5, 0.2]
+open_top = true
+"#;
+    let ctx = gpu();
+    let setup = setup(text);
+    let mut solver = GpuSolver::new(&ctx, &setup).unwrap();
+    let mut failure = None;
+    for k in 1..=40 {
+        match solver.advance_to(&ctx, 0.1 * k as f32) {
+            Ok(_) => {}
+            Err(e) => {
+                failure = Some(e);
+                break;
+            }
+        }
+    }
+    let e = failure.expect("the run should have been stopped");
+    let msg = e.to_string();
+    eprintln!("blow-up message: {msg}");
+    assert!(matches!(e, SimError::BlewUp { .. }), "{msg}");
+    assert!(
+        msg.contains("step") && msg.contains("time_step.max"),
+        "{msg}"
+    );
+}
