@@ -61,7 +61,7 @@ open_top = true
     // Average the interior pressure profile over 0.5 s of further snapshots.
     let rho0 = 1000.0;
     let g = 9.81;
-    let mut bins = vec![(0.0f64, 0usize); 10];
+    let mut bins = [(0.0f64, 0usize); 10];
     let mut surface_y = Vec::new();
     let (mut err_avg, mut err_max) = (0.0f64, 0.0f64);
     let snapshots = 10;
