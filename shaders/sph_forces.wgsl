@@ -96,7 +96,9 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
                 if vx < 0.0 {
                     a += (10.0 * mi.viscosity * vb * vx / (r * r + 0.01 * h * h)) * grad_spiky(xib, r, h);
                 }
-                a -= (mi.adhesion * mi.rest_density * vb * w_adhesion(r, h) / r) * xib;
+                if mi.adhesion != 0.0 {
+                    a -= (mi.adhesion * mi.rest_density * vb * w_adhesion(r, h) / r) * xib;
+                }
             }
         }
     }

@@ -17,7 +17,9 @@ macro_rules! embed {
 /// Built-in scenes, listed by `sphlux --list-scenes`. The first one is the default.
 pub const SCENES: &[EmbeddedAsset] = embed!(
     "scenes/dam_break.toml",
+    "scenes/double_dam_break.toml",
     "scenes/dye_drop.toml",
+    "scenes/drop_on_plate.toml",
     "scenes/checker_tank.toml",
     "scenes/radial_concentration.toml",
     "scenes/tiny.toml",

@@ -45,7 +45,10 @@ pub struct SphBenchRow {
     pub avg_dt_ms: f64,
     pub steps_per_s: f64,
     pub particle_steps_per_s: f64,
+    /// All solver buffers per fluid particle, and of that the grid and the boundary particles.
     pub gpu_bytes_per_particle: f64,
+    pub grid_bytes_per_particle: f64,
+    pub boundary_bytes_per_particle: f64,
     /// GPU time per phase of one step (ms); empty without timestamp queries.
     pub phase_ms: Vec<(String, f64)>,
     pub max_density_ratio: f32,
@@ -53,6 +56,8 @@ pub struct SphBenchRow {
     /// CPU reference time per step (ms) on the smallest size, and GPU/CPU speed ratio.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cpu_reference_ms_per_step: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cpu_reference_avg_iterations: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub speedup_vs_cpu_reference: Option<f64>,
 }
@@ -142,23 +147,29 @@ pub fn run_sph(
             steps_per_s: steps as f64 / wall,
             particle_steps_per_s: steps as f64 * count as f64 / wall,
             gpu_bytes_per_particle: solver.gpu_bytes() as f64 / count as f64,
+            grid_bytes_per_particle: solver.boundary_and_grid_bytes().1 as f64 / count as f64,
+            boundary_bytes_per_particle: solver.boundary_and_grid_bytes().0 as f64 / count as f64,
             phase_ms,
             max_density_ratio,
             compressed_over_5pct: compressed,
             cpu_reference_ms_per_step: None,
+            cpu_reference_avg_iterations: None,
             speedup_vs_cpu_reference: None,
         };
         if n == smallest {
-            // The CPU reference on the same scene from the same warmed-up start is too slow to
-            // warm up; a few steps from rest give its cost per step.
-            let mut cpu = CpuSolver::new(&setup);
+            // The CPU reference (f64, one thread) continues from the GPU's warmed-up state for
+            // a few steps; the ratio compares time per step, normalised by PCISPH iterations
+            // since both solvers then face the same state.
+            let mut cpu = CpuSolver::from_snapshot(&setup, &snap, after.time as f64);
             let cpu_steps = 3;
+            let mut cpu_iterations = 0;
             let t0 = Instant::now();
             for _ in 0..cpu_steps {
-                cpu.step(1.0);
+                cpu_iterations += cpu.step(1.0).iterations;
             }
             let ms = t0.elapsed().as_secs_f64() * 1e3 / cpu_steps as f64;
             row.cpu_reference_ms_per_step = Some(ms);
+            row.cpu_reference_avg_iterations = Some(cpu_iterations as f64 / cpu_steps as f64);
             row.speedup_vs_cpu_reference = Some(ms / (1e3 / row.steps_per_s));
         }
         if progress {
@@ -181,18 +192,23 @@ fn format_row(r: &SphBenchRow) -> String {
         .map(|(p, ms)| format!("{p} {ms:.1}"))
         .collect();
     format!(
-        "{:>8} {:>8} {:>7.2} {:>9.2} {:>12.3e} {:>8.1} {:>8.3} {:>7.2}%  {}{}",
+        "{:>8} {:>8} {:>7.2} {:>9.2} {:>12.3e} {:>5.0} ({:>3.0} grid, {:>3.0} boundary) {:>8.3} {:>7.2}%  {}{}",
         r.particles,
         r.steps,
         r.avg_iterations,
         r.steps_per_s,
         r.particle_steps_per_s,
         r.gpu_bytes_per_particle,
+        r.grid_bytes_per_particle,
+        r.boundary_bytes_per_particle,
         r.max_density_ratio,
         100.0 * r.compressed_over_5pct,
         phases.join(", "),
         match (r.cpu_reference_ms_per_step, r.speedup_vs_cpu_reference) {
-            (Some(ms), Some(x)) => format!("; CPU reference {ms:.0} ms/step, GPU {x:.1}× faster"),
+            (Some(ms), Some(x)) => format!(
+                "; CPU reference (f64, 1 thread) {ms:.0} ms/step at {:.1} iterations: GPU/CPU speed {x:.2}",
+                r.cpu_reference_avg_iterations.unwrap_or(0.0)
+            ),
             _ => String::new(),
         }
     )
@@ -201,7 +217,7 @@ fn format_row(r: &SphBenchRow) -> String {
 /// A plain-text table of the report.
 pub fn format_report(r: &SphBenchReport) -> String {
     let mut s = format!(
-        "adapter: {} ({}, {}); {}; dt_max {} s\n{:>8} {:>8} {:>7} {:>9} {:>12} {:>8} {:>8} {:>8}  GPU ms per phase of one step\n",
+        "adapter: {} ({}, {}); {}; dt_max {} s\n{:>8} {:>8} {:>7} {:>9} {:>12} {:>31} {:>8} {:>8}  GPU ms per phase of one step\n",
         r.adapter.name,
         r.adapter.backend,
         r.adapter.device_type,

@@ -72,5 +72,7 @@ fn w_adhesion(r: f32, h: f32) -> f32 {
     if r >= h || 2.0 * r <= h {
         return 0.0;
     }
-    return 0.007 / pow(h, 3.25) * pow(-4.0 * r * r / h + 6.0 * r - 2.0 * h, 0.25);
+    // The base vanishes at both ends of the support; rounding can make it slightly negative
+    // there, and pow() of a negative number is NaN (which 0 · NaN would carry on).
+    return 0.007 / pow(h, 3.25) * pow(max(-4.0 * r * r / h + 6.0 * r - 2.0 * h, 0.0), 0.25);
 }

@@ -100,6 +100,9 @@ pub struct GpuSolver {
     fields: wgpu::Buffer,
     jd: wgpu::Buffer,
     buffer_bytes: u64,
+    /// Of which: the static boundary particles, and the grid (fluid and boundary cells).
+    boundary_bytes: u64,
+    grid_bytes: u64,
     time_step: Pipeline,
     clear: Pipeline,
     count: Pipeline,
@@ -334,6 +337,8 @@ impl GpuSolver {
         .map(|b| b.size())
         .sum();
 
+        let boundary_bytes = boundary_buf.size();
+        let grid_bytes = cells.size() + boundary_cells_buf.size() + block_sums.size();
         let a = &particles;
         let mk = |file: &str, entry: &str, g0: &[&wgpu::Buffer], g1: Option<&wgpu::Buffer>| {
             make_pipeline(ctx, file, entry, g0, g1)
@@ -520,6 +525,8 @@ impl GpuSolver {
             fields,
             jd,
             buffer_bytes,
+            boundary_bytes,
+            grid_bytes,
             time_step,
             clear,
             count,
@@ -554,6 +561,12 @@ impl GpuSolver {
     /// All GPU memory the solver holds (state, working copy, grid, boundary), in bytes.
     pub fn gpu_bytes(&self) -> u64 {
         self.buffer_bytes
+    }
+
+    /// Bytes of the static boundary particles, and of the grid (both included in
+    /// [`Self::gpu_bytes`]).
+    pub fn boundary_and_grid_bytes(&self) -> (u64, u64) {
+        (self.boundary_bytes, self.grid_bytes)
     }
 
     /// Simulated time reached (as of the last readback).

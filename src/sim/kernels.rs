@@ -71,5 +71,5 @@ pub fn w_adhesion(r: f64, h: f64) -> f64 {
     if r >= h || 2.0 * r <= h {
         return 0.0;
     }
-    0.007 / h.powf(3.25) * (-4.0 * r * r / h + 6.0 * r - 2.0 * h).powf(0.25)
+    0.007 / h.powf(3.25) * (-4.0 * r * r / h + 6.0 * r - 2.0 * h).max(0.0).powf(0.25)
 }

@@ -217,6 +217,36 @@ impl CpuSolver {
         }
     }
 
+    /// A CPU solver continuing from a GPU state (e.g. to time the reference on a warmed-up
+    /// scene): positions, velocities, mass weights, materials, concentrations, temperatures.
+    pub fn from_snapshot(setup: &SolverSetup, snap: &super::gpu::Snapshot, time: f64) -> Self {
+        let mut s = Self::new(setup);
+        let st = &mut s.state;
+        st.x = snap
+            .position
+            .iter()
+            .map(|p| p.truncate().as_dvec3())
+            .collect();
+        st.w = snap.position.iter().map(|p| p.w as f64).collect();
+        st.v = snap
+            .velocity
+            .iter()
+            .map(|v| v.truncate().as_dvec3())
+            .collect();
+        st.material = snap.material.clone();
+        st.c = snap.concentration.iter().map(|&c| c as f64).collect();
+        st.t = snap.temperature.iter().map(|&t| t as f64).collect();
+        let n = st.x.len();
+        st.volume = vec![s.params.rest_volume(); n];
+        st.density = p_density(&s.params, &st.material);
+        st.pressure = vec![0.0; n];
+        st.area = vec![0.0; n];
+        st.surface = vec![false; n];
+        st.jd = vec![DVec3::ZERO; n];
+        st.time = time;
+        s
+    }
+
     /// The CFL time step (Eq. 2.13) within the limits, spread evenly over the steps needed to
     /// cover `remaining` seconds (as the GPU's sph_time_step.wgsl does), so that no step is tiny.
     pub fn time_step(&self, remaining: f64) -> f64 {
@@ -334,10 +364,46 @@ impl CpuSolver {
             st.jd[i] = jd;
         }
 
-        // 4. PCISPH.
-        let mut a_p = vec![DVec3::ZERO; n];
+        // 4. PCISPH from zero pressure (Solenthaler & Pajarola 2009). (A warm start from the
+        // last step's pressures was tried: it halved the mean compression of a resting tank
+        // but left its pressure noisier, and did not make a 50k-particle dam break stable at
+        // 5 ms steps.)
+        let grad_scale = self.grad_scale;
+        let (boundary_grid, boundary_x, boundary_v) =
+            (&self.boundary_grid, &self.boundary_x, &self.boundary_v);
+        let materials = &p.materials;
+        let accel = |x: &[DVec3], w: &[f64], material: &[u32], pressure: &[f64]| -> Vec<DVec3> {
+            (0..x.len())
+                .map(|i| {
+                    let rho_i = materials[material[i] as usize].rest_density;
+                    let pi = pressure[i] / (rho_i * rho_i);
+                    let mut a = DVec3::ZERO;
+                    grid.for_neighbours(pos32[i], |j| {
+                        if j == i {
+                            return;
+                        }
+                        let xij = x[i] - x[j];
+                        let rho_j = materials[material[j] as usize].rest_density;
+                        let mass_j = w[j] * rho_j * s3;
+                        a -= mass_j
+                            * (pi + pressure[j] / (rho_j * rho_j))
+                            * DVec3::from(grad_spiky(xij.to_array(), xij.length(), h));
+                    });
+                    // Boundaries mirror the fluid pressure: ψ_b (p_i/ρ_i² + p_i/ρ_i²) ∇W_ib.
+                    boundary_grid.for_neighbours(pos32[i], |b| {
+                        let xib = x[i] - boundary_x[b];
+                        a -= rho_i
+                            * boundary_v[b]
+                            * 2.0
+                            * pi
+                            * DVec3::from(grad_spiky(xib.to_array(), xib.length(), h));
+                    });
+                    grad_scale * a
+                })
+                .collect()
+        };
         st.pressure.iter_mut().for_each(|p| *p = 0.0);
-        let mut predicted = vec![0.0; n];
+        let mut a_p = vec![DVec3::ZERO; n];
         let mut stats = StepStats {
             dt,
             ..Default::default()
@@ -352,16 +418,14 @@ impl CpuSolver {
                 grid.for_neighbours(pos32[i], |j| {
                     sum += rest_v(st.w[j]) * w_poly6((xs[i] - xs[j]).length_squared(), h);
                 });
-                self.boundary_grid.for_neighbours(pos32[i], |b| {
-                    sum += self.boundary_v[b]
-                        * w_poly6((xs[i] - self.boundary_x[b]).length_squared(), h);
+                boundary_grid.for_neighbours(pos32[i], |b| {
+                    sum += boundary_v[b] * w_poly6((xs[i] - boundary_x[b]).length_squared(), h);
                 });
                 let rho0 = mat(i).rest_density;
                 // The pressure follows the signed error and is clamped at zero (no tension),
                 // so an overshoot can be taken back; only compression counts as error.
                 let signed = rho0 * sum - rho0;
                 let err = signed.max(0.0);
-                predicted[i] = rho0 * sum;
                 let delta = self.delta_dt2[st_material(&st.material, i)] / (dt * dt);
                 st.pressure[i] = (st.pressure[i] + delta * signed).max(0.0);
                 err_sum += err / rho0;
@@ -371,32 +435,7 @@ impl CpuSolver {
             stats.avg_density_error = if n > 0 { err_sum / n as f64 } else { 0.0 };
             stats.max_density_error = err_max;
             // Pressure accelerations from the updated pressures (ρ0 in the denominators).
-            for i in 0..n {
-                let rho_i = mat(i).rest_density;
-                let pi = st.pressure[i] / (rho_i * rho_i);
-                let mut a = DVec3::ZERO;
-                grid.for_neighbours(pos32[i], |j| {
-                    if j == i {
-                        return;
-                    }
-                    let xij = st.x[i] - st.x[j];
-                    let rho_j = mat(j).rest_density;
-                    let mass_j = st.w[j] * rho_j * s3;
-                    a -= mass_j
-                        * (pi + st.pressure[j] / (rho_j * rho_j))
-                        * DVec3::from(grad_spiky(xij.to_array(), xij.length(), h));
-                });
-                // Boundaries mirror the fluid pressure: ψ_b (p_i/ρ_i² + p_i/ρ_i²) ∇W_ib.
-                self.boundary_grid.for_neighbours(pos32[i], |b| {
-                    let xib = st.x[i] - self.boundary_x[b];
-                    a -= rho_i
-                        * self.boundary_v[b]
-                        * 2.0
-                        * pi
-                        * DVec3::from(grad_spiky(xib.to_array(), xib.length(), h));
-                });
-                a_p[i] = self.grad_scale * a;
-            }
+            a_p = accel(&st.x, &st.w, &st.material, &st.pressure);
             if stats.iterations >= p.min_iterations && stats.avg_density_error < p.eta {
                 break;
             }
@@ -426,7 +465,6 @@ impl CpuSolver {
         }
         st.a_max = a_max;
         st.time += dt;
-        let _ = predicted;
         stats
     }
 
