@@ -129,7 +129,11 @@ pub fn sample_boundaries(boundaries: &[Boundary], spacing: f64, h: f64) -> Vec<V
                 let lo = Vec3::from(*min).as_dvec3();
                 let hi = Vec3::from(*max).as_dvec3();
                 let pad = layers as f64 * s;
-                let n = ((hi - lo + 2.0 * pad) / s + 1e-3).floor().as_uvec3();
+                // Whole lattice cells inside (the last one may stick out past `hi` when the
+                // size is not a multiple of s), plus the layers on both sides, so that the far
+                // walls get as many layers as the near ones.
+                let inside = ((hi - lo) / s - 1e-3).ceil().max(DVec3::ONE);
+                let n = (inside + 2.0 * layers as f64).as_uvec3();
                 for k in 0..n.z {
                     for j in 0..n.y {
                         for i in 0..n.x {
