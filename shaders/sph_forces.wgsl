@@ -3,7 +3,8 @@
 // kinematic viscosity ν, also against boundaries as friction), Akinci 2013 surface tension
 // with cohesion and curvature terms (Eq. 3.16) and adhesion to boundaries; the predicted
 // velocity v* (Eq. 3.13); concentration and heat rates from the conservative Laplacian
-// (Eq. 3.19, 3.20, harmonic means between materials) and the diffusive flux j_d (Eq. 6.13).
+// (Eq. 3.19, 3.20, harmonic means between materials, and with walls at a fixed temperature)
+// and the diffusive flux j_d (Eq. 6.13).
 // Resets the pressure for the PCISPH solve.
 //!include common/kernels.wgsl
 //!include common/sph.wgsl
@@ -23,6 +24,8 @@
 @group(0) @binding(12) var<storage, read_write> dc_dt: array<f32>;
 @group(0) @binding(13) var<storage, read_write> dtemp_dt: array<f32>;
 @group(0) @binding(14) var<storage, read_write> jd: array<vec4<f32>>;
+// (wall temperature, conductivity) per boundary particle; conductivity 0 = adiabatic.
+@group(0) @binding(15) var<storage, read> boundary_thermal: array<vec2<f32>>;
 
 //!include common/sph_grid.wgsl
 //!include common/sph_boundary_grid.wgsl
@@ -98,6 +101,12 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
                 }
                 if mi.adhesion != 0.0 {
                     a -= (mi.adhesion * mi.rest_density * vb * w_adhesion(r, h) / r) * xib;
+                }
+                // Heat exchange with a wall at a fixed temperature (Eq. 3.20).
+                let th = boundary_thermal[b];
+                if th.y > 0.0 {
+                    let lap = vol_i * vb * grad_spiky_norm(r, h) / r;
+                    flux_t += 2.0 * harmonic(mi.heat_conductivity, th.y) * (th.x - ti) * lap;
                 }
             }
         }

@@ -199,6 +199,8 @@ fn boundary_outlines_land_where_the_edges_project() {
         min: [-0.5, -0.4, -0.3],
         max: [0.5, 0.4, 0.3],
         open_top: false,
+        temperature: None,
+        heat_conductivity: 1.0,
     }];
     let settings = RenderSettings {
         boundary_color: [1.0, 1.0, 1.0],

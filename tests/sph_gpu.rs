@@ -13,7 +13,7 @@ fn gpu() -> GpuContext {
 }
 
 /// A block of 6×5×6 particles falling into a tank, with every term active: surface tension,
-/// adhesion, a concentration gradient, two temperatures and an initial velocity.
+/// adhesion, a concentration gradient, two temperatures, a heated wall and an initial velocity.
 fn scene() -> SolverSetup {
     let text = r#"
 [simulation]
@@ -37,6 +37,8 @@ kind = "container"
 min = [0.0, 0.0, 0.0]
 max = [0.2, 0.3, 0.2]
 open_top = true
+temperature = 60.0
+heat_conductivity = 5.0
 "#;
     let settings = parse_settings(text, "gpu_vs_cpu.toml", "gpu_vs_cpu").unwrap();
     SolverSetup::from_settings(&settings)

@@ -332,6 +332,78 @@ fn heat_contact_temperature_and_total_heat() {
 }
 
 #[test]
+fn a_heated_wall_warms_the_fluid_like_the_analytic_solution() {
+    // A resting fluid slab (no gravity) on a plate held at 60 °C, fluid at 20 °C. The plate's
+    // conductivity equals the fluid's, so Eq. 3.20's harmonic mean couples them like fluid to
+    // fluid. Semi-infinite solid with a fixed surface temperature: heat taken up per area
+    // Q/A = 2 (T_w − T_0) √(κ ρ C t / π).
+    let (kappa, c, rho) = (1000.0f64, 1000.0f64, 1000.0f64);
+    let text = format!(
+        r#"
+[simulation]
+particle_spacing = 0.01
+gravity = [0, 0, 0]
+[[materials]]
+name = "water"
+surface_tension = 0.0
+heat_conductivity = {kappa}
+heat_capacity = {c}
+[[fluids]]
+shape = {{ kind = "box", min = [0, 0, 0], max = [0.1, 0.2, 0.1] }}
+temperature = {{ kind = "constant", value = 20.0 }}
+[[boundaries]]
+kind = "box"
+min = [-0.05, -0.03, -0.05]
+max = [0.15, 0.0, 0.15]
+temperature = 60.0
+heat_conductivity = {kappa}
+"#
+    );
+    let ctx = gpu();
+    let setup = setup(&text);
+    let mut solver = GpuSolver::new(&ctx, &setup).unwrap();
+    let t = 0.5f64;
+    solver.advance_to(&ctx, t as f32).unwrap();
+    let snap = solver.snapshot(&ctx).unwrap();
+    let v = setup.params.rest_volume();
+    let q: f64 = snap
+        .temperature
+        .iter()
+        .zip(&snap.position)
+        .map(|(&temp, p)| p.w as f64 * v * rho * c * (temp as f64 - 20.0))
+        .sum();
+    let area = 0.1 * 0.1;
+    let exact = 2.0 * 40.0 * (kappa * rho * c * t / std::f64::consts::PI).sqrt() * area;
+    // Temperatures fall monotonically with height (layer means).
+    let mut layers = [(0.0f64, 0usize); 20];
+    for (p, &temp) in snap.position.iter().zip(&snap.temperature) {
+        let k = ((p.y / 0.01) as usize).min(19);
+        layers[k].0 += temp as f64;
+        layers[k].1 += 1;
+    }
+    let means: Vec<f64> = layers.iter().map(|(s, n)| s / *n as f64).collect();
+    eprintln!(
+        "heated wall: heat taken up {q:.1} J, semi-infinite analytic {exact:.1} J ({:+.1} %); layer means {:.1?}",
+        100.0 * (q / exact - 1.0),
+        &means[..8]
+    );
+    assert!(
+        means.windows(2).take(10).all(|w| w[0] >= w[1] - 1e-3),
+        "{means:?}"
+    );
+    assert!(means[0] > 30.0 && means[0] < 60.0);
+    assert!(
+        means[19] < 20.5,
+        "the top of the slab warmed: {}",
+        means[19]
+    );
+    assert!(
+        (q / exact - 1.0).abs() < 0.25,
+        "heat taken up {q} vs {exact}"
+    );
+}
+
+#[test]
 fn momentum_is_conserved_without_gravity_and_walls() {
     let text = still_block(
         "[[materials]]\nname = \"water\"\n",

@@ -24,7 +24,7 @@ pub fn boundary_lines(boundaries: &[Boundary]) -> Vec<[Vec3; 2]> {
     let mut lines = Vec::new();
     for b in boundaries {
         match b {
-            Boundary::Container { min, max, .. } | Boundary::Box { min, max } => {
+            Boundary::Container { min, max, .. } | Boundary::Box { min, max, .. } => {
                 let (lo, hi) = (Vec3::from(*min), Vec3::from(*max));
                 let corner = |i: usize| {
                     Vec3::new(
@@ -41,7 +41,7 @@ pub fn boundary_lines(boundaries: &[Boundary]) -> Vec<[Vec3; 2]> {
                     }
                 }
             }
-            Boundary::Sphere { center, radius } => {
+            Boundary::Sphere { center, radius, .. } => {
                 let c = Vec3::from(*center);
                 for (u, v) in [(Vec3::X, Vec3::Y), (Vec3::Y, Vec3::Z), (Vec3::Z, Vec3::X)] {
                     let p = |k: usize| {

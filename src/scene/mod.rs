@@ -149,10 +149,10 @@ pub fn scene_bounds(settings: &Settings) -> (Vec3, Vec3) {
     }
     for b in &settings.boundaries {
         match b {
-            Boundary::Container { min, max, .. } | Boundary::Box { min, max } => {
+            Boundary::Container { min, max, .. } | Boundary::Box { min, max, .. } => {
                 add(Vec3::from(*min), Vec3::from(*max))
             }
-            Boundary::Sphere { center, radius } => {
+            Boundary::Sphere { center, radius, .. } => {
                 add(Vec3::from(*center) - *radius, Vec3::from(*center) + *radius)
             }
         }

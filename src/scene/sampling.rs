@@ -76,10 +76,10 @@ pub fn sample_particles(settings: &Settings) -> ParticleSet {
 
 fn inside_obstacle(settings: &Settings, p: Vec3) -> bool {
     settings.boundaries.iter().any(|b| match b {
-        Boundary::Box { min, max } => {
+        Boundary::Box { min, max, .. } => {
             p.cmpge(Vec3::from(*min)).all() && p.cmple(Vec3::from(*max)).all()
         }
-        Boundary::Sphere { center, radius } => p.distance(Vec3::from(*center)) <= *radius,
+        Boundary::Sphere { center, radius, .. } => p.distance(Vec3::from(*center)) <= *radius,
         Boundary::Container { .. } => false,
     })
 }

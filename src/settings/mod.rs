@@ -294,11 +294,63 @@ pub enum Boundary {
         max: [f32; 3],
         #[serde(default)]
         open_top: bool,
+        /// Fixed wall temperature in °C (a thermostat); absent = adiabatic. Default absent.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        temperature: Option<f32>,
+        /// Wall heat conductivity in W/(m·K), used with a temperature. Default 1.0.
+        #[serde(default = "default_wall_conductivity")]
+        heat_conductivity: f32,
     },
     /// A solid box obstacle.
-    Box { min: [f32; 3], max: [f32; 3] },
+    Box {
+        min: [f32; 3],
+        max: [f32; 3],
+        /// Fixed wall temperature in °C (a thermostat); absent = adiabatic. Default absent.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        temperature: Option<f32>,
+        /// Wall heat conductivity in W/(m·K), used with a temperature. Default 1.0.
+        #[serde(default = "default_wall_conductivity")]
+        heat_conductivity: f32,
+    },
     /// A solid sphere obstacle.
-    Sphere { center: [f32; 3], radius: f32 },
+    Sphere {
+        center: [f32; 3],
+        radius: f32,
+        /// Fixed wall temperature in °C (a thermostat); absent = adiabatic. Default absent.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        temperature: Option<f32>,
+        /// Wall heat conductivity in W/(m·K), used with a temperature. Default 1.0.
+        #[serde(default = "default_wall_conductivity")]
+        heat_conductivity: f32,
+    },
+}
+
+fn default_wall_conductivity() -> f32 {
+    1.0
+}
+
+impl Boundary {
+    /// Heat exchange with the fluid (Eq. 3.20, harmonic mean of the conductivities): the wall
+    /// temperature (None = adiabatic) and conductivity.
+    pub fn heat(&self) -> (Option<f32>, f32) {
+        match self {
+            Boundary::Container {
+                temperature,
+                heat_conductivity,
+                ..
+            }
+            | Boundary::Box {
+                temperature,
+                heat_conductivity,
+                ..
+            }
+            | Boundary::Sphere {
+                temperature,
+                heat_conductivity,
+                ..
+            } => (*temperature, *heat_conductivity),
+        }
+    }
 }
 
 /// What the frame shows.
@@ -582,7 +634,7 @@ impl Settings {
         for (i, b) in self.boundaries.iter().enumerate() {
             let path = format!("boundaries.{i}");
             match b {
-                Boundary::Container { min, max, .. } | Boundary::Box { min, max } => {
+                Boundary::Container { min, max, .. } | Boundary::Box { min, max, .. } => {
                     check_box(min, max, &path)?
                 }
                 Boundary::Sphere { radius, .. } if !positive(*radius) => {

@@ -171,16 +171,17 @@ impl GpuSolver {
             c.x as u32 + dims.x * (c.y as u32 + dims.y * c.z as u32)
         };
         // Boundary particles sorted by cell once; boundary_cells[c] = end of cell c.
-        let mut border: Vec<(u32, Vec4)> = setup
+        let mut border: Vec<(u32, Vec4, [f32; 2])> = setup
             .boundary
             .position
             .iter()
             .zip(&setup.boundary.volume)
-            .map(|(&q, &v)| (cell_of(q), q.extend(v)))
+            .zip(&setup.boundary.thermal)
+            .map(|((&q, &v), &t)| (cell_of(q), q.extend(v), t))
             .collect();
-        border.sort_by_key(|(c, _)| *c);
+        border.sort_by_key(|(c, _, _)| *c);
         let mut boundary_cells = vec![0u32; cell_count as usize];
-        for (c, _) in &border {
+        for (c, _, _) in &border {
             boundary_cells[*c as usize] += 1;
         }
         let mut acc = 0;
@@ -188,7 +189,8 @@ impl GpuSolver {
             acc += *v;
             *v = acc;
         }
-        let boundary: Vec<Vec4> = border.iter().map(|(_, v)| *v).collect();
+        let boundary: Vec<Vec4> = border.iter().map(|(_, v, _)| *v).collect();
+        let boundary_thermal: Vec<[f32; 2]> = border.iter().map(|(_, _, t)| *t).collect();
 
         let (pgx, pgy) = dispatch_2d(n.div_ceil(WORKGROUP));
         let (cgx, cgy) = dispatch_2d(cell_count.div_ceil(WORKGROUP));
@@ -299,6 +301,17 @@ impl GpuSolver {
         ctx.queue
             .write_buffer(&boundary_buf, 0, bytemuck::cast_slice(&boundary));
         let boundary_cells_buf = buffer(ctx, "sph boundary cells", cell_count as u64 * 4, none);
+        let boundary_thermal_buf = buffer(
+            ctx,
+            "sph boundary thermal",
+            boundary_thermal.len() as u64 * 8,
+            none,
+        );
+        ctx.queue.write_buffer(
+            &boundary_thermal_buf,
+            0,
+            bytemuck::cast_slice(&boundary_thermal),
+        );
         ctx.queue.write_buffer(
             &boundary_cells_buf,
             0,
@@ -326,6 +339,7 @@ impl GpuSolver {
             &sorted_index,
             &boundary_buf,
             &boundary_cells_buf,
+            &boundary_thermal_buf,
             &b_position,
             &b_velocity,
             &b_concentration,
@@ -337,7 +351,7 @@ impl GpuSolver {
         .map(|b| b.size())
         .sum();
 
-        let boundary_bytes = boundary_buf.size();
+        let boundary_bytes = boundary_buf.size() + boundary_thermal_buf.size();
         let grid_bytes = cells.size() + boundary_cells_buf.size() + block_sums.size();
         let a = &particles;
         let mk = |file: &str, entry: &str, g0: &[&wgpu::Buffer], g1: Option<&wgpu::Buffer>| {
@@ -452,6 +466,7 @@ impl GpuSolver {
                 &a.concentration,
                 &a.temperature,
                 &jd,
+                &boundary_thermal_buf,
             ],
             None,
         );

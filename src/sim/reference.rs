@@ -142,6 +142,8 @@ pub struct CpuSolver {
     pub params: SolverParams,
     pub boundary_x: Vec<DVec3>,
     pub boundary_v: Vec<f64>,
+    /// (wall temperature, conductivity); conductivity 0 = adiabatic.
+    pub boundary_thermal: Vec<[f64; 2]>,
     boundary_grid: Grid,
     pub state: CpuState,
     /// PCISPH scaling δ·Δt² (Δt-independent), per material.
@@ -210,6 +212,12 @@ impl CpuSolver {
                 .map(|p| p.as_dvec3())
                 .collect(),
             boundary_v: setup.boundary.volume.iter().map(|&v| v as f64).collect(),
+            boundary_thermal: setup
+                .boundary
+                .thermal
+                .iter()
+                .map(|t| [t[0] as f64, t[1] as f64])
+                .collect(),
             boundary_grid: Grid::build(&setup.boundary.position, p.h),
             state,
             delta_dt2,
@@ -356,6 +364,12 @@ impl CpuSolver {
                     a += 10.0 * mi.viscosity * vb * vx / (r * r + 0.01 * h * h) * grad;
                 }
                 a -= mi.adhesion * mi.rest_density * vb * w_adhesion(r, h) * xib / r;
+                // Heat exchange with a wall at a fixed temperature (Eq. 3.20).
+                let [t_b, kappa_b] = self.boundary_thermal[b];
+                if kappa_b > 0.0 {
+                    let lap = st.volume[i] * vb * grad_spiky_norm(r, h) / r;
+                    flux_t += 2.0 * harmonic(mi.heat_conductivity, kappa_b) * (t_b - st.t[i]) * lap;
+                }
             });
             a_np[i] = a;
             v_star[i] = vi + dt * a;

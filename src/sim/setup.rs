@@ -100,6 +100,8 @@ pub fn rest_volume(spacing: f64, h: f64) -> f64 {
 pub struct BoundaryParticles {
     pub position: Vec<Vec3>,
     pub volume: Vec<f32>,
+    /// (wall temperature, conductivity) per particle; conductivity 0 = adiabatic.
+    pub thermal: Vec<[f32; 2]>,
 }
 
 /// Everything a solver starts from.
@@ -123,7 +125,9 @@ pub fn sample_boundaries(boundaries: &[Boundary], spacing: f64, h: f64) -> Vec<V
     let mut out = Vec::new();
     for b in boundaries {
         match b {
-            Boundary::Container { min, max, open_top } => {
+            Boundary::Container {
+                min, max, open_top, ..
+            } => {
                 // Layer k lies at distance (k + ½)s outside the wall, so the first one sits s
                 // from the first fluid layer, as on the fluid lattice.
                 let lo = Vec3::from(*min).as_dvec3();
@@ -151,7 +155,7 @@ pub fn sample_boundaries(boundaries: &[Boundary], spacing: f64, h: f64) -> Vec<V
                     }
                 }
             }
-            Boundary::Box { min, max } => {
+            Boundary::Box { min, max, .. } => {
                 let lo = Vec3::from(*min).as_dvec3();
                 let hi = Vec3::from(*max).as_dvec3();
                 let n = ((hi - lo) / s + 1e-3).floor().as_uvec3();
@@ -167,7 +171,7 @@ pub fn sample_boundaries(boundaries: &[Boundary], spacing: f64, h: f64) -> Vec<V
                     }
                 }
             }
-            Boundary::Sphere { center, radius } => {
+            Boundary::Sphere { center, radius, .. } => {
                 let c = Vec3::from(*center).as_dvec3();
                 for layer in 0..layers {
                     let r = *radius as f64 - (layer as f64 + 0.5) * s;
@@ -218,10 +222,21 @@ impl SolverSetup {
         let spacing = sim.particle_spacing as f64;
         let h = spacing * sim.smoothing_ratio as f64;
         let fluid = sample_particles(settings);
-        let boundary_position = sample_boundaries(&settings.boundaries, spacing, h);
+        let mut boundary_position = Vec::new();
+        let mut thermal = Vec::new();
+        for b in &settings.boundaries {
+            let points = sample_boundaries(std::slice::from_ref(b), spacing, h);
+            let th = match b.heat() {
+                (Some(t), k) => [t, k],
+                (None, _) => [0.0, 0.0],
+            };
+            thermal.extend(std::iter::repeat_n(th, points.len()));
+            boundary_position.extend(points);
+        }
         let boundary = BoundaryParticles {
             volume: boundary_volumes(&boundary_position, spacing, h),
             position: boundary_position,
+            thermal,
         };
         let (lo, hi) = crate::scene::scene_bounds(settings);
         let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
