@@ -30,14 +30,7 @@
 //!include common/sph_grid.wgsl
 //!include common/sph_boundary_grid.wgsl
 
-fn material_of(j: u32) -> u32 {
-    return bitcast<u32>(velocity[j].w);
-}
-
-fn volume(j: u32) -> f32 {
-    let m = material_of(j);
-    return position[j].w * params.rest_volume * params.materials[m].rest_density / fields[j].x;
-}
+//!include common/sph_volume.wgsl
 
 @compute @workgroup_size(WG)
 fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {

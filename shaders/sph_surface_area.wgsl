@@ -12,10 +12,7 @@
 
 //!include common/sph_grid.wgsl
 
-fn volume(j: u32) -> f32 {
-    let m = bitcast<u32>(velocity[j].w);
-    return position[j].w * params.rest_volume * params.materials[m].rest_density / fields[j].x;
-}
+//!include common/sph_volume.wgsl
 
 @compute @workgroup_size(WG)
 fn surface_area(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {

@@ -32,6 +32,10 @@ pub mod shaders {
             "common/sph_boundary_grid.wgsl",
             include_str!("../../shaders/common/sph_boundary_grid.wgsl"),
         ),
+        (
+            "common/sph_volume.wgsl",
+            include_str!("../../shaders/common/sph_volume.wgsl"),
+        ),
     ];
 
     /// The SPH solver's passes (dissertation ch. 3), by file name.
