@@ -17,6 +17,8 @@ use crate::gpu::{GpuContext, GpuOptions, GpuTimer};
 use crate::render::{FrameInputs, FrameRenderer};
 use crate::scene::{sample_particles, LoadedScene};
 use crate::settings::Settings;
+use crate::sim::gpu::GpuSolver;
+use crate::sim::setup::SolverSetup;
 use crate::sim::ParticleBuffers;
 
 /// Opens the platform event loop if a display is reachable; says why not otherwise.
@@ -68,7 +70,11 @@ struct WindowState {
     config: wgpu::SurfaceConfiguration,
     ctx: GpuContext,
     renderer: FrameRenderer,
-    particles: ParticleBuffers,
+    /// The running simulation, or the still particles when `simulation.enabled` is false.
+    solver: Option<GpuSolver>,
+    still: Option<ParticleBuffers>,
+    /// Wall-clock start of the simulation; it runs in real time or slower.
+    sim_clock: Instant,
     timer: GpuTimer,
     egui_ctx: egui::Context,
     egui_state: egui_winit::State,
@@ -122,7 +128,12 @@ impl App {
         };
         surface.configure(&ctx.device, &config);
         let set = sample_particles(&self.settings);
-        let particles = ParticleBuffers::upload(&ctx, &set, set.len())?;
+        let (solver, still) = if self.settings.simulation.enabled {
+            let setup = SolverSetup::from_settings(&self.settings);
+            (Some(GpuSolver::new(&ctx, &setup)?), None)
+        } else {
+            (None, Some(ParticleBuffers::upload(&ctx, &set, set.len())?))
+        };
         let renderer = FrameRenderer::new(&ctx, scene_format);
         let timer = GpuTimer::new(&ctx, 8);
         let egui_ctx = egui::Context::default();
@@ -141,7 +152,9 @@ impl App {
             config,
             ctx,
             renderer,
-            particles,
+            solver,
+            still,
+            sim_clock: Instant::now(),
             timer,
             egui_ctx,
             egui_state,
@@ -242,15 +255,39 @@ fn redraw(
     });
     let size = (st.config.width, st.config.height);
 
+    // Advance the simulation towards the wall-clock time, at most one frame (1/30 s) of scene
+    // time per drawn frame, so a slow machine shows slow motion rather than skipping. (A
+    // blocking step per frame; issue 6 decouples the solver from the frame rate.)
+    if let Some(solver) = st.solver.as_mut() {
+        let target = st
+            .sim_clock
+            .elapsed()
+            .as_secs_f32()
+            .min(solver.time() + 1.0 / 30.0);
+        if target > solver.time() {
+            if let Err(e) = solver.advance_to(&st.ctx, target) {
+                log::error!("{e}");
+                st.still = None;
+                st.solver = None;
+                return Err(e.into());
+            }
+        }
+    }
+    let particles = match (&st.solver, &st.still) {
+        (Some(s), _) => &s.particles,
+        (None, Some(p)) => p,
+        (None, None) => anyhow::bail!("no particles to draw"),
+    };
+
     // UI first, so this frame already shows its edits.
     let raw = st.egui_state.take_egui_input(&st.window);
     let stats = panel::Stats {
-        particles: st.particles.count,
+        particles: particles.count,
         frame_ms: st.frame_ms,
         adapter: &st.ctx.summary.name,
         scene: &scene.source,
     };
-    let full = st
+    let mut full = st
         .egui_ctx
         .run_ui(raw, |ui| panel::ui(ui, settings, &stats));
     st.egui_state
@@ -270,7 +307,7 @@ fn redraw(
             settings: &settings.render,
             boundaries: &settings.boundaries,
             particle_spacing: settings.simulation.particle_spacing,
-            particles: &st.particles,
+            particles,
         },
         &mut st.timer,
     );
@@ -316,6 +353,8 @@ fn redraw(
     for id in &full.textures_delta.free {
         st.egui_renderer.free_texture(id);
     }
+    // Applied above; egui checks (in debug builds) that no delta is dropped unhandled.
+    full.textures_delta.clear();
     st.ctx
         .queue
         .submit(extra.into_iter().chain([encoder.finish()]));
