@@ -57,6 +57,14 @@ fn control(@builtin(local_invocation_index) t: u32) {
             if !converged && iteration < params.max_iterations {
                 state.capped_steps = state.capped_steps + 1u;
             }
+            // Adaptive time step (Ihmsen et al. 2010): a step that ends more compressed than
+            // allowed halves the following steps; steps well below the limit let them grow
+            // back.
+            if state.max_error > params.max_density_error {
+                state.dt_scale = max(0.5 * state.dt_scale, params.dt_min / params.dt_max);
+            } else if state.max_error < 0.5 * params.max_density_error {
+                state.dt_scale = min(1.05 * state.dt_scale, 1.0);
+            }
         }
     }
 }

@@ -33,7 +33,7 @@ fn time_step() {
     }
     let v_max = bitcast<f32>(atomicLoad(&reduce.v_max));
     let a_max = bitcast<f32>(atomicLoad(&reduce.a_max));
-    var dt = params.dt_max;
+    var dt = params.dt_max * state.dt_scale;
     if v_max > 0.0 {
         dt = min(dt, params.cfl_velocity * params.h / v_max);
     }

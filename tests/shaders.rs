@@ -196,7 +196,7 @@ fn gpu_structs_match_wgsl() {
             cell_groups_x,
             cell_groups_y,
             pressure_gradient_scale,
-            _pad1,
+            max_density_error,
             _pad2,
             materials
         ]
@@ -224,7 +224,8 @@ fn gpu_structs_match_wgsl() {
             stepping,
             recorded_iterations,
             capped_steps,
-            peak_iterations
+            peak_iterations,
+            dt_scale
         ]
     );
     assert_layout!(

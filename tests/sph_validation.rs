@@ -440,12 +440,13 @@ fn momentum_is_conserved_without_gravity_and_walls() {
 
 #[test]
 fn a_blow_up_stops_the_run_with_a_message() {
-    // CFL numbers far beyond stability and a 50 ms step cap: the dam break explodes.
+    // CFL numbers far beyond stability, a 50 ms step cap, and the adaptive time step switched
+    // off (it would otherwise halve the steps until the run survives): the dam break explodes.
     let text = r#"
 [simulation]
 particle_spacing = 0.02
 time_step = { max = 0.05, cfl_velocity = 20.0, cfl_acceleration = 20.0 }
-pressure = { min_iterations = 3, max_iterations = 3 }
+pressure = { min_iterations = 3, max_iterations = 3, max_density_error = 0.99 }
 [[fluids]]
 shape = { kind = "box", min = [0, 0, 0], max = [0.2, 0.4, 0.2] }
 [[boundaries]]

@@ -59,7 +59,9 @@ struct SimParams {
     cell_groups_y: u32,
     // Makes the pressure gradient exact for linear fields on the rest lattice.
     pressure_gradient_scale: f32,
-    _pad1: u32,
+    // Largest compression a step may end with; above it the next steps are shorter (adaptive
+    // time stepping for PCISPH after Ihmsen et al. 2010).
+    max_density_error: f32,
     _pad2: u32,
     materials: array<Material, 8>,
 }
@@ -94,6 +96,8 @@ struct StepState {
     capped_steps: u32,
     // Most iterations any step took since the CPU last reset it.
     peak_iterations: u32,
+    // Factor on the largest time step, lowered when a step ends too compressed.
+    dt_scale: f32,
 }
 
 // Atomic reductions of one step (maxima of non-negative floats as their bit patterns).

@@ -75,6 +75,10 @@ pub struct PressureSettings {
     pub min_iterations: u32,
     /// Most iterations per step. Default 50.
     pub max_iterations: u32,
+    /// Largest compression (fraction of ρ0) a step may end with; above it the following time
+    /// steps are halved until it is met (adaptive time stepping after Ihmsen et al. 2010).
+    /// Default 0.04.
+    pub max_density_error: f32,
 }
 
 impl Default for PressureSettings {
@@ -83,6 +87,7 @@ impl Default for PressureSettings {
             eta: 0.01,
             min_iterations: 3,
             max_iterations: 50,
+            max_density_error: 0.04,
         }
     }
 }
@@ -564,6 +569,12 @@ impl Settings {
             return bad(
                 "simulation.pressure.max_iterations".into(),
                 "needs 1 <= min_iterations <= max_iterations <= 1000".into(),
+            );
+        }
+        if !(positive(p.max_density_error) && p.max_density_error < 1.0) {
+            return bad(
+                "simulation.pressure.max_density_error".into(),
+                "must lie in (0, 1)".into(),
             );
         }
         for (i, m) in self.materials.iter().enumerate() {

@@ -251,7 +251,7 @@ impl GpuSolver {
             cell_groups_x: cgx,
             cell_groups_y: cgy,
             pressure_gradient_scale: p.pressure_gradient_scale() as f32,
-            _pad1: 0,
+            max_density_error: p.max_density_error as f32,
             _pad2: 0,
             materials,
         };
@@ -276,6 +276,7 @@ impl GpuSolver {
         let initial = StepState {
             done: 1,
             recorded_iterations: p.max_iterations,
+            dt_scale: 1.0,
             ..Default::default()
         };
         ctx.queue

@@ -65,7 +65,7 @@ pub struct SimParams {
     pub cell_groups_x: u32,
     pub cell_groups_y: u32,
     pub pressure_gradient_scale: f32,
-    pub _pad1: u32,
+    pub max_density_error: f32,
     pub _pad2: u32,
     pub materials: [MaterialGpu; MAX_MATERIALS],
 }
@@ -93,6 +93,7 @@ pub struct StepState {
     pub recorded_iterations: u32,
     pub capped_steps: u32,
     pub peak_iterations: u32,
+    pub dt_scale: f32,
 }
 
 /// Atomic per-step reductions (`Reduce` in WGSL; maxima as f32 bit patterns).

@@ -134,6 +134,8 @@ pub struct CpuState {
     pub jd: Vec<DVec3>,
     /// Largest acceleration of the last step (for the next CFL time step).
     pub a_max: f64,
+    /// Factor on the largest time step (adaptive time stepping, as sph_pcisph_control.wgsl).
+    pub dt_scale: f64,
     pub time: f64,
 }
 
@@ -192,6 +194,7 @@ impl CpuSolver {
             surface: vec![false; n],
             jd: vec![DVec3::ZERO; n],
             a_max: p.gravity.length(),
+            dt_scale: 1.0,
             time: 0.0,
         };
         let grad_scale = p.pressure_gradient_scale();
@@ -260,7 +263,7 @@ impl CpuSolver {
     pub fn time_step(&self, remaining: f64) -> f64 {
         let p = &self.params;
         let v_max = self.state.v.iter().map(|v| v.length()).fold(0.0, f64::max);
-        let mut dt = p.dt_max;
+        let mut dt = p.dt_max * self.state.dt_scale;
         if v_max > 0.0 {
             dt = dt.min(p.cfl_velocity * p.h / v_max);
         }
@@ -453,6 +456,12 @@ impl CpuSolver {
             if stats.iterations >= p.min_iterations && stats.avg_density_error < p.eta {
                 break;
             }
+        }
+        // Adaptive time step (Ihmsen et al. 2010): too compressed → halve the next steps.
+        if stats.max_density_error > p.max_density_error {
+            st.dt_scale = (0.5 * st.dt_scale).max(p.dt_min / p.dt_max);
+        } else if stats.max_density_error < 0.5 * p.max_density_error {
+            st.dt_scale = (1.05 * st.dt_scale).min(1.0);
         }
 
         // 5. Euler–Cromer integration, clamped to the domain.

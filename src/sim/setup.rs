@@ -37,6 +37,8 @@ pub struct SolverParams {
     pub eta: f64,
     pub min_iterations: u32,
     pub max_iterations: u32,
+    /// Largest compression a step may end with before the following steps are shortened.
+    pub max_density_error: f64,
     pub dt_min: f64,
     pub dt_max: f64,
     pub cfl_velocity: f64,
@@ -276,6 +278,7 @@ impl SolverSetup {
             eta: sim.pressure.eta as f64,
             min_iterations: sim.pressure.min_iterations,
             max_iterations: sim.pressure.max_iterations,
+            max_density_error: sim.pressure.max_density_error as f64,
             dt_min: ts.min as f64,
             dt_max: ts.max as f64,
             cfl_velocity: ts.cfl_velocity as f64,
