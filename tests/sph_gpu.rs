@@ -171,6 +171,12 @@ fn two_gpu_runs_are_bit_identical() {
         s.snapshot(&ctx).unwrap()
     };
     let (a, b) = (run(), run());
+    // Spare capacity (room for particles added later) changes nothing either.
+    let c = {
+        let mut s = GpuSolver::with_capacity(&ctx, &setup, 2 * setup.fluid.len()).unwrap();
+        s.advance_to(&ctx, 0.1).unwrap();
+        s.snapshot(&ctx).unwrap()
+    };
     let bits = |s: &Snapshot| -> Vec<u32> {
         s.position
             .iter()
@@ -186,6 +192,7 @@ fn two_gpu_runs_are_bit_identical() {
             .collect()
     };
     assert!(bits(&a) == bits(&b), "two runs of the same scene differ");
+    assert!(bits(&a) == bits(&c), "a run with spare capacity differs");
     // And the state did change.
     assert!(a.velocity.iter().any(|v| v.length() > 0.1));
 }

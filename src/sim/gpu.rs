@@ -141,6 +141,16 @@ fn buffer(ctx: &GpuContext, label: &str, bytes: u64, extra: wgpu::BufferUsages) 
 
 impl GpuSolver {
     pub fn new(ctx: &GpuContext, setup: &SolverSetup) -> Result<Self, SimError> {
+        Self::with_capacity(ctx, setup, setup.fluid.len())
+    }
+
+    /// A solver whose per-particle buffers have room for `capacity` particles (at least the
+    /// scene's), so that later stages (condensation) can add particles without reallocating.
+    pub fn with_capacity(
+        ctx: &GpuContext,
+        setup: &SolverSetup,
+        capacity: usize,
+    ) -> Result<Self, SimError> {
         let p = &setup.params;
         let n = setup.fluid.len() as u32;
         if p.materials.len() > MAX_MATERIALS {
@@ -256,7 +266,7 @@ impl GpuSolver {
             materials,
         };
 
-        let particles = ParticleBuffers::upload(ctx, &setup.fluid, n as usize)?;
+        let particles = ParticleBuffers::upload(ctx, &setup.fluid, capacity.max(n as usize))?;
         let cap = particles.capacity as u64;
         let none = wgpu::BufferUsages::empty();
         let params_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
