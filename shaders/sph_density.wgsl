@@ -27,12 +27,12 @@ fn density(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
     var n = 0.0;
     for (var dz = -1; dz <= 1; dz++) {
         for (var dy = -1; dy <= 1; dy++) {
-            let r = fluid_row(c, dy, dz);
+            let r = fluid_row_near(xi, c, dy, dz);
             for (var j = r.x; j < r.y; j++) {
                 let d = xi - position[j].xyz;
                 n += position[j].w * params.rest_volume * w_poly6(dot(d, d), h);
             }
-            let rb = boundary_row(c, dy, dz);
+            let rb = boundary_row_near(xi, c, dy, dz);
             for (var b = rb.x; b < rb.y; b++) {
                 let d = xi - boundary[b].xyz;
                 n += boundary[b].w * w_poly6(dot(d, d), h);

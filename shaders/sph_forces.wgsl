@@ -54,7 +54,7 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
     var j_d = vec3<f32>(0.0);
     for (var dz = -1; dz <= 1; dz++) {
         for (var dy = -1; dy <= 1; dy++) {
-            let rr = fluid_row(c, dy, dz);
+            let rr = fluid_row_near(xi, c, dy, dz);
             for (var j = rr.x; j < rr.y; j++) {
                 let xij = xi - position[j].xyz;
                 let r = length(xij);
@@ -80,7 +80,7 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
                 flux_t += kappa * (temperature[j] - ti) * lap;
                 j_d -= (d_ij * (concentration[j] - ci) * 0.5 * (vol_i + vol_j)) * grad;
             }
-            let rb = boundary_row(c, dy, dz);
+            let rb = boundary_row_near(xi, c, dy, dz);
             for (var b = rb.x; b < rb.y; b++) {
                 let xib = xi - boundary[b].xyz;
                 let r = length(xib);

@@ -30,7 +30,7 @@ fn normals_and_surface(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(n
     var centre = vec3<f32>(0.0);
     for (var dz = -1; dz <= 1; dz++) {
         for (var dy = -1; dy <= 1; dy++) {
-            let r = fluid_row(c, dy, dz);
+            let r = fluid_row_near(xi, c, dy, dz);
             for (var j = r.x; j < r.y; j++) {
                 let xj = position[j].xyz;
                 let d = xi - xj;

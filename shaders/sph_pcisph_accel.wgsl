@@ -31,7 +31,7 @@ fn accel(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
     var a = vec3<f32>(0.0);
     for (var dz = -1; dz <= 1; dz++) {
         for (var dy = -1; dy <= 1; dy++) {
-            let r = fluid_row(c, dy, dz);
+            let r = fluid_row_near(xi, c, dy, dz);
             for (var j = r.x; j < r.y; j++) {
                 if j == i {
                     continue;
@@ -41,7 +41,7 @@ fn accel(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
                 let mass_j = position[j].w * rho_j * params.rest_volume;
                 a -= (mass_j * (pi + fields[j].y / (rho_j * rho_j))) * grad_spiky(xij, length(xij), h);
             }
-            let rb = boundary_row(c, dy, dz);
+            let rb = boundary_row_near(xi, c, dy, dz);
             for (var b = rb.x; b < rb.y; b++) {
                 let xib = xi - boundary[b].xyz;
                 a -= (rho_i * boundary[b].w * 2.0 * pi) * grad_spiky(xib, length(xib), h);

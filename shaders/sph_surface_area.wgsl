@@ -27,7 +27,7 @@ fn surface_area(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_work
     var a = 0.0;
     for (var dz = -1; dz <= 1; dz++) {
         for (var dy = -1; dy <= 1; dy++) {
-            let r = fluid_row(c, dy, dz);
+            let r = fluid_row_near(xi, c, dy, dz);
             for (var j = r.x; j < r.y; j++) {
                 let d = xi - position[j].xyz;
                 let w = volume(j) * w_poly6(dot(d, d), h);

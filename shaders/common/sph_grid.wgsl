@@ -19,6 +19,54 @@ fn fluid_row(c: vec3<i32>, dy: i32, dz: i32) -> vec2<u32> {
     return vec2<u32>(begin, cells[last]);
 }
 
+// The x-range [x0, x1] of row (c.y + dy, c.z + dz) around c.x whose cells can hold particles
+// within h of p (x0 > x1: none). Cells whose box lies farther than h from p only add zeros to
+// every sum, so leaving them out changes no result and skips about a quarter of the
+// candidates. p must lie in cell c (not for predicted positions).
+fn near_row(p: vec3<f32>, c: vec3<i32>, dy: i32, dz: i32) -> vec2<i32> {
+    let dims = vec3<i32>(params.grid_dims);
+    let y = c.y + dy;
+    let z = c.z + dz;
+    if y < 0 || z < 0 || y >= dims.y || z >= dims.z {
+        return vec2<i32>(1, 0);
+    }
+    let lo = params.grid_origin + vec3<f32>(vec3<i32>(c.x, y, z)) * params.h;
+    let hi = lo + vec3<f32>(params.h);
+    let d = max(max(lo - p, p - hi), vec3<f32>(0.0));
+    // A margin far above rounding, so that no cell with a particle inside h is left out.
+    let h2 = params.h * params.h * 1.0001;
+    let yz = d.y * d.y + d.z * d.z;
+    if yz >= h2 {
+        return vec2<i32>(1, 0);
+    }
+    var x0 = max(c.x - 1, 0);
+    var x1 = min(c.x + 1, dims.x - 1);
+    let gap_lo = max(p.x - lo.x, 0.0);
+    let gap_hi = max(hi.x - p.x, 0.0);
+    if x0 < c.x && gap_lo * gap_lo + yz >= h2 {
+        x0 = c.x;
+    }
+    if x1 > c.x && gap_hi * gap_hi + yz >= h2 {
+        x1 = c.x;
+    }
+    return vec2<i32>(x0, x1);
+}
+
+// fluid_row restricted to the cells that can hold neighbours of p (see near_row).
+fn fluid_row_near(p: vec3<f32>, c: vec3<i32>, dy: i32, dz: i32) -> vec2<u32> {
+    let x = near_row(p, c, dy, dz);
+    if x.x > x.y {
+        return vec2<u32>(0u, 0u);
+    }
+    let first = cell_index(vec3<i32>(x.x, c.y + dy, c.z + dz), params.grid_dims);
+    let last = cell_index(vec3<i32>(x.y, c.y + dy, c.z + dz), params.grid_dims);
+    var begin = 0u;
+    if first > 0u {
+        begin = cells[first - 1u];
+    }
+    return vec2<u32>(begin, cells[last]);
+}
+
 fn cell_of(p: vec3<f32>) -> vec3<i32> {
     return cell_coord(p, params.grid_origin, params.h, params.grid_dims);
 }
