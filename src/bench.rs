@@ -70,8 +70,8 @@ pub struct SphBenchReport {
     pub rows: Vec<SphBenchRow>,
 }
 
-/// The Martin & Moyce dam break (column a × 2a × a/… in a 4a-long tank) with about `n` fluid
-/// particles.
+/// The Martin & Moyce dam break geometry (a column a wide, 2a high and a deep, a = 0.2 m, in a
+/// tank 4a long and 2.5a high) with about `n` fluid particles.
 pub fn dam_break_settings(n: u32, dt_max: f32, overrides: &[String]) -> anyhow::Result<Settings> {
     let (a, depth) = (0.2f32, 0.2f32);
     let spacing = (a * 2.0 * a * depth / n as f32).cbrt();

@@ -157,6 +157,9 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
     } else {
         None
     };
+    if !settings.output.export_dir.is_empty() && solver.is_none() {
+        log::warn!("output.export_dir is set but simulation.enabled is false: nothing is exported");
+    }
     let still = match solver {
         Some(_) => None,
         None => Some(ParticleBuffers::upload(&ctx, &set, set.len())?),

@@ -5,7 +5,7 @@ mod readback;
 mod timing;
 
 pub use context::{AdapterSummary, GpuContext, GpuError, GpuOptions};
-pub use readback::{read_buffer, read_texture_rgba8, ReadbackError};
+pub use readback::{read_buffer, read_buffers, read_texture_rgba8, ReadbackError};
 pub use timing::{GpuTimer, PassTiming};
 
 /// WGSL sources of every pass, compiled in. Keep in sync with the files in `shaders/`

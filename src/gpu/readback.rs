@@ -54,16 +54,37 @@ pub fn read_buffer(
     src: &wgpu::Buffer,
     size: u64,
 ) -> Result<Vec<u8>, ReadbackError> {
+    Ok(read_buffers(ctx, &[(src, size)])?.remove(0))
+}
+
+/// Copies the first `size` bytes of each buffer back with one submission and one wait.
+/// Sizes must be multiples of 4.
+pub fn read_buffers(
+    ctx: &GpuContext,
+    sources: &[(&wgpu::Buffer, u64)],
+) -> Result<Vec<Vec<u8>>, ReadbackError> {
+    let total: u64 = sources.iter().map(|(_, s)| *s).sum();
     let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("buffer readback"),
-        size,
+        size: total.max(4),
         usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
         mapped_at_creation: false,
     });
     let mut encoder = ctx.device.create_command_encoder(&Default::default());
-    encoder.copy_buffer_to_buffer(src, 0, &staging, 0, size);
+    let mut offset = 0;
+    for (src, size) in sources {
+        encoder.copy_buffer_to_buffer(src, 0, &staging, offset, *size);
+        offset += size;
+    }
     ctx.queue.submit([encoder.finish()]);
-    map_read(ctx, &staging)
+    let bytes = map_read(ctx, &staging)?;
+    let mut out = Vec::with_capacity(sources.len());
+    let mut offset = 0usize;
+    for (_, size) in sources {
+        out.push(bytes[offset..offset + *size as usize].to_vec());
+        offset += *size as usize;
+    }
+    Ok(out)
 }
 
 fn map_read(ctx: &GpuContext, buffer: &wgpu::Buffer) -> Result<Vec<u8>, ReadbackError> {

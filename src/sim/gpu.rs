@@ -28,7 +28,7 @@ use super::gpu_types::{
 use super::reference::prototype_gradient_sum;
 use super::setup::SolverSetup;
 use super::ParticleBuffers;
-use crate::gpu::{read_buffer, shaders, GpuContext, GpuError, GpuTimer};
+use crate::gpu::{read_buffer, read_buffers, shaders, GpuContext, GpuError, GpuTimer};
 
 /// Why the simulation cannot go on.
 #[derive(Debug, thiserror::Error)]
@@ -122,6 +122,8 @@ pub struct GpuSolver {
     integrate: Pipeline,
     /// PCISPH iterations recorded per step (see sph_pcisph_control.wgsl).
     recorded_iterations: u32,
+    /// The step state as last read back (only the GPU changes it between readbacks).
+    last_state: StepState,
     /// Time step of the last batch (to size the next one).
     last_dt: f32,
     time: f32,
@@ -571,6 +573,7 @@ impl GpuSolver {
             accel,
             integrate,
             recorded_iterations: p.max_iterations,
+            last_state: initial,
             last_dt: p.dt_max as f32,
             time: 0.0,
         })
@@ -715,21 +718,25 @@ impl GpuSolver {
         };
     }
 
-    /// Reads the step bookkeeping (a small readback that waits for the GPU).
-    pub fn read_state(&self, ctx: &GpuContext) -> Result<(StepState, ReduceGpu), SimError> {
-        let s = read_buffer(ctx, &self.state, std::mem::size_of::<StepState>() as u64)?;
-        let r = read_buffer(ctx, &self.reduce, 32)?;
-        Ok((
-            *bytemuck::from_bytes::<StepState>(&s),
-            *bytemuck::from_bytes::<ReduceGpu>(&r),
-        ))
+    /// Reads the step bookkeeping (one small readback that waits for the GPU).
+    pub fn read_state(&mut self, ctx: &GpuContext) -> Result<(StepState, ReduceGpu), SimError> {
+        let bytes = read_buffers(
+            ctx,
+            &[
+                (&self.state, std::mem::size_of::<StepState>() as u64),
+                (&self.reduce, std::mem::size_of::<ReduceGpu>() as u64),
+            ],
+        )?;
+        let state = *bytemuck::from_bytes::<StepState>(&bytes[0]);
+        self.last_state = state;
+        Ok((state, *bytemuck::from_bytes::<ReduceGpu>(&bytes[1])))
     }
 
     /// Advances the simulation to `target` seconds in batches of recorded steps, reading the
     /// step state back once per batch. Fails when the run blew up.
     pub fn advance_to(&mut self, ctx: &GpuContext, target: f32) -> Result<AdvanceStats, SimError> {
         self.set_target_time(ctx, target);
-        let (start, _) = self.read_state(ctx)?;
+        let start = self.last_state;
         let mut prev = start;
         let mut stats = AdvanceStats::default();
         let mut time = start.time;
@@ -790,7 +797,7 @@ impl GpuSolver {
         target: f32,
         timer: Option<&mut GpuTimer>,
     ) -> Result<(StepState, StepState), SimError> {
-        let (before, _) = self.read_state(ctx)?;
+        let before = self.last_state;
         self.set_target_time(ctx, target);
         self.set_recorded_iterations(ctx);
         let mut encoder = ctx.device.create_command_encoder(&Default::default());

@@ -283,6 +283,10 @@ impl CpuSolver {
     /// One step of at most `remaining` seconds.
     pub fn step(&mut self, remaining: f64) -> StepStats {
         let dt = self.time_step(remaining);
+        if dt <= 0.0 {
+            // Nothing left to simulate (PCISPH's δ/Δt² would divide by zero).
+            return StepStats::default();
+        }
         // 2. Density and volume, then the surface indicator and area for the step's start
         // positions (the GPU computes them at the same point).
         self.update_density();
