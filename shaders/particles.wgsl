@@ -29,7 +29,6 @@ struct ParticleParams {
 @group(0) @binding(3) var<storage, read> velocities: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> concentration: array<f32>;
 @group(0) @binding(5) var<storage, read> temperature: array<f32>;
-@group(0) @binding(6) var<storage, read> material: array<u32>;
 // 256 colours, linear RGB (a unused for now).
 @group(0) @binding(7) var<storage, read> colormap: array<vec4<f32>>;
 
@@ -48,7 +47,7 @@ fn quantity_value(i: u32) -> f32 {
         case 0u: { return concentration[i]; }
         case 1u: { return temperature[i]; }
         case 2u: { return length(velocities[i].xyz); }
-        default: { return f32(material[i]); }
+        default: { return f32(bitcast<u32>(velocities[i].w)); }
     }
 }
 

@@ -13,7 +13,7 @@
 @group(0) @binding(1) var<storage, read> state: StepState;
 @group(0) @binding(2) var<storage, read> cells: array<u32>;
 @group(0) @binding(3) var<storage, read> boundary_cells: array<u32>;
-@group(0) @binding(4) var<storage, read> boundary: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read> boundary: array<vec2<u32>>;
 @group(0) @binding(5) var<storage, read> position: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read> velocity: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read> concentration: array<f32>;
@@ -23,9 +23,11 @@
 @group(0) @binding(11) var<storage, read_write> v_star: array<vec4<f32>>;
 @group(0) @binding(12) var<storage, read_write> dc_dt: array<f32>;
 @group(0) @binding(13) var<storage, read_write> dtemp_dt: array<f32>;
-@group(0) @binding(14) var<storage, read_write> jd: array<vec4<f32>>;
+@group(0) @binding(14) var<storage, read_write> jd: array<vec2<u32>>;
 // (wall temperature, conductivity) per boundary particle; conductivity 0 = adiabatic.
 @group(0) @binding(15) var<storage, read> boundary_thermal: array<vec2<f32>>;
+// Boundary volumes V_b (Akinci et al. 2012), beside the packed positions.
+@group(0) @binding(16) var<storage, read> boundary_volume: array<f32>;
 
 //!include common/sph_grid.wgsl
 //!include common/sph_boundary_grid.wgsl
@@ -82,12 +84,12 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
             }
             let rb = boundary_row_near(xi, c, dy, dz);
             for (var b = rb.x; b < rb.y; b++) {
-                let xib = xi - boundary[b].xyz;
+                let xib = xi - boundary_position(b);
                 let r = length(xib);
                 if r >= h || r <= 0.0 {
                     continue;
                 }
-                let vb = boundary[b].w;
+                let vb = boundary_volume[b];
                 let vx = dot(vi, xib);
                 if vx < 0.0 {
                     a += (10.0 * mi.viscosity * vb * vx / (r * r + 0.01 * h * h)) * grad_spiky(xib, r, h);
@@ -96,7 +98,10 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
                     a -= (mi.adhesion * mi.rest_density * vb * w_adhesion(r, h) / r) * xib;
                 }
                 // Heat exchange with a wall at a fixed temperature (Eq. 3.20).
-                let th = boundary_thermal[b];
+                var th = vec2<f32>(0.0);
+                if params.boundary_conducts != 0u {
+                    th = boundary_thermal[b];
+                }
                 if th.y > 0.0 {
                     let lap = vol_i * vb * grad_spiky_norm(r, h) / r;
                     flux_t += 2.0 * harmonic(mi.heat_conductivity, th.y) * (th.x - ti) * lap;
@@ -108,6 +113,6 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
     let w = position[i].w;
     dc_dt[i] = flux_c / (w * params.rest_volume);
     dtemp_dt[i] = flux_t / (w * mi.rest_density * params.rest_volume * mi.heat_capacity);
-    jd[i] = vec4<f32>(j_d, jd[i].w);
+    jd[i] = encode_flux(j_d);
     fields[i].y = 0.0;
 }

@@ -15,8 +15,7 @@
 @group(0) @binding(7) var<storage, read_write> a_velocity: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> a_concentration: array<f32>;
 @group(0) @binding(9) var<storage, read_write> a_temperature: array<f32>;
-@group(0) @binding(10) var<storage, read_write> a_material: array<u32>;
-@group(0) @binding(11) var<storage, read_write> reduce: Reduce;
+@group(0) @binding(10) var<storage, read_write> reduce: Reduce;
 
 @compute @workgroup_size(WG)
 fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -45,10 +44,10 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         atomicMax(&reduce.bad, 2u);
     }
     a_position[i] = vec4<f32>(x, old.w);
-    a_velocity[i] = vec4<f32>(v, 0.0);
+    // w: the material index, as it came in.
+    a_velocity[i] = vec4<f32>(v, b_velocity[i].w);
     a_concentration[i] = c;
     a_temperature[i] = temp;
-    a_material[i] = bitcast<u32>(b_velocity[i].w);
     if is_finite(speed) {
         atomicMax(&reduce.v_max, bitcast<u32>(speed));
     }

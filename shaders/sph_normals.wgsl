@@ -1,7 +1,8 @@
 // Surface normals n_i = h Σ_j V_j ∇W_ij (Akinci et al. 2013, used by Eq. 3.16) and the
 // surface indicator of Eq. 3.17: with the corrected-SPH centre of the neighbourhood x̄_i,
 // φ_i = |x_i − x̄_i| − d (d = s/2), δ_i = (1 + φ_i/d)/d for φ_i < 0 and the surface flag
-// φ_i > −d/2. Normals go to the scratch buffer, (δ, flag) to fields.zw.
+// φ_i > −d/2. Normals go to the scratch buffer, q = φ_i/d to fields.z (both δ and the flag
+// follow from it).
 //!include common/kernels.wgsl
 //!include common/sph.wgsl
 
@@ -45,10 +46,6 @@ fn normals_and_surface(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(n
     normals[i] = vec4<f32>(h * normal, 0.0);
     let d = 0.5 * params.spacing;
     let phi = length(xi - centre / shepard) - d;
-    var delta = 0.0;
-    if phi < 0.0 {
-        delta = (1.0 + phi / d) / d;
-    }
-    fields[i].z = delta;
-    fields[i].w = select(0.0, 1.0, phi > -0.5 * d);
+    // Stored as q = φ / d; surface_delta and is_surface (common/sph.wgsl) read it.
+    fields[i].z = phi / d;
 }

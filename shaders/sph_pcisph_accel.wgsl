@@ -8,11 +8,13 @@
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read> cells: array<u32>;
 @group(0) @binding(2) var<storage, read> boundary_cells: array<u32>;
-@group(0) @binding(3) var<storage, read> boundary: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read> boundary: array<vec2<u32>>;
 @group(0) @binding(4) var<storage, read> position: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read> velocity: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read> fields: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read_write> a_pressure: array<vec4<f32>>;
+// Boundary volumes V_b (Akinci et al. 2012), beside the packed positions.
+@group(0) @binding(8) var<storage, read> boundary_volume: array<f32>;
 
 //!include common/sph_grid.wgsl
 //!include common/sph_boundary_grid.wgsl
@@ -43,8 +45,8 @@ fn accel(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
             }
             let rb = boundary_row_near(xi, c, dy, dz);
             for (var b = rb.x; b < rb.y; b++) {
-                let xib = xi - boundary[b].xyz;
-                a -= (rho_i * boundary[b].w * 2.0 * pi) * grad_spiky(xib, length(xib), h);
+                let xib = xi - boundary_position(b);
+                a -= (rho_i * boundary_volume[b] * 2.0 * pi) * grad_spiky(xib, length(xib), h);
             }
         }
     }

@@ -10,7 +10,7 @@
 @group(0) @binding(1) var<storage, read> state: StepState;
 @group(0) @binding(2) var<storage, read> cells: array<u32>;
 @group(0) @binding(3) var<storage, read> boundary_cells: array<u32>;
-@group(0) @binding(4) var<storage, read> boundary: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read> boundary: array<vec2<u32>>;
 @group(0) @binding(5) var<storage, read> position: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read> velocity: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read> v_star: array<vec4<f32>>;
@@ -18,6 +18,8 @@
 @group(0) @binding(9) var<storage, read_write> fields: array<vec4<f32>>;
 @group(0) @binding(10) var<storage, read_write> partials: array<f32>;
 @group(0) @binding(11) var<storage, read_write> reduce: Reduce;
+// Boundary volumes V_b (Akinci et al. 2012), beside the packed positions.
+@group(0) @binding(12) var<storage, read> boundary_volume: array<f32>;
 
 //!include common/sph_grid.wgsl
 //!include common/sph_boundary_grid.wgsl
@@ -57,8 +59,8 @@ fn predict(
                 }
                 let rb = boundary_row(c, dy, dz);
                 for (var b = rb.x; b < rb.y; b++) {
-                    let d = xi - boundary[b].xyz;
-                    n += boundary[b].w * w_poly6(dot(d, d), h);
+                    let d = xi - boundary_position(b);
+                    n += boundary_volume[b] * w_poly6(dot(d, d), h);
                 }
             }
         }

@@ -1,5 +1,6 @@
 // Neighbour grid, step 5: gather the particle state into cell order (the working copy B), so
 // that neighbours are close in memory. The material index travels in velocity.w.
+// sorted_index lives in the j_d buffer, which is free until the forces pass.
 //!include common/sph.wgsl
 
 @group(0) @binding(0) var<uniform> params: SimParams;
@@ -8,11 +9,10 @@
 @group(0) @binding(3) var<storage, read> a_velocity: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> a_concentration: array<f32>;
 @group(0) @binding(5) var<storage, read> a_temperature: array<f32>;
-@group(0) @binding(6) var<storage, read> a_material: array<u32>;
-@group(0) @binding(7) var<storage, read_write> b_position: array<vec4<f32>>;
-@group(0) @binding(8) var<storage, read_write> b_velocity: array<vec4<f32>>;
-@group(0) @binding(9) var<storage, read_write> b_concentration: array<f32>;
-@group(0) @binding(10) var<storage, read_write> b_temperature: array<f32>;
+@group(0) @binding(6) var<storage, read_write> b_position: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> b_velocity: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read_write> b_concentration: array<f32>;
+@group(0) @binding(9) var<storage, read_write> b_temperature: array<f32>;
 
 @compute @workgroup_size(WG)
 fn reorder(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -22,7 +22,7 @@ fn reorder(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
     }
     let src = sorted_index[k];
     b_position[k] = a_position[src];
-    b_velocity[k] = vec4<f32>(a_velocity[src].xyz, bitcast<f32>(a_material[src]));
+    b_velocity[k] = a_velocity[src];
     b_concentration[k] = a_concentration[src];
     b_temperature[k] = a_temperature[src];
 }

@@ -1,5 +1,5 @@
 // Surface area A_i = V_i Σ_j δ_j V_j W_ij / Σ_j V_j W_ij (Eq. 3.18, corrected SPH), from the
-// δ of sph_normals.wgsl; stored in jd.w beside the diffusive flux.
+// δ of sph_normals.wgsl; stored in fields.w.
 //!include common/kernels.wgsl
 //!include common/sph.wgsl
 
@@ -7,8 +7,7 @@
 @group(0) @binding(1) var<storage, read> cells: array<u32>;
 @group(0) @binding(2) var<storage, read> position: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read> velocity: array<vec4<f32>>;
-@group(0) @binding(4) var<storage, read> fields: array<vec4<f32>>;
-@group(0) @binding(5) var<storage, read_write> jd: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read_write> fields: array<vec4<f32>>;
 
 //!include common/sph_grid.wgsl
 
@@ -32,9 +31,9 @@ fn surface_area(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_work
                 let d = xi - position[j].xyz;
                 let w = volume(j) * w_poly6(dot(d, d), h);
                 shepard += w;
-                a += fields[j].z * w;
+                a += surface_delta(fields[j].z) * w;
             }
         }
     }
-    jd[i] = vec4<f32>(0.0, 0.0, 0.0, volume(i) * a / shepard);
+    fields[i].w = volume(i) * a / shepard;
 }

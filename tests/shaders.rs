@@ -197,7 +197,9 @@ fn gpu_structs_match_wgsl() {
             cell_groups_y,
             pressure_gradient_scale,
             max_density_error,
-            _pad2,
+            boundary_conducts,
+            boundary_origin,
+            boundary_step,
             materials
         ]
     );

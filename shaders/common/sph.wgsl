@@ -62,7 +62,12 @@ struct SimParams {
     // Largest compression a step may end with; above it the next steps are shorter (adaptive
     // time stepping for PCISPH after Ihmsen et al. 2010).
     max_density_error: f32,
-    _pad2: u32,
+    // 1 when some wall conducts heat (then boundary_thermal holds [T, κ] per boundary
+    // particle; otherwise it is a placeholder and walls are adiabatic).
+    boundary_conducts: u32,
+    // Boundary positions are stored as 21-bit fixed point: origin + q · step per axis.
+    boundary_origin: vec3<f32>,
+    boundary_step: f32,
     materials: array<Material, 8>,
 }
 
@@ -136,6 +141,35 @@ fn cell_index(c: vec3<i32>, dims: vec3<u32>) -> u32 {
 
 fn is_finite(x: f32) -> bool {
     return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
+}
+
+// The free-surface test of sph_normals.wgsl, from the stored distance q = φ / d to the surface
+// (Eq. 3.17, d half a spacing): the surface δ function and the surface flag.
+fn surface_delta(q: f32) -> f32 {
+    if q < 0.0 {
+        return (1.0 + q) / (0.5 * params.spacing);
+    }
+    return 0.0;
+}
+
+fn is_surface(q: f32) -> bool {
+    return q > -0.5;
+}
+
+// A vector in 8 bytes: its length as f32 bits and its direction octahedrally encoded in two
+// 16-bit snorms (about 5e-5 rad). Rust twin: sim::gpu::decode_flux.
+fn encode_flux(v: vec3<f32>) -> vec2<u32> {
+    let m = length(v);
+    if !(m > 0.0) {
+        return vec2<u32>(0u, 0u);
+    }
+    let n = v / (abs(v.x) + abs(v.y) + abs(v.z));
+    var e = n.xy;
+    if n.z < 0.0 {
+        let s = select(vec2<f32>(-1.0), vec2<f32>(1.0), n.xy >= vec2<f32>(0.0));
+        e = (vec2<f32>(1.0) - abs(n.yx)) * s;
+    }
+    return vec2<u32>(bitcast<u32>(m), pack2x16snorm(e));
 }
 
 fn harmonic(a: f32, b: f32) -> f32 {

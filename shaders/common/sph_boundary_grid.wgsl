@@ -1,6 +1,13 @@
 // The boundary particles' grid (same cells as the fluid grid, sorted once at set-up). A pass
-// that includes this declares `params` and `boundary_cells`, and includes common/sph_grid.wgsl
-// first (for the row spans).
+// that includes this declares `params`, `boundary_cells` and `boundary` (positions as 3 × 21
+// bits in a vec2<u32>), and includes common/sph_grid.wgsl first (for the row spans).
+
+// Decodes a boundary position: 8 bytes instead of 12 (about 0.4 µm steps for a 1 m scene).
+fn boundary_position(b: u32) -> vec3<f32> {
+    let w = boundary[b];
+    let q = vec3<u32>(w.x & 0x1fffffu, (w.x >> 21u) | ((w.y & 0x3ffu) << 11u), w.y >> 10u);
+    return params.boundary_origin + vec3<f32>(q) * params.boundary_step;
+}
 
 // The range [x, y) of the boundary particles in the cells of `span`.
 fn boundary_range(span: vec2<u32>) -> vec2<u32> {

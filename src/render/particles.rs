@@ -128,7 +128,6 @@ impl ParticleRenderer {
                 entry(3, vs, ro),
                 entry(4, vs, ro),
                 entry(5, vs, ro),
-                entry(6, vs, ro),
                 entry(7, wgpu::ShaderStages::FRAGMENT, ro),
             ],
         });
@@ -240,7 +239,6 @@ impl ParticleRenderer {
                     e(3, &particles.velocity),
                     e(4, &particles.concentration),
                     e(5, &particles.temperature),
-                    e(6, &particles.material),
                     e(7, &self.colormap),
                 ],
             });

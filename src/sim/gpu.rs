@@ -201,8 +201,18 @@ impl GpuSolver {
             acc += *v;
             *v = acc;
         }
-        let boundary: Vec<Vec4> = border.iter().map(|(_, v, _)| *v).collect();
-        let boundary_thermal: Vec<[f32; 2]> = border.iter().map(|(_, _, t)| *t).collect();
+        let boundary_points: Vec<Vec3> = border.iter().map(|(_, v, _)| v.truncate()).collect();
+        let packing = BoundaryPacking::fit(&boundary_points);
+        let boundary: Vec<[u32; 2]> = boundary_points.iter().map(|&q| packing.encode(q)).collect();
+        let boundary_volume: Vec<f32> = border.iter().map(|(_, v, _)| v.w).collect();
+        // Walls that conduct heat need [T, κ] per boundary particle; adiabatic scenes (most)
+        // skip the buffer (8 bytes per boundary particle).
+        let conducts = border.iter().any(|(_, _, t)| t[1] > 0.0);
+        let boundary_thermal: Vec<[f32; 2]> = if conducts {
+            border.iter().map(|(_, _, t)| *t).collect()
+        } else {
+            vec![[0.0; 2]]
+        };
 
         let (pgx, pgy) = dispatch_2d(n.div_ceil(WORKGROUP));
         let (cgx, cgy) = dispatch_2d(cell_count.div_ceil(WORKGROUP));
@@ -264,7 +274,9 @@ impl GpuSolver {
             cell_groups_y: cgy,
             pressure_gradient_scale: p.pressure_gradient_scale() as f32,
             max_density_error: p.max_density_error as f32,
-            _pad2: 0,
+            boundary_conducts: conducts as u32,
+            boundary_origin: packing.origin.to_array(),
+            boundary_step: packing.step,
             materials,
         };
 
@@ -309,10 +321,20 @@ impl GpuSolver {
         let partials = buffer(ctx, "sph partial sums", (pgx * pgy) as u64 * 4, none);
         let cells = buffer(ctx, "sph cells", cell_count as u64 * 4, none);
         let block_sums = buffer(ctx, "sph scan block sums", scan_blocks as u64 * 4, none);
-        let sorted_index = buffer(ctx, "sph sorted index", cap * 4, none);
-        let boundary_buf = buffer(ctx, "sph boundary", boundary.len() as u64 * 16, none);
+        let boundary_buf = buffer(ctx, "sph boundary", boundary.len() as u64 * 8, none);
         ctx.queue
             .write_buffer(&boundary_buf, 0, bytemuck::cast_slice(&boundary));
+        let boundary_volume_buf = buffer(
+            ctx,
+            "sph boundary volume",
+            boundary_volume.len() as u64 * 4,
+            none,
+        );
+        ctx.queue.write_buffer(
+            &boundary_volume_buf,
+            0,
+            bytemuck::cast_slice(&boundary_volume),
+        );
         let boundary_cells_buf = buffer(ctx, "sph boundary cells", cell_count as u64 * 4, none);
         let boundary_thermal_buf = buffer(
             ctx,
@@ -335,13 +357,16 @@ impl GpuSolver {
         let b_concentration = buffer(ctx, "sph sorted concentration", cap * 4, none);
         let b_temperature = buffer(ctx, "sph sorted temperature", cap * 4, none);
         let fields = buffer(ctx, "sph fields", cap * 16, none);
-        let jd = buffer(ctx, "sph jd", cap * 16, none);
+        // j_d as (length, octahedral direction), see encode_flux in common/sph.wgsl.
+        let jd = buffer(ctx, "sph jd", cap * 8, none);
+        // The grid's sorted index lives in the j_d buffer: it is needed from the scatter to the
+        // reorder, and j_d is only written later in the step (4 bytes per particle saved).
+        let sorted_index = &jd;
         let buffer_bytes = [
             &particles.position,
             &particles.velocity,
             &particles.concentration,
             &particles.temperature,
-            &particles.material,
             &params_buf,
             &state,
             &reduce,
@@ -349,8 +374,8 @@ impl GpuSolver {
             &partials,
             &cells,
             &block_sums,
-            &sorted_index,
             &boundary_buf,
+            &boundary_volume_buf,
             &boundary_cells_buf,
             &boundary_thermal_buf,
             &b_position,
@@ -364,7 +389,8 @@ impl GpuSolver {
         .map(|b| b.size())
         .sum();
 
-        let boundary_bytes = boundary_buf.size() + boundary_thermal_buf.size();
+        let boundary_bytes =
+            boundary_buf.size() + boundary_volume_buf.size() + boundary_thermal_buf.size();
         let grid_bytes = cells.size() + boundary_cells_buf.size() + block_sums.size();
         let a = &particles;
         let mk = |file: &str, entry: &str, g0: &[&wgpu::Buffer], g1: Option<&wgpu::Buffer>| {
@@ -407,13 +433,13 @@ impl GpuSolver {
         let scatter = mk(
             "sph_grid_scatter.wgsl",
             "scatter",
-            &[pb, &cells, &a.position, &sorted_index],
+            &[pb, &cells, &a.position, sorted_index],
             None,
         );
         let sort_cells = mk(
             "sph_grid_sort_cells.wgsl",
             "sort_cells",
-            &[pb, &cells, &sorted_index],
+            &[pb, &cells, sorted_index],
             None,
         );
         let reorder = mk(
@@ -421,12 +447,11 @@ impl GpuSolver {
             "reorder",
             &[
                 pb,
-                &sorted_index,
+                sorted_index,
                 &a.position,
                 &a.velocity,
                 &a.concentration,
                 &a.temperature,
-                &a.material,
                 &b_position,
                 &b_velocity,
                 &b_concentration,
@@ -445,6 +470,7 @@ impl GpuSolver {
                 &b_position,
                 &b_velocity,
                 &fields,
+                &boundary_volume_buf,
             ],
             None,
         );
@@ -457,7 +483,7 @@ impl GpuSolver {
         let surface_area = mk(
             "sph_surface_area.wgsl",
             "surface_area",
-            &[pb, &cells, &b_position, &b_velocity, &fields, &jd],
+            &[pb, &cells, &b_position, &b_velocity, &fields],
             None,
         );
         let forces = mk(
@@ -480,6 +506,7 @@ impl GpuSolver {
                 &a.temperature,
                 &jd,
                 &boundary_thermal_buf,
+                &boundary_volume_buf,
             ],
             None,
         );
@@ -499,6 +526,7 @@ impl GpuSolver {
                 &fields,
                 &partials,
                 &reduce,
+                &boundary_volume_buf,
             ],
             None,
         );
@@ -520,6 +548,7 @@ impl GpuSolver {
                 &b_velocity,
                 &fields,
                 &a.position,
+                &boundary_volume_buf,
             ],
             None,
         );
@@ -537,7 +566,6 @@ impl GpuSolver {
                 &a.velocity,
                 &a.concentration,
                 &a.temperature,
-                &a.material,
                 &reduce,
             ],
             None,
@@ -826,16 +854,99 @@ impl GpuSolver {
         let f1 = |b: &wgpu::Buffer| -> Result<Vec<f32>, SimError> {
             Ok(bytemuck::cast_slice(&read_buffer(ctx, b, n * 4)?).to_vec())
         };
+        let velocity = v4(&a.velocity)?;
+        // GPU fields: (ρ, p, q = φ/d, A); j_d packed as (length, direction).
+        let stored = v4(&self.fields)?;
+        let packed: Vec<[u32; 2]> =
+            bytemuck::cast_slice(&read_buffer(ctx, &self.jd, n * 8)?).to_vec();
+        let d = 0.5 * self.params.spacing;
         Ok(Snapshot {
             position: v4(&a.position)?,
-            velocity: v4(&a.velocity)?,
+            material: velocity.iter().map(|v| v.w.to_bits()).collect(),
+            velocity: velocity.iter().map(|v| v.truncate().extend(0.0)).collect(),
             concentration: f1(&a.concentration)?,
             temperature: f1(&a.temperature)?,
-            material: bytemuck::cast_slice(&read_buffer(ctx, &a.material, n * 4)?).to_vec(),
-            fields: v4(&self.fields)?,
-            jd: v4(&self.jd)?,
+            fields: stored
+                .iter()
+                .map(|f| {
+                    let delta = if f.z < 0.0 { (1.0 + f.z) / d } else { 0.0 };
+                    let flag = if f.z > -0.5 { 1.0 } else { 0.0 };
+                    Vec4::new(f.x, f.y, delta, flag)
+                })
+                .collect(),
+            jd: packed
+                .iter()
+                .zip(&stored)
+                .map(|(j, f)| decode_flux(*j).extend(f.w))
+                .collect(),
         })
     }
+}
+
+/// Boundary positions as 21-bit fixed point per axis (two `u32`), over the boundary's bounding
+/// box. Decoded by `boundary_position` in common/sph_boundary_grid.wgsl.
+#[derive(Clone, Copy, Debug)]
+pub struct BoundaryPacking {
+    pub origin: Vec3,
+    pub step: f32,
+}
+
+impl BoundaryPacking {
+    const LEVELS: u32 = (1 << 21) - 1;
+
+    pub fn fit(points: &[Vec3]) -> Self {
+        let (lo, hi) = points.iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        );
+        if points.is_empty() {
+            return Self {
+                origin: Vec3::ZERO,
+                step: 1.0,
+            };
+        }
+        let extent = (hi - lo).max_element().max(1e-6);
+        Self {
+            origin: lo,
+            step: extent / Self::LEVELS as f32,
+        }
+    }
+
+    pub fn encode(&self, p: Vec3) -> [u32; 2] {
+        let q = ((p - self.origin) / self.step)
+            .round()
+            .clamp(Vec3::ZERO, Vec3::splat(Self::LEVELS as f32))
+            .as_uvec3();
+        [q.x | (q.y << 21), (q.y >> 11) | (q.z << 10)]
+    }
+
+    pub fn decode(&self, w: [u32; 2]) -> Vec3 {
+        let q = glam::UVec3::new(
+            w[0] & 0x1f_ffff,
+            (w[0] >> 21) | ((w[1] & 0x3ff) << 11),
+            w[1] >> 10,
+        );
+        self.origin + q.as_vec3() * self.step
+    }
+}
+
+/// Decodes `encode_flux` of common/sph.wgsl: length as f32 bits, direction octahedral in two
+/// 16-bit snorms.
+pub fn decode_flux(w: [u32; 2]) -> Vec3 {
+    let m = f32::from_bits(w[0]);
+    if !(m > 0.0) {
+        return Vec3::ZERO;
+    }
+    let snorm = |b: u32| ((b & 0xffff) as u16 as i16 as f32 / 32767.0).max(-1.0);
+    let (ex, ey) = (snorm(w[1]), snorm(w[1] >> 16));
+    let mut n = Vec3::new(ex, ey, 1.0 - ex.abs() - ey.abs());
+    if n.z < 0.0 {
+        let sx = if ex >= 0.0 { 1.0 } else { -1.0 };
+        let sy = if ey >= 0.0 { 1.0 } else { -1.0 };
+        n.x = (1.0 - ey.abs()) * sx;
+        n.y = (1.0 - ex.abs()) * sy;
+    }
+    m * n.normalize()
 }
 
 /// Speeds above this mean the run exploded: ten times the free-fall speed over the domain
@@ -898,5 +1009,54 @@ fn make_pipeline_sparse(
         pipeline,
         group0,
         group1,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn boundary_positions_round_trip_within_half_a_step() {
+        let points = [
+            Vec3::new(-0.0125, -0.0125, -0.0125),
+            Vec3::new(0.8125, 0.5, 0.2125),
+            Vec3::new(0.123_456, 0.333_333, 0.07),
+        ];
+        let packing = BoundaryPacking::fit(&points);
+        assert!(packing.step < 0.5e-6, "step {}", packing.step);
+        for p in points {
+            let q = packing.decode(packing.encode(p));
+            assert!(
+                (q - p).abs().max_element() <= 0.51 * packing.step + 1e-7,
+                "{p} -> {q}"
+            );
+        }
+    }
+
+    #[test]
+    fn flux_decoding_inverts_the_octahedral_encoding() {
+        // The WGSL encoder, transcribed (pack2x16snorm rounds to nearest).
+        fn encode(v: Vec3) -> [u32; 2] {
+            let m = v.length();
+            let n = v / (v.x.abs() + v.y.abs() + v.z.abs());
+            let (mut ex, mut ey) = (n.x, n.y);
+            if n.z < 0.0 {
+                ex = (1.0 - n.y.abs()) * if n.x >= 0.0 { 1.0 } else { -1.0 };
+                ey = (1.0 - n.x.abs()) * if n.y >= 0.0 { 1.0 } else { -1.0 };
+            }
+            let s = |e: f32| ((e.clamp(-1.0, 1.0) * 32767.0).round() as i16 as u16) as u32;
+            [m.to_bits(), s(ex) | (s(ey) << 16)]
+        }
+        for v in [
+            Vec3::new(1e-7, -3e-7, 2e-7),
+            Vec3::new(-0.3, 0.2, -0.9),
+            Vec3::new(0.0, 0.0, -5.0),
+            Vec3::new(2.0, -1.0, 0.0),
+        ] {
+            let d = decode_flux(encode(v));
+            assert!((d - v).length() <= 1e-4 * v.length(), "{v} -> {d}");
+        }
+        assert_eq!(decode_flux([0, 0]), Vec3::ZERO);
     }
 }

@@ -66,7 +66,9 @@ pub struct SimParams {
     pub cell_groups_y: u32,
     pub pressure_gradient_scale: f32,
     pub max_density_error: f32,
-    pub _pad2: u32,
+    pub boundary_conducts: u32,
+    pub boundary_origin: [f32; 3],
+    pub boundary_step: f32,
     pub materials: [MaterialGpu; MAX_MATERIALS],
 }
 

@@ -12,14 +12,13 @@ use crate::settings::Quantity;
 pub struct ParticleBuffers {
     /// `vec4<f32>`: xyz position in metres, w mass weight (1 = a full particle).
     pub position: wgpu::Buffer,
-    /// `vec4<f32>`: xyz velocity in m/s, w unused.
+    /// `vec4<f32>`: xyz velocity in m/s, w the material index (as `u32` bits; no separate
+    /// buffer, which saves 4 bytes per particle).
     pub velocity: wgpu::Buffer,
     /// `f32` concentration.
     pub concentration: wgpu::Buffer,
     /// `f32` temperature in °C.
     pub temperature: wgpu::Buffer,
-    /// `u32` material index.
-    pub material: wgpu::Buffer,
     pub capacity: u32,
     pub count: u32,
     /// Value ranges of the initial data, for automatic colour-map ranges.
@@ -86,7 +85,6 @@ impl ParticleBuffers {
             velocity: storage(ctx, "particle velocity", capacity * 16),
             concentration: storage(ctx, "particle concentration", capacity * 4),
             temperature: storage(ctx, "particle temperature", capacity * 4),
-            material: storage(ctx, "particle material", capacity * 4),
             capacity: capacity as u32,
             count: set.len() as u32,
             ranges: [
@@ -97,7 +95,12 @@ impl ParticleBuffers {
             ],
         };
         let pos: Vec<Vec4> = set.position.iter().map(|p| p.extend(1.0)).collect();
-        let vel: Vec<Vec4> = set.velocity.iter().map(|v| v.extend(0.0)).collect();
+        let vel: Vec<Vec4> = set
+            .velocity
+            .iter()
+            .zip(&set.material)
+            .map(|(v, &m)| v.extend(f32::from_bits(m)))
+            .collect();
         let q = &ctx.queue;
         q.write_buffer(&buffers.position, 0, bytemuck::cast_slice(&pos));
         q.write_buffer(&buffers.velocity, 0, bytemuck::cast_slice(&vel));
@@ -111,7 +114,6 @@ impl ParticleBuffers {
             0,
             bytemuck::cast_slice(&set.temperature),
         );
-        q.write_buffer(&buffers.material, 0, bytemuck::cast_slice(&set.material));
         Ok(buffers)
     }
 
