@@ -1,80 +1,16 @@
-// Exclusive prefix sum of the cell counts, in place, in blocks of 512 (256 threads × 2):
-// `block_totals` sums each block, `scan_totals` (one workgroup) turns the totals into block
-// offsets, `scan_blocks` scans each block and adds its offset. Integer sums, so the result
-// does not depend on the order in which threads run.
+// Neighbour grid, step 2: exclusive prefix sum of the cell counts (common/scan.wgsl).
 //!include common/sph.wgsl
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> data: array<u32>;
 @group(0) @binding(2) var<storage, read_write> block_sums: array<u32>;
 
-const THREADS: u32 = 256u;
-const BLOCK: u32 = 512u;
-var<workgroup> sh: array<u32, 256>;
-
-// Inclusive Hillis–Steele scan of sh[0..256); returns thread t's inclusive prefix.
-fn scan_shared(t: u32, value: u32) -> u32 {
-    sh[t] = value;
-    workgroupBarrier();
-    for (var o = 1u; o < THREADS; o = o * 2u) {
-        var v = 0u;
-        if t >= o {
-            v = sh[t - o];
-        }
-        workgroupBarrier();
-        sh[t] = sh[t] + v;
-        workgroupBarrier();
-    }
-    return sh[t];
+fn scan_len() -> u32 {
+    return params.cell_count;
 }
 
-fn load(i: u32) -> u32 {
-    if i < params.cell_count {
-        return data[i];
-    }
-    return 0u;
+fn scan_block_count() -> u32 {
+    return params.scan_blocks;
 }
 
-@compute @workgroup_size(256)
-fn block_totals(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) t: u32) {
-    let base = wid.x * BLOCK + 2u * t;
-    let total = scan_shared(t, load(base) + load(base + 1u));
-    if t == THREADS - 1u {
-        block_sums[wid.x] = total;
-    }
-}
-
-@compute @workgroup_size(256)
-fn scan_totals(@builtin(local_invocation_index) t: u32) {
-    var carry = 0u;
-    let chunks = (params.scan_blocks + THREADS - 1u) / THREADS;
-    for (var k = 0u; k < chunks; k = k + 1u) {
-        let i = k * THREADS + t;
-        var v = 0u;
-        if i < params.scan_blocks {
-            v = block_sums[i];
-        }
-        let inclusive = scan_shared(t, v);
-        let chunk_total = sh[THREADS - 1u];
-        if i < params.scan_blocks {
-            block_sums[i] = carry + inclusive - v;
-        }
-        carry = carry + chunk_total;
-        workgroupBarrier();
-    }
-}
-
-@compute @workgroup_size(256)
-fn scan_blocks(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) t: u32) {
-    let base = wid.x * BLOCK + 2u * t;
-    let a = load(base);
-    let b = load(base + 1u);
-    let inclusive = scan_shared(t, a + b);
-    let offset = block_sums[wid.x] + inclusive - a - b;
-    if base < params.cell_count {
-        data[base] = offset;
-    }
-    if base + 1u < params.cell_count {
-        data[base + 1u] = offset + a;
-    }
-}
+//!include common/scan.wgsl

@@ -85,6 +85,7 @@ fn compiled_in_sources_match_files() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
     for (name, source) in sphlux::gpu::shaders::SPH
         .iter()
+        .chain(sphlux::gpu::shaders::RAYCAST)
         .chain(sphlux::gpu::shaders::COMMON)
     {
         let file = std::fs::read_to_string(dir.join(name)).unwrap();
@@ -97,6 +98,12 @@ fn compiled_in_sources_match_files() {
             assert!(
                 sphlux::gpu::shaders::SPH.iter().any(|(n, _)| *n == name),
                 "{name} is not in gpu::shaders::SPH"
+            );
+        }
+        if name.starts_with("raycast_") {
+            assert!(
+                sphlux::gpu::shaders::RAYCAST.iter().any(|(n, _)| *n == name),
+                "{name} is not in gpu::shaders::RAYCAST"
             );
         }
     }

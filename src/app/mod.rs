@@ -360,6 +360,10 @@ fn redraw(
         .submit(extra.into_iter().chain([encoder.finish()]));
     st.ctx.queue.present(frame);
     st.ctx.check_errors()?;
+    // A volume frame that lacked room for its particle–cell pairs; the next one has it.
+    if st.renderer.grow_if_needed(&st.ctx)? {
+        st.window.request_redraw();
+    }
     let now = Instant::now();
     st.frame_ms = 0.9 * st.frame_ms + 0.1 * (now - st.last_frame).as_secs_f32() * 1e3;
     st.last_frame = now;

@@ -214,3 +214,9 @@ impl GpuContext {
         self.check_errors()
     }
 }
+
+impl From<crate::gpu::ReadbackError> for GpuError {
+    fn from(e: crate::gpu::ReadbackError) -> Self {
+        GpuError::Runtime(e.to_string())
+    }
+}

@@ -1,9 +1,11 @@
 //! GPU plumbing shared by every pass: adapter and device, readback, timing, shader sources.
 
+mod compute;
 mod context;
 mod readback;
 mod timing;
 
+pub use compute::ComputeStage;
 pub use context::{AdapterSummary, GpuContext, GpuError, GpuOptions};
 pub use readback::{read_buffer, read_buffers, read_texture_rgba8, ReadbackError};
 pub use timing::{GpuTimer, PassTiming};
@@ -35,6 +37,14 @@ pub mod shaders {
         (
             "common/sph_volume.wgsl",
             include_str!("../../shaders/common/sph_volume.wgsl"),
+        ),
+        (
+            "common/scan.wgsl",
+            include_str!("../../shaders/common/scan.wgsl"),
+        ),
+        (
+            "common/raycast.wgsl",
+            include_str!("../../shaders/common/raycast.wgsl"),
         ),
     ];
 
@@ -95,6 +105,34 @@ pub mod shaders {
         ),
     ];
 
+    /// The volume ray caster's passes (dissertation ch. 5), by file name.
+    pub const RAYCAST: &[(&str, &str)] = &[
+        (
+            "raycast_prepare.wgsl",
+            include_str!("../../shaders/raycast_prepare.wgsl"),
+        ),
+        (
+            "raycast_frame.wgsl",
+            include_str!("../../shaders/raycast_frame.wgsl"),
+        ),
+        (
+            "raycast_grid.wgsl",
+            include_str!("../../shaders/raycast_grid.wgsl"),
+        ),
+        (
+            "raycast_scan.wgsl",
+            include_str!("../../shaders/raycast_scan.wgsl"),
+        ),
+        (
+            "raycast_march.wgsl",
+            include_str!("../../shaders/raycast_march.wgsl"),
+        ),
+        (
+            "raycast_composite.wgsl",
+            include_str!("../../shaders/raycast_composite.wgsl"),
+        ),
+    ];
+
     /// Replaces each `//!include PATH` line of `source` by `lookup(PATH)`, each piece once.
     pub fn compose(
         source: &str,
@@ -120,12 +158,13 @@ pub mod shaders {
         Ok(out)
     }
 
-    /// The compiled-in source of an SPH pass with its includes resolved.
+    /// The compiled-in source of an SPH or ray-casting pass with its includes resolved.
     pub fn sph(name: &str) -> String {
         let source = SPH
             .iter()
+            .chain(RAYCAST)
             .find(|(n, _)| *n == name)
-            .unwrap_or_else(|| panic!("no SPH pass {name}"))
+            .unwrap_or_else(|| panic!("no compiled-in pass {name}"))
             .1;
         let lookup = |p: &str| {
             COMMON

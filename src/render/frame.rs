@@ -3,8 +3,10 @@
 
 use super::bounds::BoundsRenderer;
 use super::particles::{CameraUniform, ParticleParams, ParticleRenderer};
+use super::raycast::VolumeRenderer;
 use crate::camera::Camera;
 use crate::gpu::{GpuContext, GpuTimer};
+use crate::render::raycast::support_radius;
 use crate::render::srgb_to_linear;
 use crate::settings::{Boundary, RenderMode, RenderSettings};
 use crate::sim::ParticleBuffers;
@@ -25,6 +27,7 @@ pub struct FrameInputs<'a> {
 pub struct FrameRenderer {
     color_format: wgpu::TextureFormat,
     particles: ParticleRenderer,
+    volume: VolumeRenderer,
     bounds: BoundsRenderer,
     depth: Option<(wgpu::TextureView, (u32, u32))>,
 }
@@ -34,9 +37,21 @@ impl FrameRenderer {
         Self {
             color_format,
             particles: ParticleRenderer::new(ctx, color_format, DEPTH_FORMAT),
+            volume: VolumeRenderer::new(ctx, color_format, DEPTH_FORMAT),
             bounds: BoundsRenderer::new(ctx, color_format, DEPTH_FORMAT),
             depth: None,
         }
+    }
+
+    /// The volume ray caster (its last image and parameters, for tests and statistics).
+    pub fn volume(&self) -> &VolumeRenderer {
+        &self.volume
+    }
+
+    /// After a submitted frame: true when a buffer was too small for it and has been grown, so
+    /// the frame should be rendered again.
+    pub fn grow_if_needed(&mut self, ctx: &GpuContext) -> Result<bool, crate::gpu::GpuError> {
+        self.volume.grow_if_needed(ctx)
     }
 
     pub fn color_format(&self) -> wgpu::TextureFormat {
@@ -90,6 +105,18 @@ impl FrameRenderer {
                 self.particles
                     .prepare(ctx, &camera, &params, &s.colormap, frame.particles)
             }
+            RenderMode::Volume => {
+                self.volume.prepare(
+                    ctx,
+                    encoder,
+                    timer,
+                    frame.camera,
+                    size,
+                    s,
+                    frame.particles,
+                    support_radius(frame.particle_spacing),
+                );
+            }
         }
         let show_bounds = s.show_boundaries && !frame.boundaries.is_empty();
         if show_bounds {
@@ -131,9 +158,14 @@ impl FrameRenderer {
         });
         match s.mode {
             RenderMode::Particles => self.particles.draw(&mut pass, frame.particles.count),
+            RenderMode::Volume => {}
         }
         if show_bounds {
             self.bounds.draw(&mut pass);
+        }
+        // The volume over everything else (it writes no depth).
+        if s.mode == RenderMode::Volume {
+            self.volume.draw(&mut pass);
         }
     }
 }

@@ -5,6 +5,7 @@ pub mod bounds;
 pub mod colormap;
 mod frame;
 pub mod particles;
+pub mod raycast;
 pub mod reference;
 mod target;
 

@@ -364,6 +364,9 @@ impl Boundary {
 pub enum RenderMode {
     /// Particles as lit sphere impostors.
     Particles,
+    /// Emission–absorption volume ray casting of `color_by` sampled from the particles
+    /// (dissertation ch. 5; settings under `render.volume`).
+    Volume,
 }
 
 /// The particle quantity mapped through the colour map.
@@ -425,6 +428,64 @@ pub struct RenderSettings {
     pub show_boundaries: bool,
     /// Outline colour (sRGB, 0..1). Default [0.45, 0.5, 0.55].
     pub boundary_color: [f32; 3],
+    /// Volume ray casting (mode "volume").
+    pub volume: VolumeSettings,
+}
+
+/// Volume ray casting (dissertation ch. 5). The transfer function is the colour map (radiance)
+/// with an opacity curve (absorption).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct VolumeSettings {
+    /// Absorption per metre where the opacity curve is 1. Default 40.
+    pub absorption: f32,
+    /// Opacity curve: [value, opacity] points over the colour-map range mapped to [0, 1],
+    /// opacities in [0, 1], linearly interpolated. Default [[0, 0.15], [1, 1]].
+    pub opacity: Vec<[f32; 2]>,
+    /// Ray bundle size D_xy in pixels (one GPU workgroup per bundle): 4, 8 or 16. Default 8.
+    pub bundle: u32,
+    /// Samples per cell along the ray, D_z: 2 to 32. Default 16.
+    pub samples_per_cell: u32,
+    /// Depth samples per pixel width along the ray (1 = the depth step matches the lateral
+    /// pixel size). Default 1.
+    pub sampling_rate: f32,
+    /// Most depth cells M_z of the perspective grid (memory: M_x · M_y · M_z · 4 bytes).
+    /// Default 256.
+    pub max_depth_cells: u32,
+}
+
+impl Default for VolumeSettings {
+    fn default() -> Self {
+        Self {
+            absorption: 40.0,
+            opacity: vec![[0.0, 0.15], [1.0, 1.0]],
+            bundle: 8,
+            samples_per_cell: 16,
+            sampling_rate: 1.0,
+            max_depth_cells: 256,
+        }
+    }
+}
+
+impl VolumeSettings {
+    /// Opacity at `q` in [0, 1] (the points sorted by value; constant beyond the ends).
+    pub fn opacity_at(&self, q: f32) -> f32 {
+        let pts = &self.opacity;
+        let Some(first) = pts.first() else {
+            return 1.0;
+        };
+        if q <= first[0] {
+            return first[1];
+        }
+        for w in pts.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if q <= b[0] {
+                let f = if b[0] > a[0] { (q - a[0]) / (b[0] - a[0]) } else { 1.0 };
+                return a[1] + f * (b[1] - a[1]);
+            }
+        }
+        pts[pts.len() - 1][1]
+    }
 }
 
 impl Default for RenderSettings {
@@ -441,6 +502,7 @@ impl Default for RenderSettings {
             specular: 0.3,
             show_boundaries: true,
             boundary_color: [0.45, 0.5, 0.55],
+            volume: VolumeSettings::default(),
         }
     }
 }
@@ -692,6 +754,44 @@ impl Settings {
                     r.colormap,
                     names.join(", ")
                 ),
+            );
+        }
+        let v = &r.volume;
+        if !(v.absorption.is_finite() && v.absorption >= 0.0) {
+            return bad(
+                "render.volume.absorption".into(),
+                "must be a finite number >= 0".into(),
+            );
+        }
+        if v.opacity.is_empty()
+            || v.opacity.iter().any(|p| !(0.0..=1.0).contains(&p[1]) || !p[0].is_finite())
+            || v.opacity.windows(2).any(|w| w[1][0] < w[0][0])
+        {
+            return bad(
+                "render.volume.opacity".into(),
+                "needs [value, opacity] points with increasing values and opacities in [0, 1]"
+                    .into(),
+            );
+        }
+        if ![4, 8, 16].contains(&v.bundle) {
+            return bad("render.volume.bundle".into(), "must be 4, 8 or 16".into());
+        }
+        if !(2..=32).contains(&v.samples_per_cell) || !v.samples_per_cell.is_power_of_two() {
+            return bad(
+                "render.volume.samples_per_cell".into(),
+                "must be a power of two from 2 to 32".into(),
+            );
+        }
+        if !(v.sampling_rate.is_finite() && v.sampling_rate > 0.0 && v.sampling_rate <= 16.0) {
+            return bad(
+                "render.volume.sampling_rate".into(),
+                "must lie in (0, 16]".into(),
+            );
+        }
+        if !(1..=4096).contains(&v.max_depth_cells) {
+            return bad(
+                "render.volume.max_depth_cells".into(),
+                "must lie in [1, 4096]".into(),
             );
         }
         let o = &self.output;

@@ -28,7 +28,9 @@ use super::gpu_types::{
 use super::reference::prototype_gradient_sum;
 use super::setup::SolverSetup;
 use super::ParticleBuffers;
-use crate::gpu::{read_buffer, read_buffers, shaders, GpuContext, GpuError, GpuTimer};
+use crate::gpu::{
+    read_buffer, read_buffers, shaders, ComputeStage, GpuContext, GpuError, GpuTimer,
+};
 
 /// Why the simulation cannot go on.
 #[derive(Debug, thiserror::Error)]
@@ -80,11 +82,7 @@ pub struct Snapshot {
     pub jd: Vec<Vec4>,
 }
 
-struct Pipeline {
-    pipeline: wgpu::ComputePipeline,
-    group0: wgpu::BindGroup,
-    group1: Option<wgpu::BindGroup>,
-}
+type Pipeline = ComputeStage;
 
 /// Phases of a step, for per-phase GPU timing.
 pub const PHASES: [&str; 5] = ["grid", "density", "non-pressure", "pcisph", "integrate"];
@@ -696,11 +694,7 @@ impl GpuSolver {
     }
 
     fn bind(&self, c: &mut wgpu::ComputePass<'_>, p: &Pipeline) {
-        c.set_pipeline(&p.pipeline);
-        c.set_bind_group(0, &p.group0, &[]);
-        if let Some(g1) = &p.group1 {
-            c.set_bind_group(1, g1, &[]);
-        }
+        p.bind(c);
     }
 
     fn direct(&self, c: &mut wgpu::ComputePass<'_>, p: &Pipeline, groups: u32) {
@@ -975,41 +969,7 @@ fn make_pipeline_sparse(
     group0: &[Option<&wgpu::Buffer>],
     group1: Option<&wgpu::Buffer>,
 ) -> Pipeline {
-    let source = shaders::sph(file);
-    let module = crate::gpu::shader_module(&ctx.device, file, &source);
-    let pipeline = ctx
-        .device
-        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(entry),
-            layout: None,
-            module: &module,
-            entry_point: Some(entry),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-    let bind = |group: u32, buffers: &[Option<&wgpu::Buffer>]| {
-        ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some(entry),
-            layout: &pipeline.get_bind_group_layout(group),
-            entries: &buffers
-                .iter()
-                .enumerate()
-                .filter_map(|(i, b)| {
-                    b.map(|b| wgpu::BindGroupEntry {
-                        binding: i as u32,
-                        resource: b.as_entire_binding(),
-                    })
-                })
-                .collect::<Vec<_>>(),
-        })
-    };
-    let group0 = bind(0, group0);
-    let group1 = group1.map(|b| bind(1, &[Some(b)]));
-    Pipeline {
-        pipeline,
-        group0,
-        group1,
-    }
+    ComputeStage::new(ctx, file, &shaders::sph(file), entry, group0, group1)
 }
 
 #[cfg(test)]

@@ -1,0 +1,87 @@
+// Declarations shared by the volume ray-casting passes (dissertation ch. 5). Rust twins:
+// src/render/raycast/gpu_types.rs (keep in sync; tests/shaders.rs compares the layouts).
+// Included through `//!include common/raycast.wgsl`.
+//
+// View space is right-handed with the camera looking down −z; "depth" is −z. Samples lie at
+// logarithmically spaced depths s_i = near · (far / near)^(i / N) (Eq. 5.8), on rays through
+// pixel centres, so the cells of the perspective grid (Eq. 5.6, 5.7) are aligned with the rays.
+
+struct RaycastParams {
+    // World to view space.
+    view: mat4x4<f32>,
+    // Image size in pixels and ray bundles per row and column (M_x, M_y).
+    size: vec2<u32>,
+    bundles: vec2<u32>,
+    // tan of half the horizontal and vertical field of view.
+    tan_half: vec2<f32>,
+    // Kernel support radius h of the rendered particles, and 1 / h².
+    h: f32,
+    inv_h2: f32,
+    particle_count: u32,
+    // Depth cells (M_z) the grid buffers hold at most.
+    max_depth_cells: u32,
+    // Particle–cell pairs the pair buffer holds.
+    pair_capacity: u32,
+    // Nearest depth drawn (the camera's near plane).
+    near_clip: f32,
+    // Relative depth step per sample: ln(1 + pixel angle / sampling rate).
+    log_step: f32,
+    // Quantity: 0 concentration, 1 temperature, 2 speed, 3 material; mapped to [0, 1] through
+    // (Q − range_min) · range_scale.
+    quantity: u32,
+    range_min: f32,
+    range_scale: f32,
+    // Absorption per metre where the transfer function's opacity is 1.
+    absorption: f32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+// Per-frame values found on the GPU (sph-style: no readback between passes).
+struct FrameInfo {
+    // Depth range of the particles' supports, fitted every frame.
+    near: f32,
+    far: f32,
+    // ln(far / near).
+    log_ratio: f32,
+    // Depth cells M_z this frame and samples per ray N = M_z · D_z.
+    depth_cells: u32,
+    samples: u32,
+    // Cells in the dense index range (M_x · M_y · M_z) and their 512-blocks for the scan.
+    cell_count: u32,
+    scan_blocks: u32,
+    _pad: u32,
+}
+
+// Atomics of the frame, reset by the clear pass.
+struct FrameCounters {
+    // Smallest and largest support depth (positive floats as bits).
+    depth_min: atomic<u32>,
+    depth_max: atomic<u32>,
+    // Particle–cell pairs wanted this frame (more than pair_capacity means: grow and redo).
+    pairs: atomic<u32>,
+    _pad: u32,
+}
+
+const RC_WG: u32 = 64u;
+
+// Linear cell index C = (C_y · M_x + C_x) · M_z + C_z (Eq. 5.6 with the bundle row-major, so
+// that the cells of a ray bundle are contiguous and in depth order).
+fn rc_cell_index(bundle: vec2<u32>, cz: u32, depth_cells: u32) -> u32 {
+    return (bundle.y * params.bundles.x + bundle.x) * depth_cells + cz;
+}
+
+// Depth of sample i (Eq. 5.8), i in [0, N].
+fn rc_sample_depth(i: f32, f: FrameInfo) -> f32 {
+    return f.near * exp(f.log_ratio * i / f32(f.samples));
+}
+
+// Unnormalised poly6 (1 − r²/h²)³: the corrected-SPH quotient of Eq. 3.12 cancels the constant.
+fn rc_kernel(r2: f32) -> f32 {
+    let q = 1.0 - r2 * params.inv_h2;
+    if q <= 0.0 {
+        return 0.0;
+    }
+    return q * q * q;
+}

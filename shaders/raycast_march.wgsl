@@ -1,0 +1,110 @@
+// Volume ray casting, step 6 (Alg. 5.2 at full rate): one workgroup per ray bundle of
+// D_xy × D_xy pixels, one thread per ray. The bundle walks its cells front to back; in a
+// non-empty cell the cell's particles are read once into workgroup memory and each thread
+// scatters them to its D_z samples (corrected SPH, Eq. 3.12), then composites the samples
+// front to back (Eq. 5.1) with emission e(Q) Δs and transparency τ(Q)^Δs, Δs the path length
+// of the sample. Writes (I.rgb, T) per pixel.
+//!include common/raycast.wgsl
+
+@group(0) @binding(0) var<uniform> params: RaycastParams;
+@group(0) @binding(1) var<storage, read> frame: FrameInfo;
+@group(0) @binding(2) var<storage, read> cells: array<u32>;
+@group(0) @binding(3) var<storage, read> pairs: array<u32>;
+@group(0) @binding(4) var<storage, read> view_particles: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read> view_volume: array<f32>;
+// Transfer function, TF_SIZE entries over Q in [0, 1]: rgb colour (linear), a opacity.
+@group(0) @binding(6) var<storage, read> transfer: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> image: array<vec4<f32>>;
+
+// D_xy and D_z (set when the pipeline is built).
+const BUNDLE: u32 = 8u;
+const SAMPLES: u32 = 16u;
+const THREADS: u32 = BUNDLE * BUNDLE;
+const TF_SIZE: u32 = 256u;
+
+var<workgroup> cache_particle: array<vec4<f32>, THREADS>;
+var<workgroup> cache_volume: array<f32, THREADS>;
+
+// Transfer function at Q: colour and absorption per metre (linear interpolation of the table).
+fn transfer_at(q: f32) -> vec4<f32> {
+    let x = clamp(q, 0.0, 1.0) * f32(TF_SIZE - 1u);
+    let i = min(u32(floor(x)), TF_SIZE - 2u);
+    let f = x - f32(i);
+    let v = mix(transfer[i], transfer[i + 1u], f);
+    return vec4<f32>(v.rgb, v.a * params.absorption);
+}
+
+fn cell_begin(c: u32) -> u32 {
+    if c == 0u {
+        return 0u;
+    }
+    return min(cells[c - 1u], params.pair_capacity);
+}
+
+@compute @workgroup_size(BUNDLE, BUNDLE)
+fn march(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(local_invocation_id) lid: vec3<u32>,
+    @builtin(local_invocation_index) t: u32,
+) {
+    let pixel = wid.xy * BUNDLE + lid.xy;
+    let inside = pixel.x < params.size.x && pixel.y < params.size.y;
+    let size = vec2<f32>(params.size);
+    // View-space ray direction at depth 1.
+    let ndc = (vec2<f32>(pixel) + vec2<f32>(0.5)) / size * 2.0 - vec2<f32>(1.0);
+    let dir = vec3<f32>(ndc.x * params.tan_half.x, -ndc.y * params.tan_half.y, -1.0);
+    let dir_len = length(dir);
+    let f = frame;
+    var radiance = vec3<f32>(0.0);
+    var transparency = 1.0;
+    var qv: array<f32, SAMPLES>;
+    var vw: array<f32, SAMPLES>;
+    var depth: array<f32, SAMPLES>;
+    for (var cz = 0u; cz < f.depth_cells; cz++) {
+        let c = rc_cell_index(wid.xy, cz, f.depth_cells);
+        let begin = cell_begin(c);
+        let end = min(cells[c], params.pair_capacity);
+        if begin >= end {
+            continue;
+        }
+        for (var k = 0u; k < SAMPLES; k++) {
+            qv[k] = 0.0;
+            vw[k] = 0.0;
+            depth[k] = rc_sample_depth(f32(cz * SAMPLES + k), f);
+        }
+        for (var chunk = begin; chunk < end; chunk += THREADS) {
+            let n = min(THREADS, end - chunk);
+            if t < n {
+                let j = pairs[chunk + t];
+                cache_particle[t] = view_particles[j];
+                cache_volume[t] = view_volume[j];
+            }
+            workgroupBarrier();
+            for (var m = 0u; m < n; m++) {
+                let p = cache_particle[m];
+                let vol = cache_volume[m];
+                for (var k = 0u; k < SAMPLES; k++) {
+                    let s = depth[k];
+                    let d = vec3<f32>(dir.xy * s - p.xy, s - p.z);
+                    let w = vol * rc_kernel(dot(d, d));
+                    qv[k] += w * p.w;
+                    vw[k] += w;
+                }
+            }
+            workgroupBarrier();
+        }
+        for (var k = 0u; k < SAMPLES; k++) {
+            if vw[k] > 0.0 {
+                let q = qv[k] / vw[k];
+                let tf = transfer_at(q);
+                let next = rc_sample_depth(f32(cz * SAMPLES + k + 1u), f);
+                let ds = (next - depth[k]) * dir_len;
+                radiance += transparency * tf.rgb * tf.a * ds;
+                transparency *= exp(-tf.a * ds);
+            }
+        }
+    }
+    if inside {
+        image[pixel.y * params.size.x + pixel.x] = vec4<f32>(radiance, transparency);
+    }
+}

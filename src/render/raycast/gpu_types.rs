@@ -1,0 +1,49 @@
+//! `#[repr(C)]` twins of the structs in shaders/common/raycast.wgsl (keep in sync;
+//! tests/shaders.rs checks sizes and offsets).
+
+use bytemuck::{Pod, Zeroable};
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct RaycastParams {
+    pub view: [[f32; 4]; 4],
+    pub size: [u32; 2],
+    pub bundles: [u32; 2],
+    pub tan_half: [f32; 2],
+    pub h: f32,
+    pub inv_h2: f32,
+    pub particle_count: u32,
+    pub max_depth_cells: u32,
+    pub pair_capacity: u32,
+    pub near_clip: f32,
+    pub log_step: f32,
+    pub quantity: u32,
+    pub range_min: f32,
+    pub range_scale: f32,
+    pub absorption: f32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct FrameInfo {
+    pub near: f32,
+    pub far: f32,
+    pub log_ratio: f32,
+    pub depth_cells: u32,
+    pub samples: u32,
+    pub cell_count: u32,
+    pub scan_blocks: u32,
+    pub _pad: u32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct FrameCounters {
+    pub depth_min: u32,
+    pub depth_max: u32,
+    pub pairs: u32,
+    pub _pad: u32,
+}

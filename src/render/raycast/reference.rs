@@ -1,0 +1,120 @@
+//! Brute-force CPU volume ray caster: every sample of every ray sums over every particle (no
+//! grid), in f64. The reference the GPU's full-rate image is tested against; it mirrors the
+//! sample positions and compositing of shaders/raycast_march.wgsl.
+
+use glam::{DMat4, DVec3, Mat4, Vec4};
+
+use super::gpu_types::{FrameInfo, RaycastParams};
+use super::TF_SIZE;
+
+/// The frame's depth range and resolution as shaders/raycast_frame.wgsl finds them (f32).
+pub fn frame_info(params: &RaycastParams, samples_per_cell: u32, particles: &[Vec4]) -> FrameInfo {
+    let view = Mat4::from_cols_array_2d(&params.view);
+    let h = params.h;
+    let (mut near, mut far) = (f32::MAX, 0.0f32);
+    for p in particles {
+        let depth = -(view * p.truncate().extend(1.0)).z;
+        if depth + h > params.near_clip {
+            near = near.min((depth - h).max(params.near_clip));
+            far = far.max(depth + h);
+        }
+    }
+    let mut f = FrameInfo {
+        near,
+        far,
+        ..Default::default()
+    };
+    if far > near && near > 0.0 {
+        f.log_ratio = (far / near).ln();
+        let wanted = (f.log_ratio / (params.log_step * samples_per_cell as f32)).ceil() as u32;
+        f.depth_cells = wanted.clamp(1, params.max_depth_cells);
+    }
+    f.samples = f.depth_cells * samples_per_cell;
+    f.cell_count = params.bundles[0] * params.bundles[1] * f.depth_cells;
+    f.scan_blocks = f.cell_count.div_ceil(512);
+    f
+}
+
+fn transfer_at(transfer: &[[f32; 4]], absorption: f64, q: f64) -> ([f64; 3], f64) {
+    let x = q.clamp(0.0, 1.0) * (TF_SIZE - 1) as f64;
+    let i = (x.floor() as usize).min(TF_SIZE - 2);
+    let f = x - i as f64;
+    let v: [f64; 4] =
+        std::array::from_fn(|k| transfer[i][k] as f64 * (1.0 - f) + transfer[i + 1][k] as f64 * f);
+    ([v[0], v[1], v[2]], v[3] * absorption)
+}
+
+/// Renders (I.rgb, T) per pixel, row-major from the top. `particles`: world position and mass
+/// weight; `quantity`: the raw value per particle (mapped through params.range_*).
+pub fn render(
+    params: &RaycastParams,
+    samples_per_cell: u32,
+    transfer: &[[f32; 4]],
+    particles: &[Vec4],
+    quantity: &[f32],
+) -> (FrameInfo, Vec<[f32; 4]>) {
+    let f = frame_info(params, samples_per_cell, particles);
+    let view = Mat4::from_cols_array_2d(&params.view).as_dmat4();
+    let h2 = (params.h as f64).powi(2);
+    let local: Vec<(DVec3, f64, f64)> = particles
+        .iter()
+        .zip(quantity)
+        .map(|(p, &raw)| {
+            let v = view_point(&view, p);
+            let q = ((raw - params.range_min) * params.range_scale).clamp(0.0, 1.0) as f64;
+            (v, q, p.w as f64)
+        })
+        .collect();
+    let (w, ht) = (params.size[0] as usize, params.size[1] as usize);
+    let mut image = vec![[0.0f32, 0.0, 0.0, 1.0]; w * ht];
+    if f.depth_cells == 0 {
+        return (f, image);
+    }
+    let (near, log_ratio, n) = (f.near as f64, f.log_ratio as f64, f.samples as f64);
+    let depth_at = |i: u32| near * (log_ratio * i as f64 / n).exp();
+    for py in 0..ht {
+        for px in 0..w {
+            let ndc_x = (px as f64 + 0.5) / w as f64 * 2.0 - 1.0;
+            let ndc_y = (py as f64 + 0.5) / ht as f64 * 2.0 - 1.0;
+            let dir = DVec3::new(
+                ndc_x * params.tan_half[0] as f64,
+                -ndc_y * params.tan_half[1] as f64,
+                -1.0,
+            );
+            let (mut radiance, mut transparency) = (DVec3::ZERO, 1.0f64);
+            for i in 0..f.samples {
+                let s = depth_at(i);
+                let x = DVec3::new(dir.x * s, dir.y * s, s);
+                let (mut qv, mut vw) = (0.0, 0.0);
+                for (p, q, vol) in &local {
+                    let r2 = (x - *p).length_squared();
+                    let k = 1.0 - r2 / h2;
+                    if k > 0.0 {
+                        let wk = vol * k * k * k;
+                        qv += wk * q;
+                        vw += wk;
+                    }
+                }
+                if vw > 0.0 {
+                    let (rgb, kappa) = transfer_at(transfer, params.absorption as f64, qv / vw);
+                    let ds = (depth_at(i + 1) - s) * dir.length();
+                    radiance += transparency * DVec3::from(rgb) * kappa * ds;
+                    transparency *= (-kappa * ds).exp();
+                }
+            }
+            image[py * w + px] = [
+                radiance.x as f32,
+                radiance.y as f32,
+                radiance.z as f32,
+                transparency as f32,
+            ];
+        }
+    }
+    (f, image)
+}
+
+/// View-space (x, y, depth) of a world position.
+fn view_point(view: &DMat4, p: &Vec4) -> DVec3 {
+    let v = *view * p.truncate().as_dvec3().extend(1.0);
+    DVec3::new(v.x, v.y, -v.z)
+}

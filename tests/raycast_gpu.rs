@@ -1,0 +1,189 @@
+//! The GPU volume ray caster (perspective grid + full-rate ray casting, dissertation ch. 5)
+//! against the brute-force CPU ray caster, on a few hundred particles, on the software GPU.
+
+use glam::{Vec3, Vec4};
+use sphlux::camera::Camera;
+use sphlux::gpu::{GpuContext, GpuTimer};
+use sphlux::render::colormap::ColorMap;
+use sphlux::render::raycast::{reference, support_radius, transfer_table, VolumeRenderer};
+use sphlux::render::{OFFSCREEN_FORMAT, DEPTH_FORMAT};
+use sphlux::scene::ParticleSet;
+use sphlux::settings::{RenderMode, RenderSettings};
+use sphlux::sim::ParticleBuffers;
+
+const SPACING: f32 = 0.02;
+
+fn gpu() -> GpuContext {
+    GpuContext::new_headless(&Default::default())
+        .expect("a GPU adapter (install mesa-vulkan-drivers)")
+}
+
+/// A ball of fluid on a lattice (about 500 particles) with a concentration that rises along x
+/// and a sharp step in z, plus one particle half behind the camera's near plane range.
+fn ball() -> ParticleSet {
+    let mut s = ParticleSet::default();
+    let r = 0.1f32;
+    let n = (r / SPACING).ceil() as i32;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let p = Vec3::new(i as f32, j as f32, k as f32) * SPACING;
+                if p.length() <= r {
+                    s.position.push(p);
+                    s.velocity.push(Vec3::ZERO);
+                    let step = if p.z > 0.03 { 0.4 } else { 0.0 };
+                    s.concentration.push((0.5 + p.x / (2.0 * r)) * 0.6 + step);
+                    s.temperature.push(20.0);
+                    s.material.push(0);
+                }
+            }
+        }
+    }
+    s
+}
+
+fn settings() -> RenderSettings {
+    let mut s = RenderSettings {
+        mode: RenderMode::Volume,
+        range: [0.0, 1.0],
+        ..Default::default()
+    };
+    s.volume.samples_per_cell = 8;
+    s.volume.sampling_rate = 2.0;
+    s
+}
+
+fn camera() -> Camera {
+    Camera {
+        eye: Vec3::new(0.25, 0.18, 0.45),
+        target: Vec3::new(0.02, 0.0, 0.0),
+        up: Vec3::Y,
+        fov_deg: 45.0,
+    }
+}
+
+struct Rendered {
+    gpu: Vec<[f32; 4]>,
+    info: sphlux::render::raycast::gpu_types::FrameInfo,
+    renderer_params: sphlux::render::raycast::gpu_types::RaycastParams,
+    grew: bool,
+}
+
+fn render_gpu(
+    ctx: &GpuContext,
+    set: &ParticleSet,
+    s: &RenderSettings,
+    size: (u32, u32),
+    pairs: u32,
+) -> Rendered {
+    let particles = ParticleBuffers::upload(ctx, set, set.len()).unwrap();
+    let mut volume =
+        VolumeRenderer::new(ctx, OFFSCREEN_FORMAT, DEPTH_FORMAT).with_pair_capacity(pairs);
+    let mut timer = GpuTimer::new(ctx, 4);
+    let mut grew = false;
+    for _ in 0..3 {
+        timer.begin_frame();
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        volume.prepare(
+            ctx,
+            &mut encoder,
+            &mut timer,
+            &camera(),
+            size,
+            s,
+            &particles,
+            support_radius(SPACING),
+        );
+        ctx.queue.submit([encoder.finish()]);
+        if !volume.grow_if_needed(ctx).unwrap() {
+            break;
+        }
+        grew = true;
+    }
+    let (info, gpu) = volume.read_image(ctx).unwrap();
+    Rendered {
+        gpu,
+        info,
+        renderer_params: *volume.last_params(),
+        grew,
+    }
+}
+
+fn render_cpu(
+    set: &ParticleSet,
+    s: &RenderSettings,
+    r: &Rendered,
+    colormap: &str,
+) -> (sphlux::render::raycast::gpu_types::FrameInfo, Vec<[f32; 4]>) {
+    let map = ColorMap::resolve(colormap).unwrap();
+    let positions: Vec<Vec4> = set.position.iter().map(|p| p.extend(1.0)).collect();
+    reference::render(
+        &r.renderer_params,
+        s.volume.samples_per_cell,
+        &transfer_table(&map, &s.volume),
+        &positions,
+        &set.concentration,
+    )
+}
+
+fn max_difference(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .flat_map(|(p, q)| (0..4).map(move |c| (p[c] - q[c]).abs()))
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn full_rate_image_matches_brute_force_cpu_ray_caster() {
+    let ctx = gpu();
+    let set = ball();
+    assert!((300..800).contains(&set.len()), "{} particles", set.len());
+    let s = settings();
+    // Not a multiple of the bundle size, so partial bundles at the edges are covered.
+    let size = (61, 45);
+    let r = render_gpu(&ctx, &set, &s, size, 1 << 16);
+    let (info, cpu) = render_cpu(&set, &s, &r, &s.colormap);
+    assert!(
+        (info.near - r.info.near).abs() <= 1e-5 * info.near
+            && (info.far - r.info.far).abs() <= 1e-5 * info.far
+            && info.depth_cells == r.info.depth_cells,
+        "frame info differs: GPU {:?} CPU {info:?}",
+        r.info
+    );
+    assert!(info.samples >= 24, "only {} samples per ray", info.samples);
+    let diff = max_difference(&r.gpu, &cpu);
+    println!(
+        "{} particles, {}x{} pixels, {} samples per ray ({} depth cells): max |GPU − CPU| = {diff:.2e}",
+        set.len(),
+        size.0,
+        size.1,
+        info.samples,
+        info.depth_cells
+    );
+    assert!(diff <= 1e-3, "GPU and CPU images differ by {diff}");
+    // The image shows something: opaque fluid, bright colour, and empty background.
+    let opaque = cpu.iter().filter(|p| p[3] < 0.2).count();
+    let empty = cpu.iter().filter(|p| p[3] == 1.0).count();
+    let bright = cpu.iter().filter(|p| p[0] + p[1] + p[2] > 0.3).count();
+    assert!(
+        opaque > 100 && empty > 100 && bright > 100,
+        "opaque {opaque}, empty {empty}, bright {bright}"
+    );
+    // The comparison can fail: another colour map gives a clearly different image.
+    let (_, other) = render_cpu(&set, &s, &r, "inferno");
+    assert!(max_difference(&r.gpu, &other) > 0.05);
+}
+
+#[test]
+fn an_overflowing_pair_list_grows_and_the_frame_matches_again() {
+    let ctx = gpu();
+    let set = ball();
+    let s = settings();
+    let size = (32, 24);
+    let r = render_gpu(&ctx, &set, &s, size, 64);
+    assert!(r.grew, "64 pairs cannot hold a ball of {} particles", set.len());
+    let (_, cpu) = render_cpu(&set, &s, &r, &s.colormap);
+    let diff = max_difference(&r.gpu, &cpu);
+    assert!(diff <= 1e-3, "after growing, GPU and CPU differ by {diff}");
+}
