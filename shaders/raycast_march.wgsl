@@ -15,6 +15,7 @@
 // Transfer function, TF_SIZE entries over Q in [0, 1]: rgb colour (linear), a opacity.
 @group(0) @binding(6) var<storage, read> transfer: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read_write> image: array<vec4<f32>>;
+@group(0) @binding(8) var<storage, read_write> counters: FrameCounters;
 
 // D_xy and D_z (set when the pipeline is built).
 const BUNDLE: u32 = 8u;
@@ -54,12 +55,17 @@ fn march(
     let ndc = (vec2<f32>(pixel) + vec2<f32>(0.5)) / size * 2.0 - vec2<f32>(1.0);
     let dir = vec3<f32>(ndc.x * params.tan_half.x, -ndc.y * params.tan_half.y, -1.0);
     let dir_len = length(dir);
+    // The ray in (x, y, depth) coordinates, where the particles are stored.
+    let ray = vec3<f32>(dir.xy, 1.0);
+    let ray_len2 = dot(ray, ray);
     let f = frame;
     var radiance = vec3<f32>(0.0);
     var transparency = 1.0;
     var qv: array<f32, SAMPLES>;
     var vw: array<f32, SAMPLES>;
     var depth: array<f32, SAMPLES>;
+    var visited = 0u;
+    var reads = 0u;
     for (var cz = 0u; cz < f.depth_cells; cz++) {
         let c = rc_cell_index(wid.xy, cz, f.depth_cells);
         let begin = cell_begin(c);
@@ -67,6 +73,8 @@ fn march(
         if begin >= end {
             continue;
         }
+        visited += 1u;
+        reads += end - begin;
         for (var k = 0u; k < SAMPLES; k++) {
             qv[k] = 0.0;
             vw[k] = 0.0;
@@ -82,6 +90,14 @@ fn march(
             workgroupBarrier();
             for (var m = 0u; m < n; m++) {
                 let p = cache_particle[m];
+                // The ray (dir.xy s, s) meets the support where |D s − p|² < h², D = (dir.xy, 1):
+                // a quadratic in s. Rays that miss skip the particle (the kernel is zero on
+                // all their samples).
+                let dp = dot(ray, p.xyz);
+                let disc = dp * dp - ray_len2 * (dot(p.xyz, p.xyz) - params.h * params.h);
+                if disc <= 0.0 {
+                    continue;
+                }
                 let vol = cache_volume[m];
                 for (var k = 0u; k < SAMPLES; k++) {
                     let s = depth[k];
@@ -103,6 +119,10 @@ fn march(
                 transparency *= exp(-tf.a * ds);
             }
         }
+    }
+    if t == 0u {
+        atomicAdd(&counters.bundle_samples, visited * SAMPLES);
+        atomicAdd(&counters.particle_reads, reads);
     }
     if inside {
         image[pixel.y * params.size.x + pixel.x] = vec4<f32>(radiance, transparency);

@@ -25,6 +25,8 @@ fn clear(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
         atomicStore(&counters.depth_min, 0x7f7fffffu);
         atomicStore(&counters.depth_max, 0u);
         atomicStore(&counters.pairs, 0u);
+        atomicStore(&counters.bundle_samples, 0u);
+        atomicStore(&counters.particle_reads, 0u);
     }
 }
 

@@ -238,3 +238,201 @@ pub fn format_report(r: &SphBenchReport) -> String {
     }
     s
 }
+
+/// Options of `sphlux bench raycast`.
+#[derive(Clone, Debug)]
+pub struct RaycastBenchOptions {
+    pub scene: String,
+    pub frames: u32,
+    pub size: (u32, u32),
+    pub overrides: Vec<String>,
+}
+
+#[derive(Serialize, Debug, Clone)]
+pub struct RaycastBenchRow {
+    pub frame: u32,
+    pub time_s: f32,
+    /// "off" (full rate) until the error analysis lands.
+    pub error_tolerance: String,
+    /// GPU times: grid construction, ray casting, and the frame in all.
+    pub grid_ms: f64,
+    pub raycast_ms: f64,
+    pub total_ms: f64,
+    /// Wall time of the frame (submit to image in memory).
+    pub wall_ms: f64,
+    pub pairs: u32,
+    pub depth_cells: u32,
+    /// Samples evaluated (rays × samples in non-empty cells), and relative to every ray
+    /// sampling every depth (counts, independent of the machine).
+    pub samples: u64,
+    pub samples_vs_dense: f64,
+    pub particle_reads: u32,
+}
+
+#[derive(Serialize, Debug)]
+pub struct RaycastBenchReport {
+    pub adapter: crate::gpu::AdapterSummary,
+    pub scene: String,
+    pub particles: u32,
+    pub size: (u32, u32),
+    pub rows: Vec<RaycastBenchRow>,
+}
+
+/// Renders `frames` frames of a scene in volume mode (the simulation advancing between them
+/// when enabled) and reports per-frame GPU times and work counts.
+pub fn run_raycast(
+    gpu: &GpuOptions,
+    opts: &RaycastBenchOptions,
+    progress: bool,
+) -> anyhow::Result<RaycastBenchReport> {
+    use crate::render::{FrameInputs, FrameRenderer, OffscreenTarget, OFFSCREEN_FORMAT};
+    use crate::settings::RenderMode;
+    let mut scene = crate::scene::load(&opts.scene)?;
+    scene.settings = apply_overrides(scene.settings, &opts.overrides)?;
+    scene.settings.render.mode = RenderMode::Volume;
+    let path = scene.camera_path()?;
+    let settings = &scene.settings;
+    let ctx = GpuContext::new_headless(gpu)?;
+    let set = crate::scene::sample_particles(settings);
+    let mut solver = if settings.simulation.enabled {
+        Some(GpuSolver::new(&ctx, &SolverSetup::from_settings(settings))?)
+    } else {
+        None
+    };
+    let still = match solver {
+        Some(_) => None,
+        None => Some(crate::sim::ParticleBuffers::upload(&ctx, &set, set.len())?),
+    };
+    let target = OffscreenTarget::new(&ctx, opts.size.0, opts.size.1);
+    let mut renderer = FrameRenderer::new(&ctx, OFFSCREEN_FORMAT);
+    let mut timer = GpuTimer::new(&ctx, 8);
+    let mut rows = Vec::new();
+    for frame in 0..opts.frames {
+        let time_s = frame as f32 / settings.output.fps;
+        if let Some(s) = solver.as_mut() {
+            s.advance_to(&ctx, time_s)?;
+        }
+        let particles = solver
+            .as_ref()
+            .map(|s| &s.particles)
+            .or(still.as_ref())
+            .expect("a solver or still particles");
+        let camera = path.camera_at(time_s);
+        let mut wall_ms = 0.0;
+        for _attempt in 0..4 {
+            let t0 = Instant::now();
+            timer.begin_frame();
+            let mut encoder = ctx.device.create_command_encoder(&Default::default());
+            renderer.render(
+                &ctx,
+                &mut encoder,
+                &target.view,
+                target.size,
+                &FrameInputs {
+                    camera: &camera,
+                    settings: &settings.render,
+                    boundaries: &settings.boundaries,
+                    particle_spacing: settings.simulation.particle_spacing,
+                    particles,
+                },
+                &mut timer,
+            );
+            timer.resolve(&mut encoder);
+            ctx.queue.submit([encoder.finish()]);
+            target.read(&ctx)?;
+            wall_ms = t0.elapsed().as_secs_f64() * 1e3;
+            if !renderer.grow_if_needed(&ctx)? {
+                break;
+            }
+        }
+        let times = timer.read(&ctx);
+        let ms = |name: &str| {
+            times
+                .iter()
+                .filter(|t| t.pass == name)
+                .map(|t| t.ms)
+                .sum::<f64>()
+        };
+        let counters = renderer.volume().read_counters(&ctx)?;
+        let (info, _) = renderer.volume().read_image(&ctx)?;
+        let params = renderer.volume().last_params();
+        let rays = params.size[0] as u64 * params.size[1] as u64;
+        let b = settings.render.volume.bundle as u64;
+        let samples = counters.bundle_samples as u64 * b * b;
+        let dense = rays * info.samples as u64;
+        let row = RaycastBenchRow {
+            frame,
+            time_s,
+            error_tolerance: "off".into(),
+            grid_ms: ms("volume grid"),
+            raycast_ms: ms("volume march"),
+            total_ms: times.iter().map(|t| t.ms).sum(),
+            wall_ms,
+            pairs: counters.pairs,
+            depth_cells: info.depth_cells,
+            samples,
+            samples_vs_dense: samples as f64 / dense.max(1) as f64,
+            particle_reads: counters.particle_reads,
+        };
+        if progress {
+            eprintln!("{}", format_raycast_row(&row));
+        }
+        rows.push(row);
+    }
+    Ok(RaycastBenchReport {
+        adapter: ctx.summary.clone(),
+        scene: settings.name.clone(),
+        particles: set.len() as u32,
+        size: opts.size,
+        rows,
+    })
+}
+
+fn format_raycast_row(r: &RaycastBenchRow) -> String {
+    format!(
+        "{:>5} {:>7.3} {:>5} {:>9.1} {:>9.1} {:>9.1} {:>9.0} {:>10} {:>6} {:>12} {:>8.3} {:>10}",
+        r.frame,
+        r.time_s,
+        r.error_tolerance,
+        r.grid_ms,
+        r.raycast_ms,
+        r.total_ms,
+        r.wall_ms,
+        r.pairs,
+        r.depth_cells,
+        r.samples,
+        r.samples_vs_dense,
+        r.particle_reads
+    )
+}
+
+/// A plain-text table of the ray-casting report.
+pub fn format_raycast_report(r: &RaycastBenchReport) -> String {
+    let mut s = format!(
+        "adapter: {} ({}, {}); scene {} ({} particles), {}x{}\n{:>5} {:>7} {:>5} {:>9} {:>9} {:>9} {:>9} {:>10} {:>6} {:>12} {:>8} {:>10}\n",
+        r.adapter.name,
+        r.adapter.backend,
+        r.adapter.device_type,
+        r.scene,
+        r.particles,
+        r.size.0,
+        r.size.1,
+        "frame",
+        "t (s)",
+        "E_I",
+        "grid ms",
+        "RC ms",
+        "total ms",
+        "wall ms",
+        "pairs",
+        "M_z",
+        "samples",
+        "/dense",
+        "reads"
+    );
+    for row in &r.rows {
+        s.push_str(&format_raycast_row(row));
+        s.push('\n');
+    }
+    s
+}

@@ -62,7 +62,8 @@ pub struct Cli {
 
 #[derive(clap::Subcommand, Debug, Clone)]
 pub enum Command {
-    /// Measure a stage: `sphlux bench sph [--particles N ...] [--json]`.
+    /// Measure a stage: `sphlux bench sph [--particles N ...] [--json]`, `sphlux bench raycast
+    /// [--scene S] [--frames N] [--size WxH] [--json]`.
     Bench(BenchArgs),
 }
 
@@ -70,6 +71,8 @@ pub enum Command {
 pub enum BenchWhat {
     /// The SPH solver on dam breaks of several sizes.
     Sph,
+    /// The volume ray caster on frames of a scene.
+    Raycast,
 }
 
 #[derive(clap::Args, Debug, Clone)]
@@ -87,6 +90,15 @@ pub struct BenchArgs {
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
+    /// raycast: scene name or file (default: the default scene).
+    #[arg(long, value_name = "NAME|PATH")]
+    pub scene: Option<String>,
+    /// raycast: frames rendered.
+    #[arg(long, default_value_t = 4)]
+    pub frames: u32,
+    /// raycast: image size.
+    #[arg(long, value_name = "WxH", value_parser = parse_size, default_value = "1024x1024")]
+    pub size: (u32, u32),
     /// Settings overrides for the benchmark scene, as with the main command.
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub set: Vec<String>,

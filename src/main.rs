@@ -2,7 +2,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use sphlux::cli::{Cli, Command};
+use sphlux::cli::{BenchWhat, Cli, Command};
 use sphlux::gpu::GpuOptions;
 use sphlux::{app, assets, bench, headless, scene, settings};
 
@@ -27,6 +27,21 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         adapter_name: cli.adapter.clone(),
     };
     if let Some(Command::Bench(b)) = &cli.command {
+        if b.what == BenchWhat::Raycast {
+            let opts = bench::RaycastBenchOptions {
+                scene: b.scene.clone().unwrap_or(assets::DEFAULT_SCENE.into()),
+                frames: b.frames,
+                size: b.size,
+                overrides: b.set.clone(),
+            };
+            let report = bench::run_raycast(&gpu, &opts, !b.json)?;
+            if b.json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", bench::format_raycast_report(&report));
+            }
+            return Ok(());
+        }
         let mut opts = bench::SphBenchOptions {
             steps: b.steps,
             dt_max: b.dt_max,

@@ -6,7 +6,7 @@ use sphlux::camera::Camera;
 use sphlux::gpu::{GpuContext, GpuTimer};
 use sphlux::render::colormap::ColorMap;
 use sphlux::render::raycast::{reference, support_radius, transfer_table, VolumeRenderer};
-use sphlux::render::{OFFSCREEN_FORMAT, DEPTH_FORMAT};
+use sphlux::render::{DEPTH_FORMAT, OFFSCREEN_FORMAT};
 use sphlux::scene::ParticleSet;
 use sphlux::settings::{RenderMode, RenderSettings};
 use sphlux::sim::ParticleBuffers;
@@ -182,7 +182,11 @@ fn an_overflowing_pair_list_grows_and_the_frame_matches_again() {
     let s = settings();
     let size = (32, 24);
     let r = render_gpu(&ctx, &set, &s, size, 64);
-    assert!(r.grew, "64 pairs cannot hold a ball of {} particles", set.len());
+    assert!(
+        r.grew,
+        "64 pairs cannot hold a ball of {} particles",
+        set.len()
+    );
     let (_, cpu) = render_cpu(&set, &s, &r, &s.colormap);
     let diff = max_difference(&r.gpu, &cpu);
     assert!(diff <= 1e-3, "after growing, GPU and CPU differ by {diff}");

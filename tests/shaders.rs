@@ -6,6 +6,7 @@ use std::path::Path;
 
 use sphlux::render::bounds::BoundsParams;
 use sphlux::render::particles::{CameraUniform, ParticleParams};
+use sphlux::render::raycast::gpu_types::{FrameCounters, FrameInfo, RaycastParams};
 use sphlux::sim::gpu_types::{MaterialGpu, ReduceGpu, SimParams, StepState};
 
 /// Reads a WGSL file with its `//!include` pieces resolved from the files in shaders/.
@@ -102,7 +103,9 @@ fn compiled_in_sources_match_files() {
         }
         if name.starts_with("raycast_") {
             assert!(
-                sphlux::gpu::shaders::RAYCAST.iter().any(|(n, _)| *n == name),
+                sphlux::gpu::shaders::RAYCAST
+                    .iter()
+                    .any(|(n, _)| *n == name),
                 "{name} is not in gpu::shaders::RAYCAST"
             );
         }
@@ -256,4 +259,66 @@ fn a_broken_shader_is_rejected() {
     )
     .unwrap();
     assert!(validate(&bad).is_err());
+}
+
+#[test]
+fn raycast_structs_match_wgsl() {
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/raycast_march.wgsl"))
+            .unwrap();
+    assert_layout!(
+        &module,
+        "RaycastParams",
+        RaycastParams,
+        [
+            view,
+            size,
+            bundles,
+            tan_half,
+            h,
+            inv_h2,
+            particle_count,
+            max_depth_cells,
+            pair_capacity,
+            near_clip,
+            log_step,
+            quantity,
+            range_min,
+            range_scale,
+            absorption,
+            _pad0,
+            _pad1,
+            _pad2
+        ]
+    );
+    assert_layout!(
+        &module,
+        "FrameInfo",
+        FrameInfo,
+        [
+            near,
+            far,
+            log_ratio,
+            depth_cells,
+            samples,
+            cell_count,
+            scan_blocks,
+            _pad
+        ]
+    );
+    assert_layout!(
+        &module,
+        "FrameCounters",
+        FrameCounters,
+        [
+            depth_min,
+            depth_max,
+            pairs,
+            bundle_samples,
+            particle_reads,
+            _pad0,
+            _pad1,
+            _pad2
+        ]
+    );
 }

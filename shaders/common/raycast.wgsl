@@ -61,7 +61,13 @@ struct FrameCounters {
     depth_max: atomic<u32>,
     // Particle–cell pairs wanted this frame (more than pair_capacity means: grow and redo).
     pairs: atomic<u32>,
-    _pad: u32,
+    // Work of the ray casting, independent of the machine: samples per ray summed over the
+    // bundles (times D_xy² = samples evaluated), and particles read into the bundle caches.
+    bundle_samples: atomic<u32>,
+    particle_reads: atomic<u32>,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 const RC_WG: u32 = 64u;

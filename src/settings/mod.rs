@@ -480,7 +480,11 @@ impl VolumeSettings {
         for w in pts.windows(2) {
             let (a, b) = (w[0], w[1]);
             if q <= b[0] {
-                let f = if b[0] > a[0] { (q - a[0]) / (b[0] - a[0]) } else { 1.0 };
+                let f = if b[0] > a[0] {
+                    (q - a[0]) / (b[0] - a[0])
+                } else {
+                    1.0
+                };
                 return a[1] + f * (b[1] - a[1]);
             }
         }
@@ -764,7 +768,9 @@ impl Settings {
             );
         }
         if v.opacity.is_empty()
-            || v.opacity.iter().any(|p| !(0.0..=1.0).contains(&p[1]) || !p[0].is_finite())
+            || v.opacity
+                .iter()
+                .any(|p| !(0.0..=1.0).contains(&p[1]) || !p[0].is_finite())
             || v.opacity.windows(2).any(|w| w[1][0] < w[0][0])
         {
             return bad(

@@ -928,7 +928,7 @@ impl BoundaryPacking {
 /// 16-bit snorms.
 pub fn decode_flux(w: [u32; 2]) -> Vec3 {
     let m = f32::from_bits(w[0]);
-    if !(m > 0.0) {
+    if m.is_nan() || m <= 0.0 {
         return Vec3::ZERO;
     }
     let snorm = |b: u32| ((b & 0xffff) as u16 as i16 as f32 / 32767.0).max(-1.0);

@@ -45,5 +45,9 @@ pub struct FrameCounters {
     pub depth_min: u32,
     pub depth_max: u32,
     pub pairs: u32,
-    pub _pad: u32,
+    pub bundle_samples: u32,
+    pub particle_reads: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }

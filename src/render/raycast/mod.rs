@@ -272,7 +272,7 @@ impl VolumeRenderer {
                 * layout.max_depth_cells as u64
         };
         let n = layout.particle_capacity as u64;
-        let counters = storage(ctx, "raycast counters", 16);
+        let counters = storage(ctx, "raycast counters", 32);
         let frame = storage(ctx, "raycast frame", 32);
         let cells = storage(ctx, "raycast cells", cells_cap * 4);
         let block_sums = storage(ctx, "raycast scan blocks", cells_cap.div_ceil(512) * 4);
@@ -380,6 +380,7 @@ impl VolumeRenderer {
                 Some(&view_volume),
                 Some(&self.transfer),
                 Some(&image),
+                Some(&counters),
             ],
         );
         let composite = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -527,8 +528,7 @@ impl VolumeRenderer {
         if !std::mem::take(&mut self.unchecked) {
             return Ok(false);
         }
-        let counters: FrameCounters =
-            *bytemuck::from_bytes(&read_buffer(ctx, &s.counters, 16)?);
+        let counters: FrameCounters = *bytemuck::from_bytes(&read_buffer(ctx, &s.counters, 32)?);
         if counters.pairs <= self.pair_capacity {
             return Ok(false);
         }
@@ -547,6 +547,14 @@ impl VolumeRenderer {
         }
         self.pair_capacity = (counters.pairs + counters.pairs / 4).min(allowed);
         Ok(true)
+    }
+
+    /// The last frame's counters (pairs, samples, particle reads), after it was submitted.
+    pub fn read_counters(&self, ctx: &GpuContext) -> Result<FrameCounters, GpuError> {
+        let Some(s) = &self.stages else {
+            return Ok(FrameCounters::default());
+        };
+        Ok(*bytemuck::from_bytes(&read_buffer(ctx, &s.counters, 32)?))
     }
 
     /// The last frame's (I.rgb, T) per pixel and its frame info (tests).
