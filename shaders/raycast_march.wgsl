@@ -2,8 +2,8 @@
 // D_xy × D_xy pixels, one thread per ray. The bundle walks its cells front to back; in a
 // non-empty cell the cell's particles are read once into workgroup memory and each thread
 // scatters them to its D_z samples (corrected SPH, Eq. 3.12), then composites the samples
-// front to back (Eq. 5.1) with emission e(Q) Δs and transparency τ(Q)^Δs, Δs the path length
-// of the sample. Writes (I.rgb, T) per pixel.
+// front to back (Eq. 5.1): a sample of path length Δs adds colour · (1 − e^(−κ Δs)) and
+// transmits e^(−κ Δs). Writes (I.rgb, T) per pixel.
 //!include common/raycast.wgsl
 
 @group(0) @binding(0) var<uniform> params: RaycastParams;
@@ -115,8 +115,10 @@ fn march(
                 let tf = transfer_at(q);
                 let next = rc_sample_depth(f32(cz * SAMPLES + k + 1u), f);
                 let ds = (next - depth[k]) * dir_len;
-                radiance += transparency * tf.rgb * tf.a * ds;
-                transparency *= exp(-tf.a * ds);
+                // Exact for a constant Q over the sample: c (1 − e^(−κ Δs)).
+                let alpha = 1.0 - exp(-tf.a * ds);
+                radiance += transparency * tf.rgb * alpha;
+                transparency *= 1.0 - alpha;
             }
         }
     }

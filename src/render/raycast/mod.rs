@@ -9,6 +9,7 @@
 //!
 //! This is the full-rate renderer (E_I off); the error analysis of Sec. 5.3–5.4 is still to come.
 
+pub mod adaptive;
 pub mod gpu_types;
 pub mod reference;
 

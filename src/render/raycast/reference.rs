@@ -82,11 +82,21 @@ pub fn render(
                 -1.0,
             );
             let (mut radiance, mut transparency) = (DVec3::ZERO, 1.0f64);
+            // Every particle whose support the ray meets (a sphere test per particle, so the
+            // reference stays exhaustive while skipping the rest).
+            let ray = DVec3::new(dir.x, dir.y, 1.0);
+            let hit: Vec<&(DVec3, f64, f64)> = local
+                .iter()
+                .filter(|(p, _, _)| {
+                    let along = ray.dot(*p) / ray.length_squared();
+                    (ray * along - *p).length_squared() < h2
+                })
+                .collect();
             for i in 0..f.samples {
                 let s = depth_at(i);
                 let x = DVec3::new(dir.x * s, dir.y * s, s);
                 let (mut qv, mut vw) = (0.0, 0.0);
-                for (p, q, vol) in &local {
+                for (p, q, vol) in hit.iter().copied() {
                     let r2 = (x - *p).length_squared();
                     let k = 1.0 - r2 / h2;
                     if k > 0.0 {
@@ -98,8 +108,9 @@ pub fn render(
                 if vw > 0.0 {
                     let (rgb, kappa) = transfer_at(transfer, params.absorption as f64, qv / vw);
                     let ds = (depth_at(i + 1) - s) * dir.length();
-                    radiance += transparency * DVec3::from(rgb) * kappa * ds;
-                    transparency *= (-kappa * ds).exp();
+                    let alpha = 1.0 - (-kappa * ds).exp();
+                    radiance += transparency * DVec3::from(rgb) * alpha;
+                    transparency *= 1.0 - alpha;
                 }
             }
             image[py * w + px] = [

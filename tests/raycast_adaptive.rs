@@ -1,0 +1,360 @@
+//! The sampling error analysis of dissertation Sec. 5.3–5.4 on the CPU: interval arithmetic,
+//! the transfer-function bounds table, and the strict screen-space bound of adaptive ray
+//! casting against the full-rate image, on three small scenes.
+
+use std::collections::HashSet;
+
+use glam::{IVec3, Vec3, Vec4};
+use sphlux::camera::Camera;
+use sphlux::render::colormap::ColorMap;
+use sphlux::render::raycast::adaptive::{
+    over_background, render_adaptive, AdaptiveSettings, Bounds, CellChoice, TransferBounds,
+};
+use sphlux::render::raycast::{raycast_params, reference, support_radius, transfer_table};
+use sphlux::settings::{RenderMode, RenderSettings};
+
+const S: f32 = 0.02;
+const SIZE: (u32, u32) = (96, 72);
+const BACKGROUND: [f32; 3] = [0.007, 0.008, 0.01];
+
+struct Scene {
+    name: &'static str,
+    positions: Vec<Vec4>,
+    quantity: Vec<f32>,
+    surface: Vec<bool>,
+    settings: RenderSettings,
+}
+
+/// Lattice particles inside `inside`, with the surface flag set where a lattice neighbour is
+/// missing (what the solver's surface detection finds on a lattice).
+fn lattice(
+    name: &'static str,
+    extent: i32,
+    inside: impl Fn(Vec3) -> bool,
+    value: impl Fn(Vec3) -> f32,
+) -> Scene {
+    let mut cells = Vec::new();
+    for i in -extent..=extent {
+        for j in -extent..=extent {
+            for k in -extent..=extent {
+                let c = IVec3::new(i, j, k);
+                if inside(c.as_vec3() * S) {
+                    cells.push(c);
+                }
+            }
+        }
+    }
+    let set: HashSet<IVec3> = cells.iter().copied().collect();
+    let axes = [IVec3::X, IVec3::Y, IVec3::Z];
+    let surface = cells
+        .iter()
+        .map(|c| {
+            axes.iter()
+                .any(|a| !set.contains(&(*c + *a)) || !set.contains(&(*c - *a)))
+        })
+        .collect();
+    let mut settings = RenderSettings {
+        mode: RenderMode::Volume,
+        range: [0.0, 1.0],
+        ..Default::default()
+    };
+    settings.volume.samples_per_cell = 8;
+    settings.volume.sampling_rate = 2.0;
+    Scene {
+        name,
+        positions: cells
+            .iter()
+            .map(|c| (c.as_vec3() * S).extend(1.0))
+            .collect(),
+        quantity: cells.iter().map(|c| value(c.as_vec3() * S)).collect(),
+        surface,
+        settings,
+    }
+}
+
+fn scenes() -> Vec<Scene> {
+    let slab = lattice(
+        "slab: uniform half and a vertical gradient",
+        11,
+        |p| p.x.abs() <= 0.2 && p.y.abs() <= 0.14 && p.z.abs() <= 0.14,
+        |p| {
+            if p.x < 0.0 {
+                0.6
+            } else {
+                0.2 + 0.6 * (p.y + 0.14) / 0.28
+            }
+        },
+    );
+    let ball = lattice(
+        "ball with a gradient and a step",
+        6,
+        |p| p.length() <= 0.1,
+        |p| (0.5 + p.x / 0.2) * 0.6 + if p.z > 0.03 { 0.4 } else { 0.0 },
+    );
+    let checker = lattice(
+        "checker board block",
+        6,
+        |p| p.x.abs() <= 0.1 && p.y.abs() <= 0.06 && p.z.abs() <= 0.06,
+        |p| {
+            let c = ((p.x + 0.1) / 0.06).floor() as i32
+                + ((p.y + 0.06) / 0.06).floor() as i32
+                + ((p.z + 0.06) / 0.06).floor() as i32;
+            if c % 2 == 0 {
+                0.25
+            } else {
+                0.75
+            }
+        },
+    );
+    let mut radial = lattice(
+        "radial concentration, high-frequency transfer function",
+        6,
+        |p| p.length() <= 0.1,
+        |p| (p.length() / 0.1).min(1.0),
+    );
+    // Opacity bands like Fig. 5.3.
+    radial.settings.volume.opacity = (0..=40)
+        .map(|i| {
+            let q = i as f32 / 40.0;
+            [q, if i % 2 == 0 { 0.05 } else { 0.9 }]
+        })
+        .collect();
+    vec![slab, ball, checker, radial]
+}
+
+fn cameras() -> Vec<Camera> {
+    vec![
+        Camera {
+            eye: Vec3::new(0.03, 0.02, 0.6),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_deg: 40.0,
+        },
+        Camera {
+            eye: Vec3::new(0.25, 0.18, 0.45),
+            target: Vec3::new(0.02, 0.0, 0.0),
+            up: Vec3::Y,
+            fov_deg: 45.0,
+        },
+        Camera {
+            eye: Vec3::new(-0.05, 0.4, 0.3),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_deg: 40.0,
+        },
+    ]
+}
+
+struct Measured {
+    max_error: f32,
+    samples: u64,
+    full_samples: u64,
+    super_pixels: usize,
+    coarse_cells: usize,
+}
+
+fn measure(scene: &Scene, camera: &Camera, a: &AdaptiveSettings) -> Measured {
+    let s = &scene.settings;
+    let params = raycast_params(
+        camera,
+        SIZE,
+        s,
+        support_radius(S),
+        scene.positions.len() as u32,
+        s.range,
+        1 << 20,
+    );
+    let map = ColorMap::resolve(&s.colormap).unwrap();
+    let transfer = transfer_table(&map, &s.volume);
+    let dz = s.volume.samples_per_cell;
+    let (_, full) = reference::render(&params, dz, &transfer, &scene.positions, &scene.quantity);
+    let full = over_background(&full, BACKGROUND);
+    let frame = render_adaptive(
+        &params,
+        dz,
+        s.volume.bundle,
+        &transfer,
+        &scene.positions,
+        &scene.quantity,
+        &scene.surface,
+        a,
+        BACKGROUND,
+    );
+    let max_error = full
+        .iter()
+        .zip(&frame.image)
+        .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs()))
+        .fold(0.0, f32::max);
+    Measured {
+        max_error,
+        samples: frame.samples,
+        full_samples: frame.full_samples,
+        super_pixels: frame
+            .cells
+            .iter()
+            .filter(|c| c.2 == CellChoice::SuperPixel)
+            .count(),
+        coarse_cells: frame
+            .cells
+            .iter()
+            .filter(|c| matches!(c.2, CellChoice::Level(l) if l > 0))
+            .count(),
+    }
+}
+
+fn strict(e_i: f32) -> AdaptiveSettings {
+    AdaptiveSettings {
+        error_tolerance: e_i,
+        relax: 0.0,
+        super_pixels: true,
+        greedy: true,
+        surface_detection: true,
+    }
+}
+
+#[test]
+fn interval_compositing_contains_every_composite_of_values_inside() {
+    let mut rng = 7u32;
+    let mut next = || {
+        rng = rng.wrapping_mul(1664525).wrapping_add(1013904223);
+        (rng >> 8) as f64 / (1u32 << 24) as f64
+    };
+    for _ in 0..200 {
+        let mut bounds = Vec::new();
+        let mut values = Vec::new();
+        for _ in 0..5 {
+            let (a, b) = (next(), next());
+            let (ta, tb) = (next(), next());
+            let (lo, hi) = (a.min(b), a.max(b));
+            let (tlo, thi) = (ta.min(tb), ta.max(tb));
+            bounds.push(Bounds {
+                lo: [lo; 3],
+                hi: [hi; 3],
+                t_lo: tlo,
+                t_hi: thi,
+            });
+            let (f, g) = (next(), next());
+            values.push((lo + f * (hi - lo), tlo + g * (thi - tlo)));
+        }
+        let total = bounds
+            .iter()
+            .rev()
+            .fold(Bounds::EMPTY, |back, b| b.then(&back));
+        let (mut i, mut t) = (0.0, 1.0);
+        for (v, tv) in &values {
+            i += t * v;
+            t *= tv;
+        }
+        assert!(total.lo[0] <= i + 1e-12 && i <= total.hi[0] + 1e-12);
+        assert!(total.t_lo <= t + 1e-12 && t <= total.t_hi + 1e-12);
+    }
+}
+
+#[test]
+fn transfer_bounds_contain_every_value_on_random_intervals() {
+    let map = ColorMap::resolve("viridis").unwrap();
+    let mut v = RenderSettings::default().volume;
+    v.opacity = vec![[0.0, 0.1], [0.3, 0.9], [0.31, 0.0], [0.7, 1.0], [1.0, 0.2]];
+    let table = transfer_table(&map, &v);
+    let absorption = 30.0;
+    let bounds = TransferBounds::new(&table, absorption);
+    let at = |q: f32| {
+        let x = q * 255.0;
+        let i = (x.floor() as usize).min(254);
+        let f = x - i as f32;
+        let t: [f32; 4] = std::array::from_fn(|k| table[i][k] * (1.0 - f) + table[i + 1][k] * f);
+        [t[0], t[1], t[2], t[3] * absorption]
+    };
+    let mut rng = 99u32;
+    let mut next = || {
+        rng = rng.wrapping_mul(1664525).wrapping_add(1013904223);
+        (rng >> 8) as f32 / (1u32 << 24) as f32
+    };
+    for _ in 0..500 {
+        let (a, b) = (next(), next());
+        let (lo, hi) = (a.min(b), a.max(b));
+        let bnd = bounds.over(lo, hi);
+        for step in 0..=20 {
+            let q = lo + (hi - lo) * step as f32 / 20.0;
+            let v = at(q);
+            for c in 0..4 {
+                let tol = 1e-5 * (1.0 + v[c].abs());
+                assert!(
+                    bnd[c] <= v[c] + tol && v[c] <= bnd[4 + c] + tol,
+                    "channel {c} at {q} in [{lo}, {hi}]: {} outside [{}, {}]",
+                    v[c],
+                    bnd[c],
+                    bnd[4 + c]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn with_no_tolerance_the_adaptive_image_is_the_full_rate_image() {
+    let scene = &scenes()[0];
+    let m = measure(scene, &cameras()[0], &strict(0.0));
+    assert_eq!(m.samples, m.full_samples);
+    assert!(m.max_error < 1e-5, "error {}", m.max_error);
+}
+
+#[test]
+fn strict_bound_holds_and_the_renderer_adapts() {
+    for scene in scenes() {
+        let (mut samples, mut full) = (0, 0);
+        for (f, camera) in cameras().iter().enumerate() {
+            for e_i in [0.001f32, 0.004, 0.01] {
+                let m = measure(&scene, camera, &strict(e_i));
+                println!(
+                    "{:<55} frame {f} E_I {e_i:<6} max error {:.5}  samples {:5.1} % of full rate, {} coarse cells, {} super-pixels",
+                    scene.name,
+                    m.max_error,
+                    100.0 * m.samples as f64 / m.full_samples as f64,
+                    m.coarse_cells,
+                    m.super_pixels
+                );
+                assert!(
+                    m.max_error <= e_i,
+                    "{} frame {f}: error {} above E_I = {e_i}",
+                    scene.name,
+                    m.max_error
+                );
+                if e_i == 0.01 {
+                    samples += m.samples;
+                    full += m.full_samples;
+                }
+            }
+        }
+        assert!(
+            samples < full,
+            "{}: no samples saved at E_I = 0.01",
+            scene.name
+        );
+    }
+}
+
+#[test]
+fn relaxed_estimate_saves_at_least_as_many_samples() {
+    for scene in scenes() {
+        let camera = &cameras()[0];
+        let strict_m = measure(&scene, camera, &strict(0.004));
+        let relaxed = measure(
+            &scene,
+            camera,
+            &AdaptiveSettings {
+                relax: 1.0,
+                ..strict(0.004)
+            },
+        );
+        println!(
+            "{:<55} E_I 0.004: strict {:5.1} % samples (error {:.4}), E_relax = 1 {:5.1} % (error {:.4})",
+            scene.name,
+            100.0 * strict_m.samples as f64 / strict_m.full_samples as f64,
+            strict_m.max_error,
+            100.0 * relaxed.samples as f64 / relaxed.full_samples as f64,
+            relaxed.max_error
+        );
+        assert!(relaxed.samples <= strict_m.samples, "{}", scene.name);
+    }
+}
