@@ -1,4 +1,4 @@
-// Volume ray casting, step 7: the ray-cast image over what the frame drew before it. Blending
+// Volume ray casting, step 8: the ray-cast image over what the frame drew before it. Blending
 // (One, SrcAlpha) gives I + T · background.
 //!include common/raycast.wgsl
 

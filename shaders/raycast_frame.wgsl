@@ -25,6 +25,7 @@ fn frame_info() {
     }
     f.samples = f.depth_cells * SAMPLES;
     f.cell_count = params.bundles.x * params.bundles.y * f.depth_cells;
-    f.scan_blocks = (f.cell_count + 511u) / 512u;
+    // One more entry than cells: the scans end with the total.
+    f.scan_blocks = (f.cell_count + 1u + 511u) / 512u;
     frame = f;
 }

@@ -1,4 +1,4 @@
-// Volume ray casting, step 6 (Alg. 5.2 at full rate): one workgroup per ray bundle of
+// Volume ray casting, step 7 (Alg. 5.2 at full rate): one workgroup per ray bundle of
 // D_xy × D_xy pixels, one thread per ray. The bundle walks its cells front to back; in a
 // non-empty cell the cell's particles are read once into workgroup memory and each thread
 // scatters them to its D_z samples (corrected SPH, Eq. 3.12), then composites the samples
@@ -16,6 +16,11 @@
 @group(0) @binding(6) var<storage, read> transfer: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read_write> image: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> counters: FrameCounters;
+// Compact indices of the non-empty cells and their dense indices (raycast_compact.wgsl).
+@group(0) @binding(9) var<storage, read> compact: array<u32>;
+@group(0) @binding(10) var<storage, read> cell_list: array<u32>;
+
+//!include common/raycast_cells.wgsl
 
 // D_xy and D_z (set when the pipeline is built).
 const BUNDLE: u32 = 8u;
@@ -33,13 +38,6 @@ fn transfer_at(q: f32) -> vec4<f32> {
     let f = x - f32(i);
     let v = mix(transfer[i], transfer[i + 1u], f);
     return vec4<f32>(v.rgb, v.a * params.absorption);
-}
-
-fn cell_begin(c: u32) -> u32 {
-    if c == 0u {
-        return 0u;
-    }
-    return min(cells[c - 1u], params.pair_capacity);
 }
 
 @compute @workgroup_size(BUNDLE, BUNDLE)
@@ -66,13 +64,16 @@ fn march(
     var depth: array<f32, SAMPLES>;
     var visited = 0u;
     var reads = 0u;
-    for (var cz = 0u; cz < f.depth_cells; cz++) {
-        let c = rc_cell_index(wid.xy, cz, f.depth_cells);
-        let begin = cell_begin(c);
-        let end = min(cells[c], params.pair_capacity);
-        if begin >= end {
-            continue;
-        }
+    // The bundle's non-empty cells, front to back.
+    let base = rc_cell_index(wid.xy, 0u, f.depth_cells);
+    let first = compact[base];
+    let last = compact[base + f.depth_cells];
+    for (var idx = first; idx < last; idx++) {
+        let c = cell_list[idx];
+        let cz = c - base;
+        let range = rc_cell_range(c);
+        let begin = range.x;
+        let end = range.y;
         visited += 1u;
         reads += end - begin;
         for (var k = 0u; k < SAMPLES; k++) {

@@ -17,7 +17,7 @@
 @compute @workgroup_size(RC_WG)
 fn clear(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = gid.x + gid.y * groups.x * RC_WG;
-    let n = params.bundles.x * params.bundles.y * params.max_depth_cells;
+    let n = params.bundles.x * params.bundles.y * params.max_depth_cells + 1u;
     if i < n {
         cells[i] = 0u;
     }

@@ -1,5 +1,6 @@
-// Volume ray casting, step 4: exclusive prefix sum of the perspective grid's cell counts
-// (common/scan.wgsl), over this frame's M_x · M_y · M_z cells.
+// Volume ray casting, steps 4 and 6: exclusive prefix sum (common/scan.wgsl) over this frame's
+// M_x · M_y · M_z cells plus one, whose prefix is the total: of the cell counts, and of the
+// non-empty flags.
 //!include common/raycast.wgsl
 
 @group(0) @binding(0) var<storage, read> frame: FrameInfo;
@@ -9,7 +10,7 @@
 @group(0) @binding(3) var<uniform> params: RaycastParams;
 
 fn scan_len() -> u32 {
-    return frame.cell_count;
+    return frame.cell_count + 1u;
 }
 
 fn scan_block_count() -> u32 {

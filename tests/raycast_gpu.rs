@@ -5,6 +5,7 @@ use glam::{Vec3, Vec4};
 use sphlux::camera::Camera;
 use sphlux::gpu::{GpuContext, GpuTimer};
 use sphlux::render::colormap::ColorMap;
+use sphlux::render::raycast::adaptive::{render_adaptive, AdaptiveSettings};
 use sphlux::render::raycast::{reference, support_radius, transfer_table, VolumeRenderer};
 use sphlux::render::{DEPTH_FORMAT, OFFSCREEN_FORMAT};
 use sphlux::scene::ParticleSet;
@@ -64,6 +65,7 @@ fn camera() -> Camera {
 
 struct Rendered {
     gpu: Vec<[f32; 4]>,
+    non_empty_cells: u32,
     info: sphlux::render::raycast::gpu_types::FrameInfo,
     renderer_params: sphlux::render::raycast::gpu_types::RaycastParams,
     grew: bool,
@@ -103,6 +105,7 @@ fn render_gpu(
     let (info, gpu) = volume.read_image(ctx).unwrap();
     Rendered {
         gpu,
+        non_empty_cells: volume.read_non_empty_cells(ctx).unwrap(),
         info,
         renderer_params: *volume.last_params(),
         grew,
@@ -170,6 +173,31 @@ fn full_rate_image_matches_brute_force_cpu_ray_caster() {
         opaque > 100 && empty > 100 && bright > 100,
         "opaque {opaque}, empty {empty}, bright {bright}"
     );
+    // The sparse grid keeps exactly the cells the CPU grid finds non-empty.
+    let positions: Vec<Vec4> = set.position.iter().map(|p| p.extend(1.0)).collect();
+    let cpu_grid = render_adaptive(
+        &r.renderer_params,
+        s.volume.samples_per_cell,
+        s.volume.bundle,
+        &transfer_table(&ColorMap::resolve(&s.colormap).unwrap(), &s.volume),
+        &positions,
+        &set.concentration,
+        &vec![false; set.len()],
+        &AdaptiveSettings {
+            error_tolerance: 0.0,
+            relax: 0.0,
+            super_pixels: false,
+            greedy: true,
+            surface_detection: false,
+        },
+        [0.0; 3],
+    );
+    println!(
+        "non-empty cells: GPU {}, CPU {}",
+        r.non_empty_cells,
+        cpu_grid.cells.len()
+    );
+    assert_eq!(r.non_empty_cells as usize, cpu_grid.cells.len());
     // The comparison can fail: another colour map gives a clearly different image.
     let (_, other) = render_cpu(&set, &s, &r, "inferno");
     assert!(max_difference(&r.gpu, &other) > 0.05);

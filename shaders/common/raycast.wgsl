@@ -48,7 +48,8 @@ struct FrameInfo {
     // Depth cells M_z this frame and samples per ray N = M_z · D_z.
     depth_cells: u32,
     samples: u32,
-    // Cells in the dense index range (M_x · M_y · M_z) and their 512-blocks for the scan.
+    // Cells in the dense index range (M_x · M_y · M_z), and the 512-blocks of the scans over
+    // them (one entry more: the total).
     cell_count: u32,
     scan_blocks: u32,
     _pad: u32,

@@ -46,6 +46,10 @@ pub mod shaders {
             "common/raycast.wgsl",
             include_str!("../../shaders/common/raycast.wgsl"),
         ),
+        (
+            "common/raycast_cells.wgsl",
+            include_str!("../../shaders/common/raycast_cells.wgsl"),
+        ),
     ];
 
     /// The SPH solver's passes (dissertation ch. 3), by file name.
@@ -122,6 +126,10 @@ pub mod shaders {
         (
             "raycast_scan.wgsl",
             include_str!("../../shaders/raycast_scan.wgsl"),
+        ),
+        (
+            "raycast_compact.wgsl",
+            include_str!("../../shaders/raycast_compact.wgsl"),
         ),
         (
             "raycast_march.wgsl",

@@ -4,7 +4,8 @@
 //!
 //! Passes, in order (one WGSL file each): raycast_prepare (clear, view-space particles, depth
 //! range), raycast_frame (near, far, M_z), raycast_grid count, raycast_scan, raycast_grid
-//! scatter, raycast_march, raycast_composite. A CPU twin of the whole image is in
+//! scatter, raycast_compact (non-empty cells, with raycast_scan), raycast_march,
+//! raycast_composite. A CPU twin of the whole image is in
 //! [`reference`].
 //!
 //! This is the full-rate renderer (E_I off); the error analysis of Sec. 5.3–5.4 is still to come.
@@ -109,7 +110,13 @@ struct Stages {
     scan_totals: ComputeStage,
     scan_blocks: ComputeStage,
     scatter: ComputeStage,
+    mark: ComputeStage,
+    compact_totals: ComputeStage,
+    compact_scan_totals: ComputeStage,
+    compact_blocks: ComputeStage,
+    gather: ComputeStage,
     march: ComputeStage,
+    compact: wgpu::Buffer,
     composite: wgpu::BindGroup,
     bytes: u64,
 }
@@ -275,8 +282,15 @@ impl VolumeRenderer {
         let n = layout.particle_capacity as u64;
         let counters = storage(ctx, "raycast counters", 32);
         let frame = storage(ctx, "raycast frame", 32);
-        let cells = storage(ctx, "raycast cells", cells_cap * 4);
-        let block_sums = storage(ctx, "raycast scan blocks", cells_cap.div_ceil(512) * 4);
+        // One entry more than cells: the scans end with the total.
+        let cells = storage(ctx, "raycast cells", (cells_cap + 1) * 4);
+        let block_sums = storage(
+            ctx,
+            "raycast scan blocks",
+            (cells_cap + 1).div_ceil(512) * 4,
+        );
+        let compact = storage(ctx, "raycast compact index", (cells_cap + 1) * 4);
+        let cell_list = storage(ctx, "raycast cell list", cells_cap * 4);
         let view_particles = storage(ctx, "raycast view particles", n * 16);
         let view_volume = storage(ctx, "raycast view volume", n * 4);
         let pairs = storage(ctx, "raycast pairs", layout.pair_capacity as u64 * 4);
@@ -290,6 +304,8 @@ impl VolumeRenderer {
             &frame,
             &cells,
             &block_sums,
+            &compact,
+            &cell_list,
             &view_particles,
             &view_volume,
             &pairs,
@@ -355,20 +371,34 @@ impl VolumeRenderer {
         };
         let count = grid("count");
         let scatter = grid("scatter");
-        let scan = |entry: &str, data: bool| {
+        let scan = |entry: &str, data: Option<&wgpu::Buffer>| {
             stage(
                 "raycast_scan.wgsl",
                 entry,
+                &[Some(&frame), data, Some(&block_sums)],
+            )
+        };
+        let block_totals = scan("block_totals", Some(&cells));
+        let scan_totals = scan("scan_totals", None);
+        let scan_blocks = scan("scan_blocks", Some(&cells));
+        let compact_totals = scan("block_totals", Some(&compact));
+        let compact_scan_totals = scan("scan_totals", None);
+        let compact_blocks = scan("scan_blocks", Some(&compact));
+        let compaction = |entry: &str| {
+            stage(
+                "raycast_compact.wgsl",
+                entry,
                 &[
+                    p,
                     Some(&frame),
-                    if data { Some(&cells) } else { None },
-                    Some(&block_sums),
+                    Some(&cells),
+                    Some(&compact),
+                    (entry == "gather").then_some(&cell_list),
                 ],
             )
         };
-        let block_totals = scan("block_totals", true);
-        let scan_totals = scan("scan_totals", false);
-        let scan_blocks = scan("scan_blocks", true);
+        let mark = compaction("mark");
+        let gather = compaction("gather");
         let march = stage(
             "raycast_march.wgsl",
             "march",
@@ -382,6 +412,8 @@ impl VolumeRenderer {
                 Some(&self.transfer),
                 Some(&image),
                 Some(&counters),
+                Some(&compact),
+                Some(&cell_list),
             ],
         );
         let composite = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -412,7 +444,13 @@ impl VolumeRenderer {
             scan_totals,
             scan_blocks,
             scatter,
+            mark,
+            compact_totals,
+            compact_scan_totals,
+            compact_blocks,
+            gather,
             march,
+            compact,
             composite,
             bytes,
         }
@@ -477,8 +515,8 @@ impl VolumeRenderer {
         let s = self.stages.as_ref().expect("built above");
         let cells_cap = params.bundles[0] * params.bundles[1] * params.max_depth_cells;
         let (px, py) = groups_2d(particles.count);
-        let (cx, cy) = groups_2d(cells_cap);
-        let blocks = cells_cap.div_ceil(512);
+        let (cx, cy) = groups_2d(cells_cap + 1);
+        let blocks = (cells_cap + 1).div_ceil(512);
         {
             let mut c = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("volume grid"),
@@ -502,6 +540,11 @@ impl VolumeRenderer {
             if particles.count > 0 {
                 run(&mut c, &s.scatter, px, py);
             }
+            run(&mut c, &s.mark, cx, cy);
+            run(&mut c, &s.compact_totals, blocks, 1);
+            run(&mut c, &s.compact_scan_totals, 1, 1);
+            run(&mut c, &s.compact_blocks, blocks, 1);
+            run(&mut c, &s.gather, cx, cy);
         }
         let mut c = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("volume march"),
@@ -556,6 +599,17 @@ impl VolumeRenderer {
             return Ok(FrameCounters::default());
         };
         Ok(*bytemuck::from_bytes(&read_buffer(ctx, &s.counters, 32)?))
+    }
+
+    /// Non-empty cells of the last frame (the total at the end of the compact index).
+    pub fn read_non_empty_cells(&self, ctx: &GpuContext) -> Result<u32, GpuError> {
+        let Some(s) = &self.stages else {
+            return Ok(0);
+        };
+        let info: FrameInfo = *bytemuck::from_bytes(&read_buffer(ctx, &s.frame, 32)?);
+        let all = read_buffer(ctx, &s.compact, (info.cell_count as u64 + 1) * 4)?;
+        let index: &[u32] = bytemuck::cast_slice(&all);
+        Ok(index[info.cell_count as usize])
     }
 
     /// The last frame's (I.rgb, T) per pixel and its frame info (tests).

@@ -31,7 +31,7 @@ pub fn frame_info(params: &RaycastParams, samples_per_cell: u32, particles: &[Ve
     }
     f.samples = f.depth_cells * samples_per_cell;
     f.cell_count = params.bundles[0] * params.bundles[1] * f.depth_cells;
-    f.scan_blocks = f.cell_count.div_ceil(512);
+    f.scan_blocks = (f.cell_count + 1).div_ceil(512);
     f
 }
 
