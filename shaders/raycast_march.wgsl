@@ -19,6 +19,10 @@
 // Compact indices of the non-empty cells and their dense indices (raycast_compact.wgsl).
 @group(0) @binding(9) var<storage, read> compact: array<u32>;
 @group(0) @binding(10) var<storage, read> cell_list: array<u32>;
+// Adaptive sampling (error_tolerance > 0): the greedy pass's choice per analysed cell and the
+// cell bounds (for super-pixels).
+@group(0) @binding(11) var<storage, read> cell_choice: array<u32>;
+@group(0) @binding(12) var<storage, read> cell_bounds: array<vec4<f32>>;
 
 //!include common/raycast_cells.wgsl
 
@@ -27,6 +31,7 @@ const BUNDLE: u32 = 8u;
 const SAMPLES: u32 = 16u;
 const THREADS: u32 = BUNDLE * BUNDLE;
 const TF_SIZE: u32 = 256u;
+const LEVELS: u32 = firstTrailingBit(SAMPLES) + 1u;
 
 var<workgroup> cache_particle: array<vec4<f32>, THREADS>;
 var<workgroup> cache_volume: array<f32, THREADS>;
@@ -74,7 +79,20 @@ fn march(
         let range = rc_cell_range(c);
         let begin = range.x;
         let end = range.y;
-        visited += 1u;
+        var choice = 0u;
+        if params.error_tolerance > 0.0 && idx < arrayLength(&cell_choice) {
+            choice = cell_choice[idx];
+        }
+        if choice == RC_SUPER_PIXEL {
+            // Sec. 5.4.2: the mean of the cell's level-0 bounds, no sampling.
+            let mid = 0.5 * (cell_bounds[2u * idx * LEVELS] + cell_bounds[2u * idx * LEVELS + 1u]);
+            radiance += transparency * mid.rgb;
+            transparency *= mid.a;
+            continue;
+        }
+        // Level l: every 2^l-th sample, each spanning 2^l sample lengths.
+        let span = 1u << choice;
+        visited += SAMPLES / span;
         reads += end - begin;
         for (var k = 0u; k < SAMPLES; k++) {
             qv[k] = 0.0;
@@ -100,7 +118,7 @@ fn march(
                     continue;
                 }
                 let vol = cache_volume[m];
-                for (var k = 0u; k < SAMPLES; k++) {
+                for (var k = 0u; k < SAMPLES; k += span) {
                     let s = depth[k];
                     let d = vec3<f32>(dir.xy * s - p.xy, s - p.z);
                     let w = vol * rc_kernel(dot(d, d));
@@ -110,11 +128,11 @@ fn march(
             }
             workgroupBarrier();
         }
-        for (var k = 0u; k < SAMPLES; k++) {
-            if vw[k] > 0.0 {
+        for (var k = 0u; k < SAMPLES; k += span) {
+            if vw[k] > RC_MIN_COVERAGE {
                 let q = qv[k] / vw[k];
                 let tf = transfer_at(q);
-                let next = rc_sample_depth(f32(cz * SAMPLES + k + 1u), f);
+                let next = rc_sample_depth(f32(cz * SAMPLES + k + span), f);
                 let ds = (next - depth[k]) * dir_len;
                 // Exact for a constant Q over the sample: c (1 − e^(−κ Δs)).
                 let alpha = 1.0 - exp(-tf.a * ds);
@@ -124,7 +142,7 @@ fn march(
         }
     }
     if t == 0u {
-        atomicAdd(&counters.bundle_samples, visited * SAMPLES);
+        atomicAdd(&counters.bundle_samples, visited);
         atomicAdd(&counters.particle_reads, reads);
     }
     if inside {

@@ -303,6 +303,9 @@ pub fn run_raycast(
         Some(_) => None,
         None => Some(crate::sim::ParticleBuffers::upload(&ctx, &set, set.len())?),
     };
+    let still_fields = still
+        .as_ref()
+        .map(|_| crate::sim::still_fields(&ctx, &set, settings.simulation.particle_spacing));
     let target = OffscreenTarget::new(&ctx, opts.size.0, opts.size.1);
     let mut renderer = FrameRenderer::new(&ctx, OFFSCREEN_FORMAT);
     let mut timer = GpuTimer::new(&ctx, 8);
@@ -334,6 +337,10 @@ pub fn run_raycast(
                     boundaries: &settings.boundaries,
                     particle_spacing: settings.simulation.particle_spacing,
                     particles,
+                    fields: solver
+                        .as_ref()
+                        .map(|s| s.fields())
+                        .or(still_fields.as_ref()),
                 },
                 &mut timer,
             );

@@ -164,6 +164,9 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
         Some(_) => None,
         None => Some(ParticleBuffers::upload(&ctx, &set, set.len())?),
     };
+    let still_fields = still
+        .as_ref()
+        .map(|_| crate::sim::still_fields(&ctx, &set, settings.simulation.particle_spacing));
     let mut renderer = FrameRenderer::new(&ctx, OFFSCREEN_FORMAT);
     let target = OffscreenTarget::new(&ctx, width, height);
     let mut timer = GpuTimer::new(&ctx, 8);
@@ -221,6 +224,10 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
                     boundaries: &settings.boundaries,
                     particle_spacing: settings.simulation.particle_spacing,
                     particles,
+                    fields: solver
+                        .as_ref()
+                        .map(|s| s.fields())
+                        .or(still_fields.as_ref()),
                 },
                 &mut timer,
             );

@@ -6,16 +6,25 @@ use std::collections::HashSet;
 
 use glam::{IVec3, Vec3, Vec4};
 use sphlux::camera::Camera;
+use sphlux::gpu::{GpuContext, GpuTimer};
 use sphlux::render::colormap::ColorMap;
 use sphlux::render::raycast::adaptive::{
     over_background, render_adaptive, AdaptiveSettings, Bounds, CellChoice, TransferBounds,
 };
-use sphlux::render::raycast::{raycast_params, reference, support_radius, transfer_table};
+use sphlux::render::raycast::{
+    raycast_params, reference, support_radius, transfer_table, VolumeRenderer,
+};
+use sphlux::render::{srgb_to_linear, DEPTH_FORMAT, OFFSCREEN_FORMAT};
+use sphlux::scene::ParticleSet;
 use sphlux::settings::{RenderMode, RenderSettings};
+use sphlux::sim::ParticleBuffers;
 
 const S: f32 = 0.02;
 const SIZE: (u32, u32) = (96, 72);
-const BACKGROUND: [f32; 3] = [0.007, 0.008, 0.01];
+/// The default background, linear (what the GPU composites over).
+fn background() -> [f32; 3] {
+    RenderSettings::default().background.map(srgb_to_linear)
+}
 
 struct Scene {
     name: &'static str,
@@ -168,7 +177,7 @@ fn measure(scene: &Scene, camera: &Camera, a: &AdaptiveSettings) -> Measured {
     let transfer = transfer_table(&map, &s.volume);
     let dz = s.volume.samples_per_cell;
     let (_, full) = reference::render(&params, dz, &transfer, &scene.positions, &scene.quantity);
-    let full = over_background(&full, BACKGROUND);
+    let full = over_background(&full, background());
     let frame = render_adaptive(
         &params,
         dz,
@@ -178,7 +187,7 @@ fn measure(scene: &Scene, camera: &Camera, a: &AdaptiveSettings) -> Measured {
         &scene.quantity,
         &scene.surface,
         a,
-        BACKGROUND,
+        background(),
     );
     let max_error = full
         .iter()
@@ -357,4 +366,142 @@ fn relaxed_estimate_saves_at_least_as_many_samples() {
         );
         assert!(relaxed.samples <= strict_m.samples, "{}", scene.name);
     }
+}
+
+/// The GPU's adaptive frame (E_I from `a`) composited over the background, and its samples.
+fn render_gpu(
+    ctx: &GpuContext,
+    scene: &Scene,
+    camera: &Camera,
+    a: &AdaptiveSettings,
+) -> (Vec<[f32; 4]>, u64) {
+    let set = ParticleSet {
+        position: scene.positions.iter().map(|p| p.truncate()).collect(),
+        velocity: vec![Vec3::ZERO; scene.positions.len()],
+        concentration: scene.quantity.clone(),
+        temperature: vec![20.0; scene.positions.len()],
+        material: vec![0; scene.positions.len()],
+    };
+    let particles = ParticleBuffers::upload(ctx, &set, set.len()).unwrap();
+    let fields: Vec<f32> = scene
+        .surface
+        .iter()
+        .flat_map(|&s| [1.0, 0.0, if s { 0.0 } else { -1.0 }, 0.0])
+        .collect();
+    let fields_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("test fields"),
+        size: (fields.len() * 4) as u64,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    ctx.queue
+        .write_buffer(&fields_buf, 0, bytemuck::cast_slice(&fields));
+    let mut s = scene.settings.clone();
+    s.volume.error_tolerance = a.error_tolerance;
+    s.volume.relax = a.relax;
+    s.volume.super_pixels = a.super_pixels;
+    s.volume.greedy = a.greedy;
+    s.volume.surface_detection = a.surface_detection;
+    let mut volume = VolumeRenderer::new(ctx, OFFSCREEN_FORMAT, DEPTH_FORMAT);
+    let mut timer = GpuTimer::new(ctx, 4);
+    for _ in 0..3 {
+        timer.begin_frame();
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        volume.prepare(
+            ctx,
+            &mut encoder,
+            &mut timer,
+            camera,
+            SIZE,
+            &s,
+            &particles,
+            Some(&fields_buf),
+            support_radius(S),
+        );
+        ctx.queue.submit([encoder.finish()]);
+        if !volume.grow_if_needed(ctx).unwrap() {
+            break;
+        }
+    }
+    let (_, image) = volume.read_image(ctx).unwrap();
+    let counters = volume.read_counters(ctx).unwrap();
+    let b = s.volume.bundle as u64;
+    (
+        over_background(&image, background()),
+        counters.bundle_samples as u64 * b * b,
+    )
+}
+
+#[test]
+fn gpu_adaptive_frames_keep_the_strict_bound_and_save_samples() {
+    let ctx = GpuContext::new_headless(&Default::default())
+        .expect("a GPU adapter (install mesa-vulkan-drivers)");
+    for scene in scenes() {
+        let (mut saved, mut all) = (0u64, 0u64);
+        for (f, camera) in cameras().iter().enumerate() {
+            // The promise: within E_I of the same renderer's full-rate image.
+            let (full, full_samples) = render_gpu(&ctx, &scene, camera, &strict(0.0));
+            for e_i in [0.001f32, 0.004, 0.01] {
+                let a = strict(e_i);
+                let (image, samples) = render_gpu(&ctx, &scene, camera, &a);
+                let err = full
+                    .iter()
+                    .zip(&image)
+                    .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs()))
+                    .fold(0.0, f32::max);
+                println!(
+                    "GPU {:<55} frame {f} E_I {e_i:<6} max error {err:.5}  samples {:5.1} %",
+                    scene.name,
+                    100.0 * samples as f64 / full_samples as f64,
+                );
+                assert!(
+                    err <= e_i,
+                    "{} frame {f}: GPU error {err} above E_I = {e_i}",
+                    scene.name
+                );
+                if e_i == 0.01 {
+                    saved += full_samples - samples.min(full_samples);
+                    all += full_samples;
+                    // The same choices as the CPU twin, up to rounding at the thresholds.
+                    let cpu = cpu_adaptive_samples(&scene, camera, &a);
+                    assert!(
+                        (cpu as f64 - samples as f64).abs() <= 0.02 * cpu as f64,
+                        "{} frame {f}: GPU {samples} samples, CPU {cpu}",
+                        scene.name
+                    );
+                }
+            }
+        }
+        assert!(
+            saved > 0 && all > 0,
+            "{}: the GPU saved no samples",
+            scene.name
+        );
+    }
+}
+
+fn cpu_adaptive_samples(scene: &Scene, camera: &Camera, a: &AdaptiveSettings) -> u64 {
+    let s = &scene.settings;
+    let params = raycast_params(
+        camera,
+        SIZE,
+        s,
+        support_radius(S),
+        scene.positions.len() as u32,
+        s.range,
+        1 << 20,
+    );
+    let map = ColorMap::resolve(&s.colormap).unwrap();
+    render_adaptive(
+        &params,
+        s.volume.samples_per_cell,
+        s.volume.bundle,
+        &transfer_table(&map, &s.volume),
+        &scene.positions,
+        &scene.quantity,
+        &scene.surface,
+        a,
+        background(),
+    )
+    .samples
 }

@@ -94,6 +94,7 @@ fn render_gpu(
             size,
             s,
             &particles,
+            None,
             support_radius(SPACING),
         );
         ctx.queue.submit([encoder.finish()]);

@@ -68,6 +68,7 @@ fn render_both(quantity: Quantity, width: u32, height: u32) -> (Vec<u8>, Vec<u8>
             boundaries: &[],
             particle_spacing: spacing,
             particles: &buffers,
+            fields: None,
         },
         &mut timer,
     );
@@ -229,6 +230,7 @@ fn boundary_outlines_land_where_the_edges_project() {
             boundaries: &boundaries,
             particle_spacing: 0.1,
             particles: &empty,
+            fields: None,
         },
         &mut timer,
     );

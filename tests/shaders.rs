@@ -286,9 +286,11 @@ fn raycast_structs_match_wgsl() {
             range_min,
             range_scale,
             absorption,
-            _pad0,
-            _pad1,
-            _pad2
+            error_tolerance,
+            relax,
+            flags,
+            background,
+            _pad0
         ]
     );
     assert_layout!(

@@ -33,10 +33,20 @@ struct RaycastParams {
     range_scale: f32,
     // Absorption per metre where the transfer function's opacity is 1.
     absorption: f32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
+    // Adaptive sampling (Sec. 5.3–5.4): E_I (0 = off), E_relax, and RC_* flags.
+    error_tolerance: f32,
+    relax: f32,
+    flags: u32,
+    // Linear background behind the volume (the error bound covers I + T · background).
+    background: vec3<f32>,
+    _pad0: f32,
 }
+
+const RC_SUPER_PIXELS: u32 = 1u;
+const RC_GREEDY: u32 = 2u;
+const RC_SURFACE_DETECTION: u32 = 4u;
+// Cell choice written by the greedy pass: a level 0 … log2 D_z, or a super-pixel.
+const RC_SUPER_PIXEL: u32 = 255u;
 
 // Per-frame values found on the GPU (sph-style: no readback between passes).
 struct FrameInfo {
@@ -83,6 +93,11 @@ fn rc_cell_index(bundle: vec2<u32>, cz: u32, depth_cells: u32) -> u32 {
 fn rc_sample_depth(i: f32, f: FrameInfo) -> f32 {
     return f.near * exp(f.log_ratio * i / f32(f.samples));
 }
+
+// A sample lies inside the fluid where Σ V_j (1 − r²/h²)³ exceeds this (a full neighbourhood
+// sums to about 5): without it the corrected-SPH quotient jumps from nothing to a full sample at
+// the very edge of a lone particle's support, where f32 and f64 round differently.
+const RC_MIN_COVERAGE: f32 = 1e-3;
 
 // Unnormalised poly6 (1 − r²/h²)³: the corrected-SPH quotient of Eq. 3.12 cancels the constant.
 fn rc_kernel(r2: f32) -> f32 {

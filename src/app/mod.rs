@@ -73,6 +73,8 @@ struct WindowState {
     /// The running simulation, or the still particles when `simulation.enabled` is false.
     solver: Option<GpuSolver>,
     still: Option<ParticleBuffers>,
+    /// Surface flags of the still particles, for the volume renderer.
+    still_fields: Option<wgpu::Buffer>,
     /// Wall-clock start of the simulation; it runs in real time or slower.
     sim_clock: Instant,
     timer: GpuTimer,
@@ -134,6 +136,9 @@ impl App {
         } else {
             (None, Some(ParticleBuffers::upload(&ctx, &set, set.len())?))
         };
+        let still_fields = still.as_ref().map(|_| {
+            crate::sim::still_fields(&ctx, &set, self.settings.simulation.particle_spacing)
+        });
         let renderer = FrameRenderer::new(&ctx, scene_format);
         let timer = GpuTimer::new(&ctx, 8);
         let egui_ctx = egui::Context::default();
@@ -154,6 +159,7 @@ impl App {
             renderer,
             solver,
             still,
+            still_fields,
             sim_clock: Instant::now(),
             timer,
             egui_ctx,
@@ -273,9 +279,9 @@ fn redraw(
             }
         }
     }
-    let particles = match (&st.solver, &st.still) {
-        (Some(s), _) => &s.particles,
-        (None, Some(p)) => p,
+    let (particles, fields) = match (&st.solver, &st.still) {
+        (Some(s), _) => (&s.particles, Some(s.fields())),
+        (None, Some(p)) => (p, st.still_fields.as_ref()),
         (None, None) => anyhow::bail!("no particles to draw"),
     };
 
@@ -308,6 +314,7 @@ fn redraw(
             boundaries: &settings.boundaries,
             particle_spacing: settings.simulation.particle_spacing,
             particles,
+            fields,
         },
         &mut st.timer,
     );

@@ -132,6 +132,14 @@ pub mod shaders {
             include_str!("../../shaders/raycast_compact.wgsl"),
         ),
         (
+            "raycast_analyse.wgsl",
+            include_str!("../../shaders/raycast_analyse.wgsl"),
+        ),
+        (
+            "raycast_greedy.wgsl",
+            include_str!("../../shaders/raycast_greedy.wgsl"),
+        ),
+        (
             "raycast_march.wgsl",
             include_str!("../../shaders/raycast_march.wgsl"),
         ),

@@ -21,6 +21,9 @@ pub struct FrameInputs<'a> {
     pub boundaries: &'a [Boundary],
     pub particle_spacing: f32,
     pub particles: &'a ParticleBuffers,
+    /// Per-particle (ρ, p, q = φ/d, A): the solver's, or `sim::still_fields`; the volume
+    /// renderer's surface detection reads q. `None`: no particle counts as surface.
+    pub fields: Option<&'a wgpu::Buffer>,
 }
 
 /// Owns every pass and the depth buffer; composes them in a fixed order.
@@ -114,6 +117,7 @@ impl FrameRenderer {
                     size,
                     s,
                     frame.particles,
+                    frame.fields,
                     support_radius(frame.particle_spacing),
                 );
             }

@@ -452,6 +452,19 @@ pub struct VolumeSettings {
     /// Most depth cells M_z of the perspective grid (memory: M_x · M_y · M_z · 4 bytes).
     /// Default 256.
     pub max_depth_cells: u32,
+    /// Screen-space error tolerance E_I of adaptive sampling (Sec. 5.3); 0 = off (full rate).
+    /// With `relax` = 0 no pixel differs from the full-rate image by more than this. Default 0.
+    pub error_tolerance: f32,
+    /// E_relax in [0, 1]: how much of the lateral variation the error estimate leaves out
+    /// (Sec. 5.4.1); 0 = strict bound, 1 = the thesis's setting. Default 0.
+    pub relax: f32,
+    /// Render cells as super-pixels where the bound allows (Sec. 5.4.2). Default true.
+    pub super_pixels: bool,
+    /// Greedy choice of sampling levels per ray bundle (Sec. 5.3.4); false = every cell at
+    /// its own l_max, which can exceed E_I. Default true.
+    pub greedy: bool,
+    /// Keep cells with surface particles at full rate (Sec. 5.3.2). Default true.
+    pub surface_detection: bool,
 }
 
 impl Default for VolumeSettings {
@@ -463,6 +476,11 @@ impl Default for VolumeSettings {
             samples_per_cell: 16,
             sampling_rate: 1.0,
             max_depth_cells: 256,
+            error_tolerance: 0.0,
+            relax: 0.0,
+            super_pixels: true,
+            greedy: true,
+            surface_detection: true,
         }
     }
 }
@@ -793,6 +811,15 @@ impl Settings {
                 "render.volume.sampling_rate".into(),
                 "must lie in (0, 16]".into(),
             );
+        }
+        if !(v.error_tolerance.is_finite() && (0.0..=1.0).contains(&v.error_tolerance)) {
+            return bad(
+                "render.volume.error_tolerance".into(),
+                "must lie in [0, 1] (0 = off)".into(),
+            );
+        }
+        if !(0.0..=1.0).contains(&v.relax) {
+            return bad("render.volume.relax".into(), "must lie in [0, 1]".into());
         }
         if !(1..=4096).contains(&v.max_depth_cells) {
             return bad(

@@ -605,6 +605,11 @@ impl GpuSolver {
         })
     }
 
+    /// Per-particle (ρ, p, q = φ/d, A) of the last step, in the order of `particles`.
+    pub fn fields(&self) -> &wgpu::Buffer {
+        &self.fields
+    }
+
     pub fn particle_count(&self) -> u32 {
         self.params.particle_count
     }

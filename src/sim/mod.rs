@@ -8,4 +8,4 @@ pub mod reference;
 pub mod setup;
 mod state;
 
-pub use state::{ParticleBuffers, QuantityRange};
+pub use state::{still_fields, surface_flags, ParticleBuffers, QuantityRange};

@@ -122,3 +122,52 @@ impl ParticleBuffers {
         self.ranges[quantity.index() as usize]
     }
 }
+
+/// Free-surface flags of particles that are not simulated: a particle with fewer than the 18
+/// lattice neighbours within 1.5 spacings (6 at s, 12 at √2 s) lies at the surface.
+pub fn surface_flags(positions: &[glam::Vec3], spacing: f32) -> Vec<bool> {
+    use std::collections::HashMap;
+    let r = 1.5 * spacing;
+    let key = |p: glam::Vec3| (p / r).floor().as_ivec3();
+    let mut grid: HashMap<glam::IVec3, Vec<u32>> = HashMap::new();
+    for (i, p) in positions.iter().enumerate() {
+        grid.entry(key(*p)).or_default().push(i as u32);
+    }
+    positions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let c = key(*p);
+            let mut n = 0;
+            for dz in -1..=1 {
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        if let Some(list) = grid.get(&(c + glam::IVec3::new(dx, dy, dz))) {
+                            n += list
+                                .iter()
+                                .filter(|&&j| {
+                                    j as usize != i && positions[j as usize].distance(*p) < r
+                                })
+                                .count();
+                        }
+                    }
+                }
+            }
+            n < 18
+        })
+        .collect()
+}
+
+/// The solver's per-particle fields buffer (ρ, p, q = φ/d, A) for particles that are not
+/// simulated: ρ = 1, and q = 0 at the surface (see [`surface_flags`]), −1 inside, so the
+/// renderer's surface test works for still scenes too.
+pub fn still_fields(ctx: &GpuContext, set: &ParticleSet, spacing: f32) -> wgpu::Buffer {
+    let fields: Vec<Vec4> = surface_flags(&set.position, spacing)
+        .into_iter()
+        .map(|s| Vec4::new(1.0, 0.0, if s { 0.0 } else { -1.0 }, 0.0))
+        .collect();
+    let buffer = storage(ctx, "still particle fields", fields.len() * 16);
+    ctx.queue
+        .write_buffer(&buffer, 0, bytemuck::cast_slice(&fields));
+    buffer
+}

@@ -71,6 +71,11 @@ impl TransferBounds {
 
     /// [colour_min rgb, κ_min, colour_max rgb, κ_max] over Q in [q_lo, q_hi] (values in
     /// [0, 1]); the table is interpolated linearly, so the nodes around the interval bound it.
+    /// The whole table, [colour_min rgb, κ_min, colour_max rgb, κ_max] at lo · TF_SIZE + hi.
+    pub fn entries(&self) -> &[[f32; 8]] {
+        &self.table
+    }
+
     pub fn over(&self, q_lo: f32, q_hi: f32) -> [f32; 8] {
         let n = (TF_SIZE - 1) as f32;
         let lo = (q_lo.clamp(0.0, 1.0) * n).floor() as usize;
@@ -406,7 +411,7 @@ pub fn render_adaptive(
                                             vw += wk;
                                         }
                                     }
-                                    if vw > 0.0 {
+                                    if vw > super::MIN_COVERAGE {
                                         let (rgb, kappa) = transfer_at(
                                             transfer,
                                             params.absorption as f64,

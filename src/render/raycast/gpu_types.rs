@@ -21,10 +21,19 @@ pub struct RaycastParams {
     pub range_min: f32,
     pub range_scale: f32,
     pub absorption: f32,
-    pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
+    pub error_tolerance: f32,
+    pub relax: f32,
+    pub flags: u32,
+    pub background: [f32; 3],
+    pub _pad0: f32,
 }
+
+/// `RaycastParams::flags` bits (RC_* in common/raycast.wgsl).
+pub const RC_SUPER_PIXELS: u32 = 1;
+pub const RC_GREEDY: u32 = 2;
+pub const RC_SURFACE_DETECTION: u32 = 4;
+/// Cell choice for a super-pixel (levels are 0 … log2 D_z).
+pub const RC_SUPER_PIXEL: u32 = 255;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]

@@ -21,6 +21,10 @@ use crate::render::colormap::ColorMap;
 use crate::settings::{RenderSettings, VolumeSettings};
 use crate::sim::ParticleBuffers;
 
+/// Kernel sum below which a sample counts as outside the fluid (`RC_MIN_COVERAGE` in
+/// common/raycast.wgsl).
+pub const MIN_COVERAGE: f64 = 1e-3;
+
 /// Entries of the transfer-function table.
 pub const TF_SIZE: usize = 256;
 const WG: u32 = 64;
@@ -80,6 +84,12 @@ pub fn raycast_params(
         range_min: range[0],
         range_scale: if span > 0.0 { 1.0 / span } else { 0.0 },
         absorption: v.absorption,
+        error_tolerance: v.error_tolerance,
+        relax: v.relax,
+        flags: ((v.super_pixels as u32) * gpu_types::RC_SUPER_PIXELS)
+            | ((v.greedy as u32) * gpu_types::RC_GREEDY)
+            | ((v.surface_detection as u32) * gpu_types::RC_SURFACE_DETECTION),
+        background: settings.background.map(crate::render::srgb_to_linear),
         ..Default::default()
     }
 }
@@ -93,12 +103,15 @@ struct Layout {
     max_depth_cells: u32,
     particle_capacity: u32,
     pair_capacity: u32,
+    /// Non-empty cells the error analysis has room for (the rest are rendered at full rate).
+    cell_capacity: u32,
 }
 
 struct Stages {
     layout: Layout,
-    /// The particle buffer the bind groups point at.
+    /// The particle and fields buffers the bind groups point at.
     positions: wgpu::Buffer,
+    fields: wgpu::Buffer,
     counters: wgpu::Buffer,
     frame: wgpu::Buffer,
     image: wgpu::Buffer,
@@ -115,8 +128,12 @@ struct Stages {
     compact_scan_totals: ComputeStage,
     compact_blocks: ComputeStage,
     gather: ComputeStage,
+    analyse: ComputeStage,
+    greedy: ComputeStage,
     march: ComputeStage,
     compact: wgpu::Buffer,
+    cell_choice: wgpu::Buffer,
+    cell_bounds: wgpu::Buffer,
     composite: wgpu::BindGroup,
     bytes: u64,
 }
@@ -125,7 +142,12 @@ struct Stages {
 pub struct VolumeRenderer {
     params: wgpu::Buffer,
     transfer: wgpu::Buffer,
-    transfer_key: Option<(String, Vec<[f32; 2]>)>,
+    /// Bounds of colour and κ over every value interval (the 2-D table of Sec. 5.3.1).
+    transfer_bounds: wgpu::Buffer,
+    transfer_key: Option<(String, Vec<[f32; 2]>, u32)>,
+    /// All-interior fields for frames without any.
+    no_fields: wgpu::Buffer,
+    cell_capacity: u32,
     composite_layout: wgpu::BindGroupLayout,
     composite_pipeline: wgpu::RenderPipeline,
     stages: Option<Stages>,
@@ -164,6 +186,17 @@ impl VolumeRenderer {
             mapped_at_creation: false,
         });
         let transfer = storage(ctx, "raycast transfer function", TF_SIZE as u64 * 16);
+        let transfer_bounds = storage(
+            ctx,
+            "raycast transfer-function bounds",
+            (TF_SIZE * TF_SIZE) as u64 * 32,
+        );
+        let no_fields = storage(ctx, "raycast no fields", 16);
+        ctx.queue.write_buffer(
+            &no_fields,
+            0,
+            bytemuck::cast_slice(&[1.0f32, 0.0, -1.0, 0.0]),
+        );
         let fs = wgpu::ShaderStages::FRAGMENT;
         let composite_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("raycast composite"),
@@ -246,7 +279,10 @@ impl VolumeRenderer {
         Self {
             params,
             transfer,
+            transfer_bounds,
             transfer_key: None,
+            no_fields,
+            cell_capacity: 1 << 14,
             composite_layout,
             composite_pipeline,
             stages: None,
@@ -272,7 +308,18 @@ impl VolumeRenderer {
         &self.last_params
     }
 
-    fn build(&mut self, ctx: &GpuContext, layout: Layout, particles: &ParticleBuffers) -> Stages {
+    fn build(
+        &mut self,
+        ctx: &GpuContext,
+        layout: Layout,
+        particles: &ParticleBuffers,
+        fields: &wgpu::Buffer,
+    ) -> Stages {
+        let levels = layout.samples.trailing_zeros() as u64 + 1;
+        let cc = layout.cell_capacity as u64;
+        let cell_bounds = storage(ctx, "raycast cell bounds", cc * levels * 32);
+        let cell_info = storage(ctx, "raycast cell info", cc * 4);
+        let cell_choice = storage(ctx, "raycast cell choice", cc * 4);
         let cells_cap = {
             let (w, h) = layout.size;
             w.div_ceil(layout.bundle) as u64
@@ -306,6 +353,9 @@ impl VolumeRenderer {
             &block_sums,
             &compact,
             &cell_list,
+            &cell_bounds,
+            &cell_info,
+            &cell_choice,
             &view_particles,
             &view_volume,
             &pairs,
@@ -323,6 +373,10 @@ impl VolumeRenderer {
                 .replace(
                     "const SAMPLES: u32 = 16u;",
                     &format!("const SAMPLES: u32 = {}u;", layout.samples),
+                )
+                .replace(
+                    "const BUNDLE_SIZE: u32 = 8u;",
+                    &format!("const BUNDLE_SIZE: u32 = {}u;", layout.bundle),
                 )
         };
         let stage = |file: &str, entry: &str, group0: &[Option<&wgpu::Buffer>]| {
@@ -399,6 +453,35 @@ impl VolumeRenderer {
         };
         let mark = compaction("mark");
         let gather = compaction("gather");
+        let analyse = stage(
+            "raycast_analyse.wgsl",
+            "analyse",
+            &[
+                p,
+                Some(&frame),
+                Some(&cells),
+                Some(&pairs),
+                Some(&view_particles),
+                Some(&compact),
+                Some(&cell_list),
+                Some(&self.transfer_bounds),
+                Some(fields),
+                Some(&cell_bounds),
+                Some(&cell_info),
+            ],
+        );
+        let greedy = stage(
+            "raycast_greedy.wgsl",
+            "greedy",
+            &[
+                p,
+                Some(&frame),
+                Some(&compact),
+                Some(&cell_bounds),
+                Some(&cell_info),
+                Some(&cell_choice),
+            ],
+        );
         let march = stage(
             "raycast_march.wgsl",
             "march",
@@ -414,6 +497,8 @@ impl VolumeRenderer {
                 Some(&counters),
                 Some(&compact),
                 Some(&cell_list),
+                Some(&cell_choice),
+                Some(&cell_bounds),
             ],
         );
         let composite = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -433,6 +518,7 @@ impl VolumeRenderer {
         Stages {
             layout,
             positions: particles.position.clone(),
+            fields: fields.clone(),
             counters,
             frame,
             image,
@@ -449,8 +535,12 @@ impl VolumeRenderer {
             compact_scan_totals,
             compact_blocks,
             gather,
+            analyse,
+            greedy,
             march,
             compact,
+            cell_choice,
+            cell_bounds,
             composite,
             bytes,
         }
@@ -467,21 +557,33 @@ impl VolumeRenderer {
         size: (u32, u32),
         settings: &RenderSettings,
         particles: &ParticleBuffers,
+        fields: Option<&wgpu::Buffer>,
         h: f32,
     ) {
         let v = &settings.volume;
-        let key = (settings.colormap.clone(), v.opacity.clone());
+        let key = (
+            settings.colormap.clone(),
+            v.opacity.clone(),
+            v.absorption.to_bits(),
+        );
         if self.transfer_key.as_ref() != Some(&key) {
             match ColorMap::resolve(&settings.colormap) {
-                Ok(map) => ctx.queue.write_buffer(
-                    &self.transfer,
-                    0,
-                    bytemuck::cast_slice(&transfer_table(&map, v)),
-                ),
+                Ok(map) => {
+                    let table = transfer_table(&map, v);
+                    ctx.queue
+                        .write_buffer(&self.transfer, 0, bytemuck::cast_slice(&table));
+                    let bounds = adaptive::TransferBounds::new(&table, v.absorption);
+                    ctx.queue.write_buffer(
+                        &self.transfer_bounds,
+                        0,
+                        bytemuck::cast_slice(bounds.entries()),
+                    );
+                }
                 Err(e) => log::warn!("colour map: {e}"),
             }
             self.transfer_key = Some(key);
         }
+        let fields = fields.unwrap_or(&self.no_fields).clone();
         let range = particles.range(settings.color_by);
         let range = value_range(settings, [range.min, range.max]);
         let params = raycast_params(
@@ -500,13 +602,12 @@ impl VolumeRenderer {
             max_depth_cells: params.max_depth_cells,
             particle_capacity: particles.capacity,
             pair_capacity: self.pair_capacity,
+            cell_capacity: self.cell_capacity,
         };
-        if self
-            .stages
-            .as_ref()
-            .is_none_or(|s| s.layout != layout || s.positions != particles.position)
-        {
-            self.stages = Some(self.build(ctx, layout, particles));
+        if self.stages.as_ref().is_none_or(|s| {
+            s.layout != layout || s.positions != particles.position || s.fields != fields
+        }) {
+            self.stages = Some(self.build(ctx, layout, particles, &fields));
         }
         ctx.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
@@ -545,6 +646,12 @@ impl VolumeRenderer {
             run(&mut c, &s.compact_scan_totals, 1, 1);
             run(&mut c, &s.compact_blocks, blocks, 1);
             run(&mut c, &s.gather, cx, cy);
+            if params.error_tolerance > 0.0 {
+                let (ax, ay) = groups_2d(self.cell_capacity);
+                run(&mut c, &s.analyse, ax, ay);
+                let (gx, gy) = groups_2d(params.bundles[0] * params.bundles[1]);
+                run(&mut c, &s.greedy, gx, gy);
+            }
         }
         let mut c = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("volume march"),
@@ -573,6 +680,14 @@ impl VolumeRenderer {
             return Ok(false);
         }
         let counters: FrameCounters = *bytemuck::from_bytes(&read_buffer(ctx, &s.counters, 32)?);
+        if self.last_params.error_tolerance > 0.0 {
+            // Cells beyond the analysis capacity were drawn at full rate (correct, slower):
+            // make room for the next frame.
+            let cells = self.read_non_empty_cells(ctx)?;
+            if cells > self.cell_capacity {
+                self.cell_capacity = cells + cells / 4;
+            }
+        }
         if counters.pairs <= self.pair_capacity {
             return Ok(false);
         }
@@ -610,6 +725,31 @@ impl VolumeRenderer {
         let all = read_buffer(ctx, &s.compact, (info.cell_count as u64 + 1) * 4)?;
         let index: &[u32] = bytemuck::cast_slice(&all);
         Ok(index[info.cell_count as usize])
+    }
+
+    /// The greedy pass's choice per non-empty cell (a level, or `RC_SUPER_PIXEL`), in compact
+    /// order (tests, statistics).
+    pub fn read_choices(&self, ctx: &GpuContext) -> Result<Vec<u32>, GpuError> {
+        let Some(s) = &self.stages else {
+            return Ok(Vec::new());
+        };
+        let n = self.read_non_empty_cells(ctx)?.min(s.layout.cell_capacity);
+        Ok(bytemuck::cast_slice(&read_buffer(ctx, &s.cell_choice, n as u64 * 4)?).to_vec())
+    }
+
+    /// The error analysis's bounds of the first `cells` analysed cells: per cell and level,
+    /// (lo rgb, T lo) and (hi rgb, T hi) (tests).
+    pub fn read_cell_bounds(
+        &self,
+        ctx: &GpuContext,
+        cells: u32,
+    ) -> Result<Vec<[f32; 4]>, GpuError> {
+        let Some(s) = &self.stages else {
+            return Ok(Vec::new());
+        };
+        let levels = s.layout.samples.trailing_zeros() as u64 + 1;
+        let n = cells.min(s.layout.cell_capacity) as u64 * levels * 2;
+        Ok(bytemuck::cast_slice(&read_buffer(ctx, &s.cell_bounds, n * 16)?).to_vec())
     }
 
     /// The last frame's (I.rgb, T) per pixel and its frame info (tests).

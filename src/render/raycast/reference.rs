@@ -105,7 +105,7 @@ pub fn render(
                         vw += wk;
                     }
                 }
-                if vw > 0.0 {
+                if vw > super::MIN_COVERAGE {
                     let (rgb, kappa) = transfer_at(transfer, params.absorption as f64, qv / vw);
                     let ds = (depth_at(i + 1) - s) * dir.length();
                     let alpha = 1.0 - (-kappa * ds).exp();

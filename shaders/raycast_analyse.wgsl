@@ -1,0 +1,182 @@
+// Volume ray casting, adaptive step 1 (Alg. 5.1 lines 1–13): the sampling error analysis of one
+// non-empty cell per thread. Lateral quantity bounds per sampling depth (Sec. 5.3.1: every
+// particle of the cell within h in depth), transfer-function bounds from the 2-D table
+// (colour and κ over every value interval), cell bounds for every level l (Sec. 5.3.2: the
+// union of the full-rate and the level-l interval composites, so both values lie inside), and
+// l_max. Cells with surface particles stay at level 0 and get the bounds [0, ·] for radiance and
+// [·, 1] for transparency, since rays may cross empty space there. CPU twin:
+// src/render/raycast/adaptive.rs.
+//!include common/raycast.wgsl
+
+@group(0) @binding(0) var<uniform> params: RaycastParams;
+@group(0) @binding(1) var<storage, read> frame: FrameInfo;
+@group(0) @binding(2) var<storage, read> cells: array<u32>;
+@group(0) @binding(3) var<storage, read> pairs: array<u32>;
+@group(0) @binding(4) var<storage, read> view_particles: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read> compact: array<u32>;
+@group(0) @binding(6) var<storage, read> cell_list: array<u32>;
+// (colour_min rgb, κ_min), (colour_max rgb, κ_max) at 2 (lo · TF_SIZE + hi).
+@group(0) @binding(7) var<storage, read> tf_bounds: array<vec4<f32>>;
+// The solver's fields (q = φ / d in z: the surface test).
+@group(0) @binding(8) var<storage, read> fields: array<vec4<f32>>;
+// Per analysed cell, LEVELS bounds of (lo rgb, T lo), (hi rgb, T hi).
+@group(0) @binding(9) var<storage, read_write> cell_bounds: array<vec4<f32>>;
+// Per analysed cell: l_max | surface << 8.
+@group(0) @binding(10) var<storage, read_write> cell_info: array<u32>;
+
+//!include common/raycast_cells.wgsl
+
+// D_z (set when the pipeline is built) and the levels 0 … log2 D_z.
+const SAMPLES: u32 = 16u;
+const LEVELS: u32 = firstTrailingBit(SAMPLES) + 1u;
+const TF_SIZE: u32 = 256u;
+
+struct Bounds {
+    lo: vec3<f32>,
+    t_lo: f32,
+    hi: vec3<f32>,
+    t_hi: f32,
+}
+
+fn then(front: Bounds, back: Bounds) -> Bounds {
+    var b: Bounds;
+    b.lo = front.lo + front.t_lo * back.lo;
+    b.hi = front.hi + front.t_hi * back.hi;
+    b.t_lo = front.t_lo * back.t_lo;
+    b.t_hi = front.t_hi * back.t_hi;
+    return b;
+}
+
+fn empty_bounds() -> Bounds {
+    return Bounds(vec3<f32>(0.0), 1.0, vec3<f32>(0.0), 1.0);
+}
+
+fn width(b: Bounds) -> f32 {
+    let w = b.hi - b.lo + (b.t_hi - b.t_lo) * params.background;
+    return max(w.x, max(w.y, w.z));
+}
+
+// A sample of path length [len_lo, len_hi] whose colour and κ lie in (c_lo, k_lo)…(c_hi, k_hi).
+fn sample_bounds(lo: vec4<f32>, hi: vec4<f32>, len_lo: f32, len_hi: f32, may_be_empty: bool) -> Bounds {
+    var b: Bounds;
+    b.lo = lo.rgb * (1.0 - exp(-lo.a * len_lo));
+    b.hi = hi.rgb * (1.0 - exp(-hi.a * len_hi));
+    b.t_lo = exp(-hi.a * len_hi);
+    b.t_hi = exp(-lo.a * len_lo);
+    if may_be_empty {
+        b.lo = vec3<f32>(0.0);
+        b.t_hi = 1.0;
+    }
+    return b;
+}
+
+fn ray_length(pixel: vec2<f32>) -> f32 {
+    let ndc = (pixel + vec2<f32>(0.5)) / vec2<f32>(params.size) * 2.0 - vec2<f32>(1.0);
+    return length(vec3<f32>(ndc * params.tan_half, 1.0));
+}
+
+// Shortest and longest path length per unit depth over the rays of bundle b.
+fn ray_length_range(b: vec2<u32>) -> vec2<f32> {
+    let p0 = vec2<f32>(b * BUNDLE_SIZE);
+    let p1 = min(p0 + vec2<f32>(f32(BUNDLE_SIZE - 1u)), vec2<f32>(params.size) - vec2<f32>(1.0));
+    var hi = max(max(ray_length(p0), ray_length(p1)), max(ray_length(vec2<f32>(p0.x, p1.y)), ray_length(vec2<f32>(p1.x, p0.y))));
+    let size = vec2<f32>(params.size);
+    let n0 = ((p0 + vec2<f32>(0.5)) / size * 2.0 - vec2<f32>(1.0)) * params.tan_half;
+    let n1 = ((p1 + vec2<f32>(0.5)) / size * 2.0 - vec2<f32>(1.0)) * params.tan_half;
+    let lo_x = select(select(0.0, max(n0.x, n1.x), max(n0.x, n1.x) < 0.0), min(n0.x, n1.x), min(n0.x, n1.x) > 0.0);
+    let lo_y = select(select(0.0, max(n0.y, n1.y), max(n0.y, n1.y) < 0.0), min(n0.y, n1.y), min(n0.y, n1.y) > 0.0);
+    // Rounding margin: the bound must hold for every ray.
+    return vec2<f32>(sqrt(lo_x * lo_x + lo_y * lo_y + 1.0) * (1.0 - 1e-6), hi * (1.0 + 1e-6));
+}
+
+// Ray bundle size D_xy (set when the pipeline is built).
+const BUNDLE_SIZE: u32 = 8u;
+
+@compute @workgroup_size(RC_WG)
+fn analyse(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let idx = gid.x + gid.y * groups.x * RC_WG;
+    let total = min(compact[frame.cell_count], arrayLength(&cell_info));
+    if idx >= total {
+        return;
+    }
+    let f = frame;
+    let c = cell_list[idx];
+    let bundle_index = c / f.depth_cells;
+    let cz = c % f.depth_cells;
+    let bundle = vec2<u32>(bundle_index % params.bundles.x, bundle_index / params.bundles.x);
+    let range = rc_cell_range(c);
+    var q_lo: array<f32, SAMPLES>;
+    var q_hi: array<f32, SAMPLES>;
+    var depth: array<f32, SAMPLES>;
+    for (var k = 0u; k < SAMPLES; k++) {
+        q_lo[k] = 2.0;
+        q_hi[k] = -1.0;
+        depth[k] = rc_sample_depth(f32(cz * SAMPLES + k), f);
+    }
+    let end_depth = rc_sample_depth(f32(cz * SAMPLES + SAMPLES), f);
+    var surface = false;
+    let h = params.h;
+    for (var j = range.x; j < range.y; j++) {
+        let pj = pairs[j];
+        let p = view_particles[pj];
+        surface = surface || fields[pj].z > -0.5;
+        for (var k = 0u; k < SAMPLES; k++) {
+            if abs(p.z - depth[k]) < h {
+                q_lo[k] = min(q_lo[k], p.w);
+                q_hi[k] = max(q_hi[k], p.w);
+            }
+        }
+    }
+    let widen = surface && (params.flags & RC_SURFACE_DETECTION) != 0u;
+    let lens = ray_length_range(bundle);
+    let n = f32(TF_SIZE - 1u);
+    var l_max = 0u;
+    var exceeded = false;
+    for (var l = 0u; l < LEVELS; l++) {
+        let span = 1u << l;
+        var fine = empty_bounds();
+        var coarse = empty_bounds();
+        for (var k = 0u; k < SAMPLES; k++) {
+            if q_lo[k] > q_hi[k] {
+                continue;
+            }
+            let lo = u32(floor(clamp(q_lo[k], 0.0, 1.0) * n));
+            let hi = min(max(u32(ceil(clamp(q_hi[k], 0.0, 1.0) * n)), lo), TF_SIZE - 1u);
+            let t = 2u * (lo * TF_SIZE + hi);
+            let b_lo = tf_bounds[t];
+            let b_hi = tf_bounds[t + 1u];
+            var next = end_depth;
+            if k + 1u < SAMPLES {
+                next = depth[k + 1u];
+            }
+            let ds = next - depth[k];
+            fine = then(fine, sample_bounds(b_lo, b_hi, ds * lens.x, ds * lens.y, widen));
+            if k % span == 0u {
+                var span_end = end_depth;
+                if k + span < SAMPLES {
+                    span_end = depth[k + span];
+                }
+                let dl = span_end - depth[k];
+                coarse = then(coarse, sample_bounds(b_lo, b_hi, dl * lens.x, dl * lens.y, widen));
+            }
+        }
+        var b = fine;
+        if l > 0u {
+            b.lo = min(fine.lo, coarse.lo);
+            b.hi = max(fine.hi, coarse.hi);
+            b.t_lo = min(fine.t_lo, coarse.t_lo);
+            b.t_hi = max(fine.t_hi, coarse.t_hi);
+            if !exceeded && width(b) <= params.error_tolerance {
+                l_max = l;
+            } else {
+                exceeded = true;
+            }
+        }
+        cell_bounds[2u * (idx * LEVELS + l)] = vec4<f32>(b.lo, b.t_lo);
+        cell_bounds[2u * (idx * LEVELS + l) + 1u] = vec4<f32>(b.hi, b.t_hi);
+    }
+    if widen {
+        l_max = 0u;
+    }
+    cell_info[idx] = l_max | (select(0u, 1u, surface) << 8u);
+}
