@@ -92,6 +92,11 @@ fn ray_length_range(b: vec2<u32>) -> vec2<f32> {
 // Ray bundle size D_xy (set when the pipeline is built).
 const BUNDLE_SIZE: u32 = 8u;
 
+// Particles with q = φ / d above this count as surface here: the solver flags q > −0.5; the
+// renderer widens the band, since a missed surface particle lets a super-pixel spread fluid
+// over empty space.
+const SURFACE_Q: f32 = -0.8;
+
 @compute @workgroup_size(RC_WG)
 fn analyse(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let idx = gid.x + gid.y * groups.x * RC_WG;
@@ -119,7 +124,7 @@ fn analyse(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
     for (var j = range.x; j < range.y; j++) {
         let pj = pairs[j];
         let p = view_particles[pj];
-        surface = surface || fields[pj].z > -0.5;
+        surface = surface || fields[pj].z > SURFACE_Q;
         for (var k = 0u; k < SAMPLES; k++) {
             if abs(p.z - depth[k]) < h {
                 q_lo[k] = min(q_lo[k], p.w);

@@ -248,25 +248,46 @@ pub struct RaycastBenchOptions {
     pub overrides: Vec<String>,
 }
 
+/// The error tolerances measured, 0 = off (full rate), as in the thesis's Table 5.1.
+pub const RAYCAST_TOLERANCES: [f32; 4] = [0.0, 0.001, 0.004, 0.01];
+
 #[derive(Serialize, Debug, Clone)]
 pub struct RaycastBenchRow {
     pub frame: u32,
     pub time_s: f32,
-    /// "off" (full rate) until the error analysis lands.
-    pub error_tolerance: String,
-    /// GPU times: grid construction, ray casting, and the frame in all.
+    /// E_I; 0 = off (full rate).
+    pub error_tolerance: f32,
+    /// GPU times: grid construction, error analysis and greedy, ray casting, the frame.
     pub grid_ms: f64,
+    pub adapt_ms: f64,
     pub raycast_ms: f64,
     pub total_ms: f64,
-    /// Wall time of the frame (submit to image in memory).
-    pub wall_ms: f64,
     pub pairs: u32,
+    pub non_empty_cells: u32,
     pub depth_cells: u32,
-    /// Samples evaluated (rays × samples in non-empty cells), and relative to every ray
-    /// sampling every depth (counts, independent of the machine).
+    /// Samples evaluated (counts, independent of the machine) and relative to full rate.
     pub samples: u64,
-    pub samples_vs_dense: f64,
-    pub particle_reads: u32,
+    pub samples_vs_full: f64,
+    /// Largest difference of a pixel (linear, I + T · background) to the full-rate frame, and
+    /// the share of pixels above E_I.
+    pub max_error: f32,
+    pub share_above: f64,
+}
+
+/// One line of Table 5.1: means over the frames for one E_I.
+#[derive(Serialize, Debug, Clone)]
+pub struct RaycastBenchSummary {
+    pub error_tolerance: f32,
+    pub grid_ms: f64,
+    pub adapt_ms: f64,
+    pub raycast_ms: f64,
+    pub total_ms: f64,
+    pub speedup_raycast: f64,
+    pub speedup_total: f64,
+    pub max_error: f32,
+    pub share_above: f64,
+    pub frames_above: u32,
+    pub samples_vs_full: f64,
 }
 
 #[derive(Serialize, Debug)]
@@ -275,11 +296,14 @@ pub struct RaycastBenchReport {
     pub scene: String,
     pub particles: u32,
     pub size: (u32, u32),
+    pub relax: f32,
     pub rows: Vec<RaycastBenchRow>,
+    pub summary: Vec<RaycastBenchSummary>,
 }
 
 /// Renders `frames` frames of a scene in volume mode (the simulation advancing between them
-/// when enabled) and reports per-frame GPU times and work counts.
+/// when enabled), each at full rate and at every E_I of [`RAYCAST_TOLERANCES`], and reports
+/// GPU times, work counts and errors against the full-rate frame.
 pub fn run_raycast(
     gpu: &GpuOptions,
     opts: &RaycastBenchOptions,
@@ -309,6 +333,16 @@ pub fn run_raycast(
     let target = OffscreenTarget::new(&ctx, opts.size.0, opts.size.1);
     let mut renderer = FrameRenderer::new(&ctx, OFFSCREEN_FORMAT);
     let mut timer = GpuTimer::new(&ctx, 8);
+    let bg = settings
+        .render
+        .background
+        .map(crate::render::srgb_to_linear);
+    let composite = |image: &[[f32; 4]]| -> Vec<[f32; 3]> {
+        image
+            .iter()
+            .map(|p| std::array::from_fn(|c| p[c] + p[3] * bg[c]))
+            .collect()
+    };
     let mut rows = Vec::new();
     for frame in 0..opts.frames {
         let time_s = frame as f32 / settings.output.fps;
@@ -320,103 +354,167 @@ pub fn run_raycast(
             .map(|s| &s.particles)
             .or(still.as_ref())
             .expect("a solver or still particles");
+        let fields = solver
+            .as_ref()
+            .map(|s| s.fields())
+            .or(still_fields.as_ref());
         let camera = path.camera_at(time_s);
-        let mut wall_ms = 0.0;
-        for _attempt in 0..4 {
-            let t0 = Instant::now();
-            timer.begin_frame();
-            let mut encoder = ctx.device.create_command_encoder(&Default::default());
-            renderer.render(
-                &ctx,
-                &mut encoder,
-                &target.view,
-                target.size,
-                &FrameInputs {
-                    camera: &camera,
-                    settings: &settings.render,
-                    boundaries: &settings.boundaries,
-                    particle_spacing: settings.simulation.particle_spacing,
-                    particles,
-                    fields: solver
-                        .as_ref()
-                        .map(|s| s.fields())
-                        .or(still_fields.as_ref()),
-                },
-                &mut timer,
-            );
-            timer.resolve(&mut encoder);
-            ctx.queue.submit([encoder.finish()]);
-            target.read(&ctx)?;
-            wall_ms = t0.elapsed().as_secs_f64() * 1e3;
-            if !renderer.grow_if_needed(&ctx)? {
-                break;
+        let mut full: Vec<[f32; 3]> = Vec::new();
+        let mut full_samples = 0u64;
+        for &e_i in &RAYCAST_TOLERANCES {
+            let mut render = settings.render.clone();
+            render.volume.error_tolerance = e_i;
+            // Twice: the first frame at a tolerance may grow buffers; the second is timed.
+            for _pass in 0..2 {
+                for _attempt in 0..4 {
+                    timer.begin_frame();
+                    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+                    renderer.render(
+                        &ctx,
+                        &mut encoder,
+                        &target.view,
+                        target.size,
+                        &FrameInputs {
+                            camera: &camera,
+                            settings: &render,
+                            boundaries: &settings.boundaries,
+                            particle_spacing: settings.simulation.particle_spacing,
+                            particles,
+                            fields,
+                        },
+                        &mut timer,
+                    );
+                    timer.resolve(&mut encoder);
+                    ctx.queue.submit([encoder.finish()]);
+                    target.read(&ctx)?;
+                    if !renderer.grow_if_needed(&ctx)? {
+                        break;
+                    }
+                }
             }
-        }
-        let times = timer.read(&ctx);
-        let ms = |name: &str| {
-            times
+            let times = timer.read(&ctx);
+            let ms = |name: &str| {
+                times
+                    .iter()
+                    .filter(|t| t.pass == name)
+                    .map(|t| t.ms)
+                    .sum::<f64>()
+            };
+            let volume = renderer.volume();
+            let counters = volume.read_counters(&ctx)?;
+            let (info, image) = volume.read_image(&ctx)?;
+            let image = composite(&image);
+            let b = settings.render.volume.bundle as u64;
+            let samples = counters.bundle_samples as u64 * b * b;
+            if e_i == 0.0 {
+                full = image.clone();
+                full_samples = samples.max(1);
+            }
+            let errors: Vec<f32> = image
                 .iter()
-                .filter(|t| t.pass == name)
-                .map(|t| t.ms)
-                .sum::<f64>()
-        };
-        let counters = renderer.volume().read_counters(&ctx)?;
-        let (info, _) = renderer.volume().read_image(&ctx)?;
-        let params = renderer.volume().last_params();
-        let rays = params.size[0] as u64 * params.size[1] as u64;
-        let b = settings.render.volume.bundle as u64;
-        let samples = counters.bundle_samples as u64 * b * b;
-        let dense = rays * info.samples as u64;
-        let row = RaycastBenchRow {
-            frame,
-            time_s,
-            error_tolerance: "off".into(),
-            grid_ms: ms("volume grid"),
-            raycast_ms: ms("volume march"),
-            total_ms: times.iter().map(|t| t.ms).sum(),
-            wall_ms,
-            pairs: counters.pairs,
-            depth_cells: info.depth_cells,
-            samples,
-            samples_vs_dense: samples as f64 / dense.max(1) as f64,
-            particle_reads: counters.particle_reads,
-        };
-        if progress {
-            eprintln!("{}", format_raycast_row(&row));
+                .zip(&full)
+                .map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).abs()).fold(0.0, f32::max))
+                .collect();
+            let max_error = errors.iter().copied().fold(0.0, f32::max);
+            let above = if e_i > 0.0 {
+                errors.iter().filter(|&&e| e > e_i).count()
+            } else {
+                0
+            };
+            let row = RaycastBenchRow {
+                frame,
+                time_s,
+                error_tolerance: e_i,
+                grid_ms: ms("volume grid"),
+                adapt_ms: ms("volume adapt"),
+                raycast_ms: ms("volume march"),
+                total_ms: times.iter().map(|t| t.ms).sum(),
+                pairs: counters.pairs,
+                non_empty_cells: volume.read_non_empty_cells(&ctx)?,
+                depth_cells: info.depth_cells,
+                samples,
+                samples_vs_full: samples as f64 / full_samples as f64,
+                max_error,
+                share_above: above as f64 / errors.len().max(1) as f64,
+            };
+            if progress {
+                eprintln!("{}", format_raycast_row(&row));
+            }
+            rows.push(row);
         }
-        rows.push(row);
     }
+    let summary = RAYCAST_TOLERANCES
+        .iter()
+        .map(|&e_i| {
+            let mine: Vec<&RaycastBenchRow> =
+                rows.iter().filter(|r| r.error_tolerance == e_i).collect();
+            let off: Vec<&RaycastBenchRow> =
+                rows.iter().filter(|r| r.error_tolerance == 0.0).collect();
+            let mean = |rs: &[&RaycastBenchRow], f: &dyn Fn(&RaycastBenchRow) -> f64| {
+                rs.iter().map(|r| f(r)).sum::<f64>() / rs.len().max(1) as f64
+            };
+            let rc = mean(&mine, &|r| r.raycast_ms);
+            let total = mean(&mine, &|r| r.total_ms);
+            RaycastBenchSummary {
+                error_tolerance: e_i,
+                grid_ms: mean(&mine, &|r| r.grid_ms),
+                adapt_ms: mean(&mine, &|r| r.adapt_ms),
+                raycast_ms: rc,
+                total_ms: total,
+                speedup_raycast: mean(&off, &|r| r.raycast_ms) / rc.max(1e-9),
+                speedup_total: mean(&off, &|r| r.total_ms) / total.max(1e-9),
+                max_error: mine.iter().map(|r| r.max_error).fold(0.0, f32::max),
+                share_above: mean(&mine, &|r| r.share_above),
+                frames_above: mine
+                    .iter()
+                    .filter(|r| e_i > 0.0 && r.max_error > e_i)
+                    .count() as u32,
+                samples_vs_full: mean(&mine, &|r| r.samples_vs_full),
+            }
+        })
+        .collect();
     Ok(RaycastBenchReport {
         adapter: ctx.summary.clone(),
         scene: settings.name.clone(),
         particles: set.len() as u32,
         size: opts.size,
+        relax: settings.render.volume.relax,
         rows,
+        summary,
     })
+}
+
+fn tolerance_label(e_i: f32) -> String {
+    if e_i > 0.0 {
+        format!("{e_i}")
+    } else {
+        "off".into()
+    }
 }
 
 fn format_raycast_row(r: &RaycastBenchRow) -> String {
     format!(
-        "{:>5} {:>7.3} {:>5} {:>9.1} {:>9.1} {:>9.1} {:>9.0} {:>10} {:>6} {:>12} {:>8.3} {:>10}",
+        "frame {:>3} t {:>6.3}  E_I {:>6}  grid {:>8.1}  adapt {:>7.1}  RC {:>9.1}  total {:>9.1} ms  pairs {:>9}  cells {:>7}  samples {:>6.3}  max error {:.5}  above {:.4}",
         r.frame,
         r.time_s,
-        r.error_tolerance,
+        tolerance_label(r.error_tolerance),
         r.grid_ms,
+        r.adapt_ms,
         r.raycast_ms,
         r.total_ms,
-        r.wall_ms,
         r.pairs,
-        r.depth_cells,
-        r.samples,
-        r.samples_vs_dense,
-        r.particle_reads
+        r.non_empty_cells,
+        r.samples_vs_full,
+        r.max_error,
+        r.share_above
     )
 }
 
-/// A plain-text table of the ray-casting report.
+/// A plain-text table of the ray-casting report (the columns of the thesis's Table 5.1).
 pub fn format_raycast_report(r: &RaycastBenchReport) -> String {
     let mut s = format!(
-        "adapter: {} ({}, {}); scene {} ({} particles), {}x{}\n{:>5} {:>7} {:>5} {:>9} {:>9} {:>9} {:>9} {:>10} {:>6} {:>12} {:>8} {:>10}\n",
+        "adapter: {} ({}, {}); scene {} ({} particles), {}x{}, E_relax {}; means over {} frames\n\
+         {:>6} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8} {:>10} {:>9} {:>7} {:>8}\n",
         r.adapter.name,
         r.adapter.backend,
         r.adapter.device_type,
@@ -424,22 +522,35 @@ pub fn format_raycast_report(r: &RaycastBenchReport) -> String {
         r.particles,
         r.size.0,
         r.size.1,
-        "frame",
-        "t (s)",
+        r.relax,
+        r.rows.len() / RAYCAST_TOLERANCES.len().max(1),
         "E_I",
         "grid ms",
+        "adapt ms",
         "RC ms",
         "total ms",
-        "wall ms",
-        "pairs",
-        "M_z",
-        "samples",
-        "/dense",
-        "reads"
+        "RC ×",
+        "total ×",
+        "max error",
+        "rays >E_I",
+        "frames",
+        "samples"
     );
-    for row in &r.rows {
-        s.push_str(&format_raycast_row(row));
-        s.push('\n');
+    for m in &r.summary {
+        s.push_str(&format!(
+            "{:>6} {:>9.1} {:>9.1} {:>10.1} {:>10.1} {:>8.2} {:>8.2} {:>10.5} {:>8.3}% {:>7} {:>8.3}\n",
+            tolerance_label(m.error_tolerance),
+            m.grid_ms,
+            m.adapt_ms,
+            m.raycast_ms,
+            m.total_ms,
+            m.speedup_raycast,
+            m.speedup_total,
+            m.max_error,
+            100.0 * m.share_above,
+            m.frames_above,
+            m.samples_vs_full
+        ));
     }
     s
 }

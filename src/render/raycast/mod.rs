@@ -646,12 +646,18 @@ impl VolumeRenderer {
             run(&mut c, &s.compact_scan_totals, 1, 1);
             run(&mut c, &s.compact_blocks, blocks, 1);
             run(&mut c, &s.gather, cx, cy);
-            if params.error_tolerance > 0.0 {
-                let (ax, ay) = groups_2d(self.cell_capacity);
-                run(&mut c, &s.analyse, ax, ay);
-                let (gx, gy) = groups_2d(params.bundles[0] * params.bundles[1]);
-                run(&mut c, &s.greedy, gx, gy);
-            }
+        }
+        if params.error_tolerance > 0.0 {
+            let mut c = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("volume adapt"),
+                timestamp_writes: timer.compute_pass_writes("volume adapt"),
+            });
+            let (ax, ay) = groups_2d(self.cell_capacity);
+            s.analyse.bind(&mut c);
+            c.dispatch_workgroups(ax, ay, 1);
+            let (gx, gy) = groups_2d(params.bundles[0] * params.bundles[1]);
+            s.greedy.bind(&mut c);
+            c.dispatch_workgroups(gx, gy, 1);
         }
         let mut c = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("volume march"),
