@@ -83,12 +83,21 @@ fn march(
         if params.error_tolerance > 0.0 && idx < arrayLength(&cell_choice) {
             choice = cell_choice[idx];
         }
+        let show_classes = (params.flags & RC_DIAGNOSTIC_CELLS) != 0u;
         if choice == RC_SUPER_PIXEL {
             // Sec. 5.4.2: the mean of the cell's level-0 bounds, no sampling.
             let mid = 0.5 * (cell_bounds[2u * idx * LEVELS] + cell_bounds[2u * idx * LEVELS + 1u]);
-            radiance += transparency * mid.rgb;
+            var rgb = mid.rgb;
+            if show_classes {
+                rgb = vec3<f32>(1.0, 0.85, 0.0) * (1.0 - mid.a);
+            }
+            radiance += transparency * rgb;
             transparency *= mid.a;
             continue;
+        }
+        var class_colour = vec3<f32>(0.5);
+        if choice > 0u {
+            class_colour = vec3<f32>(0.1, 0.8, 0.1);
         }
         // Level l: every 2^l-th sample, each spanning 2^l sample lengths.
         let span = 1u << choice;
@@ -136,7 +145,11 @@ fn march(
                 let ds = (next - depth[k]) * dir_len;
                 // Exact for a constant Q over the sample: c (1 − e^(−κ Δs)).
                 let alpha = 1.0 - exp(-tf.a * ds);
-                radiance += transparency * tf.rgb * alpha;
+                var rgb = tf.rgb;
+                if show_classes {
+                    rgb = class_colour;
+                }
+                radiance += transparency * rgb * alpha;
                 transparency *= 1.0 - alpha;
             }
         }

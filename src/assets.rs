@@ -22,6 +22,7 @@ pub const SCENES: &[EmbeddedAsset] = embed!(
     "scenes/drop_on_plate.toml",
     "scenes/checker_tank.toml",
     "scenes/radial_concentration.toml",
+    "scenes/blocks_into_basin.toml",
     "scenes/tiny.toml",
 );
 

@@ -246,6 +246,9 @@ pub struct RaycastBenchOptions {
     pub frames: u32,
     pub size: (u32, u32),
     pub overrides: Vec<String>,
+    /// Where to write each frame's images: the frame at every E_I, its error against full
+    /// rate as a heat map (error / E_I through inferno; white above E_I), and the cell classes.
+    pub images: Option<std::path::PathBuf>,
 }
 
 /// The error tolerances measured, 0 = off (full rate), as in the thesis's Table 5.1.
@@ -361,6 +364,7 @@ pub fn run_raycast(
         let camera = path.camera_at(time_s);
         let mut full: Vec<[f32; 3]> = Vec::new();
         let mut full_samples = 0u64;
+        let mut last_png: Option<image::RgbaImage> = None;
         for &e_i in &RAYCAST_TOLERANCES {
             let mut render = settings.render.clone();
             render.volume.error_tolerance = e_i;
@@ -386,7 +390,7 @@ pub fn run_raycast(
                     );
                     timer.resolve(&mut encoder);
                     ctx.queue.submit([encoder.finish()]);
-                    target.read(&ctx)?;
+                    last_png = Some(target.read(&ctx)?);
                     if !renderer.grow_if_needed(&ctx)? {
                         break;
                     }
@@ -402,6 +406,7 @@ pub fn run_raycast(
             };
             let volume = renderer.volume();
             let counters = volume.read_counters(&ctx)?;
+            let non_empty_cells = volume.read_non_empty_cells(&ctx)?;
             let (info, image) = volume.read_image(&ctx)?;
             let image = composite(&image);
             let b = settings.render.volume.bundle as u64;
@@ -416,6 +421,64 @@ pub fn run_raycast(
                 .map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).abs()).fold(0.0, f32::max))
                 .collect();
             let max_error = errors.iter().copied().fold(0.0, f32::max);
+            if let (Some(dir), Some(png)) = (&opts.images, &last_png) {
+                let tag = if e_i > 0.0 {
+                    format!("ei{e_i}")
+                } else {
+                    "full".into()
+                };
+                std::fs::create_dir_all(dir)?;
+                crate::output::write_png_atomic(&dir.join(format!("frame{frame:03}_{tag}.png")), png)?;
+                if e_i > 0.0 {
+                    let heat = crate::render::colormap::ColorMap::resolve("inferno")?;
+                    let (w, h) = opts.size;
+                    let map = image::RgbaImage::from_fn(w, h, |x, y| {
+                        let e = errors[(y * w + x) as usize] / e_i;
+                        let c = if e > 1.0 {
+                            [1.0; 3]
+                        } else {
+                            heat.sample(e).map(|v| crate::render::linear_to_srgb(v))
+                        };
+                        image::Rgba([
+                            (c[0] * 255.0) as u8,
+                            (c[1] * 255.0) as u8,
+                            (c[2] * 255.0) as u8,
+                            255,
+                        ])
+                    });
+                    crate::output::write_png_atomic(
+                        &dir.join(format!("frame{frame:03}_{tag}_error.png")),
+                        &map,
+                    )?;
+                    // The cell classes of this frame (Fig. 5.3 colours).
+                    let mut diag = render.clone();
+                    diag.volume.diagnostic = crate::settings::VolumeDiagnostic::Cells;
+                    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+                    timer.begin_frame();
+                    renderer.render(
+                        &ctx,
+                        &mut encoder,
+                        &target.view,
+                        target.size,
+                        &FrameInputs {
+                            camera: &camera,
+                            settings: &diag,
+                            boundaries: &settings.boundaries,
+                            particle_spacing: settings.simulation.particle_spacing,
+                            particles,
+                            fields,
+                        },
+                        &mut timer,
+                    );
+                    timer.resolve(&mut encoder);
+                    ctx.queue.submit([encoder.finish()]);
+                    crate::output::write_png_atomic(
+                        &dir.join(format!("frame{frame:03}_{tag}_cells.png")),
+                        &target.read(&ctx)?,
+                    )?;
+                    let _ = timer.read(&ctx);
+                }
+            }
             let above = if e_i > 0.0 {
                 errors.iter().filter(|&&e| e > e_i).count()
             } else {
@@ -430,7 +493,7 @@ pub fn run_raycast(
                 raycast_ms: ms("volume march"),
                 total_ms: times.iter().map(|t| t.ms).sum(),
                 pairs: counters.pairs,
-                non_empty_cells: volume.read_non_empty_cells(&ctx)?,
+                non_empty_cells,
                 depth_cells: info.depth_cells,
                 samples,
                 samples_vs_full: samples as f64 / full_samples as f64,

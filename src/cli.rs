@@ -99,6 +99,9 @@ pub struct BenchArgs {
     /// raycast: image size.
     #[arg(long, value_name = "WxH", value_parser = parse_size, default_value = "1024x1024")]
     pub size: (u32, u32),
+    /// raycast: also write every frame, its error heat map and its cell classes to DIR.
+    #[arg(long, value_name = "DIR")]
+    pub images: Option<std::path::PathBuf>,
     /// Settings overrides for the benchmark scene, as with the main command.
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub set: Vec<String>,

@@ -33,6 +33,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 frames: b.frames,
                 size: b.size,
                 overrides: b.set.clone(),
+                images: b.images.clone(),
             };
             let report = bench::run_raycast(&gpu, &opts, !b.json)?;
             if b.json {

@@ -13,6 +13,7 @@ fn every_builtin_scene_parses_and_has_particles() {
         "dye_drop",
         "checker_tank",
         "radial_concentration",
+        "blocks_into_basin",
     ] {
         let loaded = scene::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(loaded.settings.name, name);

@@ -45,6 +45,8 @@ struct RaycastParams {
 const RC_SUPER_PIXELS: u32 = 1u;
 const RC_GREEDY: u32 = 2u;
 const RC_SURFACE_DETECTION: u32 = 4u;
+// Draw cells in the colour of their class (grey full rate, green coarser, yellow super-pixel).
+const RC_DIAGNOSTIC_CELLS: u32 = 8u;
 // Cell choice written by the greedy pass: a level 0 … log2 D_z, or a super-pixel.
 const RC_SUPER_PIXEL: u32 = 255u;
 

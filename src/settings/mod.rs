@@ -465,6 +465,17 @@ pub struct VolumeSettings {
     pub greedy: bool,
     /// Keep cells with surface particles at full rate (Sec. 5.3.2). Default true.
     pub surface_detection: bool,
+    /// "cells" draws each cell in the colour of how it was sampled, as in Fig. 5.3: grey full
+    /// rate, green fewer samples along the ray, yellow super-pixel. Default "none".
+    pub diagnostic: VolumeDiagnostic,
+}
+
+/// Diagnostic views of the volume renderer.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum VolumeDiagnostic {
+    None,
+    Cells,
 }
 
 impl Default for VolumeSettings {
@@ -481,6 +492,7 @@ impl Default for VolumeSettings {
             super_pixels: true,
             greedy: true,
             surface_detection: true,
+            diagnostic: VolumeDiagnostic::None,
         }
     }
 }

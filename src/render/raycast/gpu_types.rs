@@ -32,6 +32,7 @@ pub struct RaycastParams {
 pub const RC_SUPER_PIXELS: u32 = 1;
 pub const RC_GREEDY: u32 = 2;
 pub const RC_SURFACE_DETECTION: u32 = 4;
+pub const RC_DIAGNOSTIC_CELLS: u32 = 8;
 /// Cell choice for a super-pixel (levels are 0 … log2 D_z).
 pub const RC_SUPER_PIXEL: u32 = 255;
 

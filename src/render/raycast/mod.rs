@@ -18,7 +18,7 @@ use self::gpu_types::{FrameCounters, FrameInfo, RaycastParams};
 use crate::camera::Camera;
 use crate::gpu::{read_buffer, shaders, ComputeStage, GpuContext, GpuError, GpuTimer};
 use crate::render::colormap::ColorMap;
-use crate::settings::{RenderSettings, VolumeSettings};
+use crate::settings::{RenderSettings, VolumeDiagnostic, VolumeSettings};
 use crate::sim::ParticleBuffers;
 
 /// Kernel sum below which a sample counts as outside the fluid (`RC_MIN_COVERAGE` in
@@ -88,7 +88,8 @@ pub fn raycast_params(
         relax: v.relax,
         flags: ((v.super_pixels as u32) * gpu_types::RC_SUPER_PIXELS)
             | ((v.greedy as u32) * gpu_types::RC_GREEDY)
-            | ((v.surface_detection as u32) * gpu_types::RC_SURFACE_DETECTION),
+            | ((v.surface_detection as u32) * gpu_types::RC_SURFACE_DETECTION)
+            | (((v.diagnostic == VolumeDiagnostic::Cells) as u32) * gpu_types::RC_DIAGNOSTIC_CELLS),
         background: settings.background.map(crate::render::srgb_to_linear),
         ..Default::default()
     }
