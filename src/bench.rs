@@ -428,7 +428,10 @@ pub fn run_raycast(
                     "full".into()
                 };
                 std::fs::create_dir_all(dir)?;
-                crate::output::write_png_atomic(&dir.join(format!("frame{frame:03}_{tag}.png")), png)?;
+                crate::output::write_png_atomic(
+                    &dir.join(format!("frame{frame:03}_{tag}.png")),
+                    png,
+                )?;
                 if e_i > 0.0 {
                     let heat = crate::render::colormap::ColorMap::resolve("inferno")?;
                     let (w, h) = opts.size;
