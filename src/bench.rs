@@ -440,7 +440,7 @@ pub fn run_raycast(
                         let c = if e > 1.0 {
                             [1.0; 3]
                         } else {
-                            heat.sample(e).map(|v| crate::render::linear_to_srgb(v))
+                            heat.sample(e).map(crate::render::linear_to_srgb)
                         };
                         image::Rgba([
                             (c[0] * 255.0) as u8,
