@@ -10,6 +10,7 @@
 @group(0) @binding(2) var<storage, read> cells: array<u32>;
 @group(0) @binding(3) var<storage, read_write> compact: array<u32>;
 @group(0) @binding(4) var<storage, read_write> cell_list: array<u32>;
+@group(0) @binding(5) var<storage, read_write> counters: FrameCounters;
 
 //!include common/raycast_cells.wgsl
 
@@ -30,6 +31,10 @@ fn mark(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
 @compute @workgroup_size(RC_WG)
 fn gather(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let c = gid.x + gid.y * groups.x * RC_WG;
+    if c == 0u {
+        // The scan ends with the total.
+        counters.non_empty_cells = compact[frame.cell_count];
+    }
     if c >= frame.cell_count {
         return;
     }

@@ -364,38 +364,20 @@ pub fn run_raycast(
         let camera = path.camera_at(time_s);
         let mut full: Vec<[f32; 3]> = Vec::new();
         let mut full_samples = 0u64;
-        let mut last_png: Option<image::RgbaImage> = None;
         for &e_i in &RAYCAST_TOLERANCES {
             let mut render = settings.render.clone();
             render.volume.error_tolerance = e_i;
+            let inputs = FrameInputs {
+                camera: &camera,
+                settings: &render,
+                boundaries: &settings.boundaries,
+                particle_spacing: settings.simulation.particle_spacing,
+                particles,
+                fields,
+            };
             // Twice: the first frame at a tolerance may grow buffers; the second is timed.
-            for _pass in 0..2 {
-                for _attempt in 0..4 {
-                    timer.begin_frame();
-                    let mut encoder = ctx.device.create_command_encoder(&Default::default());
-                    renderer.render(
-                        &ctx,
-                        &mut encoder,
-                        &target.view,
-                        target.size,
-                        &FrameInputs {
-                            camera: &camera,
-                            settings: &render,
-                            boundaries: &settings.boundaries,
-                            particle_spacing: settings.simulation.particle_spacing,
-                            particles,
-                            fields,
-                        },
-                        &mut timer,
-                    );
-                    timer.resolve(&mut encoder);
-                    ctx.queue.submit([encoder.finish()]);
-                    last_png = Some(target.read(&ctx)?);
-                    if !renderer.grow_if_needed(&ctx)? {
-                        break;
-                    }
-                }
-            }
+            renderer.render_offscreen(&ctx, &target, &inputs, &mut timer)?;
+            let png = renderer.render_offscreen(&ctx, &target, &inputs, &mut timer)?;
             let times = timer.read(&ctx);
             let ms = |name: &str| {
                 times
@@ -421,7 +403,7 @@ pub fn run_raycast(
                 .map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).abs()).fold(0.0, f32::max))
                 .collect();
             let max_error = errors.iter().copied().fold(0.0, f32::max);
-            if let (Some(dir), Some(png)) = (&opts.images, &last_png) {
+            if let Some(dir) = &opts.images {
                 let tag = if e_i > 0.0 {
                     format!("ei{e_i}")
                 } else {
@@ -430,7 +412,7 @@ pub fn run_raycast(
                 std::fs::create_dir_all(dir)?;
                 crate::output::write_png_atomic(
                     &dir.join(format!("frame{frame:03}_{tag}.png")),
-                    png,
+                    &png,
                 )?;
                 if e_i > 0.0 {
                     let heat = crate::render::colormap::ColorMap::resolve("inferno")?;
@@ -456,30 +438,19 @@ pub fn run_raycast(
                     // The cell classes of this frame (Fig. 5.3 colours).
                     let mut diag = render.clone();
                     diag.volume.diagnostic = crate::settings::VolumeDiagnostic::Cells;
-                    let mut encoder = ctx.device.create_command_encoder(&Default::default());
-                    timer.begin_frame();
-                    renderer.render(
+                    let classes = renderer.render_offscreen(
                         &ctx,
-                        &mut encoder,
-                        &target.view,
-                        target.size,
+                        &target,
                         &FrameInputs {
-                            camera: &camera,
                             settings: &diag,
-                            boundaries: &settings.boundaries,
-                            particle_spacing: settings.simulation.particle_spacing,
-                            particles,
-                            fields,
+                            ..inputs
                         },
                         &mut timer,
-                    );
-                    timer.resolve(&mut encoder);
-                    ctx.queue.submit([encoder.finish()]);
+                    )?;
                     crate::output::write_png_atomic(
                         &dir.join(format!("frame{frame:03}_{tag}_cells.png")),
-                        &target.read(&ctx)?,
+                        &classes,
                     )?;
-                    let _ = timer.read(&ctx);
                 }
             }
             let above = if e_i > 0.0 {

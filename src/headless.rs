@@ -209,35 +209,22 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
             (None, Some(p)) => p,
             (None, None) => unreachable!("either the solver or the still particles exist"),
         };
-        // A frame whose volume pair list overflowed is rendered again with a larger one.
-        for _attempt in 0..4 {
-            timer.begin_frame();
-            let mut encoder = ctx.device.create_command_encoder(&Default::default());
-            renderer.render(
-                &ctx,
-                &mut encoder,
-                &target.view,
-                target.size,
-                &FrameInputs {
-                    camera: &camera,
-                    settings: &settings.render,
-                    boundaries: &settings.boundaries,
-                    particle_spacing: settings.simulation.particle_spacing,
-                    particles,
-                    fields: solver
-                        .as_ref()
-                        .map(|s| s.fields())
-                        .or(still_fields.as_ref()),
-                },
-                &mut timer,
-            );
-            timer.resolve(&mut encoder);
-            ctx.queue.submit([encoder.finish()]);
-            if !renderer.grow_if_needed(&ctx)? {
-                break;
-            }
-        }
-        let image = target.read(&ctx)?;
+        let image = renderer.render_offscreen(
+            &ctx,
+            &target,
+            &FrameInputs {
+                camera: &camera,
+                settings: &settings.render,
+                boundaries: &settings.boundaries,
+                particle_spacing: settings.simulation.particle_spacing,
+                particles,
+                fields: solver
+                    .as_ref()
+                    .map(|s| s.fields())
+                    .or(still_fields.as_ref()),
+            },
+            &mut timer,
+        )?;
         let gpu_times = timer.read(&ctx);
         ctx.check_errors()?;
         let file = format!("frame_{index:05}.png");

@@ -11,6 +11,7 @@ use sphlux::render::colormap::ColorMap;
 use sphlux::render::raycast::adaptive::{
     over_background, render_adaptive, AdaptiveSettings, Bounds, CellChoice, TransferBounds,
 };
+use sphlux::render::raycast::gpu_types::RaycastParams;
 use sphlux::render::raycast::{
     raycast_params, reference, support_radius, transfer_table, VolumeRenderer,
 };
@@ -154,15 +155,8 @@ fn cameras() -> Vec<Camera> {
     ]
 }
 
-struct Measured {
-    max_error: f32,
-    samples: u64,
-    full_samples: u64,
-    super_pixels: usize,
-    coarse_cells: usize,
-}
-
-fn measure(scene: &Scene, camera: &Camera, a: &AdaptiveSettings) -> Measured {
+/// The frame parameters and colour map of `scene` seen from `camera`.
+fn params_for(scene: &Scene, camera: &Camera) -> (RaycastParams, ColorMap) {
     let s = &scene.settings;
     let params = raycast_params(
         camera,
@@ -173,7 +167,20 @@ fn measure(scene: &Scene, camera: &Camera, a: &AdaptiveSettings) -> Measured {
         s.range,
         1 << 20,
     );
-    let map = ColorMap::resolve(&s.colormap).unwrap();
+    (params, ColorMap::resolve(&s.colormap).unwrap())
+}
+
+struct Measured {
+    max_error: f32,
+    samples: u64,
+    full_samples: u64,
+    super_pixels: usize,
+    coarse_cells: usize,
+}
+
+fn measure(scene: &Scene, camera: &Camera, a: &AdaptiveSettings) -> Measured {
+    let s = &scene.settings;
+    let (params, map) = params_for(scene, camera);
     let transfer = transfer_table(&map, &s.volume);
     let dz = s.volume.samples_per_cell;
     let (_, full) = reference::render(&params, dz, &transfer, &scene.positions, &scene.quantity);
@@ -482,16 +489,7 @@ fn gpu_adaptive_frames_keep_the_strict_bound_and_save_samples() {
 
 fn cpu_adaptive_samples(scene: &Scene, camera: &Camera, a: &AdaptiveSettings) -> u64 {
     let s = &scene.settings;
-    let params = raycast_params(
-        camera,
-        SIZE,
-        s,
-        support_radius(S),
-        scene.positions.len() as u32,
-        s.range,
-        1 << 20,
-    );
-    let map = ColorMap::resolve(&s.colormap).unwrap();
+    let (params, map) = params_for(scene, camera);
     render_adaptive(
         &params,
         s.volume.samples_per_cell,

@@ -318,7 +318,7 @@ fn raycast_structs_match_wgsl() {
             pairs,
             bundle_samples,
             particle_reads,
-            _pad0,
+            non_empty_cells,
             _pad1,
             _pad2
         ]

@@ -78,7 +78,9 @@ struct FrameCounters {
     // bundles (times D_xy² = samples evaluated), and particles read into the bundle caches.
     bundle_samples: atomic<u32>,
     particle_reads: atomic<u32>,
-    _pad0: u32,
+    // Non-empty cells of the frame (written by raycast_compact's gather), so one small
+    // readback tells whether the analysis buffers were large enough.
+    non_empty_cells: u32,
     _pad1: u32,
     _pad2: u32,
 }

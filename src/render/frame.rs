@@ -57,6 +57,29 @@ impl FrameRenderer {
         self.volume.grow_if_needed(ctx)
     }
 
+    /// Renders one frame into `target` with timestamps, submits it and reads the image back.
+    /// A frame whose buffers were too small (the volume renderer's pair list) is rendered
+    /// again once they have grown.
+    pub fn render_offscreen(
+        &mut self,
+        ctx: &GpuContext,
+        target: &super::OffscreenTarget,
+        frame: &FrameInputs<'_>,
+        timer: &mut GpuTimer,
+    ) -> Result<image::RgbaImage, crate::gpu::GpuError> {
+        for _attempt in 0..4 {
+            timer.begin_frame();
+            let mut encoder = ctx.device.create_command_encoder(&Default::default());
+            self.render(ctx, &mut encoder, &target.view, target.size, frame, timer);
+            timer.resolve(&mut encoder);
+            ctx.queue.submit([encoder.finish()]);
+            if !self.grow_if_needed(ctx)? {
+                break;
+            }
+        }
+        Ok(target.read(ctx)?)
+    }
+
     pub fn color_format(&self) -> wgpu::TextureFormat {
         self.color_format
     }

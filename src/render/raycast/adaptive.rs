@@ -20,7 +20,7 @@
 use glam::{Mat4, Vec3, Vec4};
 
 use super::gpu_types::{FrameInfo, RaycastParams};
-use super::reference::frame_info;
+use super::reference::{frame_info, transfer_at};
 use super::TF_SIZE;
 
 /// The error-analysis settings (render.volume.* once on the GPU).
@@ -560,13 +560,4 @@ fn level_bounds(
         t_lo: fine.t_lo.min(coarse.t_lo),
         t_hi: fine.t_hi.max(coarse.t_hi),
     }
-}
-
-fn transfer_at(transfer: &[[f32; 4]], absorption: f64, q: f64) -> ([f64; 3], f64) {
-    let x = q.clamp(0.0, 1.0) * (TF_SIZE - 1) as f64;
-    let i = (x.floor() as usize).min(TF_SIZE - 2);
-    let f = x - i as f64;
-    let v: [f64; 4] =
-        std::array::from_fn(|k| transfer[i][k] as f64 * (1.0 - f) + transfer[i + 1][k] as f64 * f);
-    ([v[0], v[1], v[2]], v[3] * absorption)
 }

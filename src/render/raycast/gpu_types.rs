@@ -57,7 +57,7 @@ pub struct FrameCounters {
     pub pairs: u32,
     pub bundle_samples: u32,
     pub particle_reads: u32,
-    pub _pad0: u32,
+    pub non_empty_cells: u32,
     pub _pad1: u32,
     pub _pad2: u32,
 }

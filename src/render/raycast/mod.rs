@@ -132,7 +132,6 @@ struct Stages {
     analyse: ComputeStage,
     greedy: ComputeStage,
     march: ComputeStage,
-    compact: wgpu::Buffer,
     cell_choice: wgpu::Buffer,
     cell_bounds: wgpu::Buffer,
     composite: wgpu::BindGroup,
@@ -449,6 +448,7 @@ impl VolumeRenderer {
                     Some(&cells),
                     Some(&compact),
                     (entry == "gather").then_some(&cell_list),
+                    (entry == "gather").then_some(&counters),
                 ],
             )
         };
@@ -539,7 +539,6 @@ impl VolumeRenderer {
             analyse,
             greedy,
             march,
-            compact,
             cell_choice,
             cell_bounds,
             composite,
@@ -687,13 +686,11 @@ impl VolumeRenderer {
             return Ok(false);
         }
         let counters: FrameCounters = *bytemuck::from_bytes(&read_buffer(ctx, &s.counters, 32)?);
-        if self.last_params.error_tolerance > 0.0 {
-            // Cells beyond the analysis capacity were drawn at full rate (correct, slower):
-            // make room for the next frame.
-            let cells = self.read_non_empty_cells(ctx)?;
-            if cells > self.cell_capacity {
-                self.cell_capacity = cells + cells / 4;
-            }
+        // Cells beyond the analysis capacity were drawn at full rate (correct, slower): make
+        // room for the next frame.
+        let cells = counters.non_empty_cells;
+        if self.last_params.error_tolerance > 0.0 && cells > self.cell_capacity {
+            self.cell_capacity = cells + cells / 4;
         }
         if counters.pairs <= self.pair_capacity {
             return Ok(false);
@@ -723,15 +720,9 @@ impl VolumeRenderer {
         Ok(*bytemuck::from_bytes(&read_buffer(ctx, &s.counters, 32)?))
     }
 
-    /// Non-empty cells of the last frame (the total at the end of the compact index).
+    /// Non-empty cells of the last frame.
     pub fn read_non_empty_cells(&self, ctx: &GpuContext) -> Result<u32, GpuError> {
-        let Some(s) = &self.stages else {
-            return Ok(0);
-        };
-        let info: FrameInfo = *bytemuck::from_bytes(&read_buffer(ctx, &s.frame, 32)?);
-        let all = read_buffer(ctx, &s.compact, (info.cell_count as u64 + 1) * 4)?;
-        let index: &[u32] = bytemuck::cast_slice(&all);
-        Ok(index[info.cell_count as usize])
+        Ok(self.read_counters(ctx)?.non_empty_cells)
     }
 
     /// The greedy pass's choice per non-empty cell (a level, or `RC_SUPER_PIXEL`), in compact

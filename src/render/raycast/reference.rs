@@ -35,7 +35,9 @@ pub fn frame_info(params: &RaycastParams, samples_per_cell: u32, particles: &[Ve
     f
 }
 
-fn transfer_at(transfer: &[[f32; 4]], absorption: f64, q: f64) -> ([f64; 3], f64) {
+/// The transfer function at `q` (colour, κ), interpolated as `transfer_at` in
+/// shaders/raycast_march.wgsl.
+pub(super) fn transfer_at(transfer: &[[f32; 4]], absorption: f64, q: f64) -> ([f64; 3], f64) {
     let x = q.clamp(0.0, 1.0) * (TF_SIZE - 1) as f64;
     let i = (x.floor() as usize).min(TF_SIZE - 2);
     let f = x - i as f64;
