@@ -3,8 +3,11 @@
 // particle of the cell within h in depth), transfer-function bounds from the 2-D table
 // (colour and κ over every value interval), cell bounds for every level l (Sec. 5.3.2: the
 // union of the full-rate and the level-l interval composites, so both values lie inside), and
-// l_max. Cells with surface particles stay at level 0 and get the bounds [0, ·] for radiance and
-// [·, 1] for transparency, since rays may cross empty space there. CPU twin:
+// l_max. A sample that some ray of the bundle may find empty (its coverage Σ V W is not
+// provably above the march's threshold over the bundle's whole footprint at that depth) gets
+// the bounds [0, ·] for radiance and [·, 1] for transparency, so the bound also holds where rays
+// cross empty space. Cells with surface particles stay at level 0 (the thesis) unless
+// RC_ADAPT_SURFACE lets them adapt under those bounds. CPU twin:
 // src/render/raycast/adaptive.rs.
 //!include common/raycast.wgsl
 
@@ -23,6 +26,7 @@
 @group(0) @binding(9) var<storage, read_write> cell_bounds: array<vec4<f32>>;
 // Per analysed cell: l_max | surface << 8.
 @group(0) @binding(10) var<storage, read_write> cell_info: array<u32>;
+@group(0) @binding(11) var<storage, read> view_volume: array<f32>;
 
 //!include common/raycast_cells.wgsl
 
@@ -89,6 +93,18 @@ fn ray_length_range(b: vec2<u32>) -> vec2<f32> {
     return vec2<f32>(sqrt(lo_x * lo_x + lo_y * lo_y + 1.0) * (1.0 - 1e-6), hi * (1.0 + 1e-6));
 }
 
+// View-space (x, y) per unit depth of the bundle's first and last pixel-centre rays, as
+// (x_min, y_min, x_max, y_max): at depth s the bundle's rays cross the rectangle s · that.
+fn footprint(b: vec2<u32>) -> vec4<f32> {
+    let size = vec2<f32>(params.size);
+    let p0 = vec2<f32>(b * BUNDLE_SIZE);
+    let p1 = min(p0 + vec2<f32>(f32(BUNDLE_SIZE - 1u)), size - vec2<f32>(1.0));
+    let n0 = ((p0 + vec2<f32>(0.5)) / size * 2.0 - vec2<f32>(1.0)) * params.tan_half;
+    let n1 = ((p1 + vec2<f32>(0.5)) / size * 2.0 - vec2<f32>(1.0)) * params.tan_half;
+    // Rows grow downwards: view y = −ndc.y · tan.
+    return vec4<f32>(min(n0.x, n1.x), min(-n0.y, -n1.y), max(n0.x, n1.x), max(-n0.y, -n1.y));
+}
+
 // Ray bundle size D_xy (set when the pipeline is built).
 const BUNDLE_SIZE: u32 = 8u;
 
@@ -113,26 +129,37 @@ fn analyse(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
     var q_lo: array<f32, SAMPLES>;
     var q_hi: array<f32, SAMPLES>;
     var depth: array<f32, SAMPLES>;
+    // A lower bound of Σ V W over the bundle's rays at each sample depth.
+    var coverage: array<f32, SAMPLES>;
     for (var k = 0u; k < SAMPLES; k++) {
         q_lo[k] = 2.0;
         q_hi[k] = -1.0;
         depth[k] = rc_sample_depth(f32(cz * SAMPLES + k), f);
+        coverage[k] = 0.0;
     }
+    let foot = footprint(bundle);
     let end_depth = rc_sample_depth(f32(cz * SAMPLES + SAMPLES), f);
     var surface = false;
     let h = params.h;
     for (var j = range.x; j < range.y; j++) {
-        let pj = pairs[j];
+        let pj = pairs[j] & RC_PAIR_INDEX;
         let p = view_particles[pj];
+        let vol = view_volume[pj];
         surface = surface || fields[pj].z > SURFACE_Q;
         for (var k = 0u; k < SAMPLES; k++) {
-            if abs(p.z - depth[k]) < h {
+            let s = depth[k];
+            if abs(p.z - s) < h {
                 q_lo[k] = min(q_lo[k], p.w);
                 q_hi[k] = max(q_hi[k], p.w);
+                // The kernel at the footprint's farthest corner from the particle.
+                let dx = max(abs(foot.x * s - p.x), abs(foot.z * s - p.x));
+                let dy = max(abs(foot.y * s - p.y), abs(foot.w * s - p.y));
+                let dz = s - p.z;
+                coverage[k] += vol * rc_kernel(dx * dx + dy * dy + dz * dz);
             }
         }
     }
-    let widen = surface && (params.flags & RC_SURFACE_DETECTION) != 0u;
+    let detect = (params.flags & RC_SURFACE_DETECTION) != 0u;
     let lens = ray_length_range(bundle);
     let n = f32(TF_SIZE - 1u);
     var l_max = 0u;
@@ -155,6 +182,8 @@ fn analyse(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
                 next = depth[k + 1u];
             }
             let ds = next - depth[k];
+            // Twice the threshold: a margin for rounding in the march's sums.
+            let widen = detect && coverage[k] <= 2.0 * RC_MIN_COVERAGE;
             fine = then(fine, sample_bounds(b_lo, b_hi, ds * lens.x, ds * lens.y, widen));
             if k % span == 0u {
                 var span_end = end_depth;
@@ -180,7 +209,7 @@ fn analyse(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
         cell_bounds[2u * (idx * LEVELS + l)] = vec4<f32>(b.lo, b.t_lo);
         cell_bounds[2u * (idx * LEVELS + l) + 1u] = vec4<f32>(b.hi, b.t_hi);
     }
-    if widen {
+    if surface && detect && (params.flags & RC_ADAPT_SURFACE) == 0u {
         l_max = 0u;
     }
     cell_info[idx] = l_max | (select(0u, 1u, surface) << 8u);

@@ -107,7 +107,7 @@ fn scatter(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
             for (var z = b.lo.z; z <= b.hi.z; z++) {
                 let slot = atomicAdd(&cells[rc_cell_index(vec2<u32>(x, y), z, frame.depth_cells)], 1u);
                 if slot < params.pair_capacity {
-                    pairs[slot] = i;
+                    pairs[slot] = i | select(0u, RC_PAIR_NEXT, z < b.hi.z);
                 }
             }
         }

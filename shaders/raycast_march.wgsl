@@ -35,6 +35,9 @@ const LEVELS: u32 = firstTrailingBit(SAMPLES) + 1u;
 
 var<workgroup> cache_particle: array<vec4<f32>, THREADS>;
 var<workgroup> cache_volume: array<f32, THREADS>;
+// Compaction of a merged cell's chunk (redundant references skipped).
+var<workgroup> cache_fill: atomic<u32>;
+var<workgroup> cache_count: u32;
 
 // Transfer function at Q: colour and absorption per metre (linear interpolation of the table).
 fn transfer_at(q: f32) -> vec4<f32> {
@@ -64,26 +67,27 @@ fn march(
     let f = frame;
     var radiance = vec3<f32>(0.0);
     var transparency = 1.0;
+    // The samples of the current (possibly merged) cell: depth, path length, sums.
     var qv: array<f32, SAMPLES>;
     var vw: array<f32, SAMPLES>;
     var depth: array<f32, SAMPLES>;
+    var path: array<f32, SAMPLES>;
     var visited = 0u;
     var reads = 0u;
+    let adaptive = params.error_tolerance > 0.0;
+    let merge = adaptive && (params.flags & RC_MERGE_CELLS) != 0u;
+    let show_classes = (params.flags & RC_DIAGNOSTIC_CELLS) != 0u;
     // The bundle's non-empty cells, front to back.
     let base = rc_cell_index(wid.xy, 0u, f.depth_cells);
     let first = compact[base];
     let last = compact[base + f.depth_cells];
-    for (var idx = first; idx < last; idx++) {
-        let c = cell_list[idx];
-        let cz = c - base;
-        let range = rc_cell_range(c);
-        let begin = range.x;
-        let end = range.y;
+    let analysed = arrayLength(&cell_choice);
+    var idx = first;
+    while idx < last {
         var choice = 0u;
-        if params.error_tolerance > 0.0 && idx < arrayLength(&cell_choice) {
+        if adaptive && idx < analysed {
             choice = cell_choice[idx];
         }
-        let show_classes = (params.flags & RC_DIAGNOSTIC_CELLS) != 0u;
         if choice == RC_SUPER_PIXEL {
             // Sec. 5.4.2: the mean of the cell's level-0 bounds, no sampling.
             let mid = 0.5 * (cell_bounds[2u * idx * LEVELS] + cell_bounds[2u * idx * LEVELS + 1u]);
@@ -93,58 +97,115 @@ fn march(
             }
             radiance += transparency * rgb;
             transparency *= mid.a;
+            idx++;
             continue;
+        }
+        // Cell merging (Sec. 5.5.2): following cells at coarser levels join while their
+        // samples fit the D_z slots, so the merged cell keeps D_z samples. Every cell keeps
+        // its own sample positions, so merging changes no pixel, only the particle reads.
+        var used = SAMPLES >> choice;
+        var group_end = idx + 1u;
+        if merge && choice > 0u {
+            while group_end < last && group_end < analysed {
+                let next = cell_choice[group_end];
+                if next == 0u || next == RC_SUPER_PIXEL || used + (SAMPLES >> next) > SAMPLES {
+                    break;
+                }
+                used += SAMPLES >> next;
+                group_end++;
+            }
+        }
+        // Level l: every 2^l-th sample of the cell, each spanning 2^l sample lengths.
+        var k = 0u;
+        for (var g = idx; g < group_end; g++) {
+            var span = 1u;
+            if g != idx || choice > 0u {
+                span = 1u << cell_choice[g];
+            }
+            let cz = cell_list[g] - base;
+            for (var m = 0u; m < SAMPLES; m += span) {
+                let s0 = rc_sample_depth(f32(cz * SAMPLES + m), f);
+                let s1 = rc_sample_depth(f32(cz * SAMPLES + m + span), f);
+                depth[k] = s0;
+                path[k] = (s1 - s0) * dir_len;
+                qv[k] = 0.0;
+                vw[k] = 0.0;
+                k++;
+            }
+        }
+        visited += used;
+        let merged = group_end > idx + 1u;
+        for (var g = idx; g < group_end; g++) {
+            let range = rc_cell_range(cell_list[g]);
+            // In a merged cell, a particle that the next cell holds too is read there.
+            let skip_shared = merged && g + 1u < group_end;
+            for (var chunk = range.x; chunk < range.y; chunk += THREADS) {
+                var n = min(THREADS, range.y - chunk);
+                if skip_shared {
+                    if t < n {
+                        let e = pairs[chunk + t];
+                        if (e & RC_PAIR_NEXT) == 0u {
+                            let slot = atomicAdd(&cache_fill, 1u);
+                            let j = e & RC_PAIR_INDEX;
+                            cache_particle[slot] = view_particles[j];
+                            cache_volume[slot] = view_volume[j];
+                        }
+                    }
+                    workgroupBarrier();
+                    if t == 0u {
+                        cache_count = atomicExchange(&cache_fill, 0u);
+                    }
+                    n = workgroupUniformLoad(&cache_count);
+                } else {
+                    if t < n {
+                        let j = pairs[chunk + t] & RC_PAIR_INDEX;
+                        cache_particle[t] = view_particles[j];
+                        cache_volume[t] = view_volume[j];
+                    }
+                    workgroupBarrier();
+                }
+                reads += n;
+                for (var m = 0u; m < n; m++) {
+                    let p = cache_particle[m];
+                    // The ray (dir.xy s, s) meets the support where |D s − p|² < h²,
+                    // D = (dir.xy, 1): a quadratic in s. Samples outside [s_in, s_out] (all of
+                    // them for rays that miss) get nothing from the particle.
+                    let dp = dot(ray, p.xyz);
+                    let disc = dp * dp - ray_len2 * (dot(p.xyz, p.xyz) - params.h * params.h);
+                    if disc <= 0.0 {
+                        continue;
+                    }
+                    let root = sqrt(disc);
+                    let s_in = (dp - root) / ray_len2;
+                    let s_out = (dp + root) / ray_len2;
+                    let vol = cache_volume[m];
+                    for (var i = 0u; i < used; i++) {
+                        let s = depth[i];
+                        if s >= s_out {
+                            break;
+                        }
+                        if s <= s_in {
+                            continue;
+                        }
+                        let d = vec3<f32>(dir.xy * s - p.xy, s - p.z);
+                        let w = vol * rc_kernel(dot(d, d));
+                        qv[i] += w * p.w;
+                        vw[i] += w;
+                    }
+                }
+                workgroupBarrier();
+            }
         }
         var class_colour = vec3<f32>(0.5);
         if choice > 0u {
             class_colour = vec3<f32>(0.1, 0.8, 0.1);
         }
-        // Level l: every 2^l-th sample, each spanning 2^l sample lengths.
-        let span = 1u << choice;
-        visited += SAMPLES / span;
-        reads += end - begin;
-        for (var k = 0u; k < SAMPLES; k++) {
-            qv[k] = 0.0;
-            vw[k] = 0.0;
-            depth[k] = rc_sample_depth(f32(cz * SAMPLES + k), f);
-        }
-        for (var chunk = begin; chunk < end; chunk += THREADS) {
-            let n = min(THREADS, end - chunk);
-            if t < n {
-                let j = pairs[chunk + t];
-                cache_particle[t] = view_particles[j];
-                cache_volume[t] = view_volume[j];
-            }
-            workgroupBarrier();
-            for (var m = 0u; m < n; m++) {
-                let p = cache_particle[m];
-                // The ray (dir.xy s, s) meets the support where |D s − p|² < h², D = (dir.xy, 1):
-                // a quadratic in s. Rays that miss skip the particle (the kernel is zero on
-                // all their samples).
-                let dp = dot(ray, p.xyz);
-                let disc = dp * dp - ray_len2 * (dot(p.xyz, p.xyz) - params.h * params.h);
-                if disc <= 0.0 {
-                    continue;
-                }
-                let vol = cache_volume[m];
-                for (var k = 0u; k < SAMPLES; k += span) {
-                    let s = depth[k];
-                    let d = vec3<f32>(dir.xy * s - p.xy, s - p.z);
-                    let w = vol * rc_kernel(dot(d, d));
-                    qv[k] += w * p.w;
-                    vw[k] += w;
-                }
-            }
-            workgroupBarrier();
-        }
-        for (var k = 0u; k < SAMPLES; k += span) {
-            if vw[k] > RC_MIN_COVERAGE {
-                let q = qv[k] / vw[k];
+        for (var i = 0u; i < used; i++) {
+            if vw[i] > RC_MIN_COVERAGE {
+                let q = qv[i] / vw[i];
                 let tf = transfer_at(q);
-                let next = rc_sample_depth(f32(cz * SAMPLES + k + span), f);
-                let ds = (next - depth[k]) * dir_len;
                 // Exact for a constant Q over the sample: c (1 − e^(−κ Δs)).
-                let alpha = 1.0 - exp(-tf.a * ds);
+                let alpha = 1.0 - exp(-tf.a * path[i]);
                 var rgb = tf.rgb;
                 if show_classes {
                     rgb = class_colour;
@@ -153,6 +214,7 @@ fn march(
                 transparency *= 1.0 - alpha;
             }
         }
+        idx = group_end;
     }
     if t == 0u {
         atomicAdd(&counters.bundle_samples, visited);

@@ -271,6 +271,10 @@ pub struct RaycastBenchRow {
     /// Samples evaluated (counts, independent of the machine) and relative to full rate.
     pub samples: u64,
     pub samples_vs_full: f64,
+    /// Particles read into the bundle caches (cell merging reads fewer), and relative to full
+    /// rate.
+    pub particle_reads: u64,
+    pub reads_vs_full: f64,
     /// Largest difference of a pixel (linear, I + T · background) to the full-rate frame, and
     /// the share of pixels above E_I.
     pub max_error: f32,
@@ -291,6 +295,7 @@ pub struct RaycastBenchSummary {
     pub share_above: f64,
     pub frames_above: u32,
     pub samples_vs_full: f64,
+    pub reads_vs_full: f64,
 }
 
 #[derive(Serialize, Debug)]
@@ -364,6 +369,7 @@ pub fn run_raycast(
         let camera = path.camera_at(time_s);
         let mut full: Vec<[f32; 3]> = Vec::new();
         let mut full_samples = 0u64;
+        let mut full_reads = 0u64;
         for &e_i in &RAYCAST_TOLERANCES {
             let mut render = settings.render.clone();
             render.volume.error_tolerance = e_i;
@@ -396,6 +402,7 @@ pub fn run_raycast(
             if e_i == 0.0 {
                 full = image.clone();
                 full_samples = samples.max(1);
+                full_reads = (counters.particle_reads as u64).max(1);
             }
             let errors: Vec<f32> = image
                 .iter()
@@ -471,6 +478,8 @@ pub fn run_raycast(
                 depth_cells: info.depth_cells,
                 samples,
                 samples_vs_full: samples as f64 / full_samples as f64,
+                particle_reads: counters.particle_reads as u64,
+                reads_vs_full: counters.particle_reads as f64 / full_reads as f64,
                 max_error,
                 share_above: above as f64 / errors.len().max(1) as f64,
             };
@@ -507,6 +516,7 @@ pub fn run_raycast(
                     .filter(|r| e_i > 0.0 && r.max_error > e_i)
                     .count() as u32,
                 samples_vs_full: mean(&mine, &|r| r.samples_vs_full),
+                reads_vs_full: mean(&mine, &|r| r.reads_vs_full),
             }
         })
         .collect();
@@ -531,7 +541,7 @@ fn tolerance_label(e_i: f32) -> String {
 
 fn format_raycast_row(r: &RaycastBenchRow) -> String {
     format!(
-        "frame {:>3} t {:>6.3}  E_I {:>6}  grid {:>8.1}  adapt {:>7.1}  RC {:>9.1}  total {:>9.1} ms  pairs {:>9}  cells {:>7}  samples {:>6.3}  max error {:.5}  above {:.4}",
+        "frame {:>3} t {:>6.3}  E_I {:>6}  grid {:>8.1}  adapt {:>7.1}  RC {:>9.1}  total {:>9.1} ms  pairs {:>9}  cells {:>7}  samples {:>6.3}  reads {:>6.3}  max error {:.5}  above {:.4}",
         r.frame,
         r.time_s,
         tolerance_label(r.error_tolerance),
@@ -542,6 +552,7 @@ fn format_raycast_row(r: &RaycastBenchRow) -> String {
         r.pairs,
         r.non_empty_cells,
         r.samples_vs_full,
+        r.reads_vs_full,
         r.max_error,
         r.share_above
     )
@@ -551,7 +562,7 @@ fn format_raycast_row(r: &RaycastBenchRow) -> String {
 pub fn format_raycast_report(r: &RaycastBenchReport) -> String {
     let mut s = format!(
         "adapter: {} ({}, {}); scene {} ({} particles), {}x{}, E_relax {}; means over {} frames\n\
-         {:>6} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8} {:>10} {:>9} {:>7} {:>8}\n",
+         {:>6} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8} {:>10} {:>9} {:>7} {:>8} {:>8}\n",
         r.adapter.name,
         r.adapter.backend,
         r.adapter.device_type,
@@ -571,11 +582,12 @@ pub fn format_raycast_report(r: &RaycastBenchReport) -> String {
         "max error",
         "rays >E_I",
         "frames",
-        "samples"
+        "samples",
+        "reads"
     );
     for m in &r.summary {
         s.push_str(&format!(
-            "{:>6} {:>9.1} {:>9.1} {:>10.1} {:>10.1} {:>8.2} {:>8.2} {:>10.5} {:>8.3}% {:>7} {:>8.3}\n",
+            "{:>6} {:>9.1} {:>9.1} {:>10.1} {:>10.1} {:>8.2} {:>8.2} {:>10.5} {:>8.3}% {:>7} {:>8.3} {:>8.3}\n",
             tolerance_label(m.error_tolerance),
             m.grid_ms,
             m.adapt_ms,
@@ -586,7 +598,8 @@ pub fn format_raycast_report(r: &RaycastBenchReport) -> String {
             m.max_error,
             100.0 * m.share_above,
             m.frames_above,
-            m.samples_vs_full
+            m.samples_vs_full,
+            m.reads_vs_full
         ));
     }
     s

@@ -9,7 +9,8 @@ use sphlux::camera::Camera;
 use sphlux::gpu::{GpuContext, GpuTimer};
 use sphlux::render::colormap::ColorMap;
 use sphlux::render::raycast::adaptive::{
-    over_background, render_adaptive, AdaptiveSettings, Bounds, CellChoice, TransferBounds,
+    merged_cells, over_background, render_adaptive, AdaptiveSettings, Bounds, CellChoice,
+    TransferBounds,
 };
 use sphlux::render::raycast::gpu_types::RaycastParams;
 use sphlux::render::raycast::{
@@ -225,6 +226,7 @@ fn strict(e_i: f32) -> AdaptiveSettings {
         super_pixels: true,
         greedy: true,
         surface_detection: true,
+        adapt_surface_cells: true,
     }
 }
 
@@ -382,6 +384,18 @@ fn render_gpu(
     camera: &Camera,
     a: &AdaptiveSettings,
 ) -> (Vec<[f32; 4]>, u64) {
+    let (image, samples, _) = render_gpu_with(ctx, scene, camera, a, true);
+    (image, samples)
+}
+
+/// As [`render_gpu`], with cell merging on or off; also the particles read.
+fn render_gpu_with(
+    ctx: &GpuContext,
+    scene: &Scene,
+    camera: &Camera,
+    a: &AdaptiveSettings,
+    merge: bool,
+) -> (Vec<[f32; 4]>, u64, u64) {
     let set = ParticleSet {
         position: scene.positions.iter().map(|p| p.truncate()).collect(),
         velocity: vec![Vec3::ZERO; scene.positions.len()],
@@ -409,6 +423,8 @@ fn render_gpu(
     s.volume.super_pixels = a.super_pixels;
     s.volume.greedy = a.greedy;
     s.volume.surface_detection = a.surface_detection;
+    s.volume.adapt_surface_cells = a.adapt_surface_cells;
+    s.volume.merge_cells = merge;
     let mut volume = VolumeRenderer::new(ctx, OFFSCREEN_FORMAT, DEPTH_FORMAT);
     let mut timer = GpuTimer::new(ctx, 4);
     for _ in 0..3 {
@@ -436,6 +452,7 @@ fn render_gpu(
     (
         over_background(&image, background()),
         counters.bundle_samples as u64 * b * b,
+        counters.particle_reads as u64,
     )
 }
 
@@ -502,4 +519,101 @@ fn cpu_adaptive_samples(scene: &Scene, camera: &Camera, a: &AdaptiveSettings) ->
         background(),
     )
     .samples
+}
+
+#[test]
+fn merged_cells_keep_d_z_samples_and_skip_super_pixels() {
+    use CellChoice::{Level as L, SuperPixel as Sp};
+    // D_z = 16: level 1 = 8 samples, level 2 = 4, level 3 = 2, level 4 = 1.
+    let choices = [
+        L(0),
+        L(1),
+        L(1),
+        L(2),
+        L(2),
+        Sp,
+        L(1),
+        L(3),
+        L(4),
+        L(2),
+        L(0),
+        L(4),
+    ];
+    let groups = merged_cells(&choices, 16);
+    assert_eq!(groups, vec![0..1, 1..3, 3..5, 6..10, 10..11, 11..12]);
+    // A level-1 cell after a full group starts a new one.
+    assert_eq!(merged_cells(&[L(1), L(1), L(1)], 16), vec![0..2, 2..3]);
+    assert!(merged_cells(&[Sp, Sp], 16).is_empty());
+}
+
+#[test]
+fn cell_merging_changes_no_pixel_and_reads_each_particle_once() {
+    let ctx = GpuContext::new_headless(&Default::default())
+        .expect("a GPU adapter (install mesa-vulkan-drivers)");
+    // The thesis's relaxed estimate (E_relax = 1), with the surface cells of these small
+    // scenes (nearly all cells) free to adapt: many cells at coarser levels.
+    let a = AdaptiveSettings {
+        relax: 1.0,
+        surface_detection: false,
+        adapt_surface_cells: true,
+        ..strict(0.01)
+    };
+    let (mut merged_all, mut unmerged_all) = (0u64, 0u64);
+    for scene in scenes() {
+        let camera = &cameras()[0];
+        let (merged, samples_m, reads_m) = render_gpu_with(&ctx, &scene, camera, &a, true);
+        let (unmerged, samples_u, reads_u) = render_gpu_with(&ctx, &scene, camera, &a, false);
+        let diff = merged
+            .iter()
+            .zip(&unmerged)
+            .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs()))
+            .fold(0.0, f32::max);
+        // The CPU twin counts reads as the size of each merged cell's particle set.
+        let s = &scene.settings;
+        let (params, map) = params_for(&scene, camera);
+        let cpu = render_adaptive(
+            &params,
+            s.volume.samples_per_cell,
+            s.volume.bundle,
+            &transfer_table(&map, &s.volume),
+            &scene.positions,
+            &scene.quantity,
+            &scene.surface,
+            &a,
+            background(),
+        );
+        let coarse = cpu
+            .cells
+            .iter()
+            .filter(|c| matches!(c.2, CellChoice::Level(l) if l > 0))
+            .count();
+        let surface = cpu.cells.iter().filter(|c| c.3).count();
+        println!(
+            "{:<55} {} cells ({surface} surface, {coarse} coarse): reads merged {reads_m} (CPU {}), unmerged {reads_u} (CPU {}), max diff {diff:.2e}",
+            scene.name, cpu.cells.len(), cpu.particle_reads, cpu.unmerged_reads
+        );
+        assert!(
+            diff <= 1e-5,
+            "{}: merging changed a pixel by {diff}",
+            scene.name
+        );
+        assert_eq!(samples_m, samples_u, "{}", scene.name);
+        assert!(reads_m <= reads_u, "{}", scene.name);
+        for (gpu, cpu, what) in [
+            (reads_m, cpu.particle_reads, "merged"),
+            (reads_u, cpu.unmerged_reads, "unmerged"),
+        ] {
+            assert!(
+                (gpu as f64 - cpu as f64).abs() <= 0.03 * cpu as f64,
+                "{} {what}: GPU read {gpu} particles, CPU twin {cpu}",
+                scene.name
+            );
+        }
+        merged_all += reads_m;
+        unmerged_all += reads_u;
+    }
+    assert!(
+        merged_all < unmerged_all,
+        "merging saved no particle reads ({merged_all} vs {unmerged_all})"
+    );
 }

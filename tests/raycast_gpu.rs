@@ -190,6 +190,7 @@ fn full_rate_image_matches_brute_force_cpu_ray_caster() {
             super_pixels: false,
             greedy: true,
             surface_detection: false,
+            adapt_surface_cells: true,
         },
         [0.0; 3],
     );

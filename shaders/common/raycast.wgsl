@@ -47,6 +47,10 @@ const RC_GREEDY: u32 = 2u;
 const RC_SURFACE_DETECTION: u32 = 4u;
 // Draw cells in the colour of their class (grey full rate, green coarser, yellow super-pixel).
 const RC_DIAGNOSTIC_CELLS: u32 = 8u;
+// Merge consecutive cells at coarser levels (Sec. 5.5.2).
+const RC_MERGE_CELLS: u32 = 16u;
+// Let cells with surface particles adapt (beyond the thesis; the coverage test keeps the bound).
+const RC_ADAPT_SURFACE: u32 = 32u;
 // Cell choice written by the greedy pass: a level 0 … log2 D_z, or a super-pixel.
 const RC_SUPER_PIXEL: u32 = 255u;
 
@@ -86,6 +90,12 @@ struct FrameCounters {
 }
 
 const RC_WG: u32 = 64u;
+
+// A particle–cell pair is the particle index with this bit set where the particle overlaps
+// the next depth cell of the bundle too (Sec. 5.5.2: in a merged cell those references are
+// redundant, the next cell holds them).
+const RC_PAIR_NEXT: u32 = 0x80000000u;
+const RC_PAIR_INDEX: u32 = 0x7fffffffu;
 
 // Linear cell index C = (C_y · M_x + C_x) · M_z + C_z (Eq. 5.6 with the bundle row-major, so
 // that the cells of a ray bundle are contiguous and in depth order).

@@ -463,8 +463,21 @@ pub struct VolumeSettings {
     /// Greedy choice of sampling levels per ray bundle (Sec. 5.3.4); false = every cell at
     /// its own l_max, which can exceed E_I. Default true.
     pub greedy: bool,
-    /// Keep cells with surface particles at full rate (Sec. 5.3.2). Default true.
+    /// Surface detection (Sec. 5.3.2): samples that some ray of a bundle may find outside the
+    /// fluid get bounds that allow empty space (so E_I holds at the surface too), and cells
+    /// with surface particles stay at full rate unless `adapt_surface_cells`. false = the
+    /// thesis's "surface detection off": every cell treated as bulk (can exceed E_I).
+    /// Default true.
     pub surface_detection: bool,
+    /// Let cells with surface particles adapt too (beyond the thesis, which holds them at
+    /// level 0): a coverage test over each bundle's footprint decides which of their samples
+    /// may be empty, and those keep the empty-space bounds, so the bound stays strict.
+    /// Default true.
+    pub adapt_surface_cells: bool,
+    /// Merge consecutive cells sampled at coarser levels (Sec. 5.5.2): a merged cell keeps
+    /// D_z samples and reads each of its particles once. Changes no pixel (only how often
+    /// particles are read). Default true.
+    pub merge_cells: bool,
     /// "cells" draws each cell in the colour of how it was sampled, as in Fig. 5.3: grey full
     /// rate, green fewer samples along the ray, yellow super-pixel. Default "none".
     pub diagnostic: VolumeDiagnostic,
@@ -492,6 +505,8 @@ impl Default for VolumeSettings {
             super_pixels: true,
             greedy: true,
             surface_detection: true,
+            merge_cells: true,
+            adapt_surface_cells: true,
             diagnostic: VolumeDiagnostic::None,
         }
     }

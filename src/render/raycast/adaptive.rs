@@ -33,8 +33,10 @@ pub struct AdaptiveSettings {
     pub super_pixels: bool,
     /// false = every cell at its own l_max (the thesis's "No greedy alg." row).
     pub greedy: bool,
-    /// Hold cells with surface particles at level 0.
+    /// Empty-space bounds for samples a ray may find empty; cells with surface particles at
+    /// level 0 unless `adapt_surface_cells`.
     pub surface_detection: bool,
+    pub adapt_surface_cells: bool,
 }
 
 /// Min and max of colour and absorption κ of the transfer function over every interval of
@@ -137,6 +139,10 @@ pub struct AdaptiveFrame {
     /// Samples evaluated, and what the full rate evaluates (rays × samples of non-empty cells).
     pub samples: u64,
     pub full_samples: u64,
+    /// Particles read into the bundle caches with cell merging (Sec. 5.5.2), and without it
+    /// (every sampled cell reads all its particles). Super-pixels read none.
+    pub particle_reads: u64,
+    pub unmerged_reads: u64,
     /// Per non-empty cell: (bundle, depth cell, choice, surface cell).
     pub cells: Vec<(u32, u32, CellChoice, bool)>,
 }
@@ -224,6 +230,8 @@ pub fn render_adaptive(
         image: vec![[background[0], background[1], background[2], 1.0]; w * ht],
         samples: 0,
         full_samples: 0,
+        particle_reads: 0,
+        unmerged_reads: 0,
         cells: Vec::new(),
     };
     if f.depth_cells == 0 {
@@ -271,25 +279,40 @@ pub fn render_adaptive(
             for cell in &cells {
                 let dz = samples_per_cell;
                 let first = cell.cz * dz;
-                // Sample bounds at level 0: [e_lo rgb, κ_lo, e_hi rgb, κ_hi], or None (empty).
-                let samples: Vec<Option<[f32; 8]>> = (0..dz)
+                // The rectangle the bundle's rays cross at unit depth (pixel centres).
+                let foot = footprint(params, bx, by, bundle);
+                // Sample bounds at level 0: [e_lo rgb, κ_lo, e_hi rgb, κ_hi] and whether some
+                // ray may find the sample empty, or None (no particle reaches its depth).
+                let samples: Vec<Option<([f32; 8], bool)>> = (0..dz)
                     .map(|k| {
                         let s = depth_at(first + k);
                         let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                        // A lower bound of Σ V W over the footprint: each particle's kernel
+                        // at the footprint's farthest corner.
+                        let mut coverage = 0.0f64;
                         for &j in &cell.particles {
                             let l = &local[j as usize];
-                            if (l.p.z as f64 - s).abs() < h {
+                            let p = l.p.as_dvec3();
+                            if (p.z - s).abs() < h {
                                 lo = lo.min(l.q);
                                 hi = hi.max(l.q);
+                                let dx = (foot[0] * s - p.x).abs().max((foot[2] * s - p.x).abs());
+                                let dy = (foot[1] * s - p.y).abs().max((foot[3] * s - p.y).abs());
+                                let r2 = dx * dx + dy * dy + (s - p.z) * (s - p.z);
+                                let q = 1.0 - r2 / (h * h);
+                                if q > 0.0 {
+                                    coverage += l.vol as f64 * q * q * q;
+                                }
                             }
                         }
-                        (lo <= hi).then(|| tf_bounds.over(lo, hi))
+                        let may_be_empty =
+                            settings.surface_detection && coverage <= 2.0 * super::MIN_COVERAGE;
+                        (lo <= hi).then(|| (tf_bounds.over(lo, hi), may_be_empty))
                     })
                     .collect();
                 let dir_len = dir_len_range(params, bx, by, bundle);
-                let widen = cell.surface && settings.surface_detection;
                 let cell_levels: Vec<Bounds> = (0..=levels)
-                    .map(|l| level_bounds(&samples, l, first, &depth_at, dir_len, widen))
+                    .map(|l| level_bounds(&samples, l, first, &depth_at, dir_len))
                     .collect();
                 let mut lm = 0;
                 for (l, cb) in cell_levels.iter().enumerate().skip(1) {
@@ -298,10 +321,11 @@ pub fn render_adaptive(
                     }
                     lm = l as u32;
                 }
-                if cell.surface && settings.surface_detection {
+                // The thesis holds surface cells at level 0; without surface detection it treats
+                // them like bulk ones.
+                if cell.surface && settings.surface_detection && !settings.adapt_surface_cells {
                     lm = 0;
                 }
-                // Without surface detection the thesis treats surface cells like bulk ones.
                 bounds.push(cell_levels);
                 l_max.push(lm);
             }
@@ -373,6 +397,18 @@ pub fn render_adaptive(
                     back_hi[ch] = chosen.1.hi[ch] + chosen.1.t_hi * back_hi[ch];
                 }
             }
+            // Particle reads with cell merging: each particle of a merged cell once (the GPU
+            // drops the redundant references by a flag bit; here, by the set union).
+            for group in merged_cells(&choice, samples_per_cell) {
+                let mut union: Vec<u32> = group
+                    .clone()
+                    .flat_map(|c| cells[c].particles.iter().copied())
+                    .collect();
+                frame.unmerged_reads += union.len() as u64;
+                union.sort_unstable();
+                union.dedup();
+                frame.particle_reads += union.len() as u64;
+            }
             // Render the bundle.
             for ly in 0..bundle {
                 for lx in 0..bundle {
@@ -443,6 +479,38 @@ pub fn render_adaptive(
     frame
 }
 
+/// Cell merging (Sec. 5.5.2) over a bundle's non-empty cells, front to back: the sampled cells
+/// grouped into merged cells. A cell at level l ≥ 1 starts a group that the following cells at
+/// levels ≥ 1 join while the group's samples (D_z / 2^l per cell) fit in D_z, so a merged cell
+/// keeps D_z samples, each at its own cell's positions; level-0 cells stay alone; super-pixels
+/// are not sampled and belong to no group. (The thesis merges aligned pairs level by level;
+/// this run-length rule merges the same pairs and also unaligned runs.) Same rule as
+/// shaders/raycast_march.wgsl.
+pub fn merged_cells(choices: &[CellChoice], samples_per_cell: u32) -> Vec<std::ops::Range<usize>> {
+    let mut groups = Vec::new();
+    let mut c = 0;
+    while c < choices.len() {
+        let CellChoice::Level(l) = choices[c] else {
+            c += 1;
+            continue;
+        };
+        let mut used = samples_per_cell >> l;
+        let mut end = c + 1;
+        if l > 0 {
+            while let Some(&CellChoice::Level(next)) = choices.get(end) {
+                if next == 0 || used + (samples_per_cell >> next) > samples_per_cell {
+                    break;
+                }
+                used += samples_per_cell >> next;
+                end += 1;
+            }
+        }
+        groups.push(c..end);
+        c = end;
+    }
+    groups
+}
+
 /// The full-rate image composited over `background`, from the brute-force reference, in the
 /// same form as [`AdaptiveFrame::image`].
 pub fn over_background(image: &[[f32; 4]], background: [f32; 3]) -> Vec<[f32; 4]> {
@@ -469,6 +537,18 @@ fn ray_dir(params: &RaycastParams, px: u32, py: u32) -> glam::DVec3 {
         -1.0,
     )
     .with_z(1.0)
+}
+
+/// The rectangle [x_min, y_min, x_max, y_max] that the pixel-centre rays of bundle (bx, by)
+/// cross at unit depth (the analysis's coverage test; `footprint` in raycast_analyse.wgsl).
+fn footprint(params: &RaycastParams, bx: u32, by: u32, bundle: u32) -> [f64; 4] {
+    let x1 = (bx * bundle + bundle - 1).min(params.size[0] - 1);
+    let y1 = (by * bundle + bundle - 1).min(params.size[1] - 1);
+    let (a, b) = (
+        ray_dir(params, bx * bundle, by * bundle),
+        ray_dir(params, x1, y1),
+    );
+    [a.x.min(b.x), a.y.min(b.y), a.x.max(b.x), a.y.max(b.y)]
 }
 
 /// Shortest and longest path length per unit depth over the rays of a bundle: they bound every
@@ -528,12 +608,11 @@ fn sample_bounds(v: &[f32; 8], len_lo: f64, len_hi: f64, may_be_empty: bool) -> 
 /// sample bounded by its own lateral bounds (see the module comment). Path lengths vary
 /// slightly across the bundle: [depth step · len_lo, depth step · len_hi].
 fn level_bounds(
-    samples: &[Option<[f32; 8]>],
+    samples: &[Option<([f32; 8], bool)>],
     l: u32,
     first: u32,
     depth_at: &dyn Fn(u32) -> f64,
     (len_lo, len_hi): (f64, f64),
-    surface: bool,
 ) -> Bounds {
     let dz = samples.len() as u32;
     let composite = |span: u32| {
@@ -541,9 +620,14 @@ fn level_bounds(
         let mut m = 0;
         while m < dz {
             // A sample whose depth no particle of the cell reaches is empty on every ray.
-            if let Some(v) = &samples[m as usize] {
+            if let Some((v, may_be_empty)) = &samples[m as usize] {
                 let depth = depth_at(first + m + span) - depth_at(first + m);
-                acc = acc.then(&sample_bounds(v, depth * len_lo, depth * len_hi, surface));
+                acc = acc.then(&sample_bounds(
+                    v,
+                    depth * len_lo,
+                    depth * len_hi,
+                    *may_be_empty,
+                ));
             }
             m += span;
         }

@@ -33,6 +33,10 @@ pub const RC_SUPER_PIXELS: u32 = 1;
 pub const RC_GREEDY: u32 = 2;
 pub const RC_SURFACE_DETECTION: u32 = 4;
 pub const RC_DIAGNOSTIC_CELLS: u32 = 8;
+pub const RC_MERGE_CELLS: u32 = 16;
+pub const RC_ADAPT_SURFACE: u32 = 32;
+/// Bit of a particle–cell pair: the particle overlaps the next cell along the ray too.
+pub const RC_PAIR_NEXT: u32 = 1 << 31;
 /// Cell choice for a super-pixel (levels are 0 … log2 D_z).
 pub const RC_SUPER_PIXEL: u32 = 255;
 

@@ -89,6 +89,8 @@ pub fn raycast_params(
         flags: ((v.super_pixels as u32) * gpu_types::RC_SUPER_PIXELS)
             | ((v.greedy as u32) * gpu_types::RC_GREEDY)
             | ((v.surface_detection as u32) * gpu_types::RC_SURFACE_DETECTION)
+            | ((v.merge_cells as u32) * gpu_types::RC_MERGE_CELLS)
+            | ((v.adapt_surface_cells as u32) * gpu_types::RC_ADAPT_SURFACE)
             | (((v.diagnostic == VolumeDiagnostic::Cells) as u32) * gpu_types::RC_DIAGNOSTIC_CELLS),
         background: settings.background.map(crate::render::srgb_to_linear),
         ..Default::default()
@@ -469,6 +471,7 @@ impl VolumeRenderer {
                 Some(fields),
                 Some(&cell_bounds),
                 Some(&cell_info),
+                Some(&view_volume),
             ],
         );
         let greedy = stage(
