@@ -617,3 +617,83 @@ fn cell_merging_changes_no_pixel_and_reads_each_particle_once() {
         "merging saved no particle reads ({merged_all} vs {unmerged_all})"
     );
 }
+
+/// A column seen end-on: a dark front part whose opacity rises along the view, in front of a
+/// bright opaque end. Coarse sampling in front changes the transparency, and so the bright end
+/// seen through it; a cell's own bound (what l_max looks at) charges that only against the
+/// dark background, the greedy against the radiance behind.
+fn column() -> (Scene, Camera) {
+    const LEN: f32 = 0.4;
+    let mut scene = lattice(
+        "column: dark rising opacity in front of a bright end",
+        20,
+        |p| p.x.abs() <= 0.16 && p.y.abs() <= 0.12 && p.z.abs() <= LEN,
+        |p| {
+            if p.z < -0.2 {
+                1.0
+            } else if (0.09..0.11).contains(&p.z) {
+                0.0
+            } else {
+                0.05
+            }
+        },
+    );
+    scene.settings.volume.absorption = 10.0;
+    scene.settings.volume.opacity =
+        vec![[0.0, 1.0], [0.01, 1.0], [0.04, 0.0], [0.9, 0.0], [1.0, 1.0]];
+    scene.settings.colormap = "grayscale".into();
+    scene.settings.volume.samples_per_cell = 16;
+    scene.settings.volume.sampling_rate = 1.0;
+    let camera = Camera {
+        eye: Vec3::new(0.0, 0.0, LEN + 0.15),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_deg: 30.0,
+    };
+    (scene, camera)
+}
+
+#[test]
+fn without_the_greedy_the_error_exceeds_e_i() {
+    // The thesis's "No greedy alg." row: every cell at its own l_max. A black opaque layer in
+    // front of a bright end passes each cell's own test (dark, against a dark background), so
+    // coarse sampling thins the layer and the bright end shows through; the greedy bounds the
+    // change against the radiance behind and keeps E_I.
+    let (scene, camera) = column();
+    let ctx = GpuContext::new_headless(&Default::default())
+        .expect("a GPU adapter (install mesa-vulkan-drivers)");
+    let (gpu_full, _) = render_gpu(&ctx, &scene, &camera, &strict(0.0));
+    let gpu_error = |a: &AdaptiveSettings| {
+        let (image, _) = render_gpu(&ctx, &scene, &camera, a);
+        gpu_full
+            .iter()
+            .zip(&image)
+            .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs()))
+            .fold(0.0, f32::max)
+    };
+    for e_i in [0.004f32, 0.01] {
+        let no_greedy_settings = AdaptiveSettings {
+            greedy: false,
+            ..strict(e_i)
+        };
+        let greedy = measure(&scene, &camera, &strict(e_i));
+        let no_greedy = measure(&scene, &camera, &no_greedy_settings);
+        let (gpu_greedy, gpu_no_greedy) = (gpu_error(&strict(e_i)), gpu_error(&no_greedy_settings));
+        println!(
+            "E_I {e_i}: greedy max error {:.5} (GPU {gpu_greedy:.5}), samples {:5.1} %; \
+             no greedy {:.5} (GPU {gpu_no_greedy:.5}), samples {:5.1} %, {} coarse cells",
+            greedy.max_error,
+            100.0 * greedy.samples as f64 / greedy.full_samples as f64,
+            no_greedy.max_error,
+            100.0 * no_greedy.samples as f64 / no_greedy.full_samples as f64,
+            no_greedy.coarse_cells
+        );
+        assert!(greedy.max_error <= e_i, "greedy: {}", greedy.max_error);
+        assert!(gpu_greedy <= e_i, "GPU greedy: {gpu_greedy}");
+        assert!(
+            no_greedy.max_error > e_i && gpu_no_greedy > e_i,
+            "every cell at its own l_max stayed within E_I = {e_i} (CPU {}, GPU {gpu_no_greedy})",
+            no_greedy.max_error
+        );
+    }
+}
