@@ -36,6 +36,7 @@ pub const TRANSFER_FUNCTIONS: &[EmbeddedAsset] = embed!(
     "transfer_functions/inferno.toml",
     "transfer_functions/coolwarm.toml",
     "transfer_functions/grayscale.toml",
+    "transfer_functions/bands.toml",
 );
 
 /// Name of the default scene (`cargo run --release` renders it).

@@ -200,3 +200,35 @@ fn absurd_particle_counts_are_refused_before_sampling() {
     let base = scene::load("tiny").unwrap().settings;
     assert!(apply_override(&base, "simulation.particle_spacing=1e-6").is_err());
 }
+
+#[test]
+fn the_colour_maps_opacity_curve_applies_unless_the_scene_sets_one() {
+    use sphlux::render::colormap::ColorMap;
+    use sphlux::render::raycast::transfer_table;
+    use sphlux::settings::VolumeSettings;
+    let bands = ColorMap::resolve("bands").unwrap();
+    let plain = ColorMap::resolve("viridis").unwrap();
+    let mut volume = VolumeSettings::default();
+    // Table entry i is at q = i / 255: q = 0.05 lies at 12.75, between entries 12 and 13.
+    let at = |table: &[[f32; 4]], q: f32| table[(q * 255.0).round() as usize][3];
+    let t = transfer_table(&bands, &volume);
+    assert!(at(&t, 0.0) < 0.05 && at(&t, 0.1) < 0.1 && at(&t, 0.15) > 0.8);
+    // Without a curve in the file: the default [[0, 0.15], [1, 1]].
+    let t = transfer_table(&plain, &volume);
+    assert!((at(&t, 0.0) - 0.15).abs() < 1e-6 && (at(&t, 1.0) - 1.0).abs() < 1e-6);
+    // The scene's curve wins.
+    volume.opacity = vec![[0.0, 0.5], [1.0, 0.5]];
+    let t = transfer_table(&bands, &volume);
+    assert!(t.iter().all(|e| (e[3] - 0.5).abs() < 1e-6));
+    // A broken curve in a colour map file names the file and the field.
+    let err = ColorMap::parse(
+        "colors = [\"#000000\", \"#ffffff\"]\nopacity = [[0.5, 0.2], [0.1, 2.0]]",
+        "broken.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("broken.toml") && err.contains("opacity"),
+        "{err}"
+    );
+}

@@ -19,6 +19,10 @@ struct ColorMapFile {
     description: String,
     /// sRGB colours as `#rrggbb`, evenly spaced from 0 to 1 (at least two).
     colors: Vec<String>,
+    /// Optional opacity curve of the volume renderer: [value, opacity] points (values
+    /// increasing, opacities in [0, 1]); used where `render.volume.opacity` is not set.
+    #[serde(default)]
+    opacity: Vec<[f32; 2]>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -27,6 +31,8 @@ pub struct ColorMap {
     pub description: String,
     /// Linear RGBA, `LUT_SIZE` entries.
     pub lut: Vec<[f32; 4]>,
+    /// The file's opacity curve for volume rendering (empty: none).
+    pub opacity: Vec<[f32; 2]>,
 }
 
 fn parse_hex(s: &str) -> Option<[f32; 3]> {
@@ -55,6 +61,16 @@ impl ColorMap {
             field: Some("colors".into()),
             message,
         };
+        if !crate::settings::valid_opacity_curve(&f.opacity) && !f.opacity.is_empty() {
+            return Err(SettingsError::Invalid {
+                file: file.into(),
+                pos: None,
+                field: Some("opacity".into()),
+                message:
+                    "needs [value, opacity] points with increasing values and opacities in [0, 1]"
+                        .into(),
+            });
+        }
         if f.colors.len() < 2 {
             return Err(invalid("needs at least two colours".into()));
         }
@@ -85,6 +101,7 @@ impl ColorMap {
             name: f.name,
             description: f.description,
             lut,
+            opacity: f.opacity,
         })
     }
 

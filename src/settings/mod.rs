@@ -440,7 +440,8 @@ pub struct VolumeSettings {
     /// Absorption per metre where the opacity curve is 1. Default 40.
     pub absorption: f32,
     /// Opacity curve: [value, opacity] points over the colour-map range mapped to [0, 1],
-    /// opacities in [0, 1], linearly interpolated. Default [[0, 0.15], [1, 1]].
+    /// opacities in [0, 1], linearly interpolated. Empty (the default): the colour map's own
+    /// curve where its file has one (e.g. the `bands` preset), else [[0, 0.15], [1, 1]].
     pub opacity: Vec<[f32; 2]>,
     /// Ray bundle size D_xy in pixels (one GPU workgroup per bundle): 4, 8 or 16. Default 8.
     pub bundle: u32,
@@ -483,6 +484,41 @@ pub struct VolumeSettings {
     pub diagnostic: VolumeDiagnostic,
 }
 
+/// The opacity curve where neither the settings nor the colour map give one.
+pub const DEFAULT_OPACITY: [[f32; 2]; 2] = [[0.0, 0.15], [1.0, 1.0]];
+
+/// Whether `pts` is a usable opacity curve: at least one point, finite, values increasing,
+/// opacities in [0, 1].
+pub fn valid_opacity_curve(pts: &[[f32; 2]]) -> bool {
+    !pts.is_empty()
+        && pts
+            .iter()
+            .all(|p| p[0].is_finite() && p[1].is_finite() && (0.0..=1.0).contains(&p[1]))
+        && pts.windows(2).all(|w| w[1][0] >= w[0][0])
+}
+
+/// Opacity at `q` in [0, 1] on the curve `pts` (sorted by value; constant beyond the ends).
+pub fn opacity_at(pts: &[[f32; 2]], q: f32) -> f32 {
+    let Some(first) = pts.first() else {
+        return 1.0;
+    };
+    if q <= first[0] {
+        return first[1];
+    }
+    for w in pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if q <= b[0] {
+            let f = if b[0] > a[0] {
+                (q - a[0]) / (b[0] - a[0])
+            } else {
+                1.0
+            };
+            return a[1] + f * (b[1] - a[1]);
+        }
+    }
+    pts[pts.len() - 1][1]
+}
+
 /// Diagnostic views of the volume renderer.
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
@@ -495,7 +531,7 @@ impl Default for VolumeSettings {
     fn default() -> Self {
         Self {
             absorption: 40.0,
-            opacity: vec![[0.0, 0.15], [1.0, 1.0]],
+            opacity: Vec::new(),
             bundle: 8,
             samples_per_cell: 16,
             sampling_rate: 1.0,
@@ -513,27 +549,18 @@ impl Default for VolumeSettings {
 }
 
 impl VolumeSettings {
-    /// Opacity at `q` in [0, 1] (the points sorted by value; constant beyond the ends).
-    pub fn opacity_at(&self, q: f32) -> f32 {
-        let pts = &self.opacity;
-        let Some(first) = pts.first() else {
-            return 1.0;
-        };
-        if q <= first[0] {
-            return first[1];
+    /// The opacity curve in effect with colour map `map` (see `opacity`).
+    pub fn opacity_curve<'a>(
+        &'a self,
+        map: &'a crate::render::colormap::ColorMap,
+    ) -> &'a [[f32; 2]] {
+        if !self.opacity.is_empty() {
+            &self.opacity
+        } else if !map.opacity.is_empty() {
+            &map.opacity
+        } else {
+            &DEFAULT_OPACITY
         }
-        for w in pts.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            if q <= b[0] {
-                let f = if b[0] > a[0] {
-                    (q - a[0]) / (b[0] - a[0])
-                } else {
-                    1.0
-                };
-                return a[1] + f * (b[1] - a[1]);
-            }
-        }
-        pts[pts.len() - 1][1]
     }
 }
 
@@ -812,12 +839,7 @@ impl Settings {
                 "must be a finite number >= 0".into(),
             );
         }
-        if v.opacity.is_empty()
-            || v.opacity
-                .iter()
-                .any(|p| !(0.0..=1.0).contains(&p[1]) || !p[0].is_finite())
-            || v.opacity.windows(2).any(|w| w[1][0] < w[0][0])
-        {
+        if !v.opacity.is_empty() && !valid_opacity_curve(&v.opacity) {
             return bad(
                 "render.volume.opacity".into(),
                 "needs [value, opacity] points with increasing values and opacities in [0, 1]"

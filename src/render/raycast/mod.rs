@@ -18,7 +18,7 @@ use self::gpu_types::{FrameCounters, FrameInfo, RaycastParams};
 use crate::camera::Camera;
 use crate::gpu::{read_buffer, shaders, ComputeStage, GpuContext, GpuError, GpuTimer};
 use crate::render::colormap::ColorMap;
-use crate::settings::{RenderSettings, VolumeDiagnostic, VolumeSettings};
+use crate::settings::{opacity_at, RenderSettings, VolumeDiagnostic, VolumeSettings};
 use crate::sim::ParticleBuffers;
 
 /// Kernel sum below which a sample counts as outside the fluid (`RC_MIN_COVERAGE` in
@@ -31,11 +31,12 @@ const WG: u32 = 64;
 
 /// The transfer function as the GPU reads it: the colour map's linear RGB and the opacity curve.
 pub fn transfer_table(colormap: &ColorMap, volume: &VolumeSettings) -> Vec<[f32; 4]> {
+    let curve = volume.opacity_curve(colormap);
     (0..TF_SIZE)
         .map(|i| {
             let q = i as f32 / (TF_SIZE - 1) as f32;
             let c = colormap.sample(q);
-            [c[0], c[1], c[2], volume.opacity_at(q)]
+            [c[0], c[1], c[2], opacity_at(curve, q)]
         })
         .collect()
 }
