@@ -41,7 +41,7 @@ fn cell_box(i: u32) -> CellBox {
     var b: CellBox;
     b.empty = true;
     let p = view_particles[i];
-    let h = params.h;
+    let h = params.grid_h;
     if frame.depth_cells == 0u || p.z + h <= frame.near || p.z - h >= frame.far {
         return b;
     }

@@ -3,7 +3,12 @@
 // non-empty cell the cell's particles are read once into workgroup memory and each thread
 // scatters them to its D_z samples (corrected SPH, Eq. 3.12), then composites the samples
 // front to back (Eq. 5.1): a sample of path length Δs adds colour · (1 − e^(−κ Δs)) and
-// transmits e^(−κ Δs). Writes (I.rgb, T) per pixel.
+// transmits e^(−κ Δs). With RC_SURFACE the same samples also sum the surface field
+// φ = Σ V W(h_s) (Sec. 5.6: a larger support radius for a smooth surface) until every ray of
+// the bundle has crossed φ = iso; those cells are sampled at full rate. The crossing is placed
+// between samples by linear interpolation, its normal is −∇φ from a second pass over the
+// cell's particles, and it is lit and composited (opaque, or translucent over the volume).
+// Writes (I.rgb, T) per pixel.
 //!include common/raycast.wgsl
 
 @group(0) @binding(0) var<uniform> params: RaycastParams;
@@ -38,6 +43,9 @@ var<workgroup> cache_volume: array<f32, THREADS>;
 // Compaction of a merged cell's chunk (redundant references skipped).
 var<workgroup> cache_fill: atomic<u32>;
 var<workgroup> cache_count: u32;
+// Bundle-wide "any thread" votes (surface crossings) and their uniform result.
+var<workgroup> vote: atomic<u32>;
+var<workgroup> vote_result: u32;
 
 // Transfer function at Q: colour and absorption per metre (linear interpolation of the table).
 fn transfer_at(q: f32) -> vec4<f32> {
@@ -46,6 +54,36 @@ fn transfer_at(q: f32) -> vec4<f32> {
     let f = x - f32(i);
     let v = mix(transfer[i], transfer[i + 1u], f);
     return vec4<f32>(v.rgb, v.a * params.absorption);
+}
+
+// True on every thread when `mine` is true on some thread of the bundle (a barrier).
+fn any_thread(mine: bool, t: u32) -> bool {
+    if mine {
+        atomicOr(&vote, 1u);
+    }
+    workgroupBarrier();
+    if t == 0u {
+        vote_result = atomicExchange(&vote, 0u);
+    }
+    return workgroupUniformLoad(&vote_result) != 0u;
+}
+
+// Unnormalised poly6 of the surface field's support h_s.
+fn surface_kernel(r2: f32) -> f32 {
+    let q = 1.0 - r2 * params.surface_inv_h2;
+    if q <= 0.0 {
+        return 0.0;
+    }
+    return q * q * q;
+}
+
+// Blinn-Phong under the scene's light, seen along `view` (towards the eye).
+fn shade(n: vec3<f32>, view: vec3<f32>) -> vec3<f32> {
+    let l = normalize(params.light);
+    let diffuse = max(dot(n, l), 0.0);
+    let half_vector = normalize(l + view);
+    let spec = params.specular * pow(max(dot(n, half_vector), 0.0), 40.0);
+    return params.surface_color * (params.ambient + (1.0 - params.ambient) * diffuse) + vec3<f32>(spec);
 }
 
 @compute @workgroup_size(BUNDLE, BUNDLE)
@@ -70,6 +108,7 @@ fn march(
     // The samples of the current (possibly merged) cell: depth, path length, sums.
     var qv: array<f32, SAMPLES>;
     var vw: array<f32, SAMPLES>;
+    var phi: array<f32, SAMPLES>;
     var depth: array<f32, SAMPLES>;
     var path: array<f32, SAMPLES>;
     var visited = 0u;
@@ -77,6 +116,14 @@ fn march(
     let adaptive = params.error_tolerance > 0.0;
     let merge = adaptive && (params.flags & RC_MERGE_CELLS) != 0u;
     let show_classes = (params.flags & RC_DIAGNOSTIC_CELLS) != 0u;
+    let volume_on = (params.flags & RC_VOLUME) != 0u;
+    let surface_on = (params.flags & RC_SURFACE) != 0u;
+    // Surface search: this ray, and the bundle (uniform), not yet across the surface.
+    var searching = surface_on;
+    var bundle_searching = surface_on;
+    var prev_phi = 0.0;
+    var prev_depth = 0.0;
+    var next_cz = 0xffffffffu;
     // The bundle's non-empty cells, front to back.
     let base = rc_cell_index(wid.xy, 0u, f.depth_cells);
     let first = compact[base];
@@ -85,7 +132,7 @@ fn march(
     var idx = first;
     while idx < last {
         var choice = 0u;
-        if adaptive && idx < analysed {
+        if adaptive && idx < analysed && !bundle_searching {
             choice = cell_choice[idx];
         }
         if choice == RC_SUPER_PIXEL {
@@ -130,8 +177,21 @@ fn march(
                 path[k] = (s1 - s0) * dir_len;
                 qv[k] = 0.0;
                 vw[k] = 0.0;
+                phi[k] = 0.0;
                 k++;
             }
+        }
+        let cz0 = cell_list[idx] - base;
+        if cz0 != next_cz {
+            // After empty cells the field is zero.
+            prev_phi = 0.0;
+            prev_depth = depth[0];
+        }
+        next_cz = cell_list[group_end - 1u] - base + 1u;
+        // Particles count for samples within h (volume), or h_s (surface) while searching.
+        var reach = params.h;
+        if bundle_searching {
+            reach = max(params.surface_h, select(0.0, params.h, volume_on));
         }
         visited += used;
         let merged = group_end > idx + 1u;
@@ -167,11 +227,11 @@ fn march(
                 reads += n;
                 for (var m = 0u; m < n; m++) {
                     let p = cache_particle[m];
-                    // The ray (dir.xy s, s) meets the support where |D s − p|² < h²,
+                    // The ray (dir.xy s, s) meets the support where |D s − p|² < r²,
                     // D = (dir.xy, 1): a quadratic in s. Samples outside [s_in, s_out] (all of
                     // them for rays that miss) get nothing from the particle.
                     let dp = dot(ray, p.xyz);
-                    let disc = dp * dp - ray_len2 * (dot(p.xyz, p.xyz) - params.h * params.h);
+                    let disc = dp * dp - ray_len2 * (dot(p.xyz, p.xyz) - reach * reach);
                     if disc <= 0.0 {
                         continue;
                     }
@@ -188,12 +248,64 @@ fn march(
                             continue;
                         }
                         let d = vec3<f32>(dir.xy * s - p.xy, s - p.z);
-                        let w = vol * rc_kernel(dot(d, d));
-                        qv[i] += w * p.w;
-                        vw[i] += w;
+                        let r2 = dot(d, d);
+                        if volume_on {
+                            let w = vol * rc_kernel(r2);
+                            qv[i] += w * p.w;
+                            vw[i] += w;
+                        }
+                        if bundle_searching {
+                            phi[i] += vol * surface_kernel(r2);
+                        }
                     }
                 }
                 workgroupBarrier();
+            }
+        }
+        // The surface crossing of this ray in this cell, if any.
+        var hit = SAMPLES;
+        var hit_depth = 0.0;
+        var normal = -ray / sqrt(ray_len2);
+        if bundle_searching {
+            if searching {
+                for (var i = 0u; i < used; i++) {
+                    if phi[i] >= params.surface_iso {
+                        let t_cross = (params.surface_iso - prev_phi) / max(phi[i] - prev_phi, 1e-20);
+                        hit_depth = mix(prev_depth, depth[i], clamp(t_cross, 0.0, 1.0));
+                        hit = i;
+                        break;
+                    }
+                    prev_phi = phi[i];
+                    prev_depth = depth[i];
+                }
+            }
+            if any_thread(hit < SAMPLES, t) {
+                // −∇φ at the crossing: Σ V (1 − r²/h_s²)² (x − x_j), up to a positive factor.
+                let x = vec3<f32>(dir.xy * hit_depth, hit_depth);
+                var grad = vec3<f32>(0.0);
+                let range = rc_cell_range(cell_list[idx]);
+                for (var chunk = range.x; chunk < range.y; chunk += THREADS) {
+                    let n = min(THREADS, range.y - chunk);
+                    if t < n {
+                        let j = pairs[chunk + t] & RC_PAIR_INDEX;
+                        cache_particle[t] = view_particles[j];
+                        cache_volume[t] = view_volume[j];
+                    }
+                    workgroupBarrier();
+                    if hit < SAMPLES {
+                        for (var m = 0u; m < n; m++) {
+                            let d = x - cache_particle[m].xyz;
+                            let q = 1.0 - dot(d, d) * params.surface_inv_h2;
+                            if q > 0.0 {
+                                grad += cache_volume[m] * q * q * d;
+                            }
+                        }
+                    }
+                    workgroupBarrier();
+                }
+                if dot(grad, grad) > 0.0 {
+                    normal = normalize(grad);
+                }
             }
         }
         var class_colour = vec3<f32>(0.5);
@@ -201,7 +313,14 @@ fn march(
             class_colour = vec3<f32>(0.1, 0.8, 0.1);
         }
         for (var i = 0u; i < used; i++) {
-            if vw[i] > RC_MIN_COVERAGE {
+            if i == hit {
+                // The surface lies between sample i − 1 and i.
+                let a = params.surface_opacity;
+                radiance += transparency * a * shade(normal, -ray / sqrt(ray_len2));
+                transparency *= 1.0 - a;
+                searching = false;
+            }
+            if volume_on && vw[i] > RC_MIN_COVERAGE {
                 let q = qv[i] / vw[i];
                 let tf = transfer_at(q);
                 // Exact for a constant Q over the sample: c (1 − e^(−κ Δs)).
@@ -215,6 +334,13 @@ fn march(
             }
         }
         idx = group_end;
+        if bundle_searching {
+            bundle_searching = any_thread(searching, t);
+            if !bundle_searching && !volume_on {
+                // Every ray has met the opaque surface.
+                break;
+            }
+        }
     }
     if t == 0u {
         atomicAdd(&counters.bundle_samples, visited);

@@ -53,7 +53,7 @@ fn prepare(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
     // Relative volumes suffice: Eq. 3.12 divides by Σ V_j W. A particle's volume scales with its
     // mass weight.
     view_volume[i] = p.w;
-    let h = params.h;
+    let h = params.grid_h;
     if depth + h > params.near_clip {
         atomicMin(&counters.depth_min, bitcast<u32>(max(depth - h, params.near_clip)));
         atomicMax(&counters.depth_max, bitcast<u32>(depth + h));

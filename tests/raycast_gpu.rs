@@ -221,3 +221,113 @@ fn an_overflowing_pair_list_grows_and_the_frame_matches_again() {
     let diff = max_difference(&r.gpu, &cpu);
     assert!(diff <= 1e-3, "after growing, GPU and CPU differ by {diff}");
 }
+
+/// Per-channel differences sorted, for percentiles.
+fn sorted_differences(a: &[[f32; 4]], b: &[[f32; 4]]) -> Vec<f32> {
+    let mut d: Vec<f32> = a
+        .iter()
+        .zip(b)
+        .flat_map(|(p, q)| (0..4).map(move |c| (p[c] - q[c]).abs()))
+        .collect();
+    d.sort_by(f32::total_cmp);
+    d
+}
+
+#[test]
+fn surface_modes_match_the_brute_force_cpu_ray_caster() {
+    let ctx = gpu();
+    let set = ball();
+    let size = (61, 45);
+    for mode in [RenderMode::Surface, RenderMode::VolumeSurface] {
+        let mut s = settings();
+        s.mode = mode;
+        let r = render_gpu(&ctx, &set, &s, size, 1 << 20);
+        let (_, cpu) = render_cpu(&set, &s, &r, "viridis");
+        let d = sorted_differences(&r.gpu, &cpu);
+        let (p99, max) = (d[d.len() * 99 / 100], d[d.len() - 1]);
+        let hits = r.gpu.iter().filter(|p| p[3] < 0.999).count();
+        println!(
+            "{mode:?}: {hits} of {} pixels hit the surface, difference 99th percentile {p99:.2e}, max {max:.2e}",
+            r.gpu.len()
+        );
+        // Where a ray grazes the iso value f32 and f64 may pick neighbouring samples: a few
+        // pixels may differ more.
+        assert!(p99 <= 1e-3 && max <= 0.05, "{mode:?}: p99 {p99}, max {max}");
+        assert!(
+            hits > 200,
+            "{mode:?}: the surface covers only {hits} pixels"
+        );
+    }
+}
+
+#[test]
+fn the_iso_surface_of_a_ball_has_the_ball_s_silhouette_and_faces_the_light() {
+    // A lattice ball of radius R seen from the front: with iso 0.5 of the interior value the
+    // surface lies within about half a spacing of R, so the silhouette's radius in pixels
+    // follows from the projection; the lit normal faces the camera at the centre.
+    let ctx = gpu();
+    let set = ball();
+    let mut s = settings();
+    s.mode = RenderMode::Surface;
+    s.light_direction = [0.0, 0.0, 1.0];
+    s.specular = 0.0;
+    let size = (96u32, 96u32);
+    let cam = Camera {
+        eye: Vec3::new(0.0, 0.0, 0.5),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_deg: 40.0,
+    };
+    let particles = ParticleBuffers::upload(&ctx, &set, set.len()).unwrap();
+    let mut volume = VolumeRenderer::new(&ctx, OFFSCREEN_FORMAT, DEPTH_FORMAT);
+    let mut timer = GpuTimer::new(&ctx, 4);
+    for _ in 0..3 {
+        timer.begin_frame();
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        volume.prepare(
+            &ctx,
+            &mut encoder,
+            &mut timer,
+            &cam,
+            size,
+            &s,
+            &particles,
+            None,
+            support_radius(SPACING),
+        );
+        ctx.queue.submit([encoder.finish()]);
+        if !volume.grow_if_needed(&ctx).unwrap() {
+            break;
+        }
+    }
+    let (_, image) = volume.read_image(&ctx).unwrap();
+    let covered = image.iter().filter(|p| p[3] < 0.5).count() as f32;
+    // Radius in pixels of a sphere of radius R at distance D: the tangent cone's half angle.
+    let radius_px = |r: f32| {
+        let d = 0.5f32;
+        let half = (r / d).asin().tan();
+        half / (20f32.to_radians().tan()) * size.1 as f32 / 2.0
+    };
+    let measured = (covered / std::f32::consts::PI).sqrt();
+    let (lo, hi) = (
+        radius_px(0.1 - 1.5 * SPACING),
+        radius_px(0.1 + 0.5 * SPACING),
+    );
+    println!("silhouette radius {measured:.1} px, expected {lo:.1} … {hi:.1}");
+    assert!(measured > lo && measured < hi);
+    // At the centre the normal faces the camera and the light: full diffuse.
+    let c = image[(size.1 / 2 * size.0 + size.0 / 2) as usize];
+    let colour = s.surface.color.map(sphlux::render::srgb_to_linear);
+    for ch in 0..3 {
+        assert!(
+            (c[ch] - colour[ch]).abs() < 0.03,
+            "centre {c:?} against the lit colour {colour:?}"
+        );
+    }
+    // Towards the rim the surface turns away from the light: darker.
+    let rim = image[(size.1 / 2 * size.0 + size.0 / 2 + (0.85 * measured) as u32) as usize];
+    assert!(
+        rim[1] < 0.8 * c[1],
+        "rim {rim:?} not darker than centre {c:?}"
+    );
+}

@@ -290,7 +290,19 @@ fn raycast_structs_match_wgsl() {
             relax,
             flags,
             background,
-            _pad0
+            _pad0,
+            surface_color,
+            surface_h,
+            light,
+            surface_inv_h2,
+            surface_iso,
+            surface_opacity,
+            grid_h,
+            ambient,
+            specular,
+            _pad1,
+            _pad2,
+            _pad3
         ]
     );
     assert_layout!(

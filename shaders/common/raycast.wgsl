@@ -40,6 +40,21 @@ struct RaycastParams {
     // Linear background behind the volume (the error bound covers I + T · background).
     background: vec3<f32>,
     _pad0: f32,
+    // Iso-surface (RC_SURFACE): linear colour, support radius h_s and 1 / h_s², the iso value
+    // of the raw sum Σ V W, opacity; the light direction in (x, y, depth) coordinates.
+    surface_color: vec3<f32>,
+    surface_h: f32,
+    light: vec3<f32>,
+    surface_inv_h2: f32,
+    surface_iso: f32,
+    surface_opacity: f32,
+    // Radius the grid assigns particles with: h, or max(h, h_s) with the surface.
+    grid_h: f32,
+    ambient: f32,
+    specular: f32,
+    _pad1: f32,
+    _pad2: f32,
+    _pad3: f32,
 }
 
 const RC_SUPER_PIXELS: u32 = 1u;
@@ -51,6 +66,9 @@ const RC_DIAGNOSTIC_CELLS: u32 = 8u;
 const RC_MERGE_CELLS: u32 = 16u;
 // Let cells with surface particles adapt (beyond the thesis; the coverage test keeps the bound).
 const RC_ADAPT_SURFACE: u32 = 32u;
+// What the march draws: the volume, the iso-surface, or both.
+const RC_VOLUME: u32 = 64u;
+const RC_SURFACE: u32 = 128u;
 // Cell choice written by the greedy pass: a level 0 … log2 D_z, or a super-pixel.
 const RC_SUPER_PIXEL: u32 = 255u;
 

@@ -131,7 +131,7 @@ impl FrameRenderer {
                 self.particles
                     .prepare(ctx, &camera, &params, &s.colormap, frame.particles)
             }
-            RenderMode::Volume => {
+            RenderMode::Volume | RenderMode::Surface | RenderMode::VolumeSurface => {
                 self.volume.prepare(
                     ctx,
                     encoder,
@@ -185,13 +185,13 @@ impl FrameRenderer {
         });
         match s.mode {
             RenderMode::Particles => self.particles.draw(&mut pass, frame.particles.count),
-            RenderMode::Volume => {}
+            RenderMode::Volume | RenderMode::Surface | RenderMode::VolumeSurface => {}
         }
         if show_bounds {
             self.bounds.draw(&mut pass);
         }
         // The volume over everything else (it writes no depth).
-        if s.mode == RenderMode::Volume {
+        if s.mode.ray_cast() {
             self.volume.draw(&mut pass);
         }
     }

@@ -367,6 +367,56 @@ pub enum RenderMode {
     /// Emission–absorption volume ray casting of `color_by` sampled from the particles
     /// (dissertation ch. 5; settings under `render.volume`).
     Volume,
+    /// The fluid's iso-surface, ray cast through the same perspective grid with a larger
+    /// support radius (Sec. 5.6; settings under `render.surface`), lit.
+    Surface,
+    /// The volume seen through a translucent iso-surface ("volume + surface").
+    #[serde(alias = "volume + surface")]
+    VolumeSurface,
+}
+
+impl RenderMode {
+    /// Drawn by the ray caster (not the particle impostors).
+    pub fn ray_cast(self) -> bool {
+        self != RenderMode::Particles
+    }
+
+    pub fn shows_volume(self) -> bool {
+        matches!(self, RenderMode::Volume | RenderMode::VolumeSurface)
+    }
+
+    pub fn shows_surface(self) -> bool {
+        matches!(self, RenderMode::Surface | RenderMode::VolumeSurface)
+    }
+}
+
+/// Iso-surface ray casting (modes "surface" and "volume_surface"): the surface where
+/// φ(x) = Σ V_j W(x − x_j, h_s), normalised so that the fluid's interior is about 1, equals
+/// `iso`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SurfaceSettings {
+    /// Support radius h_s of the surface field as a multiple of the volume's (larger = smoother
+    /// surface, more particle–cell pairs): 1 to 4. Default 1.5.
+    pub support_scale: f32,
+    /// Iso value of the normalised field, in (0, 1). Default 0.5.
+    pub iso: f32,
+    /// Surface colour (sRGB, 0..1). Default [0.72, 0.8, 0.88].
+    pub color: [f32; 3],
+    /// Opacity of the surface in mode "volume_surface" (the volume shows through the rest);
+    /// mode "surface" draws it opaque. Default 0.3.
+    pub opacity: f32,
+}
+
+impl Default for SurfaceSettings {
+    fn default() -> Self {
+        Self {
+            support_scale: 1.5,
+            iso: 0.5,
+            color: [0.72, 0.8, 0.88],
+            opacity: 0.3,
+        }
+    }
 }
 
 /// The particle quantity mapped through the colour map.
@@ -428,8 +478,10 @@ pub struct RenderSettings {
     pub show_boundaries: bool,
     /// Outline colour (sRGB, 0..1). Default [0.45, 0.5, 0.55].
     pub boundary_color: [f32; 3],
-    /// Volume ray casting (mode "volume").
+    /// Volume ray casting (modes "volume" and "volume_surface").
     pub volume: VolumeSettings,
+    /// Iso-surface ray casting (modes "surface" and "volume_surface").
+    pub surface: SurfaceSettings,
 }
 
 /// Volume ray casting (dissertation ch. 5). The transfer function is the colour map (radiance)
@@ -579,6 +631,7 @@ impl Default for RenderSettings {
             show_boundaries: true,
             boundary_color: [0.45, 0.5, 0.55],
             volume: VolumeSettings::default(),
+            surface: SurfaceSettings::default(),
         }
     }
 }
@@ -830,6 +883,25 @@ impl Settings {
                     r.colormap,
                     names.join(", ")
                 ),
+            );
+        }
+        let sf = &r.surface;
+        if !(1.0..=4.0).contains(&sf.support_scale) {
+            return bad(
+                "render.surface.support_scale".into(),
+                "must be between 1 and 4".into(),
+            );
+        }
+        if !(sf.iso > 0.0 && sf.iso < 1.0) {
+            return bad("render.surface.iso".into(), "must be in (0, 1)".into());
+        }
+        if !(0.0..=1.0).contains(&sf.opacity) {
+            return bad("render.surface.opacity".into(), "must be in [0, 1]".into());
+        }
+        if sf.color.iter().any(|c| !(0.0..=1.0).contains(c)) {
+            return bad(
+                "render.surface.color".into(),
+                "needs three sRGB components in [0, 1]".into(),
             );
         }
         let v = &r.volume;

@@ -26,6 +26,21 @@ pub struct RaycastParams {
     pub flags: u32,
     pub background: [f32; 3],
     pub _pad0: f32,
+    /// Iso-surface (RC_SURFACE): linear colour, support radius h_s and 1 / h_s², the iso value
+    /// of the raw sum Σ V W, opacity; the light direction in (x, y, depth) coordinates.
+    pub surface_color: [f32; 3],
+    pub surface_h: f32,
+    pub light: [f32; 3],
+    pub surface_inv_h2: f32,
+    pub surface_iso: f32,
+    pub surface_opacity: f32,
+    /// Radius the grid assigns particles with: h, or max(h, h_s) with the surface.
+    pub grid_h: f32,
+    pub ambient: f32,
+    pub specular: f32,
+    pub _pad1: f32,
+    pub _pad2: f32,
+    pub _pad3: f32,
 }
 
 /// `RaycastParams::flags` bits (RC_* in common/raycast.wgsl).
@@ -35,6 +50,8 @@ pub const RC_SURFACE_DETECTION: u32 = 4;
 pub const RC_DIAGNOSTIC_CELLS: u32 = 8;
 pub const RC_MERGE_CELLS: u32 = 16;
 pub const RC_ADAPT_SURFACE: u32 = 32;
+pub const RC_VOLUME: u32 = 64;
+pub const RC_SURFACE: u32 = 128;
 /// Bit of a particle–cell pair: the particle overlaps the next cell along the ray too.
 pub const RC_PAIR_NEXT: u32 = 1 << 31;
 /// Cell choice for a super-pixel (levels are 0 … log2 D_z).

@@ -50,6 +50,12 @@ pub fn value_range(settings: &RenderSettings, auto: [f32; 2]) -> [f32; 2] {
     }
 }
 
+/// Σ (1 − r²/h_s²)³ over a full neighbourhood of unit-volume particles at spacing s, for
+/// h_s / s = `ratio`: the integral (32π/105) (h_s / s)³, which the iso value is relative to.
+pub fn surface_full_sum(ratio: f32) -> f32 {
+    32.0 * std::f32::consts::PI / 105.0 * ratio.powi(3)
+}
+
 /// Everything the passes need to know about one frame, derived on the CPU.
 pub fn raycast_params(
     camera: &Camera,
@@ -69,6 +75,15 @@ pub fn raycast_params(
     let depth_cap = (65_535 * 512 / (bundles[0] * bundles[1]).max(1)).max(1);
     let pixel_angle = 2.0 * tan_y / ht as f32;
     let span = range[1] - range[0];
+    let mode = settings.mode;
+    let sf = &settings.surface;
+    let surface_h = h * sf.support_scale;
+    let grid_h = match (mode.shows_volume(), mode.shows_surface()) {
+        (true, true) => h.max(surface_h),
+        (false, true) => surface_h,
+        _ => h,
+    };
+    let l = glam::Vec3::from(settings.light_direction).normalize_or(glam::Vec3::Z);
     RaycastParams {
         view: camera.view().to_cols_array_2d(),
         size: [w, ht],
@@ -85,15 +100,32 @@ pub fn raycast_params(
         range_min: range[0],
         range_scale: if span > 0.0 { 1.0 / span } else { 0.0 },
         absorption: v.absorption,
-        error_tolerance: v.error_tolerance,
+        // The surface alone has nothing to adapt.
+        error_tolerance: if mode.shows_volume() {
+            v.error_tolerance
+        } else {
+            0.0
+        },
         relax: v.relax,
         flags: ((v.super_pixels as u32) * gpu_types::RC_SUPER_PIXELS)
             | ((v.greedy as u32) * gpu_types::RC_GREEDY)
             | ((v.surface_detection as u32) * gpu_types::RC_SURFACE_DETECTION)
             | ((v.merge_cells as u32) * gpu_types::RC_MERGE_CELLS)
             | ((v.adapt_surface_cells as u32) * gpu_types::RC_ADAPT_SURFACE)
-            | (((v.diagnostic == VolumeDiagnostic::Cells) as u32) * gpu_types::RC_DIAGNOSTIC_CELLS),
+            | (((v.diagnostic == VolumeDiagnostic::Cells) as u32) * gpu_types::RC_DIAGNOSTIC_CELLS)
+            | ((mode.shows_volume() as u32) * gpu_types::RC_VOLUME)
+            | ((mode.shows_surface() as u32) * gpu_types::RC_SURFACE),
         background: settings.background.map(crate::render::srgb_to_linear),
+        surface_color: sf.color.map(crate::render::srgb_to_linear),
+        surface_h,
+        surface_inv_h2: 1.0 / (surface_h * surface_h),
+        surface_iso: sf.iso * surface_full_sum(surface_h / (0.5 * h)),
+        surface_opacity: if mode.shows_volume() { sf.opacity } else { 1.0 },
+        grid_h,
+        // View space has z towards the viewer; depth points away.
+        light: [l.x, l.y, -l.z],
+        ambient: settings.ambient,
+        specular: settings.specular,
         ..Default::default()
     }
 }

@@ -1,6 +1,7 @@
-//! Brute-force CPU volume ray caster: every sample of every ray sums over every particle (no
-//! grid), in f64. The reference the GPU's full-rate image is tested against; it mirrors the
-//! sample positions and compositing of shaders/raycast_march.wgsl.
+//! Brute-force CPU volume and iso-surface ray caster: every sample of every ray sums over every
+//! particle (no grid), in f64. The reference the GPU's full-rate image is tested against; it
+//! mirrors the sample positions, the surface crossing and the compositing of
+//! shaders/raycast_march.wgsl.
 
 use glam::{DMat4, DVec3, Mat4, Vec4};
 
@@ -10,7 +11,11 @@ use super::TF_SIZE;
 /// The frame's depth range and resolution as shaders/raycast_frame.wgsl finds them (f32).
 pub fn frame_info(params: &RaycastParams, samples_per_cell: u32, particles: &[Vec4]) -> FrameInfo {
     let view = Mat4::from_cols_array_2d(&params.view);
-    let h = params.h;
+    let h = if params.grid_h > 0.0 {
+        params.grid_h
+    } else {
+        params.h
+    };
     let (mut near, mut far) = (f32::MAX, 0.0f32);
     for p in particles {
         let depth = -(view * p.truncate().extend(1.0)).z;
@@ -58,6 +63,10 @@ pub fn render(
     let f = frame_info(params, samples_per_cell, particles);
     let view = Mat4::from_cols_array_2d(&params.view).as_dmat4();
     let h2 = (params.h as f64).powi(2);
+    let hs2 = (params.surface_h as f64).powi(2);
+    let volume_on = params.flags & super::gpu_types::RC_VOLUME != 0;
+    let surface_on = params.flags & super::gpu_types::RC_SURFACE != 0;
+    let iso = params.surface_iso as f64;
     let local: Vec<(DVec3, f64, f64)> = particles
         .iter()
         .zip(quantity)
@@ -87,16 +96,67 @@ pub fn render(
             // Every particle whose support the ray meets (a sphere test per particle, so the
             // reference stays exhaustive while skipping the rest).
             let ray = DVec3::new(dir.x, dir.y, 1.0);
-            let hit: Vec<&(DVec3, f64, f64)> = local
-                .iter()
-                .filter(|(p, _, _)| {
-                    let along = ray.dot(*p) / ray.length_squared();
-                    (ray * along - *p).length_squared() < h2
-                })
-                .collect();
+            let met = |r2: f64| -> Vec<&(DVec3, f64, f64)> {
+                local
+                    .iter()
+                    .filter(|(p, _, _)| {
+                        let along = ray.dot(*p) / ray.length_squared();
+                        (ray * along - *p).length_squared() < r2
+                    })
+                    .collect()
+            };
+            let hit = if volume_on { met(h2) } else { Vec::new() };
+            let hit_surface = if surface_on { met(hs2) } else { Vec::new() };
+            let mut searching = surface_on;
+            let (mut prev_phi, mut prev_depth) = (0.0f64, depth_at(0));
             for i in 0..f.samples {
                 let s = depth_at(i);
                 let x = DVec3::new(dir.x * s, dir.y * s, s);
+                if searching {
+                    let phi: f64 = hit_surface
+                        .iter()
+                        .map(|(p, _, vol)| {
+                            let k = 1.0 - (x - *p).length_squared() / hs2;
+                            if k > 0.0 {
+                                vol * k * k * k
+                            } else {
+                                0.0
+                            }
+                        })
+                        .sum();
+                    if phi >= iso {
+                        // Linear interpolation between the samples, the normal −∇φ there.
+                        let t = ((iso - prev_phi) / (phi - prev_phi).max(1e-20)).clamp(0.0, 1.0);
+                        let d = prev_depth + t * (s - prev_depth);
+                        let xh = DVec3::new(dir.x * d, dir.y * d, d);
+                        let mut grad = DVec3::ZERO;
+                        for (p, _, vol) in hit_surface.iter().copied() {
+                            let k = 1.0 - (xh - *p).length_squared() / hs2;
+                            if k > 0.0 {
+                                grad += vol * k * k * (xh - *p);
+                            }
+                        }
+                        let view_dir = -ray.normalize();
+                        let n = if grad.length_squared() > 0.0 {
+                            grad.normalize()
+                        } else {
+                            view_dir
+                        };
+                        let a = params.surface_opacity as f64;
+                        radiance += transparency * a * shade(params, n, view_dir);
+                        transparency *= 1.0 - a;
+                        searching = false;
+                    } else {
+                        prev_phi = phi;
+                        prev_depth = s;
+                    }
+                }
+                if !volume_on {
+                    if !searching {
+                        break;
+                    }
+                    continue;
+                }
                 let (mut qv, mut vw) = (0.0, 0.0);
                 for (p, q, vol) in hit.iter().copied() {
                     let r2 = (x - *p).length_squared();
@@ -124,6 +184,17 @@ pub fn render(
         }
     }
     (f, image)
+}
+
+/// Blinn-Phong of the surface as `shade` in shaders/raycast_march.wgsl.
+fn shade(params: &RaycastParams, n: DVec3, view: DVec3) -> DVec3 {
+    let l = DVec3::from(params.light.map(|c| c as f64)).normalize();
+    let ambient = params.ambient as f64;
+    let diffuse = n.dot(l).max(0.0);
+    let half = (l + view).normalize();
+    let spec = params.specular as f64 * n.dot(half).max(0.0).powf(40.0);
+    DVec3::from(params.surface_color.map(|c| c as f64)) * (ambient + (1.0 - ambient) * diffuse)
+        + DVec3::splat(spec)
 }
 
 /// View-space (x, y, depth) of a world position.
