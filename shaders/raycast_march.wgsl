@@ -86,14 +86,11 @@ fn shade(n: vec3<f32>, view: vec3<f32>) -> vec3<f32> {
     return params.surface_color * (params.ambient + (1.0 - params.ambient) * diffuse) + vec3<f32>(spec);
 }
 
-@compute @workgroup_size(BUNDLE, BUNDLE)
-fn march(
-    @builtin(workgroup_id) wid: vec3<u32>,
-    @builtin(local_invocation_id) lid: vec3<u32>,
-    @builtin(local_invocation_index) t: u32,
-) {
+// Casts the bundle's rays (all threads call it together: it holds barriers). `use_choices`:
+// render the cells as the greedy chose, else at full rate. Returns (I.rgb, T); `stats` gets
+// the samples per ray and particles read.
+fn cast_bundle(wid: vec3<u32>, lid: vec3<u32>, t: u32, use_choices: bool, stats: ptr<function, vec2<u32>>) -> vec4<f32> {
     let pixel = wid.xy * BUNDLE + lid.xy;
-    let inside = pixel.x < params.size.x && pixel.y < params.size.y;
     let size = vec2<f32>(params.size);
     // View-space ray direction at depth 1.
     let ndc = (vec2<f32>(pixel) + vec2<f32>(0.5)) / size * 2.0 - vec2<f32>(1.0);
@@ -113,7 +110,7 @@ fn march(
     var path: array<f32, SAMPLES>;
     var visited = 0u;
     var reads = 0u;
-    let adaptive = params.error_tolerance > 0.0;
+    let adaptive = use_choices;
     let merge = adaptive && (params.flags & RC_MERGE_CELLS) != 0u;
     let show_classes = (params.flags & RC_DIAGNOSTIC_CELLS) != 0u;
     let volume_on = (params.flags & RC_VOLUME) != 0u;
@@ -342,11 +339,44 @@ fn march(
             }
         }
     }
+    *stats = vec2<u32>(visited, reads);
+    return vec4<f32>(radiance, transparency);
+}
+
+// The diagnostic heat map of an error e / E_I: black → red → yellow → white at 1, magenta
+// above (the CPU twin is `error_heat` in src/render/raycast/mod.rs).
+fn error_heat(x: f32) -> vec3<f32> {
+    if x > 1.0 {
+        return vec3<f32>(1.0, 0.0, 1.0);
+    }
+    return clamp(vec3<f32>(3.0 * x, 3.0 * x - 1.0, 3.0 * x - 2.0), vec3<f32>(0.0), vec3<f32>(1.0));
+}
+
+@compute @workgroup_size(BUNDLE, BUNDLE)
+fn march(
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(local_invocation_id) lid: vec3<u32>,
+    @builtin(local_invocation_index) t: u32,
+) {
+    let pixel = wid.xy * BUNDLE + lid.xy;
+    let inside = pixel.x < params.size.x && pixel.y < params.size.y;
+    let adaptive = params.error_tolerance > 0.0;
+    var stats = vec2<u32>(0u);
+    var result = cast_bundle(wid, lid, t, adaptive, &stats);
+    if adaptive && (params.flags & RC_DIAGNOSTIC_ERROR) != 0u {
+        // The error heat map against the full-rate image of the same frame, both over the
+        // background; drawn opaque.
+        var full_stats = vec2<u32>(0u);
+        let full = cast_bundle(wid, lid, t, false, &full_stats);
+        let bg = params.background;
+        let e = abs(result.rgb + result.a * bg - (full.rgb + full.a * bg));
+        result = vec4<f32>(error_heat(max(e.x, max(e.y, e.z)) / params.error_tolerance), 0.0);
+    }
     if t == 0u {
-        atomicAdd(&counters.bundle_samples, visited);
-        atomicAdd(&counters.particle_reads, reads);
+        atomicAdd(&counters.bundle_samples, stats.x);
+        atomicAdd(&counters.particle_reads, stats.y);
     }
     if inside {
-        image[pixel.y * params.size.x + pixel.x] = vec4<f32>(radiance, transparency);
+        image[pixel.y * params.size.x + pixel.x] = result;
     }
 }

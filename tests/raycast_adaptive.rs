@@ -14,11 +14,11 @@ use sphlux::render::raycast::adaptive::{
 };
 use sphlux::render::raycast::gpu_types::RaycastParams;
 use sphlux::render::raycast::{
-    raycast_params, reference, support_radius, transfer_table, VolumeRenderer,
+    error_heat, raycast_params, reference, support_radius, transfer_table, VolumeRenderer,
 };
 use sphlux::render::{srgb_to_linear, DEPTH_FORMAT, OFFSCREEN_FORMAT};
 use sphlux::scene::ParticleSet;
-use sphlux::settings::{RenderMode, RenderSettings};
+use sphlux::settings::{RenderMode, RenderSettings, VolumeDiagnostic};
 use sphlux::sim::ParticleBuffers;
 
 const S: f32 = 0.02;
@@ -384,7 +384,7 @@ fn render_gpu(
     camera: &Camera,
     a: &AdaptiveSettings,
 ) -> (Vec<[f32; 4]>, u64) {
-    let (image, samples, _) = render_gpu_with(ctx, scene, camera, a, true);
+    let (image, samples, _) = render_gpu_with(ctx, scene, camera, a, true, VolumeDiagnostic::None);
     (image, samples)
 }
 
@@ -395,6 +395,7 @@ fn render_gpu_with(
     camera: &Camera,
     a: &AdaptiveSettings,
     merge: bool,
+    diagnostic: VolumeDiagnostic,
 ) -> (Vec<[f32; 4]>, u64, u64) {
     let set = ParticleSet {
         position: scene.positions.iter().map(|p| p.truncate()).collect(),
@@ -425,6 +426,7 @@ fn render_gpu_with(
     s.volume.surface_detection = a.surface_detection;
     s.volume.adapt_surface_cells = a.adapt_surface_cells;
     s.volume.merge_cells = merge;
+    s.volume.diagnostic = diagnostic;
     let mut volume = VolumeRenderer::new(ctx, OFFSCREEN_FORMAT, DEPTH_FORMAT);
     let mut timer = GpuTimer::new(ctx, 4);
     for _ in 0..3 {
@@ -561,8 +563,10 @@ fn cell_merging_changes_no_pixel_and_reads_each_particle_once() {
     let (mut merged_all, mut unmerged_all) = (0u64, 0u64);
     for scene in scenes() {
         let camera = &cameras()[0];
-        let (merged, samples_m, reads_m) = render_gpu_with(&ctx, &scene, camera, &a, true);
-        let (unmerged, samples_u, reads_u) = render_gpu_with(&ctx, &scene, camera, &a, false);
+        let (merged, samples_m, reads_m) =
+            render_gpu_with(&ctx, &scene, camera, &a, true, VolumeDiagnostic::None);
+        let (unmerged, samples_u, reads_u) =
+            render_gpu_with(&ctx, &scene, camera, &a, false, VolumeDiagnostic::None);
         let diff = merged
             .iter()
             .zip(&unmerged)
@@ -696,4 +700,34 @@ fn without_the_greedy_the_error_exceeds_e_i() {
             no_greedy.max_error
         );
     }
+}
+
+#[test]
+fn the_error_heat_map_shows_the_difference_to_full_rate() {
+    let ctx = GpuContext::new_headless(&Default::default())
+        .expect("a GPU adapter (install mesa-vulkan-drivers)");
+    let scene = &scenes()[0];
+    let camera = &cameras()[2];
+    let a = strict(0.01);
+    let none = VolumeDiagnostic::None;
+    let (full, _, _) = render_gpu_with(&ctx, scene, camera, &strict(0.0), true, none);
+    let (adaptive, _, _) = render_gpu_with(&ctx, scene, camera, &a, true, none);
+    let (heat, _, _) = render_gpu_with(&ctx, scene, camera, &a, true, VolumeDiagnostic::Error);
+    let mut lit = 0;
+    for ((f, p), h) in full.iter().zip(&adaptive).zip(&heat) {
+        let e = (0..3).map(|c| (f[c] - p[c]).abs()).fold(0.0, f32::max);
+        let want = error_heat(e / a.error_tolerance);
+        for c in 0..3 {
+            assert!(
+                (h[c] - want[c]).abs() < 2e-3,
+                "heat {h:?} for error {e}, expected {want:?}"
+            );
+        }
+        lit += (want[0] > 0.0) as usize;
+    }
+    // Some pixels differ (the adaptive frame saves samples), none above E_I (no magenta).
+    assert!(lit > 0, "the heat map is black everywhere");
+    assert!(heat
+        .iter()
+        .all(|h| !(h[0] > 0.99 && h[1] < 0.01 && h[2] > 0.99)));
 }

@@ -62,6 +62,8 @@ const RC_GREEDY: u32 = 2u;
 const RC_SURFACE_DETECTION: u32 = 4u;
 // Draw cells in the colour of their class (grey full rate, green coarser, yellow super-pixel).
 const RC_DIAGNOSTIC_CELLS: u32 = 8u;
+// Draw the error heat map against the full-rate image (|I − I_full| / E_I).
+const RC_DIAGNOSTIC_ERROR: u32 = 256u;
 // Merge consecutive cells at coarser levels (Sec. 5.5.2).
 const RC_MERGE_CELLS: u32 = 16u;
 // Let cells with surface particles adapt (beyond the thesis; the coverage test keeps the bound).

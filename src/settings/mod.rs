@@ -532,7 +532,8 @@ pub struct VolumeSettings {
     /// particles are read). Default true.
     pub merge_cells: bool,
     /// "cells" draws each cell in the colour of how it was sampled, as in Fig. 5.3: grey full
-    /// rate, green fewer samples along the ray, yellow super-pixel. Default "none".
+    /// rate, green fewer samples along the ray, yellow super-pixel; "error" the error heat map
+    /// against the full-rate image (costs a full-rate frame more). Default "none".
     pub diagnostic: VolumeDiagnostic,
 }
 
@@ -577,6 +578,9 @@ pub fn opacity_at(pts: &[[f32; 2]], q: f32) -> f32 {
 pub enum VolumeDiagnostic {
     None,
     Cells,
+    /// The error heat map against the full-rate image of the same frame (rendered too):
+    /// |I − I_full| / E_I from black through red and yellow to white at E_I, magenta above.
+    Error,
 }
 
 impl Default for VolumeSettings {

@@ -48,6 +48,7 @@ pub const RC_SUPER_PIXELS: u32 = 1;
 pub const RC_GREEDY: u32 = 2;
 pub const RC_SURFACE_DETECTION: u32 = 4;
 pub const RC_DIAGNOSTIC_CELLS: u32 = 8;
+pub const RC_DIAGNOSTIC_ERROR: u32 = 256;
 pub const RC_MERGE_CELLS: u32 = 16;
 pub const RC_ADAPT_SURFACE: u32 = 32;
 pub const RC_VOLUME: u32 = 64;

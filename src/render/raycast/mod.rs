@@ -50,6 +50,15 @@ pub fn value_range(settings: &RenderSettings, auto: [f32; 2]) -> [f32; 2] {
     }
 }
 
+/// The diagnostic heat map's colour (linear RGB) of an error relative to E_I, as `error_heat`
+/// in shaders/raycast_march.wgsl: black → red → yellow → white at 1, magenta above.
+pub fn error_heat(x: f32) -> [f32; 3] {
+    if x > 1.0 {
+        return [1.0, 0.0, 1.0];
+    }
+    [3.0 * x, 3.0 * x - 1.0, 3.0 * x - 2.0].map(|c| c.clamp(0.0, 1.0))
+}
+
 /// Σ (1 − r²/h_s²)³ over a full neighbourhood of unit-volume particles at spacing s, for
 /// h_s / s = `ratio`: the integral (32π/105) (h_s / s)³, which the iso value is relative to.
 pub fn surface_full_sum(ratio: f32) -> f32 {
@@ -113,6 +122,7 @@ pub fn raycast_params(
             | ((v.merge_cells as u32) * gpu_types::RC_MERGE_CELLS)
             | ((v.adapt_surface_cells as u32) * gpu_types::RC_ADAPT_SURFACE)
             | (((v.diagnostic == VolumeDiagnostic::Cells) as u32) * gpu_types::RC_DIAGNOSTIC_CELLS)
+            | (((v.diagnostic == VolumeDiagnostic::Error) as u32) * gpu_types::RC_DIAGNOSTIC_ERROR)
             | ((mode.shows_volume() as u32) * gpu_types::RC_VOLUME)
             | ((mode.shows_surface() as u32) * gpu_types::RC_SURFACE),
         background: settings.background.map(crate::render::srgb_to_linear),
