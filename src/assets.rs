@@ -23,6 +23,7 @@ pub const SCENES: &[EmbeddedAsset] = embed!(
     "scenes/checker_tank.toml",
     "scenes/radial_concentration.toml",
     "scenes/blocks_into_basin.toml",
+    "scenes/checker_board.toml",
     "scenes/tiny.toml",
 );
 
