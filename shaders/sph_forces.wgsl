@@ -1,4 +1,5 @@
-// Non-pressure accelerations and transport (Alg. 3.1 lines 8–12): gravity, artificial
+// Non-pressure accelerations and transport (Alg. 3.1 lines 8–12): gravity and the body
+// forces (central gravity, stirrer; body_acceleration in common/sph.wgsl), artificial
 // viscosity between approaching particles (Eq. 3.15, in the 2(d+2)ν form that matches a
 // kinematic viscosity ν, also against boundaries as friction), Akinci 2013 surface tension
 // with cohesion and curvature terms (Eq. 3.16) and adhesion to boundaries; the predicted
@@ -51,6 +52,9 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
     let ti = temperature[i];
     let c = cell_of(xi);
     var a = params.gravity;
+    if (params.body_flags & (BODY_CENTRAL | BODY_STIRRER)) != 0u {
+        a += body_acceleration(xi);
+    }
     var flux_c = 0.0;
     var flux_t = 0.0;
     var j_d = vec3<f32>(0.0);

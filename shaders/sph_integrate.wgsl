@@ -1,7 +1,8 @@
 // Euler–Cromer integration (Eq. 3.14): v = v* + Δt a_p, x += Δt v, Q += Δt dQ/dt, written back
 // to the particle state (in cell order). Particles leaving the domain are clamped to it, their
-// outward velocity removed, and counted. Largest speed and acceleration for the next CFL time
-// step, and blow-up detection (non-finite values, speeds above the limit), by atomics.
+// outward velocity removed, and counted; the dye inlet then sets the concentration inside its
+// sphere. Largest speed and acceleration for the next CFL time step, and blow-up detection
+// (non-finite values, speeds above the limit), by atomics.
 //!include common/sph.wgsl
 
 @group(0) @binding(0) var<uniform> params: SimParams;
@@ -36,7 +37,11 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         atomicAdd(&reduce.clamped, 1u);
     }
     let speed = length(v);
-    let c = b_concentration[i] + dt * a_concentration[i];
+    var c = b_concentration[i] + dt * a_concentration[i];
+    // The dye inlet holds the concentration inside its sphere (simulation.dye_source).
+    if (params.body_flags & BODY_DYE) != 0u && distance(x, params.dye_center) < params.dye_radius {
+        c = params.dye_value;
+    }
     let temp = b_temperature[i] + dt * a_temperature[i];
     if !(is_finite(speed) && is_finite(x.x) && is_finite(x.y) && is_finite(x.z) && is_finite(c) && is_finite(temp)) {
         atomicMax(&reduce.bad, 1u);

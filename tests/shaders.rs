@@ -210,6 +210,18 @@ fn gpu_structs_match_wgsl() {
             boundary_conducts,
             boundary_origin,
             boundary_step,
+            central_center,
+            central_strength,
+            stirrer_center,
+            stirrer_strength,
+            stirrer_axis,
+            stirrer_radius,
+            dye_center,
+            dye_radius,
+            central_softening,
+            dye_value,
+            body_flags,
+            _pad_body,
             materials
         ]
     );

@@ -68,8 +68,28 @@ struct SimParams {
     // Boundary positions are stored as 21-bit fixed point: origin + q · step per axis.
     boundary_origin: vec3<f32>,
     boundary_step: f32,
+    // Body forces and the dye inlet (settings: simulation.central_gravity, .stirrer,
+    // .dye_source), each on when its BODY_* bit is set in body_flags. The stirrer axis is a
+    // unit vector.
+    central_center: vec3<f32>,
+    central_strength: f32,
+    stirrer_center: vec3<f32>,
+    stirrer_strength: f32,
+    stirrer_axis: vec3<f32>,
+    stirrer_radius: f32,
+    dye_center: vec3<f32>,
+    dye_radius: f32,
+    central_softening: f32,
+    dye_value: f32,
+    body_flags: u32,
+    _pad_body: u32,
     materials: array<Material, 8>,
 }
+
+// Bits of SimParams.body_flags (Rust twin: gpu_types::body).
+const BODY_CENTRAL: u32 = 1u;
+const BODY_STIRRER: u32 = 2u;
+const BODY_DYE: u32 = 4u;
 
 // Step bookkeeping, written by the time-step and PCISPH control passes only.
 struct StepState {
@@ -177,4 +197,27 @@ fn harmonic(a: f32, b: f32) -> f32 {
         return 2.0 * a * b / (a + b);
     }
     return 0.0;
+}
+
+// Acceleration at x from the central gravity (softened point mass, Plummer:
+// a = −G d / (|d|² + ε²)^{3/2}) and the stirrer (tangential, |a| = strength · 4q(1 − q) at
+// q = |r⊥| / R < 1), not the uniform gravity. Rust twin: setup::BodyForces::acceleration.
+fn body_acceleration(x: vec3<f32>) -> vec3<f32> {
+    var a = vec3<f32>(0.0);
+    if (params.body_flags & BODY_CENTRAL) != 0u {
+        let d = x - params.central_center;
+        let eps = params.central_softening;
+        let r2 = dot(d, d) + eps * eps;
+        a -= (params.central_strength / (r2 * sqrt(r2))) * d;
+    }
+    if (params.body_flags & BODY_STIRRER) != 0u {
+        let d = x - params.stirrer_center;
+        let axis = params.stirrer_axis;
+        let perp = d - dot(d, axis) * axis;
+        let q = length(perp) / params.stirrer_radius;
+        if q < 1.0 {
+            a += (params.stirrer_strength * 4.0 * (1.0 - q) / params.stirrer_radius) * cross(axis, perp);
+        }
+    }
+    return a;
 }

@@ -63,6 +63,102 @@ pub struct SimulationSettings {
     pub gravity: [f32; 3],
     pub time_step: TimeStepSettings,
     pub pressure: PressureSettings,
+    /// A softened point mass pulling every fluid particle towards `center`, in addition to
+    /// `gravity`. Default absent (off).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub central_gravity: Option<CentralGravity>,
+    /// A stirring body force swirling the fluid around an axis (a mixer). Default absent (off).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stirrer: Option<Stirrer>,
+    /// A dye inlet: a sphere in which the concentration is held at a value. Default absent
+    /// (off).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dye_source: Option<DyeSource>,
+}
+
+/// Central gravity of a softened (Plummer) point mass: every fluid particle at x accelerates by
+/// a = −G (x − c) / (|x − c|² + ε²)^{3/2}, i.e. like −G r̂ / r² far from the centre c and
+/// smoothly to zero at it (largest, 2G / (3√3 ε²), at r = ε/√2). A circular orbit of radius r
+/// has the speed √(G r² / (r² + ε²)^{3/2}).
+/// `simulation.central_gravity = { center = [x, y, z], strength = G, softening = ε }`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct CentralGravity {
+    /// Centre of attraction c in metres. Default [0, 0, 0].
+    pub center: [f32; 3],
+    /// G·M in m³/s² (the acceleration at 1 m far from the centre is G m/s²); negative values
+    /// repel. Default 1.0.
+    pub strength: f32,
+    /// Softening length ε in metres (> 0). Default 0.05.
+    pub softening: f32,
+}
+
+impl Default for CentralGravity {
+    fn default() -> Self {
+        Self {
+            center: [0.0; 3],
+            strength: 1.0,
+            softening: 0.05,
+        }
+    }
+}
+
+/// A stirring body force (a mixer's paddle, as a force field): inside the infinite cylinder of
+/// radius R around the line through `center` along `axis`, a fluid particle at distance q·R
+/// from the axis accelerates tangentially by a = strength · 4q(1 − q) · t̂, where
+/// t̂ = â × r⊥ / |r⊥| (counter-clockwise seen from the tip of `axis` for strength > 0). The
+/// acceleration is zero on the axis and at the cylinder's wall and largest, `strength`, at
+/// q = ½; outside the cylinder it is zero.
+/// `simulation.stirrer = { center = [..], axis = [..], radius = R, strength = s }`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Stirrer {
+    /// A point on the axis, in metres. Default [0, 0, 0].
+    pub center: [f32; 3],
+    /// Axis direction (normalised by the solver; must not be zero). Default [0, 1, 0].
+    pub axis: [f32; 3],
+    /// Radius R of the stirred cylinder in metres (> 0). Default 0.1.
+    pub radius: f32,
+    /// Largest tangential acceleration in m/s²; negative values stir the other way.
+    /// Default 1.0.
+    pub strength: f32,
+}
+
+impl Default for Stirrer {
+    fn default() -> Self {
+        Self {
+            center: [0.0; 3],
+            axis: [0.0, 1.0, 0.0],
+            radius: 0.1,
+            strength: 1.0,
+        }
+    }
+}
+
+/// A dye inlet: at the end of every time step the concentration of each fluid particle inside
+/// the sphere (distance to `center` below `radius`) is set to `value`, so dye enters the fluid
+/// that flows through it. No particles are spawned: the source only dyes the fluid already
+/// there (e.g. stirred past it).
+/// `simulation.dye_source = { center = [..], radius = r, value = c }`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct DyeSource {
+    /// Centre of the sphere in metres. Default [0, 0, 0].
+    pub center: [f32; 3],
+    /// Radius in metres (> 0). Default 0.05.
+    pub radius: f32,
+    /// Concentration held inside. Default 1.0.
+    pub value: f32,
+}
+
+impl Default for DyeSource {
+    fn default() -> Self {
+        Self {
+            center: [0.0; 3],
+            radius: 0.05,
+            value: 1.0,
+        }
+    }
 }
 
 /// The PCISPH pressure solve (Solenthaler & Pajarola 2009).
@@ -101,6 +197,9 @@ impl Default for SimulationSettings {
             gravity: [0.0, -9.81, 0.0],
             time_step: TimeStepSettings::default(),
             pressure: PressureSettings::default(),
+            central_gravity: None,
+            stirrer: None,
+            dye_source: None,
         }
     }
 }
@@ -646,6 +745,58 @@ impl Settings {
         }
         if !finite3(&s.gravity) {
             return bad("simulation.gravity".into(), "must be finite".into());
+        }
+        if let Some(g) = &s.central_gravity {
+            let path = "simulation.central_gravity";
+            if !finite3(&g.center) {
+                return bad(format!("{path}.center"), "must be finite".into());
+            }
+            if !g.strength.is_finite() {
+                return bad(format!("{path}.strength"), "must be finite".into());
+            }
+            if !positive(g.softening) {
+                return bad(
+                    format!("{path}.softening"),
+                    "must be a positive number of metres".into(),
+                );
+            }
+        }
+        if let Some(st) = &s.stirrer {
+            let path = "simulation.stirrer";
+            if !finite3(&st.center) {
+                return bad(format!("{path}.center"), "must be finite".into());
+            }
+            let len2: f32 = st.axis.iter().map(|a| a * a).sum();
+            if !finite3(&st.axis) || !positive(len2) {
+                return bad(
+                    format!("{path}.axis"),
+                    "must be a finite, non-zero direction".into(),
+                );
+            }
+            if !positive(st.radius) {
+                return bad(
+                    format!("{path}.radius"),
+                    "must be a positive number of metres".into(),
+                );
+            }
+            if !st.strength.is_finite() {
+                return bad(format!("{path}.strength"), "must be finite".into());
+            }
+        }
+        if let Some(d) = &s.dye_source {
+            let path = "simulation.dye_source";
+            if !finite3(&d.center) {
+                return bad(format!("{path}.center"), "must be finite".into());
+            }
+            if !positive(d.radius) {
+                return bad(
+                    format!("{path}.radius"),
+                    "must be a positive number of metres".into(),
+                );
+            }
+            if !d.value.is_finite() {
+                return bad(format!("{path}.value"), "must be finite".into());
+            }
         }
         let ts = &s.time_step;
         if !(ts.min > 0.0 && ts.max >= ts.min) {

@@ -236,7 +236,30 @@ impl GpuSolver {
             .map(|v| v.length())
             .fold(0.0f32, f32::max);
         let height = (p.domain_max.y - p.domain_min.y) as f32;
-        let g = p.gravity.length() as f32;
+        // The largest body acceleration (|g| without body forces): the first CFL time step
+        // and the blow-up speed limit.
+        let g = p.max_body_acceleration() as f32;
+        let body = &p.body;
+        let f3 = |v: glam::DVec3| v.as_vec3().to_array();
+        let body_flags = body.central.map_or(0, |_| super::gpu_types::body::CENTRAL)
+            | body.stirrer.map_or(0, |_| super::gpu_types::body::STIRRER)
+            | body.dye.map_or(0, |_| super::gpu_types::body::DYE);
+        let central = body.central.unwrap_or(super::setup::CentralGravityParams {
+            center: glam::DVec3::ZERO,
+            strength: 0.0,
+            softening: 1.0,
+        });
+        let stirrer = body.stirrer.unwrap_or(super::setup::StirrerParams {
+            center: glam::DVec3::ZERO,
+            axis: glam::DVec3::Y,
+            radius: 1.0,
+            strength: 0.0,
+        });
+        let dye = body.dye.unwrap_or(super::setup::DyeSourceParams {
+            center: glam::DVec3::ZERO,
+            radius: 0.0,
+            value: 0.0,
+        });
         let params = SimParams {
             grid_origin: origin.to_array(),
             h,
@@ -275,6 +298,18 @@ impl GpuSolver {
             boundary_conducts: conducts as u32,
             boundary_origin: packing.origin.to_array(),
             boundary_step: packing.step,
+            central_center: f3(central.center),
+            central_strength: central.strength as f32,
+            stirrer_center: f3(stirrer.center),
+            stirrer_strength: stirrer.strength as f32,
+            stirrer_axis: f3(stirrer.axis),
+            stirrer_radius: stirrer.radius as f32,
+            dye_center: f3(dye.center),
+            dye_radius: dye.radius as f32,
+            central_softening: central.softening as f32,
+            dye_value: dye.value as f32,
+            body_flags,
+            _pad_body: 0,
             materials,
         };
 

@@ -21,6 +21,13 @@ pub mod args {
     pub const BYTES: u64 = 72;
 }
 
+/// Bits of `SimParams::body_flags` (`BODY_*` in WGSL).
+pub mod body {
+    pub const CENTRAL: u32 = 1;
+    pub const STIRRER: u32 = 2;
+    pub const DYE: u32 = 4;
+}
+
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct MaterialGpu {
@@ -69,6 +76,19 @@ pub struct SimParams {
     pub boundary_conducts: u32,
     pub boundary_origin: [f32; 3],
     pub boundary_step: f32,
+    pub central_center: [f32; 3],
+    pub central_strength: f32,
+    pub stirrer_center: [f32; 3],
+    pub stirrer_strength: f32,
+    pub stirrer_axis: [f32; 3],
+    pub stirrer_radius: f32,
+    pub dye_center: [f32; 3],
+    pub dye_radius: f32,
+    pub central_softening: f32,
+    pub dye_value: f32,
+    /// `body_flags` bits ([`body`]): which body forces and the dye inlet are on.
+    pub body_flags: u32,
+    pub _pad_body: u32,
     pub materials: [MaterialGpu; MAX_MATERIALS],
 }
 

@@ -4,11 +4,13 @@
 //! 1. time step from the CFL conditions (Eq. 2.13);
 //! 2. number density and volume (Eq. 3.10, 3.11), boundary volumes after Akinci et al. 2012;
 //!    surface indicator and area (Eq. 3.17, 3.18) of the step's start positions;
-//! 3. surface normals, non-pressure accelerations (gravity, artificial viscosity Eq. 3.15,
+//! 3. surface normals, non-pressure accelerations (gravity, the body forces of
+//!    `setup::BodyForces`, artificial viscosity Eq. 3.15,
 //!    Akinci 2013 surface tension Eq. 3.16 and adhesion), predicted velocity v* (Eq. 3.13);
 //!    concentration and heat fluxes (Eq. 3.19, 3.20) and the diffusive flux j_d (Eq. 6.13);
 //! 4. PCISPH (Solenthaler & Pajarola 2009) until the average density error is below η;
-//! 5. Euler–Cromer integration (Eq. 3.14), clamping to the domain.
+//! 5. Euler–Cromer integration (Eq. 3.14), clamping to the domain; the dye inlet sets the
+//!    concentration inside its sphere.
 //!
 //! Sign conventions: x_ij = x_i − x_j and ∇W_ij is the gradient with respect to x_i. The
 //! Laplacian terms are written so that diffusion smooths (Eq. 3.19 and 3.20 print the pair
@@ -193,7 +195,7 @@ impl CpuSolver {
             area: vec![0.0; n],
             surface: vec![false; n],
             jd: vec![DVec3::ZERO; n],
-            a_max: p.gravity.length(),
+            a_max: p.max_body_acceleration(),
             dt_scale: 1.0,
             time: 0.0,
         };
@@ -320,6 +322,9 @@ impl CpuSolver {
             let (xi, vi, rho_i) = (st.x[i], st.v[i], st.density[i]);
             let mass_i = st.w[i] * mi.rest_density * s3;
             let mut a = p.gravity;
+            if p.body.any_force() {
+                a += p.body.acceleration(xi);
+            }
             let mut flux_c = 0.0;
             let mut flux_t = 0.0;
             let mut jd = DVec3::ZERO;
@@ -487,7 +492,7 @@ impl CpuSolver {
             }
             st.x[i] = x;
             st.v[i] = v;
-            st.c[i] += dt * dc[i];
+            st.c[i] = p.body.dye(x, st.c[i] + dt * dc[i]);
             st.t[i] += dt * dtemp[i];
         }
         st.a_max = a_max;

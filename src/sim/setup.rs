@@ -46,9 +46,127 @@ pub struct SolverParams {
     /// Particles are kept inside this box (clamped and counted when they leave it).
     pub domain_min: DVec3,
     pub domain_max: DVec3,
+    /// Body forces besides `gravity` and the dye inlet (all off by default).
+    pub body: BodyForces,
+}
+
+/// Central gravity of a softened point mass (see [`crate::settings::CentralGravity`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CentralGravityParams {
+    pub center: DVec3,
+    /// G·M in m³/s².
+    pub strength: f64,
+    /// Softening length ε.
+    pub softening: f64,
+}
+
+/// A stirring body force (see [`crate::settings::Stirrer`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StirrerParams {
+    pub center: DVec3,
+    /// Unit axis direction.
+    pub axis: DVec3,
+    pub radius: f64,
+    /// Largest tangential acceleration in m/s².
+    pub strength: f64,
+}
+
+/// A dye inlet (see [`crate::settings::DyeSource`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DyeSourceParams {
+    pub center: DVec3,
+    pub radius: f64,
+    pub value: f64,
+}
+
+/// Position-dependent body forces and the dye inlet (`simulation.central_gravity`,
+/// `simulation.stirrer`, `simulation.dye_source`). The GPU twin is `body_acceleration` and the
+/// dye test in `shaders/common/sph.wgsl` and `shaders/sph_integrate.wgsl`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BodyForces {
+    pub central: Option<CentralGravityParams>,
+    pub stirrer: Option<StirrerParams>,
+    pub dye: Option<DyeSourceParams>,
+}
+
+impl BodyForces {
+    /// From the settings (f32 values widened, the stirrer axis normalised in f64).
+    pub fn from_settings(sim: &crate::settings::SimulationSettings) -> Self {
+        let v = |a: [f32; 3]| Vec3::from(a).as_dvec3();
+        Self {
+            central: sim.central_gravity.as_ref().map(|g| CentralGravityParams {
+                center: v(g.center),
+                strength: g.strength as f64,
+                softening: g.softening as f64,
+            }),
+            stirrer: sim.stirrer.as_ref().map(|s| StirrerParams {
+                center: v(s.center),
+                axis: v(s.axis).normalize(),
+                radius: s.radius as f64,
+                strength: s.strength as f64,
+            }),
+            dye: sim.dye_source.as_ref().map(|d| DyeSourceParams {
+                center: v(d.center),
+                radius: d.radius as f64,
+                value: d.value as f64,
+            }),
+        }
+    }
+
+    /// True when a body force acts (besides the uniform gravity).
+    pub fn any_force(&self) -> bool {
+        self.central.is_some() || self.stirrer.is_some()
+    }
+
+    /// Acceleration at x from the central gravity and the stirrer (not the uniform gravity).
+    pub fn acceleration(&self, x: DVec3) -> DVec3 {
+        let mut a = DVec3::ZERO;
+        if let Some(g) = &self.central {
+            // Plummer: a = −G d / (|d|² + ε²)^{3/2}.
+            let d = x - g.center;
+            let r2 = d.length_squared() + g.softening * g.softening;
+            a -= g.strength / (r2 * r2.sqrt()) * d;
+        }
+        if let Some(s) = &self.stirrer {
+            // Tangential, |a| = strength · 4q(1 − q) at q = |r⊥| / R < 1.
+            let d = x - s.center;
+            let perp = d - d.dot(s.axis) * s.axis;
+            let q = perp.length() / s.radius;
+            if q < 1.0 {
+                a += s.strength * 4.0 * (1.0 - q) / s.radius * s.axis.cross(perp);
+            }
+        }
+        a
+    }
+
+    /// The largest acceleration the body forces can give (for the first CFL time step and
+    /// the blow-up speed limit): 2|G| / (3√3 ε²) of the central gravity plus |strength|.
+    pub fn max_acceleration(&self) -> f64 {
+        let central = self.central.map_or(0.0, |g| {
+            2.0 * g.strength.abs() / (3.0 * 3f64.sqrt() * g.softening * g.softening)
+        });
+        central + self.stirrer.map_or(0.0, |s| s.strength.abs())
+    }
+
+    /// The concentration a particle at x ends a step with, given its integrated value c.
+    pub fn dye(&self, x: DVec3, c: f64) -> f64 {
+        match &self.dye {
+            Some(d) if (x - d.center).length() < d.radius => d.value,
+            _ => c,
+        }
+    }
 }
 
 impl SolverParams {
+    /// The largest uniform plus body-force acceleration: |g| when no body force is set.
+    pub fn max_body_acceleration(&self) -> f64 {
+        if self.body.any_force() {
+            self.gravity.length() + self.body.max_acceleration()
+        } else {
+            self.gravity.length()
+        }
+    }
+
     /// Rest volume v of a full particle: 1 / Σ_j W_ij over the rest lattice at spacing s, so
     /// that the number density n_i = Σ_j v_j W_ij (Eq. 3.10) is exactly 1 in a resting bulk.
     /// (With s³ instead, n = 1.01 at h = 2s and a resting tank starts 1 % compressed.)
@@ -285,6 +403,7 @@ impl SolverSetup {
             cfl_acceleration: ts.cfl_acceleration as f64,
             domain_min,
             domain_max,
+            body: BodyForces::from_settings(sim),
         };
         Self {
             params,
