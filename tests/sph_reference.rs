@@ -110,3 +110,178 @@ fn a_lattice_block_in_a_lattice_tank_starts_at_rest_density() {
     }
     assert!(checked > 500);
 }
+
+fn setup_of(text: &str) -> SolverSetup {
+    SolverSetup::from_settings(&parse_settings(text, "body.toml", "body").unwrap())
+}
+
+/// One particle at (0.2, 0, 0), spacing 0.01, gravity off, `extra` in `[simulation]`.
+fn lone_particle(extra: &str, velocity: [f64; 3]) -> SolverSetup {
+    setup_of(&format!(
+        "[simulation]\nparticle_spacing = 0.01\ngravity = [0, 0, 0]\n{extra}\n\n[[fluids]]\n\
+         shape = {{ kind = \"box\", min = [0.195, -0.005, -0.005], max = [0.205, 0.005, 0.005] }}\n\
+         velocity = [{}, {}, {}]\n",
+        velocity[0], velocity[1], velocity[2]
+    ))
+}
+
+#[test]
+fn a_lone_particle_falls_towards_the_centre_of_gravity_with_the_softened_acceleration() {
+    let (g, eps) = (0.05, 0.05);
+    let setup = lone_particle(
+        &format!("central_gravity = {{ center = [0, 0, 0], strength = {g}, softening = {eps} }}"),
+        [0.0; 3],
+    );
+    assert_eq!(setup.fluid.len(), 1);
+    let x0 = setup.fluid.position[0].as_dvec3();
+    let mut solver = CpuSolver::new(&setup);
+    let stats = solver.step(1.0);
+    let a = solver.state.v[0] / stats.dt;
+    // a = −G x / (|x|² + ε²)^{3/2}: pointing at the centre (G and ε as the f32 settings
+    // give them).
+    let cg = setup.params.body.central.unwrap();
+    assert_eq!(
+        (cg.strength, cg.softening),
+        (g as f32 as f64, eps as f32 as f64)
+    );
+    let (g, eps) = (cg.strength, cg.softening);
+    let r = x0.length();
+    let expected = g * r / (r * r + eps * eps).powf(1.5);
+    assert!(
+        (a.length() - expected).abs() < 1e-9 * expected,
+        "|a| = {} expected {expected}",
+        a.length()
+    );
+    assert!(a.normalize().dot(-x0.normalize()) > 1.0 - 1e-12, "a = {a}");
+}
+
+#[test]
+fn a_lone_particle_keeps_its_circular_orbit() {
+    let (g, eps, r) = (0.05f64, 0.05f64, 0.2f64);
+    // Circular speed v = √(G r² / (r² + ε²)^{3/2}), tangential (+z at +x: clockwise from +y).
+    let v = (g * r * r / (r * r + eps * eps).powf(1.5)).sqrt();
+    let setup = lone_particle(
+        &format!("central_gravity = {{ center = [0, 0, 0], strength = {g}, softening = {eps} }}"),
+        [0.0, 0.0, v],
+    );
+    let mut solver = CpuSolver::new(&setup);
+    let period = 2.0 * std::f64::consts::PI * r / v;
+    let (mut worst, mut angle) = (0.0f64, 0.0f64);
+    let mut last = solver.state.x[0];
+    while solver.state.time < period {
+        let stats = solver.step(1.0);
+        assert_eq!(stats.clamped, 0, "the orbit left the domain");
+        let x = solver.state.x[0];
+        worst = worst.max((x.length() / r - 1.0).abs());
+        angle += last.cross(x).y.atan2(last.dot(x));
+        last = x;
+    }
+    assert!(worst < 0.01, "the orbit's radius drifted by {worst:.3e}");
+    // One period later the particle went once around (clockwise about +y, so the angle is
+    // negative), within the phase error of the integration.
+    assert!(
+        (angle / (-2.0 * std::f64::consts::PI) - 1.0).abs() < 0.02,
+        "angle swept {angle}"
+    );
+}
+
+#[test]
+fn a_stirred_blob_gains_angular_momentum_about_the_axis() {
+    // A resting cube centred on the stirrer's axis, no gravity: internal forces are mirror
+    // symmetric at the start, so the first step's angular momentum about the axis is the
+    // stirrer's torque times Δt.
+    let setup = setup_of(
+        "[simulation]\nparticle_spacing = 0.02\ngravity = [0, 0, 0]\n\
+         stirrer = { center = [0.1, 0, 0.1], axis = [0, 2, 0], radius = 0.15, strength = 2.0 }\n\n\
+         [[fluids]]\nshape = { kind = \"box\", min = [0, 0, 0], max = [0.2, 0.2, 0.2] }\n",
+    );
+    let n = setup.fluid.len();
+    assert_eq!(n, 1000);
+    let body = setup.params.body;
+    let s = body.stirrer.unwrap();
+    assert_eq!(s.axis, DVec3::Y, "the axis is normalised");
+    let mut solver = CpuSolver::new(&setup);
+    let l_y = |st: &sphlux::sim::reference::CpuState| -> f64 {
+        (0..st.x.len())
+            .map(|i| (st.x[i] - s.center).cross(st.v[i]).y)
+            .sum()
+    };
+    let torque: f64 = setup
+        .fluid
+        .position
+        .iter()
+        .map(|p| {
+            let x = p.as_dvec3();
+            (x - s.center).cross(body.acceleration(x)).y
+        })
+        .sum();
+    assert!(torque > 0.0);
+    let stats = solver.step(1.0);
+    let l1 = l_y(&solver.state);
+    assert!(
+        (l1 / (torque * stats.dt) - 1.0).abs() < 0.01,
+        "L_y = {l1} after one step, torque·Δt = {}",
+        torque * stats.dt
+    );
+    // It keeps spinning up, counter-clockwise seen from +y.
+    let mut last = l1;
+    for _ in 0..5 {
+        solver.step(1.0);
+        let l = l_y(&solver.state);
+        assert!(l > last, "L_y fell from {last} to {l}");
+        last = l;
+    }
+    // No particle on the axis or outside the cylinder is pushed: the force field itself.
+    assert_eq!(
+        body.acceleration(s.center + DVec3::new(0.0, 0.3, 0.0)),
+        DVec3::ZERO
+    );
+    assert_eq!(
+        body.acceleration(s.center + DVec3::new(0.2, 0.0, 0.0)),
+        DVec3::ZERO
+    );
+    let a = body.acceleration(s.center + DVec3::new(0.5 * s.radius, 0.07, 0.0));
+    assert!(
+        (a - DVec3::new(0.0, 0.0, -s.strength)).length() < 1e-12,
+        "a = {a}"
+    );
+}
+
+#[test]
+fn the_dye_source_sets_the_concentration_inside_its_sphere_only() {
+    let (c, r, value) = (DVec3::new(0.1, 0.1, 0.1), 0.05, 0.8);
+    let setup = setup_of(&format!(
+        "[simulation]\nparticle_spacing = 0.02\n\
+         dye_source = {{ center = [{}, {}, {}], radius = {r}, value = {value} }}\n\n\
+         [[fluids]]\nshape = {{ kind = \"box\", min = [0, 0, 0], max = [0.2, 0.2, 0.2] }}\n\
+         concentration = {{ kind = \"constant\", value = 0.25 }}\n\n\
+         [[boundaries]]\nkind = \"container\"\nmin = [0, 0, 0]\nmax = [0.2, 0.3, 0.2]\nopen_top = true\n",
+        c.x, c.y, c.z
+    ));
+    let mut solver = CpuSolver::new(&setup);
+    solver.step(1.0);
+    let st = &solver.state;
+    let (mut inside, mut outside) = (0, 0);
+    for i in 0..st.x.len() {
+        if (st.x[i] - c).length() < r {
+            assert_eq!(
+                st.c[i], value as f32 as f64,
+                "particle {i} at {} inside the source",
+                st.x[i]
+            );
+            inside += 1;
+        } else {
+            // A uniform field does not diffuse: outside, c is as it started.
+            assert_eq!(
+                st.c[i], 0.25f32 as f64,
+                "particle {i} at {} outside",
+                st.x[i]
+            );
+            outside += 1;
+        }
+    }
+    assert!(
+        inside > 30 && outside > 500,
+        "{inside} inside, {outside} outside"
+    );
+}

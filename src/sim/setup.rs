@@ -359,13 +359,21 @@ impl SolverSetup {
             thermal,
         };
         let (lo, hi) = crate::scene::scene_bounds(settings);
-        let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+        let (mut lo, mut hi) = (lo.as_dvec3(), hi.as_dvec3());
         // Room above open containers for splashes; a margin of the kernel support elsewhere,
         // and room to move in every direction for fluid without a container.
         let contained = settings
             .boundaries
             .iter()
             .any(|b| matches!(b, Boundary::Container { .. }));
+        // Fluid orbiting a centre of gravity sweeps the sphere around the centre through its
+        // farthest corner: without a container the domain holds that sphere.
+        if let (false, Some(g)) = (contained, &sim.central_gravity) {
+            let c = Vec3::from(g.center).as_dvec3();
+            let r = (lo - c).abs().max((hi - c).abs()).length();
+            lo = lo.min(c - r);
+            hi = hi.max(c + r);
+        }
         let extent = (hi - lo).max_element();
         let margin = DVec3::splat(if contained {
             2.0 * h
