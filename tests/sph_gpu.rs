@@ -15,10 +15,16 @@ fn gpu() -> GpuContext {
 /// A block of 6×5×6 particles falling into a tank, with every term active: surface tension,
 /// adhesion, a concentration gradient, two temperatures, a heated wall and an initial velocity.
 fn scene() -> SolverSetup {
+    scene_with("")
+}
+
+/// [`scene`] with `extra` lines in its `[simulation]` table.
+fn scene_with(extra: &str) -> SolverSetup {
     let text = r#"
 [simulation]
 particle_spacing = 0.02
 time_step = { max = 0.004 }
+EXTRA
 
 [[materials]]
 name = "water"
@@ -39,8 +45,9 @@ max = [0.2, 0.3, 0.2]
 open_top = true
 temperature = 60.0
 heat_conductivity = 5.0
-"#;
-    let settings = parse_settings(text, "gpu_vs_cpu.toml", "gpu_vs_cpu").unwrap();
+"#
+    .replace("EXTRA", extra);
+    let settings = parse_settings(&text, "gpu_vs_cpu.toml", "gpu_vs_cpu").unwrap();
     SolverSetup::from_settings(&settings)
 }
 
@@ -77,9 +84,85 @@ impl MaxErr {
 
 #[test]
 fn gpu_step_matches_cpu_reference() {
-    let ctx = gpu();
     let setup = scene();
     assert!((150..500).contains(&setup.fluid.len()));
+    check_gpu_matches_cpu(&setup);
+}
+
+#[test]
+fn gpu_matches_cpu_under_central_gravity() {
+    // Gravity off, a centre of gravity beside the falling block.
+    let setup = scene_with(
+        "gravity = [0, 0, 0]\n\
+         central_gravity = { center = [0.1, 0.05, 0.1], strength = 0.05, softening = 0.05 }",
+    );
+    assert!(setup.params.body.central.is_some());
+    check_gpu_matches_cpu(&setup);
+}
+
+#[test]
+fn gpu_matches_cpu_with_a_stirrer() {
+    let setup = scene_with(
+        "stirrer = { center = [0.1, 0, 0.1], axis = [0, 1, 0.2], radius = 0.09, strength = 4.0 }",
+    );
+    assert!(setup.params.body.stirrer.is_some());
+    check_gpu_matches_cpu(&setup);
+}
+
+#[test]
+fn gpu_matches_cpu_with_a_dye_source() {
+    // The sphere cuts through the block (its concentration runs from 0 to 1 along x) and the
+    // falling block moves through it.
+    let setup =
+        scene_with("dye_source = { center = [0.1, 0.06, 0.08], radius = 0.04, value = 0.6 }");
+    let d = setup.params.body.dye.unwrap();
+    let inside = |p: &glam::Vec3| (p.as_dvec3() - d.center).length() < d.radius;
+    let n_in = setup.fluid.position.iter().filter(|p| inside(p)).count();
+    assert!(
+        n_in > 10 && n_in < setup.fluid.len() / 2,
+        "{n_in} start inside"
+    );
+    check_gpu_matches_cpu(&setup);
+    // On the GPU too: after a step every particle inside holds the value.
+    let ctx = gpu();
+    let mut s = GpuSolver::new(&ctx, &setup).unwrap();
+    s.advance_to(&ctx, 0.004).unwrap();
+    let snap = s.snapshot(&ctx).unwrap();
+    let mut held = 0;
+    for (p, c) in snap.position.iter().zip(&snap.concentration) {
+        if inside(&p.truncate()) {
+            assert_eq!(*c, 0.6f32, "particle at {p} inside the source");
+            held += 1;
+        }
+    }
+    assert!(held > 10);
+}
+
+#[test]
+fn a_lone_particle_on_the_gpu_falls_towards_the_centre_of_gravity() {
+    let text = "[simulation]\nparticle_spacing = 0.01\ngravity = [0, 0, 0]\n\
+                central_gravity = { center = [0, 0.1, 0], strength = 0.05, softening = 0.05 }\n\n\
+                [[fluids]]\nshape = { kind = \"box\", min = [0.195, -0.005, -0.005], max = [0.205, 0.005, 0.005] }\n";
+    let setup = SolverSetup::from_settings(&parse_settings(text, "lone.toml", "lone").unwrap());
+    assert_eq!(setup.fluid.len(), 1);
+    let ctx = gpu();
+    let mut s = GpuSolver::new(&ctx, &setup).unwrap();
+    let stats = s.advance_to(&ctx, 0.004).unwrap();
+    assert_eq!(stats.steps, 1);
+    let snap = s.snapshot(&ctx).unwrap();
+    let a = snap.velocity[0].truncate().as_dvec3() / stats.last_dt as f64;
+    let g = setup.params.body.central.unwrap();
+    let d = setup.fluid.position[0].as_dvec3() - g.center;
+    let expected = -g.strength / (d.length_squared() + g.softening * g.softening).powf(1.5) * d;
+    assert!(
+        (a - expected).length() < 1e-5 * expected.length(),
+        "a = {a}, expected {expected}"
+    );
+}
+
+fn check_gpu_matches_cpu(setup: &SolverSetup) {
+    let setup = setup.clone();
+    let ctx = gpu();
     let mut cpu = CpuSolver::new(&setup);
     let mut gpu_solver = GpuSolver::new(&ctx, &setup).unwrap();
     let mut t = 0.0;
