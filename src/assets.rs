@@ -23,6 +23,8 @@ pub const SCENES: &[EmbeddedAsset] = embed!(
     "scenes/checker_tank.toml",
     "scenes/radial_concentration.toml",
     "scenes/blocks_into_basin.toml",
+    "scenes/mixer.toml",
+    "scenes/orbiting_fluids.toml",
     "scenes/tiny.toml",
 );
 

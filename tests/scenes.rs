@@ -14,6 +14,8 @@ fn every_builtin_scene_parses_and_has_particles() {
         "checker_tank",
         "radial_concentration",
         "blocks_into_basin",
+        "mixer",
+        "orbiting_fluids",
     ] {
         let loaded = scene::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(loaded.settings.name, name);
@@ -199,4 +201,73 @@ fn absurd_particle_counts_are_refused_before_sampling() {
     assert_eq!(e.position().map(|p| p.0), Some(2), "{e}");
     let base = scene::load("tiny").unwrap().settings;
     assert!(apply_override(&base, "simulation.particle_spacing=1e-6").is_err());
+}
+
+#[test]
+fn body_forces_are_off_by_default_and_reachable_by_set() {
+    let base = scene::load("dam_break").unwrap().settings;
+    let sim = &base.simulation;
+    assert!(sim.central_gravity.is_none() && sim.stirrer.is_none() && sim.dye_source.is_none());
+    // Unset optional tables are not written out (run.json stays as it was).
+    let text = toml::to_string(&base).unwrap();
+    assert!(!text.contains("stirrer") && !text.contains("central_gravity"));
+    // Setting one field turns the feature on with the other fields' defaults.
+    let s = apply_override(&base, "simulation.stirrer.strength=2.5").unwrap();
+    let st = s.simulation.stirrer.as_ref().unwrap();
+    assert_eq!(st.strength, 2.5);
+    assert_eq!(st.axis, [0.0, 1.0, 0.0]);
+    let s = apply_override(&s, "simulation.stirrer.axis=[1, 0, 0]").unwrap();
+    assert_eq!(s.simulation.stirrer.as_ref().unwrap().axis, [1.0, 0.0, 0.0]);
+    assert_eq!(s.simulation.stirrer.as_ref().unwrap().strength, 2.5);
+    let s = apply_override(&s, "simulation.central_gravity.center=[0, 1, 0]").unwrap();
+    let g = s.simulation.central_gravity.as_ref().unwrap();
+    assert_eq!(
+        (g.center, g.strength, g.softening),
+        ([0.0, 1.0, 0.0], 1.0, 0.05)
+    );
+    let s = apply_override(&s, "simulation.dye_source.value=0.5").unwrap();
+    assert_eq!(s.simulation.dye_source.as_ref().unwrap().value, 0.5);
+    // The solver sees them.
+    let body = sphlux::sim::setup::SolverSetup::from_settings(&s)
+        .params
+        .body;
+    assert!(body.central.is_some() && body.stirrer.is_some() && body.dye.is_some());
+    for (assignment, needle) in [
+        (
+            "simulation.stirrer.axis=[0, 0, 0]",
+            "simulation.stirrer.axis",
+        ),
+        ("simulation.stirrer.radius=-1", "simulation.stirrer.radius"),
+        ("simulation.stirrer.speed=1", "speed"),
+        (
+            "simulation.central_gravity.softening=0",
+            "simulation.central_gravity.softening",
+        ),
+        (
+            "simulation.dye_source.radius=0",
+            "simulation.dye_source.radius",
+        ),
+    ] {
+        let e = apply_override(&base, assignment).expect_err(assignment);
+        assert!(e.to_string().contains(needle), "{assignment}: {e}");
+    }
+}
+
+#[test]
+fn invalid_body_forces_name_field_and_line() {
+    let text = "[simulation]\ngravity = [0, 0, 0]\nstirrer = { axis = [0, 0, 0] }\n";
+    let e = parse_settings(text, "b.toml", "b").unwrap_err();
+    assert_eq!(e.field(), Some("simulation.stirrer.axis"), "{e}");
+    assert_eq!(e.position().map(|p| p.0), Some(3), "{e}");
+    let text = "[simulation.central_gravity]\nstrength = 0.1\nsoftening = -0.01\n";
+    let e = parse_settings(text, "c.toml", "c").unwrap_err();
+    assert_eq!(
+        e.field(),
+        Some("simulation.central_gravity.softening"),
+        "{e}"
+    );
+    assert_eq!(e.position().map(|p| p.0), Some(3), "{e}");
+    let text = "[simulation]\ndye_source = { radius = 0.0 }\n";
+    let e = parse_settings(text, "d.toml", "d").unwrap_err();
+    assert_eq!(e.field(), Some("simulation.dye_source.radius"), "{e}");
 }
