@@ -24,6 +24,8 @@ pub const SCENES: &[EmbeddedAsset] = embed!(
     "scenes/radial_concentration.toml",
     "scenes/blocks_into_basin.toml",
     "scenes/checker_board.toml",
+    "scenes/mixer.toml",
+    "scenes/orbiting_fluids.toml",
     "scenes/tiny.toml",
 );
 
