@@ -265,6 +265,8 @@ pub struct RaycastBenchRow {
     pub adapt_ms: f64,
     pub raycast_ms: f64,
     pub total_ms: f64,
+    /// Wall-clock time of the frame, from submit to the image read back.
+    pub wall_ms: f64,
     pub pairs: u32,
     pub non_empty_cells: u32,
     pub depth_cells: u32,
@@ -291,6 +293,8 @@ pub struct RaycastBenchSummary {
     pub total_ms: f64,
     pub speedup_raycast: f64,
     pub speedup_total: f64,
+    pub wall_ms: f64,
+    pub speedup_wall: f64,
     pub max_error: f32,
     pub share_above: f64,
     pub frames_above: u32,
@@ -321,7 +325,9 @@ pub fn run_raycast(
     use crate::settings::RenderMode;
     let mut scene = crate::scene::load(&opts.scene)?;
     scene.settings = apply_overrides(scene.settings, &opts.overrides)?;
-    scene.settings.render.mode = RenderMode::Volume;
+    if !scene.settings.render.mode.shows_volume() {
+        scene.settings.render.mode = RenderMode::Volume;
+    }
     let path = scene.camera_path()?;
     let settings = &scene.settings;
     let ctx = GpuContext::new_headless(gpu)?;
@@ -383,7 +389,11 @@ pub fn run_raycast(
             };
             // Twice: the first frame at a tolerance may grow buffers; the second is timed.
             renderer.render_offscreen(&ctx, &target, &inputs, &mut timer)?;
+            // Wall time of the whole frame (submit to readback) beside the GPU timestamps,
+            // which llvmpipe does not always report for long passes.
+            let started = std::time::Instant::now();
             let png = renderer.render_offscreen(&ctx, &target, &inputs, &mut timer)?;
+            let wall_ms = started.elapsed().as_secs_f64() * 1e3;
             let times = timer.read(&ctx);
             let ms = |name: &str| {
                 times
@@ -422,15 +432,12 @@ pub fn run_raycast(
                     &png,
                 )?;
                 if e_i > 0.0 {
-                    let heat = crate::render::colormap::ColorMap::resolve("inferno")?;
+                    // The colours of the live diagnostic (render.volume.diagnostic = "error").
                     let (w, h) = opts.size;
                     let map = image::RgbaImage::from_fn(w, h, |x, y| {
                         let e = errors[(y * w + x) as usize] / e_i;
-                        let c = if e > 1.0 {
-                            [1.0; 3]
-                        } else {
-                            heat.sample(e).map(crate::render::linear_to_srgb)
-                        };
+                        let c = crate::render::raycast::error_heat(e)
+                            .map(crate::render::linear_to_srgb);
                         image::Rgba([
                             (c[0] * 255.0) as u8,
                             (c[1] * 255.0) as u8,
@@ -473,6 +480,7 @@ pub fn run_raycast(
                 adapt_ms: ms("volume adapt"),
                 raycast_ms: ms("volume march"),
                 total_ms: times.iter().map(|t| t.ms).sum(),
+                wall_ms,
                 pairs: counters.pairs,
                 non_empty_cells,
                 depth_cells: info.depth_cells,
@@ -509,6 +517,8 @@ pub fn run_raycast(
                 total_ms: total,
                 speedup_raycast: mean(&off, &|r| r.raycast_ms) / rc.max(1e-9),
                 speedup_total: mean(&off, &|r| r.total_ms) / total.max(1e-9),
+                wall_ms: mean(&mine, &|r| r.wall_ms),
+                speedup_wall: mean(&off, &|r| r.wall_ms) / mean(&mine, &|r| r.wall_ms).max(1e-9),
                 max_error: mine.iter().map(|r| r.max_error).fold(0.0, f32::max),
                 share_above: mean(&mine, &|r| r.share_above),
                 frames_above: mine
@@ -562,7 +572,7 @@ fn format_raycast_row(r: &RaycastBenchRow) -> String {
 pub fn format_raycast_report(r: &RaycastBenchReport) -> String {
     let mut s = format!(
         "adapter: {} ({}, {}); scene {} ({} particles), {}x{}, E_relax {}; means over {} frames\n\
-         {:>6} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8} {:>10} {:>9} {:>7} {:>8} {:>8}\n",
+         {:>6} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8} {:>10} {:>7} {:>10} {:>9} {:>7} {:>8} {:>8}\n",
         r.adapter.name,
         r.adapter.backend,
         r.adapter.device_type,
@@ -579,6 +589,8 @@ pub fn format_raycast_report(r: &RaycastBenchReport) -> String {
         "total ms",
         "RC ×",
         "total ×",
+        "wall ms",
+        "wall ×",
         "max error",
         "rays >E_I",
         "frames",
@@ -587,7 +599,7 @@ pub fn format_raycast_report(r: &RaycastBenchReport) -> String {
     );
     for m in &r.summary {
         s.push_str(&format!(
-            "{:>6} {:>9.1} {:>9.1} {:>10.1} {:>10.1} {:>8.2} {:>8.2} {:>10.5} {:>8.3}% {:>7} {:>8.3} {:>8.3}\n",
+            "{:>6} {:>9.1} {:>9.1} {:>10.1} {:>10.1} {:>8.2} {:>8.2} {:>10.1} {:>7.2} {:>10.5} {:>8.3}% {:>7} {:>8.3} {:>8.3}\n",
             tolerance_label(m.error_tolerance),
             m.grid_ms,
             m.adapt_ms,
@@ -595,6 +607,8 @@ pub fn format_raycast_report(r: &RaycastBenchReport) -> String {
             m.total_ms,
             m.speedup_raycast,
             m.speedup_total,
+            m.wall_ms,
+            m.speedup_wall,
             m.max_error,
             100.0 * m.share_above,
             m.frames_above,

@@ -14,6 +14,7 @@ fn every_builtin_scene_parses_and_has_particles() {
         "checker_tank",
         "radial_concentration",
         "blocks_into_basin",
+        "checker_board",
         "mixer",
         "orbiting_fluids",
     ] {

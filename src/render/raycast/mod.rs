@@ -722,8 +722,9 @@ impl VolumeRenderer {
         }
     }
 
-    /// After a submitted frame: whether the pair list was too small. If so it has been grown,
-    /// and the frame must be rendered again (it lacked some particles).
+    /// After a submitted frame: whether the pair list (the frame lacked particles) or the
+    /// analysis buffers (some cells fell back to full rate) were too small. If so they have
+    /// been grown and the frame should be rendered again.
     pub fn grow_if_needed(&mut self, ctx: &GpuContext) -> Result<bool, GpuError> {
         let Some(s) = &self.stages else {
             return Ok(false);
@@ -733,13 +734,15 @@ impl VolumeRenderer {
         }
         let counters: FrameCounters = *bytemuck::from_bytes(&read_buffer(ctx, &s.counters, 32)?);
         // Cells beyond the analysis capacity were drawn at full rate (correct, slower): make
-        // room for the next frame.
+        // room, and render the frame again so that it does not depend on the frames before.
         let cells = counters.non_empty_cells;
+        let mut grew = false;
         if self.last_params.error_tolerance > 0.0 && cells > self.cell_capacity {
             self.cell_capacity = cells + cells / 4;
+            grew = true;
         }
         if counters.pairs <= self.pair_capacity {
-            return Ok(false);
+            return Ok(grew);
         }
         let limits = ctx.device.limits();
         let allowed = (limits
