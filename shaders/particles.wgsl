@@ -31,6 +31,8 @@ struct ParticleParams {
 @group(0) @binding(5) var<storage, read> temperature: array<f32>;
 // 256 colours, linear RGB (a unused for now).
 @group(0) @binding(7) var<storage, read> colormap: array<vec4<f32>>;
+// The solver's fields (ρ, p, q, A): the density quantity.
+@group(0) @binding(8) var<storage, read> fields: array<vec4<f32>>;
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
@@ -47,7 +49,8 @@ fn quantity_value(i: u32) -> f32 {
         case 0u: { return concentration[i]; }
         case 1u: { return temperature[i]; }
         case 2u: { return length(velocities[i].xyz); }
-        default: { return f32(bitcast<u32>(velocities[i].w)); }
+        case 3u: { return f32(bitcast<u32>(velocities[i].w)); }
+        default: { return fields[i].x; }
     }
 }
 

@@ -13,6 +13,8 @@
 // xyz: view-space x, y and depth; w: the quantity mapped to [0, 1].
 @group(0) @binding(7) var<storage, read_write> view_particles: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> view_volume: array<f32>;
+// The solver's fields (ρ, p, q, A): the density quantity.
+@group(0) @binding(9) var<storage, read> fields: array<vec4<f32>>;
 
 @compute @workgroup_size(RC_WG)
 fn clear(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -35,7 +37,8 @@ fn quantity(i: u32) -> f32 {
         case 0u: { return concentration[i]; }
         case 1u: { return temperature[i]; }
         case 2u: { return length(velocities[i].xyz); }
-        default: { return f32(bitcast<u32>(velocities[i].w)); }
+        case 3u: { return f32(bitcast<u32>(velocities[i].w)); }
+        default: { return fields[i].x; }
     }
 }
 

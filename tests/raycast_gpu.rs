@@ -331,3 +331,69 @@ fn the_iso_surface_of_a_ball_has_the_ball_s_silhouette_and_faces_the_light() {
         "rim {rim:?} not darker than centre {c:?}"
     );
 }
+
+#[test]
+fn the_density_quantity_comes_from_the_solver_fields() {
+    // Fields (ρ, p, q, A) with a density that varies across the ball: the volume must show ρ,
+    // matching the brute-force caster fed the same values.
+    let ctx = gpu();
+    let set = ball();
+    let density: Vec<f32> = set.position.iter().map(|p| 990.0 + 100.0 * p.x).collect();
+    let fields: Vec<f32> = density.iter().flat_map(|&d| [d, 0.0, -1.0, 0.0]).collect();
+    let fields_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("test fields"),
+        size: (fields.len() * 4) as u64,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    ctx.queue
+        .write_buffer(&fields_buf, 0, bytemuck::cast_slice(&fields));
+    let mut s = settings();
+    s.color_by = sphlux::settings::Quantity::Density;
+    s.range = [980.0, 1000.0];
+    let size = (61, 45);
+    let particles = ParticleBuffers::upload(&ctx, &set, set.len()).unwrap();
+    let mut volume = VolumeRenderer::new(&ctx, OFFSCREEN_FORMAT, DEPTH_FORMAT);
+    let mut timer = GpuTimer::new(&ctx, 4);
+    for _ in 0..3 {
+        timer.begin_frame();
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        volume.prepare(
+            &ctx,
+            &mut encoder,
+            &mut timer,
+            &camera(),
+            size,
+            &s,
+            &particles,
+            Some(&fields_buf),
+            support_radius(SPACING),
+        );
+        ctx.queue.submit([encoder.finish()]);
+        if !volume.grow_if_needed(&ctx).unwrap() {
+            break;
+        }
+    }
+    let (_, image) = volume.read_image(&ctx).unwrap();
+    let map = ColorMap::resolve(&s.colormap).unwrap();
+    let positions: Vec<Vec4> = set.position.iter().map(|p| p.extend(1.0)).collect();
+    let (_, cpu) = reference::render(
+        volume.last_params(),
+        s.volume.samples_per_cell,
+        &transfer_table(&map, &s.volume),
+        &positions,
+        &density,
+    );
+    let diff = max_difference(&image, &cpu);
+    println!("density volume: max |GPU − CPU| = {diff:.2e}");
+    assert!(diff <= 1e-3, "{diff}");
+    // And it is not the concentration's image.
+    let (_, by_concentration) = reference::render(
+        volume.last_params(),
+        s.volume.samples_per_cell,
+        &transfer_table(&map, &s.volume),
+        &positions,
+        &set.concentration,
+    );
+    assert!(max_difference(&image, &by_concentration) > 0.05);
+}

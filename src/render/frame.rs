@@ -127,10 +127,14 @@ impl FrameRenderer {
             frame.particles.count,
         );
         match s.mode {
-            RenderMode::Particles => {
-                self.particles
-                    .prepare(ctx, &camera, &params, &s.colormap, frame.particles)
-            }
+            RenderMode::Particles => self.particles.prepare(
+                ctx,
+                &camera,
+                &params,
+                &s.colormap,
+                frame.particles,
+                frame.fields,
+            ),
             RenderMode::Volume | RenderMode::Surface | RenderMode::VolumeSurface => {
                 self.volume.prepare(
                     ctx,

@@ -89,7 +89,10 @@ pub struct ParticleRenderer {
     colormap: wgpu::Buffer,
     colormap_name: String,
     /// Bind group for the particle buffers it was made with (rebuilt when they change).
-    bind_group: Option<(wgpu::Buffer, wgpu::BindGroup)>,
+    /// The bind group and the particle and fields buffers it points at.
+    bind_group: Option<(wgpu::Buffer, wgpu::Buffer, wgpu::BindGroup)>,
+    /// Fields of particles without a solver (density 1000 kg/m³).
+    no_fields: wgpu::Buffer,
 }
 
 fn entry(
@@ -129,6 +132,7 @@ impl ParticleRenderer {
                 entry(4, vs, ro),
                 entry(5, vs, ro),
                 entry(7, wgpu::ShaderStages::FRAGMENT, ro),
+                entry(8, vs, ro),
             ],
         });
         let module = shader_module(device, "particles.wgsl", shaders::PARTICLES);
@@ -178,7 +182,19 @@ impl ParticleRenderer {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let no_fields = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("particle no fields"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        ctx.queue.write_buffer(
+            &no_fields,
+            0,
+            bytemuck::cast_slice(&[1000.0f32, 0.0, -1.0, 0.0]),
+        );
         Self {
+            no_fields,
             pipeline,
             layout,
             camera: uniform("particle camera", std::mem::size_of::<CameraUniform>()),
@@ -212,7 +228,9 @@ impl ParticleRenderer {
         params: &ParticleParams,
         colormap: &str,
         particles: &ParticleBuffers,
+        fields: Option<&wgpu::Buffer>,
     ) {
+        let fields = fields.unwrap_or(&self.no_fields).clone();
         self.update_colormap(ctx, colormap);
         ctx.queue
             .write_buffer(&self.camera, 0, bytemuck::bytes_of(camera));
@@ -221,7 +239,7 @@ impl ParticleRenderer {
         if self
             .bind_group
             .as_ref()
-            .is_none_or(|(b, _)| *b != particles.position)
+            .is_none_or(|(b, f, _)| *b != particles.position || *f != fields)
         {
             fn e(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
                 wgpu::BindGroupEntry {
@@ -240,14 +258,15 @@ impl ParticleRenderer {
                     e(4, &particles.concentration),
                     e(5, &particles.temperature),
                     e(7, &self.colormap),
+                    e(8, &fields),
                 ],
             });
-            self.bind_group = Some((particles.position.clone(), bg));
+            self.bind_group = Some((particles.position.clone(), fields, bg));
         }
     }
 
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, count: u32) {
-        let Some((_, bg)) = &self.bind_group else {
+        let Some((_, _, bg)) = &self.bind_group else {
             return;
         };
         if count == 0 {

@@ -526,14 +526,17 @@ pub enum Quantity {
     Temperature,
     Speed,
     Material,
+    /// The solver's SPH density ρ in kg/m³ (Eq. 3.3); a still scene shows 1000.
+    Density,
 }
 
 impl Quantity {
-    pub const ALL: [Quantity; 4] = [
+    pub const ALL: [Quantity; 5] = [
         Quantity::Concentration,
         Quantity::Temperature,
         Quantity::Speed,
         Quantity::Material,
+        Quantity::Density,
     ];
     /// Index used by the shaders (`quantity` in particles.wgsl).
     pub fn index(self) -> u32 {
@@ -545,6 +548,7 @@ impl Quantity {
             Quantity::Temperature => "temperature",
             Quantity::Speed => "speed",
             Quantity::Material => "material",
+            Quantity::Density => "density",
         }
     }
 }

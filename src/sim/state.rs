@@ -22,7 +22,7 @@ pub struct ParticleBuffers {
     pub capacity: u32,
     pub count: u32,
     /// Value ranges of the initial data, for automatic colour-map ranges.
-    pub ranges: [QuantityRange; 4],
+    pub ranges: [QuantityRange; 5],
 }
 
 /// Smallest and largest value of one quantity.
@@ -92,6 +92,12 @@ impl ParticleBuffers {
                 QuantityRange::of(set.temperature.iter().copied()),
                 QuantityRange::of(set.velocity.iter().map(|v| v.length())),
                 QuantityRange::of(set.material.iter().map(|&m| m as f32)),
+                // Density: water ± 3 % (the initial particles carry none; set render.range
+                // for other rest densities).
+                QuantityRange {
+                    min: 970.0,
+                    max: 1030.0,
+                },
             ],
         };
         let pos: Vec<Vec4> = set.position.iter().map(|p| p.extend(1.0)).collect();
@@ -164,7 +170,7 @@ pub fn surface_flags(positions: &[glam::Vec3], spacing: f32) -> Vec<bool> {
 pub fn still_fields(ctx: &GpuContext, set: &ParticleSet, spacing: f32) -> wgpu::Buffer {
     let fields: Vec<Vec4> = surface_flags(&set.position, spacing)
         .into_iter()
-        .map(|s| Vec4::new(1.0, 0.0, if s { 0.0 } else { -1.0 }, 0.0))
+        .map(|s| Vec4::new(1000.0, 0.0, if s { 0.0 } else { -1.0 }, 0.0))
         .collect();
     let buffer = storage(ctx, "still particle fields", fields.len() * 16);
     ctx.queue

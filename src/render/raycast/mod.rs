@@ -240,7 +240,7 @@ impl VolumeRenderer {
         ctx.queue.write_buffer(
             &no_fields,
             0,
-            bytemuck::cast_slice(&[1.0f32, 0.0, -1.0, 0.0]),
+            bytemuck::cast_slice(&[1000.0f32, 0.0, -1.0, 0.0]),
         );
         let fs = wgpu::ShaderStages::FRAGMENT;
         let composite_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -447,6 +447,7 @@ impl VolumeRenderer {
                 Some(&a.temperature),
                 Some(&view_particles),
                 Some(&view_volume),
+                Some(fields),
             ],
         );
         let frame_info = stage(
