@@ -40,9 +40,6 @@ const LEVELS: u32 = firstTrailingBit(SAMPLES) + 1u;
 
 var<workgroup> cache_particle: array<vec4<f32>, THREADS>;
 var<workgroup> cache_volume: array<f32, THREADS>;
-// Compaction of a merged cell's chunk (redundant references skipped).
-var<workgroup> cache_fill: atomic<u32>;
-var<workgroup> cache_count: u32;
 // Bundle-wide "any thread" votes (surface crossings) and their uniform result.
 var<workgroup> vote: atomic<u32>;
 var<workgroup> vote_result: u32;
@@ -197,31 +194,23 @@ fn cast_bundle(wid: vec3<u32>, lid: vec3<u32>, t: u32, use_choices: bool, stats:
             // In a merged cell, a particle that the next cell holds too is read there.
             let skip_shared = merged && g + 1u < group_end;
             for (var chunk = range.x; chunk < range.y; chunk += THREADS) {
-                var n = min(THREADS, range.y - chunk);
-                if skip_shared {
-                    if t < n {
-                        let e = pairs[chunk + t];
-                        if (e & RC_PAIR_NEXT) == 0u {
-                            let slot = atomicAdd(&cache_fill, 1u);
-                            let j = e & RC_PAIR_INDEX;
-                            cache_particle[slot] = view_particles[j];
-                            cache_volume[slot] = view_volume[j];
-                        }
-                    }
-                    workgroupBarrier();
-                    if t == 0u {
-                        cache_count = atomicExchange(&cache_fill, 0u);
-                    }
-                    n = workgroupUniformLoad(&cache_count);
-                } else {
-                    if t < n {
-                        let j = pairs[chunk + t] & RC_PAIR_INDEX;
+                let n = min(THREADS, range.y - chunk);
+                if t < n {
+                    let e = pairs[chunk + t];
+                    if skip_shared && (e & RC_PAIR_NEXT) != 0u {
+                        // Redundant here: a stand-in behind the camera that no sample reaches
+                        // (cheaper on llvmpipe than compacting the chunk with atomics and a
+                        // third barrier).
+                        cache_particle[t] = vec4<f32>(0.0, 0.0, -1e6, 0.0);
+                        cache_volume[t] = 0.0;
+                    } else {
+                        let j = e & RC_PAIR_INDEX;
                         cache_particle[t] = view_particles[j];
                         cache_volume[t] = view_volume[j];
+                        reads += 1u;
                     }
-                    workgroupBarrier();
                 }
-                reads += n;
+                workgroupBarrier();
                 for (var m = 0u; m < n; m++) {
                     let p = cache_particle[m];
                     // The ray (dir.xy s, s) meets the support where |D s − p|² < r²,
@@ -372,8 +361,11 @@ fn march(
         let e = abs(result.rgb + result.a * bg - (full.rgb + full.a * bg));
         result = vec4<f32>(error_heat(max(e.x, max(e.y, e.z)) / params.error_tolerance), 0.0);
     }
+    // Samples per ray are the same on every thread; each thread counts the particles it read.
     if t == 0u {
         atomicAdd(&counters.bundle_samples, stats.x);
+    }
+    if stats.y > 0u {
         atomicAdd(&counters.particle_reads, stats.y);
     }
     if inside {
