@@ -7,6 +7,7 @@
 //! - [`gpu`]: adapter/device creation, readback, timing queries, shader loading;
 //! - [`sim`]: the SPH solver of ch. 3 on the GPU, its CPU reference and set-up;
 //! - [`bench`]: `sphlux bench ...` measurements;
+//! - [`feathers`]: stream feathers of ch. 6 (flux fields, decompositions, streamlines);
 //! - [`render`]: the render seam `FrameRenderer::render(target, ...)` and its passes;
 //! - [`headless`]: camera path → frames → PNG files + `run.json`;
 //! - [`app`]: the interactive winit + egui window.
@@ -17,6 +18,7 @@ pub mod bench;
 pub mod camera;
 pub mod cli;
 pub mod export;
+pub mod feathers;
 pub mod gpu;
 pub mod headless;
 pub mod output;
