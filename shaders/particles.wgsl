@@ -50,7 +50,8 @@ fn quantity_value(i: u32) -> f32 {
         case 1u: { return temperature[i]; }
         case 2u: { return length(velocities[i].xyz); }
         case 3u: { return f32(bitcast<u32>(velocities[i].w)); }
-        default: { return fields[i].x; }
+        // Without a solver the fields buffer holds one entry (1000 kg/m³).
+        default: { return fields[min(i, arrayLength(&fields) - 1u)].x; }
     }
 }
 

@@ -113,7 +113,9 @@ fn cast_bundle(wid: vec3<u32>, lid: vec3<u32>, t: u32, use_choices: bool, stats:
     let volume_on = (params.flags & RC_VOLUME) != 0u;
     let surface_on = (params.flags & RC_SURFACE) != 0u;
     // Surface search: this ray, and the bundle (uniform), not yet across the surface.
-    var searching = surface_on;
+    // Rays of an edge bundle outside the image draw nothing: they must not hold up the search.
+    let inside = pixel.x < params.size.x && pixel.y < params.size.y;
+    var searching = surface_on && inside;
     var bundle_searching = surface_on;
     var prev_phi = 0.0;
     var prev_depth = 0.0;
@@ -179,7 +181,8 @@ fn cast_bundle(wid: vec3<u32>, lid: vec3<u32>, t: u32, use_choices: bool, stats:
         if cz0 != next_cz {
             // After empty cells the field is zero.
             prev_phi = 0.0;
-            prev_depth = depth[0];
+            // (The last empty sample, as the CPU reference interpolates from it.)
+            prev_depth = rc_sample_depth(max(f32(cz0 * SAMPLES) - 1.0, 0.0), f);
         }
         next_cz = cell_list[group_end - 1u] - base + 1u;
         // Particles count for samples within h (volume), or h_s (surface) while searching.

@@ -163,7 +163,12 @@ struct Local {
 /// The cells of bundle (bx, by) that particle `p`'s support box overlaps, as in
 /// shaders/raycast_grid.wgsl (f32, same formulas).
 fn cell_box(params: &RaycastParams, f: &FrameInfo, bundle: u32, p: Vec3) -> Option<[u32; 6]> {
-    let h = params.h;
+    // The grid's radius: h, or max(h, h_s) with the iso-surface.
+    let h = if params.grid_h > 0.0 {
+        params.grid_h
+    } else {
+        params.h
+    };
     if f.depth_cells == 0 || p.z + h <= f.near || p.z - h >= f.far {
         return None;
     }

@@ -738,8 +738,19 @@ impl VolumeRenderer {
         // room, and render the frame again so that it does not depend on the frames before.
         let cells = counters.non_empty_cells;
         let mut grew = false;
-        if self.last_params.error_tolerance > 0.0 && cells > self.cell_capacity {
-            self.cell_capacity = cells + cells / 4;
+        // The bounds of every level of a cell: LEVELS × 32 bytes. Cells beyond what a binding
+        // holds stay at full rate.
+        let levels = s.layout.samples.trailing_zeros() + 1;
+        let limits = ctx.device.limits();
+        let binding = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
+        let most_cells = (binding / (levels as u64 * 32)).min(u32::MAX as u64) as u32;
+        if self.last_params.error_tolerance > 0.0
+            && cells > self.cell_capacity
+            && self.cell_capacity < most_cells
+        {
+            self.cell_capacity = (cells + cells / 4).min(most_cells);
             grew = true;
         }
         if counters.pairs <= self.pair_capacity {
