@@ -241,3 +241,39 @@ fn rk4_closes_a_rigid_rotation() {
         assert!((r - 0.3).abs() < 1e-6 && (p.position.z - 0.1).abs() < 1e-15);
     }
 }
+
+#[test]
+fn feather_settings_validate_and_seed_a_plane() {
+    use sphlux::feathers::trace::seed_points;
+    use sphlux::settings::{apply_override, Settings};
+    let base = Settings::default();
+    base.validate().unwrap();
+    let s = apply_override(&base, "feathers.flux=diffusive_max").unwrap();
+    assert_eq!(s.feathers.flux, FluxKind::DiffusiveMax);
+    let s = apply_override(&s, "feathers.seeds.resolution=[4, 3]").unwrap();
+    let e = apply_override(&s, "feathers.step=0")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("feathers.step"), "{e}");
+    let e = apply_override(&s, "feathers.seeds.normal=[0, 0, 0]")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("feathers.seeds.normal"), "{e}");
+    // 4 × 3 seeds on the plane through the centre, perpendicular to the normal, inside the
+    // rectangle, spaced evenly.
+    let mut plane = s.feathers.seeds.clone();
+    plane.normal = [1.0, 1.0, 0.0];
+    plane.size = [0.4, 0.3];
+    let seeds = seed_points(&plane);
+    assert_eq!(seeds.len(), 12);
+    let n = DVec3::new(1.0, 1.0, 0.0).normalize();
+    let c = DVec3::from(plane.center.map(|v| v as f64));
+    for p in &seeds {
+        assert!((*p - c).dot(n).abs() < 1e-12);
+        assert!((*p - c).length() <= 0.5 * (0.4f64.hypot(0.3)) + 1e-12);
+    }
+    let centroid = seeds.iter().copied().sum::<DVec3>() / 12.0;
+    assert!((centroid - c).length() < 1e-12);
+    assert!(((seeds[1] - seeds[0]).length() - 0.1).abs() < 1e-6);
+    assert!(((seeds[4] - seeds[0]).length() - 0.1).abs() < 1e-6);
+}

@@ -102,3 +102,25 @@ pub fn trace(
         s,
     )
 }
+
+/// The seed points of a planar grid (`feathers.seeds`): `resolution` points at the centres of
+/// a regular subdivision of the `size` rectangle around `center`, perpendicular to `normal`.
+pub fn seed_points(plane: &crate::settings::SeedPlane) -> Vec<DVec3> {
+    let n = DVec3::from(plane.normal.map(|c| c as f64)).normalize();
+    // Two axes in the plane: the first as horizontal as the normal allows.
+    let helper = if n.y.abs() < 0.9 { DVec3::Y } else { DVec3::X };
+    let u = helper.cross(n).normalize();
+    let v = n.cross(u);
+    let c = DVec3::from(plane.center.map(|c| c as f64));
+    let [nx, ny] = plane.resolution;
+    let [w, h] = plane.size.map(|s| s as f64);
+    let mut seeds = Vec::with_capacity((nx * ny) as usize);
+    for j in 0..ny {
+        for i in 0..nx {
+            let a = ((i as f64 + 0.5) / nx as f64 - 0.5) * w;
+            let b = ((j as f64 + 0.5) / ny as f64 - 0.5) * h;
+            seeds.push(c + a * u + b * v);
+        }
+    }
+    seeds
+}

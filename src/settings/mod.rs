@@ -30,6 +30,8 @@ pub struct Settings {
     /// Static boundaries (sampled into boundary particles by the solver).
     pub boundaries: Vec<Boundary>,
     pub render: RenderSettings,
+    /// Stream feathers (dissertation ch. 6).
+    pub feathers: FeatherSettings,
     pub output: OutputSettings,
     pub camera: CameraSettings,
 }
@@ -44,6 +46,7 @@ impl Default for Settings {
             fluids: Vec::new(),
             boundaries: Vec::new(),
             render: RenderSettings::default(),
+            feathers: FeatherSettings::default(),
             output: OutputSettings::default(),
             camera: CameraSettings::default(),
         }
@@ -486,6 +489,81 @@ impl RenderMode {
 
     pub fn shows_surface(self) -> bool {
         matches!(self, RenderMode::Surface | RenderMode::VolumeSurface)
+    }
+}
+
+/// Stream feathers (dissertation ch. 6): streamlines of a concentration flux traced from a
+/// planar grid of seeds, drawn as tubes with arrows and feather barbs.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct FeatherSettings {
+    /// Draw them. Default false.
+    pub enabled: bool,
+    /// The flux the lines follow: "advective", "diffusive_mean", "diffusive_max",
+    /// "unified_mean" (the total flux, Eq. 6.8) or "unified_max" (Eq. 6.9–6.11). Default
+    /// "unified_mean".
+    pub flux: crate::feathers::decompose::FluxKind,
+    pub seeds: SeedPlane,
+    /// Integration time of each line in seconds. Default 1.
+    pub duration: f32,
+    /// RK4 time step in seconds. Default 0.0075 (the thesis's Table 6.1).
+    pub step: f32,
+    /// v_d^max: bound of the mean diffusive velocity and speed of the maximum-velocity
+    /// decomposition, m/s. Default 0.05.
+    pub max_diffusive_speed: f32,
+    /// Barbs grow where 1 − |ĵ_t · ĵ_d| (or the advective counterpart) exceeds ε ∈ [0, 1].
+    /// Default 0.1.
+    pub epsilon: f32,
+    /// Tube radius in metres at concentration 1. Default 0.004.
+    pub tube_radius: f32,
+    /// Scale of the arrows along the tubes and of the barbs. Default 1.
+    pub arrow_scale: f32,
+    pub barb_scale: f32,
+    /// Colour the tubes by the dominant flux (red advection, blue diffusion). Default true.
+    pub color_by_flux: bool,
+}
+
+/// A planar grid of seed points: `resolution` points over a `size` rectangle centred on
+/// `center`, perpendicular to `normal`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SeedPlane {
+    /// Default [0, 0.1, 0].
+    pub center: [f32; 3],
+    /// Default [0, 0, 1].
+    pub normal: [f32; 3],
+    /// Width and height in metres. Default [0.2, 0.2].
+    pub size: [f32; 2],
+    /// Seeds along width and height, 1 to 256 each. Default [16, 16].
+    pub resolution: [u32; 2],
+}
+
+impl Default for SeedPlane {
+    fn default() -> Self {
+        Self {
+            center: [0.0, 0.1, 0.0],
+            normal: [0.0, 0.0, 1.0],
+            size: [0.2, 0.2],
+            resolution: [16, 16],
+        }
+    }
+}
+
+impl Default for FeatherSettings {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            flux: crate::feathers::decompose::FluxKind::UnifiedMean,
+            seeds: SeedPlane::default(),
+            duration: 1.0,
+            step: 0.0075,
+            max_diffusive_speed: 0.05,
+            epsilon: 0.1,
+            tube_radius: 0.004,
+            arrow_scale: 1.0,
+            barb_scale: 1.0,
+            color_by_flux: true,
+        }
     }
 }
 
@@ -1042,6 +1120,60 @@ impl Settings {
                     r.colormap,
                     names.join(", ")
                 ),
+            );
+        }
+        let fe = &self.feathers;
+        let positive = |v: f32| v.is_finite() && v > 0.0;
+        if !positive(fe.step) {
+            return bad(
+                "feathers.step".into(),
+                "must be a positive number of seconds".into(),
+            );
+        }
+        if !positive(fe.duration) || fe.duration / fe.step > 100_000.0 {
+            return bad(
+                "feathers.duration".into(),
+                "must be positive and at most 100 000 steps".into(),
+            );
+        }
+        if !positive(fe.max_diffusive_speed) {
+            return bad(
+                "feathers.max_diffusive_speed".into(),
+                "must be a positive speed in m/s".into(),
+            );
+        }
+        if !(0.0..=1.0).contains(&fe.epsilon) {
+            return bad("feathers.epsilon".into(), "must be in [0, 1]".into());
+        }
+        for (path, v) in [
+            ("feathers.tube_radius", fe.tube_radius),
+            ("feathers.arrow_scale", fe.arrow_scale),
+            ("feathers.barb_scale", fe.barb_scale),
+        ] {
+            if !positive(v) {
+                return bad(path.into(), "must be a positive number".into());
+            }
+        }
+        let sp = &fe.seeds;
+        if !finite3(&sp.center) {
+            return bad("feathers.seeds.center".into(), "must be finite".into());
+        }
+        if !finite3(&sp.normal) || sp.normal.iter().all(|&c| c == 0.0) {
+            return bad(
+                "feathers.seeds.normal".into(),
+                "must be a finite, non-zero vector".into(),
+            );
+        }
+        if !(positive(sp.size[0]) && positive(sp.size[1])) {
+            return bad(
+                "feathers.seeds.size".into(),
+                "needs two positive lengths".into(),
+            );
+        }
+        if sp.resolution.iter().any(|&n| !(1..=256).contains(&n)) {
+            return bad(
+                "feathers.seeds.resolution".into(),
+                "needs two counts from 1 to 256".into(),
             );
         }
         let sf = &r.surface;
