@@ -507,6 +507,15 @@ fn gpu_adaptive_frames_keep_the_strict_bound_and_save_samples() {
 }
 
 fn cpu_adaptive_samples(scene: &Scene, camera: &Camera, a: &AdaptiveSettings) -> u64 {
+    cpu_adaptive(scene, camera, a).samples
+}
+
+/// The CPU twin's adaptive frame of `scene` from `camera`.
+fn cpu_adaptive(
+    scene: &Scene,
+    camera: &Camera,
+    a: &AdaptiveSettings,
+) -> sphlux::render::raycast::adaptive::AdaptiveFrame {
     let s = &scene.settings;
     let (params, map) = params_for(scene, camera);
     render_adaptive(
@@ -520,7 +529,6 @@ fn cpu_adaptive_samples(scene: &Scene, camera: &Camera, a: &AdaptiveSettings) ->
         a,
         background(),
     )
-    .samples
 }
 
 #[test]
@@ -573,19 +581,7 @@ fn cell_merging_changes_no_pixel_and_reads_each_particle_once() {
             .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs()))
             .fold(0.0, f32::max);
         // The CPU twin counts reads as the size of each merged cell's particle set.
-        let s = &scene.settings;
-        let (params, map) = params_for(&scene, camera);
-        let cpu = render_adaptive(
-            &params,
-            s.volume.samples_per_cell,
-            s.volume.bundle,
-            &transfer_table(&map, &s.volume),
-            &scene.positions,
-            &scene.quantity,
-            &scene.surface,
-            &a,
-            background(),
-        );
+        let cpu = cpu_adaptive(&scene, camera, &a);
         let coarse = cpu
             .cells
             .iter()

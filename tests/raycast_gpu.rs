@@ -78,6 +78,19 @@ fn render_gpu(
     size: (u32, u32),
     pairs: u32,
 ) -> Rendered {
+    render_gpu_from(ctx, set, s, size, pairs, &camera(), None)
+}
+
+/// As [`render_gpu`] from `cam`, with the solver fields `fields` (None: still particles).
+fn render_gpu_from(
+    ctx: &GpuContext,
+    set: &ParticleSet,
+    s: &RenderSettings,
+    size: (u32, u32),
+    pairs: u32,
+    cam: &Camera,
+    fields: Option<&wgpu::Buffer>,
+) -> Rendered {
     let particles = ParticleBuffers::upload(ctx, set, set.len()).unwrap();
     let mut volume =
         VolumeRenderer::new(ctx, OFFSCREEN_FORMAT, DEPTH_FORMAT).with_pair_capacity(pairs);
@@ -90,11 +103,11 @@ fn render_gpu(
             ctx,
             &mut encoder,
             &mut timer,
-            &camera(),
+            cam,
             size,
             s,
             &particles,
-            None,
+            fields,
             support_radius(SPACING),
         );
         ctx.queue.submit([encoder.finish()]);
@@ -278,29 +291,7 @@ fn the_iso_surface_of_a_ball_has_the_ball_s_silhouette_and_faces_the_light() {
         up: Vec3::Y,
         fov_deg: 40.0,
     };
-    let particles = ParticleBuffers::upload(&ctx, &set, set.len()).unwrap();
-    let mut volume = VolumeRenderer::new(&ctx, OFFSCREEN_FORMAT, DEPTH_FORMAT);
-    let mut timer = GpuTimer::new(&ctx, 4);
-    for _ in 0..3 {
-        timer.begin_frame();
-        let mut encoder = ctx.device.create_command_encoder(&Default::default());
-        volume.prepare(
-            &ctx,
-            &mut encoder,
-            &mut timer,
-            &cam,
-            size,
-            &s,
-            &particles,
-            None,
-            support_radius(SPACING),
-        );
-        ctx.queue.submit([encoder.finish()]);
-        if !volume.grow_if_needed(&ctx).unwrap() {
-            break;
-        }
-    }
-    let (_, image) = volume.read_image(&ctx).unwrap();
+    let image = render_gpu_from(&ctx, &set, &s, size, 1 << 20, &cam, None).gpu;
     let covered = image.iter().filter(|p| p[3] < 0.5).count() as f32;
     // Radius in pixels of a sphere of radius R at distance D: the tangent cone's half angle.
     let radius_px = |r: f32| {
@@ -352,33 +343,12 @@ fn the_density_quantity_comes_from_the_solver_fields() {
     s.color_by = sphlux::settings::Quantity::Density;
     s.range = [980.0, 1000.0];
     let size = (61, 45);
-    let particles = ParticleBuffers::upload(&ctx, &set, set.len()).unwrap();
-    let mut volume = VolumeRenderer::new(&ctx, OFFSCREEN_FORMAT, DEPTH_FORMAT);
-    let mut timer = GpuTimer::new(&ctx, 4);
-    for _ in 0..3 {
-        timer.begin_frame();
-        let mut encoder = ctx.device.create_command_encoder(&Default::default());
-        volume.prepare(
-            &ctx,
-            &mut encoder,
-            &mut timer,
-            &camera(),
-            size,
-            &s,
-            &particles,
-            Some(&fields_buf),
-            support_radius(SPACING),
-        );
-        ctx.queue.submit([encoder.finish()]);
-        if !volume.grow_if_needed(&ctx).unwrap() {
-            break;
-        }
-    }
-    let (_, image) = volume.read_image(&ctx).unwrap();
+    let r = render_gpu_from(&ctx, &set, &s, size, 1 << 20, &camera(), Some(&fields_buf));
+    let image = r.gpu;
     let map = ColorMap::resolve(&s.colormap).unwrap();
     let positions: Vec<Vec4> = set.position.iter().map(|p| p.extend(1.0)).collect();
     let (_, cpu) = reference::render(
-        volume.last_params(),
+        &r.renderer_params,
         s.volume.samples_per_cell,
         &transfer_table(&map, &s.volume),
         &positions,
@@ -389,7 +359,7 @@ fn the_density_quantity_comes_from_the_solver_fields() {
     assert!(diff <= 1e-3, "{diff}");
     // And it is not the concentration's image.
     let (_, by_concentration) = reference::render(
-        volume.last_params(),
+        &r.renderer_params,
         s.volume.samples_per_cell,
         &transfer_table(&map, &s.volume),
         &positions,
