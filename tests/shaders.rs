@@ -4,6 +4,7 @@
 use std::mem::{offset_of, size_of};
 use std::path::Path;
 
+use sphlux::feathers::gpu_types::{DrawParams, StreamVertex, TraceParams};
 use sphlux::render::bounds::BoundsParams;
 use sphlux::render::particles::{CameraUniform, ParticleParams};
 use sphlux::render::raycast::gpu_types::{FrameCounters, FrameInfo, RaycastParams};
@@ -87,6 +88,7 @@ fn compiled_in_sources_match_files() {
     for (name, source) in sphlux::gpu::shaders::SPH
         .iter()
         .chain(sphlux::gpu::shaders::RAYCAST)
+        .chain(sphlux::gpu::shaders::FEATHERS)
         .chain(sphlux::gpu::shaders::COMMON)
     {
         let file = std::fs::read_to_string(dir.join(name)).unwrap();
@@ -99,6 +101,14 @@ fn compiled_in_sources_match_files() {
             assert!(
                 sphlux::gpu::shaders::SPH.iter().any(|(n, _)| *n == name),
                 "{name} is not in gpu::shaders::SPH"
+            );
+        }
+        if name.starts_with("feathers_") {
+            assert!(
+                sphlux::gpu::shaders::FEATHERS
+                    .iter()
+                    .any(|(n, _)| *n == name),
+                "{name} is not in gpu::shaders::FEATHERS"
             );
         }
         if name.starts_with("raycast_") {
@@ -345,6 +355,75 @@ fn raycast_structs_match_wgsl() {
             non_empty_cells,
             _pad1,
             _pad2
+        ]
+    );
+}
+
+#[test]
+fn feather_structs_match_wgsl() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let trace = validate(&dir.join("feathers_trace.wgsl")).unwrap();
+    let draw = validate(&dir.join("feathers_draw.wgsl")).unwrap();
+    for module in [&trace, &draw] {
+        assert_layout!(
+            module,
+            "StreamVertex",
+            StreamVertex,
+            [
+                position,
+                concentration,
+                velocity,
+                time,
+                advective,
+                _pad0,
+                diffusive,
+                _pad1
+            ]
+        );
+    }
+    assert_layout!(
+        &trace,
+        "TraceParams",
+        TraceParams,
+        [
+            seed_center,
+            seed_count,
+            seed_u,
+            resolution_x,
+            seed_v,
+            resolution_y,
+            step,
+            steps,
+            kind,
+            max_diffusive_speed,
+            stagnation_speed,
+            min_coverage,
+            _pad0,
+            _pad1
+        ]
+    );
+    assert_layout!(
+        &draw,
+        "DrawParams",
+        DrawParams,
+        [
+            view,
+            proj,
+            light,
+            ambient,
+            base_color,
+            specular,
+            tube_radius,
+            concentration_ref,
+            arrow_period,
+            barb_scale,
+            epsilon,
+            kind,
+            flags,
+            max_points,
+            size,
+            seed_count,
+            _pad0
         ]
     );
 }

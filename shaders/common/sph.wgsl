@@ -192,6 +192,21 @@ fn encode_flux(v: vec3<f32>) -> vec2<u32> {
     return vec2<u32>(bitcast<u32>(m), pack2x16snorm(e));
 }
 
+// Inverse of encode_flux (Rust twin: sim::gpu::decode_flux).
+fn decode_flux(w: vec2<u32>) -> vec3<f32> {
+    let m = bitcast<f32>(w.x);
+    if !(m > 0.0) {
+        return vec3<f32>(0.0);
+    }
+    let e = unpack2x16snorm(w.y);
+    var n = vec3<f32>(e, 1.0 - abs(e.x) - abs(e.y));
+    if n.z < 0.0 {
+        let s = select(vec2<f32>(-1.0), vec2<f32>(1.0), e >= vec2<f32>(0.0));
+        n = vec3<f32>((vec2<f32>(1.0) - abs(e.yx)) * s, n.z);
+    }
+    return m * normalize(n);
+}
+
 fn harmonic(a: f32, b: f32) -> f32 {
     if a + b > 0.0 {
         return 2.0 * a * b / (a + b);

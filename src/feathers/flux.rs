@@ -72,6 +72,30 @@ impl ParticleFluid {
         fluid
     }
 
+    /// A fluid whose diffusive flux per particle is given (the solver's transport pass).
+    pub fn with_diffusive_flux(
+        position: Vec<DVec3>,
+        velocity: Vec<DVec3>,
+        concentration: Vec<f64>,
+        volume: Vec<f64>,
+        diffusive_flux: Vec<DVec3>,
+        h: f64,
+    ) -> Self {
+        let mut fluid = Self {
+            diffusive_flux,
+            position,
+            velocity,
+            concentration,
+            volume,
+            h,
+            grid: HashMap::new(),
+        };
+        for (i, p) in fluid.position.iter().enumerate() {
+            fluid.grid.entry(fluid.cell(*p)).or_default().push(i as u32);
+        }
+        fluid
+    }
+
     fn cell(&self, p: DVec3) -> IVec3 {
         (p / self.h).floor().as_ivec3()
     }

@@ -8,8 +8,13 @@
 //!   velocity decomposition (Eq. 6.7), unified mean ("total", Eq. 6.8) and unified maximum
 //!   velocity fluxes (Eq. 6.9–6.11);
 //! - [`trace`]: RK4 streamlines with a fixed step and duration (the CPU reference of the GPU
-//!   tracer to come).
+//!   tracer);
+//! - [`gpu`]: the GPU tracer, all seeds in parallel through the solver's neighbour grid
+//!   (shaders/feathers_trace.wgsl); the tubes, arrows and barbs are drawn by
+//!   `render::feathers` (shaders/feathers_draw.wgsl).
 
 pub mod decompose;
 pub mod flux;
+pub mod gpu;
+pub mod gpu_types;
 pub mod trace;

@@ -50,6 +50,22 @@ pub mod shaders {
             "common/raycast_cells.wgsl",
             include_str!("../../shaders/common/raycast_cells.wgsl"),
         ),
+        (
+            "common/feathers.wgsl",
+            include_str!("../../shaders/common/feathers.wgsl"),
+        ),
+    ];
+
+    /// The stream feather passes (dissertation ch. 6), by file name.
+    pub const FEATHERS: &[(&str, &str)] = &[
+        (
+            "feathers_trace.wgsl",
+            include_str!("../../shaders/feathers_trace.wgsl"),
+        ),
+        (
+            "feathers_draw.wgsl",
+            include_str!("../../shaders/feathers_draw.wgsl"),
+        ),
     ];
 
     /// The SPH solver's passes (dissertation ch. 3), by file name.
@@ -179,6 +195,7 @@ pub mod shaders {
         let source = SPH
             .iter()
             .chain(RAYCAST)
+            .chain(FEATHERS)
             .find(|(n, _)| *n == name)
             .unwrap_or_else(|| panic!("no compiled-in pass {name}"))
             .1;

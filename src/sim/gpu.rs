@@ -87,6 +87,35 @@ type Pipeline = ComputeStage;
 /// Phases of a step, for per-phase GPU timing.
 pub const PHASES: [&str; 5] = ["grid", "density", "non-pressure", "pcisph", "integrate"];
 
+/// The solver buffers the stream feather lookups bind (see [`GpuSolver::flux_sources`]).
+pub struct FluxSources<'a> {
+    /// `SimParams` uniform (grid origin, dimensions, h, materials).
+    pub params: &'a wgpu::Buffer,
+    /// cells[c] = end of cell c in the sorted order.
+    pub cells: &'a wgpu::Buffer,
+    pub position: &'a wgpu::Buffer,
+    pub velocity: &'a wgpu::Buffer,
+    pub concentration: &'a wgpu::Buffer,
+    /// (ρ, p, q, A) per particle.
+    pub fields: &'a wgpu::Buffer,
+    /// j_d per particle, packed (common/sph.wgsl `encode_flux`).
+    pub jd: &'a wgpu::Buffer,
+    pub particle_count: u32,
+    /// False before the first step (no fluxes computed yet).
+    pub steps_taken: bool,
+}
+
+/// The flux sources read back, in the solver's sorted order.
+#[derive(Clone, Debug)]
+pub struct FluxSnapshot {
+    pub position: Vec<Vec3>,
+    pub velocity: Vec<Vec3>,
+    pub concentration: Vec<f32>,
+    pub volume: Vec<f32>,
+    pub jd: Vec<Vec3>,
+    pub h: f32,
+}
+
 pub struct GpuSolver {
     /// The live particle state (state A), in cell order after each step.
     pub particles: ParticleBuffers,
@@ -97,6 +126,13 @@ pub struct GpuSolver {
     args: wgpu::Buffer,
     fields: wgpu::Buffer,
     jd: wgpu::Buffer,
+    /// The parameters, grid and the cell-ordered state at the start of the last step (state B):
+    /// the state that `fields` and `jd` were computed from (read by the stream feathers).
+    params_buf: wgpu::Buffer,
+    cells: wgpu::Buffer,
+    b_position: wgpu::Buffer,
+    b_velocity: wgpu::Buffer,
+    b_concentration: wgpu::Buffer,
     buffer_bytes: u64,
     /// Of which: the static boundary particles, and the grid (fluid and boundary cells).
     boundary_bytes: u64,
@@ -613,6 +649,11 @@ impl GpuSolver {
             args: args_buf,
             fields,
             jd,
+            params_buf,
+            cells,
+            b_position,
+            b_velocity,
+            b_concentration,
             buffer_bytes,
             boundary_bytes,
             grid_bytes,
@@ -647,6 +688,56 @@ impl GpuSolver {
 
     pub fn particle_count(&self) -> u32 {
         self.params.particle_count
+    }
+
+    /// What the stream feathers' flux lookups read (dissertation Sec. 6.5): the neighbour grid
+    /// and the cell-ordered state the last step's transport pass computed j_d from. Valid after
+    /// the first step (before it, `steps_taken` is false and everything is zero).
+    pub fn flux_sources(&self) -> FluxSources<'_> {
+        FluxSources {
+            params: &self.params_buf,
+            cells: &self.cells,
+            position: &self.b_position,
+            velocity: &self.b_velocity,
+            concentration: &self.b_concentration,
+            fields: &self.fields,
+            jd: &self.jd,
+            particle_count: self.params.particle_count,
+            steps_taken: self.time > 0.0,
+        }
+    }
+
+    /// The state behind [`Self::flux_sources`] read back (for the CPU reference tracer):
+    /// positions, velocities, concentrations, volumes V = w v ρ0 / ρ (Eq. 3.11) and j_d.
+    pub fn flux_snapshot(&self, ctx: &GpuContext) -> Result<FluxSnapshot, SimError> {
+        let n = self.params.particle_count as u64;
+        let v4 = |b: &wgpu::Buffer| -> Result<Vec<Vec4>, SimError> {
+            Ok(bytemuck::cast_slice(&read_buffer(ctx, b, n * 16)?).to_vec())
+        };
+        let position = v4(&self.b_position)?;
+        let velocity = v4(&self.b_velocity)?;
+        let fields = v4(&self.fields)?;
+        let concentration: Vec<f32> =
+            bytemuck::cast_slice(&read_buffer(ctx, &self.b_concentration, n * 4)?).to_vec();
+        let packed: Vec<[u32; 2]> =
+            bytemuck::cast_slice(&read_buffer(ctx, &self.jd, n * 8)?).to_vec();
+        let volume = position
+            .iter()
+            .zip(&velocity)
+            .zip(&fields)
+            .map(|((p, v), f)| {
+                let m = self.params.materials[v.w.to_bits() as usize];
+                p.w * self.params.rest_volume * m.rest_density / f.x
+            })
+            .collect();
+        Ok(FluxSnapshot {
+            position: position.iter().map(|p| p.truncate()).collect(),
+            velocity: velocity.iter().map(|v| v.truncate()).collect(),
+            concentration,
+            volume,
+            jd: packed.iter().map(|j| decode_flux(*j)).collect(),
+            h: self.params.h,
+        })
     }
 
     pub fn boundary_count(&self) -> u32 {

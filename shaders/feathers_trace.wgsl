@@ -1,0 +1,249 @@
+// Stream feathers, step 1 (dissertation Sec. 6.3–6.5): one thread per seed of the planar seed
+// grid traces a streamline through the chosen flux by classic RK4 with a fixed step and
+// duration, all seeds in parallel. The fluxes at any position come from the solver's particles
+// through its neighbour grid, with corrected SPH (Eq. 3.12): the advective flux
+// j_a = c(x) v(x) (Eq. 6.12) and the diffusive flux j_d(x) = Σ j_d,j V_j Ŵ_j (Eq. 6.14) of
+// the per-particle j_d of the transport pass (Eq. 6.13). A line ends where a stage leaves the
+// fluid (Σ V W below the coverage limit) or where it stagnates. CPU reference:
+// src/feathers/trace.rs (with flux.rs and decompose.rs).
+//!include common/kernels.wgsl
+//!include common/sph.wgsl
+//!include common/feathers.wgsl
+
+struct TraceParams {
+    // Seed grid: centre, the full width and height axes (u · width, v · height), resolution.
+    seed_center: vec3<f32>,
+    seed_count: u32,
+    seed_u: vec3<f32>,
+    resolution_x: u32,
+    seed_v: vec3<f32>,
+    resolution_y: u32,
+    // RK4 step (s) and number of steps; a line holds at most steps + 1 points.
+    step: f32,
+    steps: u32,
+    // FLUX_* of common/feathers.wgsl.
+    kind: u32,
+    // v_d^max (m/s).
+    max_diffusive_speed: f32,
+    // Speeds below this end a line (m/s).
+    stagnation_speed: f32,
+    // Σ V W below this counts as outside the fluid.
+    min_coverage: f32,
+    _pad0: f32,
+    _pad1: f32,
+}
+
+// The solver's parameters, grid and its cell-ordered state of the last step (GpuSolver::
+// flux_sources).
+@group(0) @binding(0) var<uniform> params: SimParams;
+@group(0) @binding(1) var<uniform> feather: TraceParams;
+@group(0) @binding(2) var<storage, read> cells: array<u32>;
+@group(0) @binding(3) var<storage, read> position: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read> velocity: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read> concentration: array<f32>;
+@group(0) @binding(6) var<storage, read> fields: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read> jd: array<vec2<u32>>;
+// seed_count × (steps + 1) points, and the number of points of each line.
+@group(0) @binding(8) var<storage, read_write> points: array<StreamVertex>;
+@group(0) @binding(9) var<storage, read_write> lengths: array<u32>;
+
+//!include common/sph_grid.wgsl
+//!include common/sph_volume.wgsl
+
+// The fields at one position (FluxSample in src/feathers/flux.rs); inside = false outside the
+// fluid.
+struct Flux {
+    inside: bool,
+    concentration: f32,
+    velocity: vec3<f32>,
+    advective: vec3<f32>,
+    diffusive: vec3<f32>,
+}
+
+fn sample_flux(x: vec3<f32>) -> Flux {
+    var out: Flux;
+    out.inside = false;
+    let q = floor((x - params.grid_origin) / params.h);
+    if any(q < vec3<f32>(0.0)) || any(q >= vec3<f32>(params.grid_dims)) {
+        return out;
+    }
+    let c = vec3<i32>(q);
+    let h2 = params.h * params.h;
+    var sum_w = 0.0;
+    var sum_c = 0.0;
+    var sum_v = vec3<f32>(0.0);
+    var sum_jd = vec3<f32>(0.0);
+    for (var dz = -1; dz <= 1; dz++) {
+        for (var dy = -1; dy <= 1; dy++) {
+            let range = fluid_row_near(x, c, dy, dz);
+            for (var j = range.x; j < range.y; j++) {
+                let d = x - position[j].xyz;
+                let r2 = dot(d, d);
+                if r2 >= h2 {
+                    continue;
+                }
+                let w = volume(j) * w_poly6(r2, params.h);
+                sum_w += w;
+                sum_c += w * concentration[j];
+                sum_v += w * velocity[j].xyz;
+                sum_jd += w * decode_flux(jd[j]);
+            }
+        }
+    }
+    if sum_w < feather.min_coverage {
+        return out;
+    }
+    out.inside = true;
+    out.concentration = sum_c / sum_w;
+    out.velocity = sum_v / sum_w;
+    out.advective = out.concentration * out.velocity;
+    out.diffusive = sum_jd / sum_w;
+    return out;
+}
+
+fn normalize_or_zero(v: vec3<f32>) -> vec3<f32> {
+    let l = length(v);
+    if l > 0.0 {
+        return v / l;
+    }
+    return vec3<f32>(0.0);
+}
+
+// Mean diffusive velocity (Eq. 6.6), bounded by v_d^max: (c, v) with c v = j_d.
+fn diffusive_mean(j_d: vec3<f32>, c: f32, v_max: f32) -> vec4<f32> {
+    var v = vec3<f32>(0.0);
+    if c > 0.0 {
+        v = j_d / c;
+    }
+    let speed = length(v);
+    var vel = v;
+    if c <= 0.0 && dot(j_d, j_d) > 0.0 {
+        vel = normalize_or_zero(j_d) * v_max;
+    } else if speed > v_max {
+        vel = v * (v_max / speed);
+    }
+    let s = length(vel);
+    var conc = c;
+    if s > 0.0 {
+        conc = length(j_d) / s;
+    }
+    return vec4<f32>(conc, vel);
+}
+
+// Maximum velocity decomposition (Eq. 6.7).
+fn diffusive_max(j_d: vec3<f32>, v_max: f32) -> vec4<f32> {
+    return vec4<f32>(length(j_d) / v_max, normalize_or_zero(j_d) * v_max);
+}
+
+// Eq. 6.11: the concentration carried by v_m.
+fn unified_max_concentration(c_a: f32, v_a: vec3<f32>, c_d: f32, v_d: vec3<f32>, v_m: vec3<f32>) -> f32 {
+    let m = normalize_or_zero(v_m);
+    let wa = max(dot(normalize_or_zero(v_a), m), 0.0) * length(v_a);
+    let wd = max(dot(normalize_or_zero(v_d), m), 0.0) * length(v_d);
+    if wa + wd > 0.0 {
+        return (wa * c_a + wd * c_d) / (wa + wd);
+    }
+    return 0.5 * (c_a + c_d);
+}
+
+// The traced flux as (c, v) (decompose in src/feathers/decompose.rs).
+fn decompose(f: Flux) -> vec4<f32> {
+    let v_max = feather.max_diffusive_speed;
+    let c = f.concentration;
+    switch feather.kind {
+        case FLUX_DIFFUSIVE_MEAN: {
+            return diffusive_mean(f.diffusive, c, v_max);
+        }
+        case FLUX_DIFFUSIVE_MAX: {
+            return diffusive_max(f.diffusive, v_max);
+        }
+        case FLUX_UNIFIED_MEAN: {
+            // Eq. 6.8: j_t = c (v_a + v_d^mean).
+            let d = diffusive_mean(f.diffusive, c, v_max);
+            return vec4<f32>(c, f.velocity + d.yzw);
+        }
+        case FLUX_UNIFIED_MAX: {
+            let d = diffusive_max(f.diffusive, v_max);
+            let v_m = f.velocity + d.yzw;
+            return vec4<f32>(unified_max_concentration(c, f.velocity, d.x, d.yzw, v_m), v_m);
+        }
+        default: {
+            return vec4<f32>(c, f.velocity);
+        }
+    }
+}
+
+fn store(slot: u32, x: vec3<f32>, f: Flux, t: vec4<f32>, time: f32) {
+    var p: StreamVertex;
+    p.position = x;
+    p.concentration = t.x;
+    p.velocity = t.yzw;
+    p.time = time;
+    p.advective = f.advective;
+    p._pad0 = 0.0;
+    p.diffusive = f.diffusive;
+    p._pad1 = 0.0;
+    points[slot] = p;
+}
+
+@compute @workgroup_size(64)
+fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let s = gid.x;
+    if s >= feather.seed_count {
+        return;
+    }
+    let i = s % feather.resolution_x;
+    let j = s / feather.resolution_x;
+    let a = (f32(i) + 0.5) / f32(feather.resolution_x) - 0.5;
+    let b = (f32(j) + 0.5) / f32(feather.resolution_y) - 0.5;
+    var x = feather.seed_center + a * feather.seed_u + b * feather.seed_v;
+    let base = s * (feather.steps + 1u);
+    let dt = feather.step;
+    var count = 0u;
+    var here = sample_flux(x);
+    if here.inside {
+        var t = decompose(here);
+        var ended = false;
+        for (var k = 0u; k < feather.steps; k++) {
+            store(base + count, x, here, t, f32(k) * dt);
+            count++;
+            if length(t.yzw) < feather.stagnation_speed {
+                ended = true;
+                break;
+            }
+            let k1 = t.yzw;
+            let f2 = sample_flux(x + 0.5 * dt * k1);
+            if !f2.inside {
+                ended = true;
+                break;
+            }
+            let k2 = decompose(f2).yzw;
+            let f3 = sample_flux(x + 0.5 * dt * k2);
+            if !f3.inside {
+                ended = true;
+                break;
+            }
+            let k3 = decompose(f3).yzw;
+            let f4 = sample_flux(x + dt * k3);
+            if !f4.inside {
+                ended = true;
+                break;
+            }
+            let k4 = decompose(f4).yzw;
+            let next = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            let at_next = sample_flux(next);
+            if !at_next.inside {
+                ended = true;
+                break;
+            }
+            x = next;
+            here = at_next;
+            t = decompose(here);
+        }
+        if !ended {
+            store(base + count, x, here, t, f32(feather.steps) * dt);
+            count++;
+        }
+    }
+    lengths[s] = count;
+}

@@ -1,0 +1,250 @@
+//! The GPU streamline tracer (shaders/feathers_trace.wgsl): every seed of the planar grid traced
+//! in parallel through the solver's particles. CPU reference: [`super::trace`].
+
+use glam::{DVec3, Vec3};
+
+use super::decompose::FluxKind;
+use super::gpu_types::{StreamVertex, TraceParams};
+use crate::gpu::{shaders, GpuContext, GpuTimer};
+use crate::settings::FeatherSettings;
+use crate::sim::gpu::FluxSources;
+
+/// Speeds below this end a line (m/s): the line would not move a visible distance.
+pub const STAGNATION_SPEED: f32 = 1e-4;
+
+/// Lines and points a trace holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TraceShape {
+    pub seeds: u32,
+    /// Points per line slot: RK4 steps + 1.
+    pub max_points: u32,
+}
+
+impl TraceShape {
+    pub fn of(settings: &FeatherSettings) -> Self {
+        let [nx, ny] = settings.seeds.resolution;
+        Self {
+            seeds: nx.max(1) * ny.max(1),
+            max_points: steps(settings) + 1,
+        }
+    }
+}
+
+/// RK4 steps of a line: duration / step, at least 1.
+pub fn steps(settings: &FeatherSettings) -> u32 {
+    ((settings.duration / settings.step).round() as u32).max(1)
+}
+
+/// The seed plane's centre and its two axes scaled by width and height (as `seed_points`).
+pub fn seed_frame(settings: &FeatherSettings) -> (Vec3, Vec3, Vec3) {
+    let p = &settings.seeds;
+    let n = DVec3::from(p.normal.map(|c| c as f64)).normalize();
+    let helper = if n.y.abs() < 0.9 { DVec3::Y } else { DVec3::X };
+    let u = helper.cross(n).normalize();
+    let v = n.cross(u);
+    (
+        Vec3::from(p.center),
+        (u * p.size[0] as f64).as_vec3(),
+        (v * p.size[1] as f64).as_vec3(),
+    )
+}
+
+pub fn kind_index(kind: FluxKind) -> u32 {
+    FluxKind::ALL
+        .iter()
+        .position(|k| *k == kind)
+        .expect("every kind is in ALL") as u32
+}
+
+/// Owns the trace pipeline and the line buffers.
+pub struct FeatherTracer {
+    pipeline: wgpu::ComputePipeline,
+    params: wgpu::Buffer,
+    points: wgpu::Buffer,
+    lengths: wgpu::Buffer,
+    shape: TraceShape,
+    /// Shape of the last trace (None before any, or when the last had no sources).
+    traced: Option<TraceShape>,
+}
+
+fn storage(ctx: &GpuContext, label: &str, bytes: u64) -> wgpu::Buffer {
+    ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes.max(16),
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+impl FeatherTracer {
+    pub fn new(ctx: &GpuContext) -> Self {
+        let source = shaders::sph("feathers_trace.wgsl");
+        let module = crate::gpu::shader_module(&ctx.device, "feathers_trace.wgsl", &source);
+        let pipeline = ctx
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("feathers trace"),
+                layout: None,
+                module: &module,
+                entry_point: Some("trace"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+        let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("feathers trace params"),
+            size: std::mem::size_of::<TraceParams>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let shape = TraceShape {
+            seeds: 1,
+            max_points: 2,
+        };
+        Self {
+            pipeline,
+            params,
+            points: storage(ctx, "feathers points", 64 * 2),
+            lengths: storage(ctx, "feathers lengths", 4),
+            shape,
+            traced: None,
+        }
+    }
+
+    /// Bytes the lines of `shape` take.
+    pub fn bytes(shape: TraceShape) -> u64 {
+        shape.seeds as u64 * shape.max_points as u64 * std::mem::size_of::<StreamVertex>() as u64
+    }
+
+    /// Records the trace of every seed into `encoder`. Grows the line buffers as needed; a
+    /// shape beyond the device's binding size is an error naming the settings to lower.
+    pub fn trace(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        sources: &FluxSources<'_>,
+        settings: &FeatherSettings,
+        timer: Option<&mut GpuTimer>,
+    ) -> Result<TraceShape, String> {
+        let shape = TraceShape::of(settings);
+        let bytes = Self::bytes(shape);
+        let limit = ctx.device.limits().max_storage_buffer_binding_size as u64;
+        if bytes > limit {
+            return Err(format!(
+                "stream feathers: {} seeds × {} points need {} MiB, more than a GPU binding \
+                 holds ({} MiB); lower feathers.seeds.resolution or feathers.duration / \
+                 feathers.step",
+                shape.seeds,
+                shape.max_points,
+                bytes >> 20,
+                limit >> 20
+            ));
+        }
+        if bytes > self.points.size() {
+            self.points = storage(ctx, "feathers points", bytes);
+        }
+        if shape.seeds as u64 * 4 > self.lengths.size() {
+            self.lengths = storage(ctx, "feathers lengths", shape.seeds as u64 * 4);
+        }
+        self.shape = shape;
+        let (center, u, v) = seed_frame(settings);
+        let params = TraceParams {
+            seed_center: center.to_array(),
+            seed_count: shape.seeds,
+            seed_u: u.to_array(),
+            resolution_x: settings.seeds.resolution[0].max(1),
+            seed_v: v.to_array(),
+            resolution_y: settings.seeds.resolution[1].max(1),
+            step: settings.step,
+            steps: shape.max_points - 1,
+            kind: kind_index(settings.flux),
+            max_diffusive_speed: settings.max_diffusive_speed,
+            stagnation_speed: STAGNATION_SPEED,
+            min_coverage: super::flux::MIN_COVERAGE as f32,
+            _pad0: 0.0,
+            _pad1: 0.0,
+        };
+        ctx.queue
+            .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
+        if !sources.steps_taken || sources.particle_count == 0 {
+            // No fluxes yet: no lines.
+            encoder.clear_buffer(&self.lengths, 0, None);
+            self.traced = Some(shape);
+            return Ok(shape);
+        }
+        let entries = [
+            sources.params,
+            &self.params,
+            sources.cells,
+            sources.position,
+            sources.velocity,
+            sources.concentration,
+            sources.fields,
+            sources.jd,
+            &self.points,
+            &self.lengths,
+        ];
+        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("feathers trace"),
+            layout: &self.pipeline.get_bind_group_layout(0),
+            entries: &entries
+                .iter()
+                .enumerate()
+                .map(|(i, b)| wgpu::BindGroupEntry {
+                    binding: i as u32,
+                    resource: b.as_entire_binding(),
+                })
+                .collect::<Vec<_>>(),
+        });
+        let timestamp_writes = timer.and_then(|t| t.compute_pass_writes("feathers trace"));
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("feathers trace"),
+            timestamp_writes,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.dispatch_workgroups(shape.seeds.div_ceil(64), 1, 1);
+        drop(pass);
+        self.traced = Some(shape);
+        Ok(shape)
+    }
+
+    /// The shape of the last trace.
+    pub fn traced(&self) -> Option<TraceShape> {
+        self.traced
+    }
+
+    pub fn points(&self) -> &wgpu::Buffer {
+        &self.points
+    }
+
+    pub fn lengths(&self) -> &wgpu::Buffer {
+        &self.lengths
+    }
+
+    /// The last trace read back: each line's points (for tests and the benchmark).
+    pub fn read(&self, ctx: &GpuContext) -> Result<Vec<Vec<StreamVertex>>, crate::gpu::GpuError> {
+        let Some(shape) = self.traced else {
+            return Ok(Vec::new());
+        };
+        let data = crate::gpu::read_buffers(
+            ctx,
+            &[
+                (&self.lengths, shape.seeds as u64 * 4),
+                (&self.points, Self::bytes(shape)),
+            ],
+        )
+        .map_err(crate::gpu::GpuError::from)?;
+        let lengths: &[u32] = bytemuck::cast_slice(&data[0]);
+        let points: &[StreamVertex] = bytemuck::cast_slice(&data[1]);
+        Ok(lengths
+            .iter()
+            .enumerate()
+            .map(|(s, &n)| {
+                let base = s * shape.max_points as usize;
+                points[base..base + (n as usize).min(shape.max_points as usize)].to_vec()
+            })
+            .collect())
+    }
+}

@@ -1,0 +1,71 @@
+//! `#[repr(C)]` twins of the stream feather structs in shaders/common/feathers.wgsl,
+//! shaders/feathers_trace.wgsl and shaders/feathers_draw.wgsl (keep in sync; tests/shaders.rs
+//! checks sizes and offsets).
+
+use bytemuck::{Pod, Zeroable};
+
+/// One traced point (`StreamVertex` in common/feathers.wgsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct StreamVertex {
+    pub position: [f32; 3],
+    /// Transported concentration c of the traced flux.
+    pub concentration: f32,
+    /// Transport velocity v of the traced flux.
+    pub velocity: [f32; 3],
+    /// Integration time since the seed (s).
+    pub time: f32,
+    /// j_a and j_d at the point.
+    pub advective: [f32; 3],
+    pub _pad0: f32,
+    pub diffusive: [f32; 3],
+    pub _pad1: f32,
+}
+
+/// `TraceParams` in feathers_trace.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct TraceParams {
+    pub seed_center: [f32; 3],
+    pub seed_count: u32,
+    /// The plane's first axis times its width, and the second times its height.
+    pub seed_u: [f32; 3],
+    pub resolution_x: u32,
+    pub seed_v: [f32; 3],
+    pub resolution_y: u32,
+    pub step: f32,
+    pub steps: u32,
+    /// `FLUX_*` of common/feathers.wgsl ([`super::decompose::FluxKind`] in order).
+    pub kind: u32,
+    pub max_diffusive_speed: f32,
+    pub stagnation_speed: f32,
+    pub min_coverage: f32,
+    pub _pad0: f32,
+    pub _pad1: f32,
+}
+
+/// `DrawParams` in feathers_draw.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct DrawParams {
+    pub view: [[f32; 4]; 4],
+    pub proj: [[f32; 4]; 4],
+    pub light: [f32; 3],
+    pub ambient: f32,
+    pub base_color: [f32; 3],
+    pub specular: f32,
+    pub tube_radius: f32,
+    pub concentration_ref: f32,
+    pub arrow_period: f32,
+    pub barb_scale: f32,
+    pub epsilon: f32,
+    pub kind: u32,
+    pub flags: u32,
+    pub max_points: u32,
+    pub size: [u32; 2],
+    pub seed_count: u32,
+    pub _pad0: u32,
+}
+
+/// `DRAW_COLOR_BY_FLUX` in feathers_draw.wgsl.
+pub const DRAW_COLOR_BY_FLUX: u32 = 1;

@@ -1,0 +1,144 @@
+//! The GPU streamline tracer (shaders/feathers_trace.wgsl) against the CPU reference tracer
+//! (src/feathers/trace.rs) on the solver's own particle data, for every flux decomposition.
+
+use glam::DVec3;
+use sphlux::feathers::decompose::FluxKind;
+use sphlux::feathers::flux::ParticleFluid;
+use sphlux::feathers::gpu::{FeatherTracer, STAGNATION_SPEED};
+use sphlux::feathers::trace::{seed_points, trace, TraceSettings};
+use sphlux::gpu::GpuContext;
+use sphlux::settings::{parse_settings, Settings};
+use sphlux::sim::gpu::GpuSolver;
+use sphlux::sim::setup::SolverSetup;
+
+fn gpu() -> GpuContext {
+    GpuContext::new_headless(&Default::default())
+        .expect("a GPU adapter (CI installs mesa-vulkan-drivers)")
+}
+
+/// A block of water with a dye gradient across it, pushed sideways into a tank: advection and
+/// diffusion in different directions.
+fn settings(kind: &str) -> Settings {
+    let text = format!(
+        r#"
+[simulation]
+particle_spacing = 0.02
+time_step = {{ max = 0.004 }}
+
+[[materials]]
+name = "water"
+diffusivity = 2e-3
+
+[[fluids]]
+shape = {{ kind = "box", min = [0.02, 0.0, 0.02], max = [0.18, 0.12, 0.14] }}
+velocity = [0.3, 0.0, 0.0]
+concentration = {{ kind = "linear", start = [0.0, 0.0, 0.0], end = [0.0, 0.0, 0.14], start_value = 0.0, end_value = 1.0 }}
+
+[[boundaries]]
+kind = "container"
+min = [0.0, 0.0, 0.0]
+max = [0.3, 0.3, 0.2]
+open_top = true
+
+[feathers]
+enabled = true
+flux = "{kind}"
+duration = 0.1
+step = 0.005
+max_diffusive_speed = 0.05
+seeds = {{ center = [0.1, 0.06, 0.07], normal = [1.0, 0.0, 0.0], size = [0.1, 0.08], resolution = [4, 3] }}
+"#
+    );
+    parse_settings(&text, "feathers_gpu.toml", "feathers_gpu").unwrap()
+}
+
+#[test]
+fn gpu_tracer_matches_the_cpu_reference_on_sph_data() {
+    let ctx = gpu();
+    let base = settings("unified_mean");
+    let mut solver = GpuSolver::new(&ctx, &SolverSetup::from_settings(&base)).unwrap();
+    solver.advance_to(&ctx, 0.02).unwrap();
+    let snap = solver.flux_snapshot(&ctx).unwrap();
+    let fluid = ParticleFluid::with_diffusive_flux(
+        snap.position.iter().map(|p| p.as_dvec3()).collect(),
+        snap.velocity.iter().map(|v| v.as_dvec3()).collect(),
+        snap.concentration.iter().map(|&c| c as f64).collect(),
+        snap.volume.iter().map(|&v| v as f64).collect(),
+        snap.jd.iter().map(|j| j.as_dvec3()).collect(),
+        snap.h as f64,
+    );
+    let mut tracer = FeatherTracer::new(&ctx);
+    let mut summary = Vec::new();
+    for kind in FluxKind::ALL {
+        let kind_name = serde_json::to_value(kind).unwrap();
+        let s = settings(kind_name.as_str().unwrap());
+        let f = &s.feathers;
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        tracer
+            .trace(&ctx, &mut encoder, &solver.flux_sources(), f, None)
+            .unwrap();
+        ctx.queue.submit([encoder.finish()]);
+        let lines = tracer.read(&ctx).unwrap();
+        let ts = TraceSettings {
+            step: f.step as f64,
+            duration: f.duration as f64,
+            max_diffusive_speed: f.max_diffusive_speed as f64,
+            stagnation_speed: STAGNATION_SPEED as f64,
+        };
+        let seeds = seed_points(&f.seeds);
+        assert_eq!(lines.len(), seeds.len());
+        let (mut max_err, mut points, mut max_c_err) = (0.0f64, 0usize, 0.0f64);
+        for (line, seed) in lines.iter().zip(&seeds) {
+            let (cpu, _end) = trace(&fluid, kind, *seed, &ts);
+            // A line that ends at the edge of the fluid may end one step apart in f32 and f64.
+            assert!(
+                line.len().abs_diff(cpu.len()) <= 1,
+                "{kind:?}: seed {seed}: GPU {} points, CPU {}",
+                line.len(),
+                cpu.len()
+            );
+            for (g, c) in line.iter().zip(&cpu) {
+                let gp = DVec3::from(g.position.map(|x| x as f64));
+                max_err = max_err.max((gp - c.position).length());
+                max_c_err = max_c_err.max((g.concentration as f64 - c.concentration).abs());
+                points += 1;
+            }
+        }
+        assert!(
+            points > 4 * seeds.len(),
+            "{kind:?}: only {points} points traced"
+        );
+        // f32 on the GPU against f64 over 20 RK4 steps through the same particles.
+        assert!(max_err < 1e-5, "{kind:?}: positions differ by {max_err} m");
+        assert!(
+            max_c_err < 1e-4,
+            "{kind:?}: concentrations differ by {max_c_err}"
+        );
+        summary.push(format!(
+            "{kind:?}: {points} points, max |Δx| {max_err:.2e} m, max |Δc| {max_c_err:.2e}"
+        ));
+    }
+    eprintln!("{}", summary.join("\n"));
+}
+
+#[test]
+fn no_lines_before_the_first_step() {
+    let ctx = gpu();
+    let s = settings("advective");
+    let solver = GpuSolver::new(&ctx, &SolverSetup::from_settings(&s)).unwrap();
+    let mut tracer = FeatherTracer::new(&ctx);
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    tracer
+        .trace(
+            &ctx,
+            &mut encoder,
+            &solver.flux_sources(),
+            &s.feathers,
+            None,
+        )
+        .unwrap();
+    ctx.queue.submit([encoder.finish()]);
+    let lines = tracer.read(&ctx).unwrap();
+    assert_eq!(lines.len(), 12);
+    assert!(lines.iter().all(|l| l.is_empty()));
+}
