@@ -6,8 +6,8 @@
 // - Arrows: chevrons whose period is a fixed integration time, so that their spacing and size
 //   along the tube are proportional to the transport speed.
 // - Barbs point along the diffusive (advective) flux where it deviates from the traced one,
-//   1 − |ĵ_t · ĵ_other| > ε; their length is proportional to that flux's share of
-//   |j_a| + |j_d| at the point.
+//   1 − |ĵ_t · ĵ_other| > ε; their length is proportional to that flux's magnitude
+//   (BARB_LENGTH tube radii at |j| = c_ref v_d^max, times barb_scale, capped).
 // - Tubes coloured by the dominant flux, red advection to blue diffusion, blended between.
 // Every fragment also records its view depth in `tube_depth` (atomic max of the inverted bits:
 // the nearest wins, 0 = none), where the volume ray casting stops (raycast_march.wgsl).
@@ -30,21 +30,26 @@ struct DrawParams {
     arrow_period: f32,
     barb_scale: f32,
     epsilon: f32,
+    // v_d^max (m/s): with concentration_ref the unit of barb length.
+    max_diffusive_speed: f32,
     // FLUX_* of the traced flux.
     kind: u32,
     // DRAW_* flags.
     flags: u32,
-    // Points per line slot (steps + 1).
-    max_points: u32,
     // Target size in pixels (for tube_depth).
     size: vec2<u32>,
+    // Points per line slot (steps + 1), and lines.
+    max_points: u32,
     seed_count: u32,
-    _pad0: u32,
 }
 
 const DRAW_COLOR_BY_FLUX: u32 = 1u;
 const SIDES: u32 = 8u;
 const BARB_EVERY: u32 = 3u;
+// Barb length at |j| = c_ref v_d^max in tube radii, and the cap relative to it (Rust twin:
+// src/feathers/barbs.rs).
+const BARB_LENGTH: f32 = 8.0;
+const MAX_RELATIVE_LENGTH: f32 = 2.5;
 // Thinnest tube, relative to tube_radius (a line of no concentration stays visible).
 const MIN_RADIUS: f32 = 0.2;
 const MAX_RADIUS: f32 = 2.0;
@@ -196,8 +201,11 @@ fn barb_vs(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) -> 
     }
     perp = normalize(perp);
     let r = tube_radius(p.concentration);
-    let share = lo / (length(p.advective) + length(p.diffusive));
-    let barb_length = max(draw.barb_scale * 8.0 * draw.tube_radius * share, r);
+    // Length ∝ the flux's magnitude, in units of c_ref · v_d^max (a flux that carries the
+    // reference concentration at the bound of diffusive speed), capped so that a strong
+    // advective barb on a diffusive line stays a barb.
+    let relative = lo / max(draw.concentration_ref * draw.max_diffusive_speed, 1e-12);
+    let barb_length = max(draw.barb_scale * BARB_LENGTH * draw.tube_radius * min(relative, MAX_RELATIVE_LENGTH), r);
     let root = centre + perp * (0.8 * r);
     var pos = root + ov * barb_length;
     if corner == 0u {

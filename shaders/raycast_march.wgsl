@@ -28,6 +28,10 @@
 // cell bounds (for super-pixels).
 @group(0) @binding(11) var<storage, read> cell_choice: array<u32>;
 @group(0) @binding(12) var<storage, read> cell_bounds: array<vec4<f32>>;
+// RC_CLIP: per pixel the view depth of the nearest stream feather as inverted f32 bits (0 =
+// none, feathers_draw.wgsl); rays stop there, so a tube inside the fluid is seen through the
+// fluid in front of it.
+@group(0) @binding(13) var<storage, read> tube_depth: array<u32>;
 
 //!include common/raycast_cells.wgsl
 
@@ -43,6 +47,9 @@ var<workgroup> cache_volume: array<f32, THREADS>;
 // Bundle-wide "any thread" votes (surface crossings) and their uniform result.
 var<workgroup> vote: atomic<u32>;
 var<workgroup> vote_result: u32;
+// The farthest clip depth of the bundle's rays (RC_CLIP), as bits and as the uniform result.
+var<workgroup> clip_vote: atomic<u32>;
+var<workgroup> clip_far: f32;
 
 // Transfer function at Q: colour and absorption per metre (linear interpolation of the table).
 fn transfer_at(q: f32) -> vec4<f32> {
@@ -120,6 +127,24 @@ fn cast_bundle(wid: vec3<u32>, lid: vec3<u32>, t: u32, use_choices: bool, stats:
     var prev_phi = 0.0;
     var prev_depth = 0.0;
     var next_cz = 0xffffffffu;
+    // RC_CLIP: this ray ends at `clip`, the bundle at `bundle_clip` (its farthest ray).
+    let clip_on = (params.flags & RC_CLIP) != 0u;
+    var clip = 3.0e38;
+    var bundle_clip = 3.0e38;
+    if clip_on {
+        clip = 0.0;
+        if inside {
+            let bits = tube_depth[pixel.y * params.size.x + pixel.x];
+            clip = select(3.0e38, bitcast<f32>(~bits), bits != 0u);
+        }
+        // Non-negative floats order as their bits.
+        atomicMax(&clip_vote, bitcast<u32>(clip));
+        workgroupBarrier();
+        if t == 0u {
+            clip_far = bitcast<f32>(atomicExchange(&clip_vote, 0u));
+        }
+        bundle_clip = workgroupUniformLoad(&clip_far);
+    }
     // The bundle's non-empty cells, front to back.
     let base = rc_cell_index(wid.xy, 0u, f.depth_cells);
     let first = compact[base];
@@ -127,6 +152,10 @@ fn cast_bundle(wid: vec3<u32>, lid: vec3<u32>, t: u32, use_choices: bool, stats:
     let analysed = arrayLength(&cell_choice);
     var idx = first;
     while idx < last {
+        if clip_on && rc_sample_depth(f32((cell_list[idx] - base) * SAMPLES), f) >= bundle_clip {
+            // Every ray of the bundle has ended at its tube.
+            break;
+        }
         var choice = 0u;
         if adaptive && idx < analysed && !bundle_searching {
             choice = cell_choice[idx];
@@ -135,11 +164,24 @@ fn cast_bundle(wid: vec3<u32>, lid: vec3<u32>, t: u32, use_choices: bool, stats:
             // Sec. 5.4.2: the mean of the cell's level-0 bounds, no sampling.
             let mid = 0.5 * (cell_bounds[2u * idx * LEVELS] + cell_bounds[2u * idx * LEVELS + 1u]);
             var rgb = mid.rgb;
+            var cell_t = mid.a;
             if show_classes {
                 rgb = vec3<f32>(1.0, 0.85, 0.0) * (1.0 - mid.a);
             }
+            if clip_on {
+                // The part of the cell in front of the tube, as for a homogeneous cell:
+                // T^f, and the colour in proportion to the opacity.
+                let cz = cell_list[idx] - base;
+                let d0 = rc_sample_depth(f32(cz * SAMPLES), f);
+                let d1 = rc_sample_depth(f32((cz + 1u) * SAMPLES), f);
+                let keep = clamp((clip - d0) / max(d1 - d0, 1e-20), 0.0, 1.0);
+                if keep < 1.0 {
+                    cell_t = select(pow(max(mid.a, 1e-30), keep), 1.0, keep <= 0.0);
+                    rgb *= (1.0 - cell_t) / max(1.0 - mid.a, 1e-6);
+                }
+            }
             radiance += transparency * rgb;
-            transparency *= mid.a;
+            transparency *= cell_t;
             idx++;
             continue;
         }
@@ -170,7 +212,8 @@ fn cast_bundle(wid: vec3<u32>, lid: vec3<u32>, t: u32, use_choices: bool, stats:
                 let s0 = rc_sample_depth(f32(cz * SAMPLES + m), f);
                 let s1 = rc_sample_depth(f32(cz * SAMPLES + m + span), f);
                 depth[k] = s0;
-                path[k] = (s1 - s0) * dir_len;
+                // (Nothing behind this ray's tube.)
+                path[k] = max(min(s1, clip) - s0, 0.0) * dir_len;
                 qv[k] = 0.0;
                 vw[k] = 0.0;
                 phi[k] = 0.0;
@@ -258,6 +301,11 @@ fn cast_bundle(wid: vec3<u32>, lid: vec3<u32>, t: u32, use_choices: bool, stats:
         if bundle_searching {
             if searching {
                 for (var i = 0u; i < used; i++) {
+                    if depth[i] >= clip {
+                        // The tube hides everything behind it.
+                        searching = false;
+                        break;
+                    }
                     if phi[i] >= params.surface_iso {
                         let t_cross = (params.surface_iso - prev_phi) / max(phi[i] - prev_phi, 1e-20);
                         hit_depth = mix(prev_depth, depth[i], clamp(t_cross, 0.0, 1.0));

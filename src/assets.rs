@@ -26,6 +26,7 @@ pub const SCENES: &[EmbeddedAsset] = embed!(
     "scenes/checker_board.toml",
     "scenes/mixer.toml",
     "scenes/orbiting_fluids.toml",
+    "scenes/feather_drop.toml",
     "scenes/tiny.toml",
 );
 

@@ -386,6 +386,7 @@ pub fn run_raycast(
                 particle_spacing: settings.simulation.particle_spacing,
                 particles,
                 fields,
+                feathers: None,
             };
             // Twice: the first frame at a tolerance may grow buffers; the second is timed.
             renderer.render_offscreen(&ctx, &target, &inputs, &mut timer)?;

@@ -9,8 +9,10 @@ use anyhow::Context;
 use serde::Serialize;
 
 use crate::camera::CameraPath;
+use crate::feathers::gpu::FeatherTracer;
 use crate::gpu::{GpuContext, GpuOptions, GpuTimer, PassTiming};
 use crate::output::{write_atomic, write_png_atomic};
+use crate::render::feathers::FeatherLines;
 use crate::render::{FrameInputs, FrameRenderer, OffscreenTarget, OFFSCREEN_FORMAT};
 use crate::scene::{sample_particles, LoadedScene};
 use crate::sim::gpu::{AdvanceStats, GpuSolver};
@@ -48,6 +50,20 @@ pub struct RunReport {
     pub total_s: f64,
     /// The settings tree after every override: replaying it reproduces the run.
     pub settings: serde_json::Value,
+}
+
+/// Simulated time of frame 0 when stream feathers are on (s): one short step computes the
+/// fluxes they trace.
+pub const FIRST_FLUX_TIME: f32 = 1e-6;
+
+/// The concentration at which a feather tube has its nominal radius: the data's largest.
+pub fn concentration_ref(particles: &ParticleBuffers) -> f32 {
+    let r = particles.range(crate::settings::Quantity::Concentration);
+    if r.max > 0.0 {
+        r.max
+    } else {
+        1.0
+    }
 }
 
 /// Number of frames to render: `output.frames`, or the camera path's duration × fps (at least 1).
@@ -167,6 +183,17 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
     let still_fields = still
         .as_ref()
         .map(|_| crate::sim::still_fields(&ctx, &set, settings.simulation.particle_spacing));
+    let mut tracer = match (&solver, settings.feathers.enabled) {
+        (Some(_), true) => Some(FeatherTracer::new(&ctx)),
+        (None, true) => {
+            log::warn!(
+                "feathers.enabled is set but simulation.enabled is false: stream feathers trace \
+                 the solver's fluxes, so none are drawn"
+            );
+            None
+        }
+        _ => None,
+    };
     let mut renderer = FrameRenderer::new(&ctx, OFFSCREEN_FORMAT);
     let target = OffscreenTarget::new(&ctx, width, height);
     let mut timer = GpuTimer::new(&ctx, 8);
@@ -190,6 +217,32 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
         let camera = path.camera_at(time_s);
         let simulation = match solver.as_mut() {
             Some(s) if index > 0 => Some(s.advance_to(&ctx, time_s)?),
+            // The feathers need the fluxes of one transport pass: frame 0 shows the state
+            // after a first step of a microsecond.
+            Some(s) if tracer.is_some() => Some(s.advance_to(&ctx, FIRST_FLUX_TIME)?),
+            _ => None,
+        };
+        let lines = match (tracer.as_mut(), solver.as_ref()) {
+            (Some(t), Some(s)) => {
+                let mut encoder = ctx.device.create_command_encoder(&Default::default());
+                let shape = t
+                    .trace(
+                        &ctx,
+                        &mut encoder,
+                        &s.flux_sources(),
+                        &settings.feathers,
+                        None,
+                    )
+                    .map_err(anyhow::Error::msg)?;
+                ctx.queue.submit([encoder.finish()]);
+                Some(FeatherLines {
+                    points: t.points(),
+                    lengths: t.lengths(),
+                    shape,
+                    settings: &settings.feathers,
+                    concentration_ref: concentration_ref(&s.particles),
+                })
+            }
             _ => None,
         };
         if !settings.output.export_dir.is_empty() {
@@ -222,6 +275,7 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
                     .as_ref()
                     .map(|s| s.fields())
                     .or(still_fields.as_ref()),
+                feathers: lines,
             },
             &mut timer,
         )?;

@@ -2,6 +2,7 @@
 //! analytic concentration fields, and the RK4 tracer.
 
 use glam::{DVec3, IVec3};
+use sphlux::feathers::barbs::{barbs, BARB_LENGTH};
 use sphlux::feathers::decompose::{
     decompose, diffusive_max, diffusive_mean, unified_max_concentration, FluxKind,
 };
@@ -157,6 +158,66 @@ fn sph_fluxes_of_a_uniform_flow_across_a_linear_gradient() {
         .normalize();
     let deviation = 1.0 - t.dot(f.diffusive.normalize()).abs();
     assert!(deviation > 0.5, "{deviation}");
+    // On an advective line, the diffusive barb is there at ε = 0.1 (the flow is perpendicular
+    // to ∇c), points along −∇c, and has no advective partner; at ε = 1 nothing deviates enough.
+    let (c_ref, v_max) = (1.0, 0.05);
+    let (d, a) = barbs(
+        FluxKind::Advective,
+        f.advective,
+        f.advective,
+        f.diffusive,
+        0.1,
+        c_ref,
+        v_max,
+    );
+    let d = d.expect("a diffusive barb where j_d ⊥ j_a");
+    assert!(a.is_none());
+    assert!(d.direction.dot(-DVec3::Y) > 0.99, "{d:?}");
+    // Its length follows |j_d| = D G (in units of c_ref v_d^max).
+    let want = BARB_LENGTH * D * g / (c_ref * v_max);
+    assert!(
+        (d.length - want).abs() < 0.05 * want,
+        "{} vs {want}",
+        d.length
+    );
+    assert_eq!(
+        barbs(
+            FluxKind::Advective,
+            f.advective,
+            f.advective,
+            f.diffusive,
+            1.0,
+            c_ref,
+            v_max
+        ),
+        (None, None)
+    );
+    // The unified flux (nearly along j_a here: |j_d| / |j_a| = 0.04) grows both barbs at a
+    // small ε, and none along itself.
+    let tf = t * decompose(FluxKind::UnifiedMean, &f, 0.05).flux().length();
+    let (d, a) = barbs(
+        FluxKind::UnifiedMean,
+        tf,
+        f.advective,
+        f.diffusive,
+        1e-4,
+        c_ref,
+        v_max,
+    );
+    assert!(d.is_some() && a.is_some(), "{d:?} {a:?}");
+    let (d, a) = barbs(
+        FluxKind::UnifiedMean,
+        f.advective,
+        f.advective,
+        f.diffusive,
+        1e-4,
+        c_ref,
+        v_max,
+    );
+    assert!(
+        d.is_some() && a.is_none(),
+        "no barb along the traced flux itself"
+    );
 }
 
 #[test]

@@ -442,6 +442,7 @@ fn render_gpu_with(
             &particles,
             Some(&fields_buf),
             support_radius(S),
+            None,
         );
         ctx.queue.submit([encoder.finish()]);
         if !volume.grow_if_needed(ctx).unwrap() {

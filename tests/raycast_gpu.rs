@@ -109,6 +109,7 @@ fn render_gpu_from(
             &particles,
             fields,
             support_radius(SPACING),
+            None,
         );
         ctx.queue.submit([encoder.finish()]);
         if !volume.grow_if_needed(ctx).unwrap() {

@@ -69,6 +69,7 @@ fn render_both(quantity: Quantity, width: u32, height: u32) -> (Vec<u8>, Vec<u8>
             particle_spacing: spacing,
             particles: &buffers,
             fields: None,
+            feathers: None,
         },
         &mut timer,
     );
@@ -231,6 +232,7 @@ fn boundary_outlines_land_where_the_edges_project() {
             particle_spacing: 0.1,
             particles: &empty,
             fields: None,
+            feathers: None,
         },
         &mut timer,
     );

@@ -418,12 +418,12 @@ fn feather_structs_match_wgsl() {
             arrow_period,
             barb_scale,
             epsilon,
+            max_diffusive_speed,
             kind,
             flags,
-            max_points,
             size,
-            seed_count,
-            _pad0
+            max_points,
+            seed_count
         ]
     );
 }

@@ -71,6 +71,8 @@ const RC_ADAPT_SURFACE: u32 = 32u;
 // What the march draws: the volume, the iso-surface, or both.
 const RC_VOLUME: u32 = 64u;
 const RC_SURFACE: u32 = 128u;
+// Stop each ray at the depth of the nearest stream feather (the march's tube_depth binding).
+const RC_CLIP: u32 = 512u;
 // Cell choice written by the greedy pass: a level 0 … log2 D_z, or a super-pixel.
 const RC_SUPER_PIXEL: u32 = 255u;
 

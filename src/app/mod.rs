@@ -315,6 +315,7 @@ fn redraw(
             particle_spacing: settings.simulation.particle_spacing,
             particles,
             fields,
+            feathers: None,
         },
         &mut st.timer,
     );

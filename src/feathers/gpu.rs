@@ -129,7 +129,7 @@ impl FeatherTracer {
     ) -> Result<TraceShape, String> {
         let shape = TraceShape::of(settings);
         let bytes = Self::bytes(shape);
-        let limit = ctx.device.limits().max_storage_buffer_binding_size as u64;
+        let limit = ctx.device.limits().max_storage_buffer_binding_size;
         if bytes > limit {
             return Err(format!(
                 "stream feathers: {} seeds × {} points need {} MiB, more than a GPU binding \

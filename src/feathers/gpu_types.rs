@@ -59,12 +59,12 @@ pub struct DrawParams {
     pub arrow_period: f32,
     pub barb_scale: f32,
     pub epsilon: f32,
+    pub max_diffusive_speed: f32,
     pub kind: u32,
     pub flags: u32,
-    pub max_points: u32,
     pub size: [u32; 2],
+    pub max_points: u32,
     pub seed_count: u32,
-    pub _pad0: u32,
 }
 
 /// `DRAW_COLOR_BY_FLUX` in feathers_draw.wgsl.

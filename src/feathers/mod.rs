@@ -13,6 +13,7 @@
 //!   (shaders/feathers_trace.wgsl); the tubes, arrows and barbs are drawn by
 //!   `render::feathers` (shaders/feathers_draw.wgsl).
 
+pub mod barbs;
 pub mod decompose;
 pub mod flux;
 pub mod gpu;

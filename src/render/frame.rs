@@ -2,6 +2,7 @@
 //! own target view; they differ only in the target and in where camera and settings come from.
 
 use super::bounds::BoundsRenderer;
+use super::feathers::{FeatherLines, FeatherRenderer};
 use super::particles::{CameraUniform, ParticleParams, ParticleRenderer};
 use super::raycast::VolumeRenderer;
 use crate::camera::Camera;
@@ -24,6 +25,8 @@ pub struct FrameInputs<'a> {
     /// Per-particle (ρ, p, q = φ/d, A): the solver's, or `sim::still_fields`; the volume
     /// renderer's surface detection reads q. `None`: no particle counts as surface.
     pub fields: Option<&'a wgpu::Buffer>,
+    /// Stream feathers traced for this frame (drawn first; the volume stops at them).
+    pub feathers: Option<FeatherLines<'a>>,
 }
 
 /// Owns every pass and the depth buffer; composes them in a fixed order.
@@ -32,7 +35,10 @@ pub struct FrameRenderer {
     particles: ParticleRenderer,
     volume: VolumeRenderer,
     bounds: BoundsRenderer,
+    feathers: FeatherRenderer,
     depth: Option<(wgpu::TextureView, (u32, u32))>,
+    /// Per pixel the nearest feather's view depth (inverted f32 bits, 0 = none).
+    tube_depth: Option<(wgpu::Buffer, (u32, u32))>,
 }
 
 impl FrameRenderer {
@@ -42,7 +48,9 @@ impl FrameRenderer {
             particles: ParticleRenderer::new(ctx, color_format, DEPTH_FORMAT),
             volume: VolumeRenderer::new(ctx, color_format, DEPTH_FORMAT),
             bounds: BoundsRenderer::new(ctx, color_format, DEPTH_FORMAT),
+            feathers: FeatherRenderer::new(ctx, color_format, DEPTH_FORMAT),
             depth: None,
+            tube_depth: None,
         }
     }
 
@@ -105,6 +113,19 @@ impl FrameRenderer {
         self.depth.as_ref().expect("created above").0.clone()
     }
 
+    fn tube_depth(&mut self, ctx: &GpuContext, size: (u32, u32)) -> wgpu::Buffer {
+        if self.tube_depth.as_ref().is_none_or(|(_, s)| *s != size) {
+            let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("tube depth"),
+                size: (size.0.max(1) as u64 * size.1.max(1) as u64 * 4).max(16),
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            self.tube_depth = Some((buffer, size));
+        }
+        self.tube_depth.as_ref().expect("created above").0.clone()
+    }
+
     /// Records the frame into `encoder`, drawing into `target` (of `size` pixels and the
     /// colour format given at creation).
     pub fn render(
@@ -126,6 +147,46 @@ impl FrameRenderer {
             [range.min, range.max],
             frame.particles.count,
         );
+        let bg = s.background.map(|c| srgb_to_linear(c) as f64);
+        let clear = wgpu::Color {
+            r: bg[0],
+            g: bg[1],
+            b: bg[2],
+            a: 1.0,
+        };
+        // Stream feathers first, into colour and depth, recording their depth for the volume.
+        let feathers = frame.feathers.as_ref().filter(|l| l.shape.seeds > 0);
+        let clip = feathers.map(|lines| {
+            let tube_depth = self.tube_depth(ctx, size);
+            encoder.clear_buffer(&tube_depth, 0, None);
+            self.feathers
+                .prepare(ctx, &camera, size, s, lines, &tube_depth);
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("feathers"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(clear),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: timer.render_pass_writes("feathers"),
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            self.feathers.draw(&mut pass);
+            tube_depth
+        });
         match s.mode {
             RenderMode::Particles => self.particles.prepare(
                 ctx,
@@ -146,6 +207,7 @@ impl FrameRenderer {
                     frame.particles,
                     frame.fields,
                     support_radius(frame.particle_spacing),
+                    clip.as_ref(),
                 );
             }
         }
@@ -158,7 +220,12 @@ impl FrameRenderer {
                 frame.boundaries,
             );
         }
-        let bg = s.background.map(|c| srgb_to_linear(c) as f64);
+        // After the feathers, keep what they drew.
+        let (color_load, depth_load) = if clip.is_some() {
+            (wgpu::LoadOp::Load, wgpu::LoadOp::Load)
+        } else {
+            (wgpu::LoadOp::Clear(clear), wgpu::LoadOp::Clear(1.0))
+        };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("scene"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -166,19 +233,14 @@ impl FrameRenderer {
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: bg[0],
-                        g: bg[1],
-                        b: bg[2],
-                        a: 1.0,
-                    }),
+                    load: color_load,
                     store: wgpu::StoreOp::Store,
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &depth,
                 depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
+                    load: depth_load,
                     store: wgpu::StoreOp::Store,
                 }),
                 stencil_ops: None,

@@ -3,6 +3,7 @@
 
 pub mod bounds;
 pub mod colormap;
+pub mod feathers;
 mod frame;
 pub mod particles;
 pub mod raycast;

@@ -53,6 +53,8 @@ pub const RC_MERGE_CELLS: u32 = 16;
 pub const RC_ADAPT_SURFACE: u32 = 32;
 pub const RC_VOLUME: u32 = 64;
 pub const RC_SURFACE: u32 = 128;
+/// Stop each ray at the depth in the clip buffer (stream feather tubes).
+pub const RC_CLIP: u32 = 512;
 /// Bit of a particle–cell pair: the particle overlaps the next cell along the ray too.
 pub const RC_PAIR_NEXT: u32 = 1 << 31;
 /// Cell choice for a super-pixel (levels are 0 … log2 D_z).

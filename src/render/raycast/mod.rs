@@ -158,6 +158,7 @@ struct Stages {
     /// The particle and fields buffers the bind groups point at.
     positions: wgpu::Buffer,
     fields: wgpu::Buffer,
+    clip: wgpu::Buffer,
     counters: wgpu::Buffer,
     frame: wgpu::Buffer,
     image: wgpu::Buffer,
@@ -192,6 +193,8 @@ pub struct VolumeRenderer {
     transfer_key: Option<(String, Vec<[f32; 2]>, u32)>,
     /// All-interior fields for frames without any.
     no_fields: wgpu::Buffer,
+    /// Clip buffer of frames without stream feathers (never read: RC_CLIP is off).
+    no_clip: wgpu::Buffer,
     cell_capacity: u32,
     composite_layout: wgpu::BindGroupLayout,
     composite_pipeline: wgpu::RenderPipeline,
@@ -237,6 +240,7 @@ impl VolumeRenderer {
             (TF_SIZE * TF_SIZE) as u64 * 32,
         );
         let no_fields = storage(ctx, "raycast no fields", 16);
+        let no_clip = storage(ctx, "raycast no clip", 16);
         ctx.queue.write_buffer(
             &no_fields,
             0,
@@ -327,6 +331,7 @@ impl VolumeRenderer {
             transfer_bounds,
             transfer_key: None,
             no_fields,
+            no_clip,
             cell_capacity: 1 << 14,
             composite_layout,
             composite_pipeline,
@@ -359,6 +364,7 @@ impl VolumeRenderer {
         layout: Layout,
         particles: &ParticleBuffers,
         fields: &wgpu::Buffer,
+        clip: &wgpu::Buffer,
     ) -> Stages {
         let levels = layout.samples.trailing_zeros() as u64 + 1;
         let cc = layout.cell_capacity as u64;
@@ -547,6 +553,7 @@ impl VolumeRenderer {
                 Some(&cell_list),
                 Some(&cell_choice),
                 Some(&cell_bounds),
+                Some(clip),
             ],
         );
         let composite = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -567,6 +574,7 @@ impl VolumeRenderer {
             layout,
             positions: particles.position.clone(),
             fields: fields.clone(),
+            clip: clip.clone(),
             counters,
             frame,
             image,
@@ -606,6 +614,7 @@ impl VolumeRenderer {
         particles: &ParticleBuffers,
         fields: Option<&wgpu::Buffer>,
         h: f32,
+        clip: Option<&wgpu::Buffer>,
     ) {
         let v = &settings.volume;
         let key = (
@@ -631,9 +640,11 @@ impl VolumeRenderer {
             self.transfer_key = Some(key);
         }
         let fields = fields.unwrap_or(&self.no_fields).clone();
+        let clip_on = clip.is_some();
+        let clip = clip.unwrap_or(&self.no_clip).clone();
         let range = particles.range(settings.color_by);
         let range = value_range(settings, [range.min, range.max]);
-        let params = raycast_params(
+        let mut params = raycast_params(
             camera,
             size,
             settings,
@@ -642,6 +653,9 @@ impl VolumeRenderer {
             range,
             self.pair_capacity,
         );
+        if clip_on {
+            params.flags |= gpu_types::RC_CLIP;
+        }
         let layout = Layout {
             size: (params.size[0], params.size[1]),
             bundle: v.bundle,
@@ -652,9 +666,12 @@ impl VolumeRenderer {
             cell_capacity: self.cell_capacity,
         };
         if self.stages.as_ref().is_none_or(|s| {
-            s.layout != layout || s.positions != particles.position || s.fields != fields
+            s.layout != layout
+                || s.positions != particles.position
+                || s.fields != fields
+                || s.clip != clip
         }) {
-            self.stages = Some(self.build(ctx, layout, particles, &fields));
+            self.stages = Some(self.build(ctx, layout, particles, &fields, &clip));
         }
         ctx.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
