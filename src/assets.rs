@@ -27,6 +27,7 @@ pub const SCENES: &[EmbeddedAsset] = embed!(
     "scenes/mixer.toml",
     "scenes/orbiting_fluids.toml",
     "scenes/feather_drop.toml",
+    "scenes/feather_gradient.toml",
     "scenes/tiny.toml",
 );
 

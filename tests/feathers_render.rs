@@ -1,0 +1,142 @@
+//! Stream feathers in headless frames: a golden image of `feather_gradient` (tubes, arrows and
+//! barbs over the volume), and the composition with the volume — a tube inside the fluid is
+//! seen through the fluid in front of it, and the volume elsewhere is untouched.
+//! `SPHLUX_BLESS=1 cargo test --test feathers_render` rewrites the reference.
+
+use std::path::{Path, PathBuf};
+
+use sphlux::gpu::GpuOptions;
+
+const REFERENCE: &str = "assets/reference/feather_gradient_frame0_256x160.png";
+/// Mean FLIP error allowed (as for the dam break golden image).
+const MAX_MEAN_FLIP: f32 = 0.03;
+
+fn render(dir: &Path, extra: &[&str]) -> image::RgbaImage {
+    let mut loaded = sphlux::scene::load("feather_gradient").unwrap();
+    let mut sets = vec![
+        "output.frames=1".to_string(),
+        "output.width=256".into(),
+        "output.height=160".into(),
+        format!(
+            "output.dir={}",
+            toml::Value::String(dir.to_string_lossy().into_owned())
+        ),
+    ];
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    loaded.settings = sphlux::settings::apply_overrides(loaded.settings, &sets).unwrap();
+    let path = loaded.camera_path().unwrap();
+    sphlux::headless::run(&loaded, &path, &GpuOptions::default()).unwrap();
+    image::open(dir.join("frame_00000.png")).unwrap().to_rgba8()
+}
+
+fn frame(extra: &[&str]) -> image::RgbaImage {
+    let tmp = tempfile::tempdir().unwrap();
+    render(tmp.path(), extra)
+}
+
+fn rgb(img: &image::RgbaImage) -> nv_flip::FlipImageRgb8 {
+    let data: Vec<u8> = img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect();
+    nv_flip::FlipImageRgb8::with_data(img.width(), img.height(), &data)
+}
+
+fn flip(reference: &image::RgbaImage, test: &image::RgbaImage) -> (f32, nv_flip::FlipImageFloat) {
+    let map = nv_flip::flip(
+        rgb(reference),
+        rgb(test),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    (nv_flip::FlipPool::from_image(&map).mean(), map)
+}
+
+fn failure_dir() -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("golden-failures");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Largest channel difference of two pixels, 0..1.
+fn diff(a: &image::Rgba<u8>, b: &image::Rgba<u8>) -> f32 {
+    (0..3)
+        .map(|c| (a[c] as f32 - b[c] as f32).abs() / 255.0)
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn feather_frame_matches_reference() {
+    let actual = frame(&[]);
+    let reference_path = Path::new(env!("CARGO_MANIFEST_DIR")).join(REFERENCE);
+    if std::env::var_os("SPHLUX_BLESS").is_some() {
+        actual.save(&reference_path).unwrap();
+        return;
+    }
+    let reference = image::open(&reference_path)
+        .unwrap_or_else(|e| panic!("{REFERENCE}: {e} (SPHLUX_BLESS=1 writes it)"))
+        .to_rgba8();
+    assert_eq!(reference.dimensions(), actual.dimensions());
+    let (mean, map) = flip(&reference, &actual);
+    eprintln!("feather_gradient frame 0: mean FLIP {mean:.5} against {REFERENCE}");
+    if mean > MAX_MEAN_FLIP {
+        let dir = failure_dir();
+        actual.save(dir.join("feathers_actual.png")).unwrap();
+        let d = map.apply_color_lut(&nv_flip::magma_lut());
+        image::RgbImage::from_raw(d.width(), d.height(), d.to_vec())
+            .unwrap()
+            .save(dir.join("feathers_flip.png"))
+            .unwrap();
+        panic!(
+            "mean FLIP {mean:.4} > {MAX_MEAN_FLIP}: see {}/feathers_actual.png and feathers_flip.png",
+            dir.display()
+        );
+    }
+    // The metric can fail here: the frame without feathers, or with lines along another
+    // flux, differs from the reference by more than the threshold.
+    for extra in ["feathers.enabled=false", "feathers.flux=\"diffusive_max\""] {
+        let other = frame(&[extra]);
+        let (mean, _) = flip(&reference, &other);
+        eprintln!("{extra}: mean FLIP {mean:.4}");
+        assert!(
+            mean > MAX_MEAN_FLIP,
+            "{extra}: mean FLIP {mean:.4} does not exceed {MAX_MEAN_FLIP}"
+        );
+    }
+}
+
+#[test]
+fn tubes_inside_the_fluid_are_seen_through_it() {
+    let both = frame(&[]);
+    // The tubes alone (the volume absorbs nothing), and the volume alone.
+    let tubes = frame(&["render.volume.absorption=0.0"]);
+    let volume = frame(&["feathers.enabled=false"]);
+    let background = tubes.get_pixel(0, 0);
+    let mut tube_pixels = 0;
+    let (mut tinted, mut shown) = (0, 0);
+    let (mut other_pixels, mut other_same) = (0, 0);
+    let (mut red, mut blue) = (0, 0);
+    for (x, y, t) in tubes.enumerate_pixels() {
+        let (b, v) = (both.get_pixel(x, y), volume.get_pixel(x, y));
+        if diff(t, background) > 0.1 {
+            tube_pixels += 1;
+            // The fluid in front changes the tube's colour, and the tube changes the volume's.
+            tinted += (diff(b, t) > 0.02) as u32;
+            shown += (diff(b, v) > 0.02) as u32;
+            red += (t[0] as u32 > t[2] as u32 + 40) as u32;
+            blue += (t[2] as u32 > t[0] as u32 + 40) as u32;
+        } else {
+            other_pixels += 1;
+            other_same += (diff(b, v) <= 3.0 / 255.0) as u32;
+        }
+    }
+    eprintln!(
+        "{tube_pixels} tube pixels: {tinted} tinted by the fluid, {shown} visible in the volume, \
+         {red} red (advective tubes), {blue} blue (diffusion barbs); {other_same} of \
+         {other_pixels} other pixels as without feathers"
+    );
+    assert!(tube_pixels > 300, "only {tube_pixels} tube pixels");
+    // Every line lies inside the block: most of each tube lies behind some fluid (not all: the
+    // clear water at the bottom is nearly transparent, and the volume hides the deepest parts).
+    assert!(tinted as f32 > 0.7 * tube_pixels as f32);
+    assert!(shown as f32 > 0.7 * tube_pixels as f32);
+    // Advective tubes (red: advection dominates) with diffusion barbs (blue).
+    assert!(red > 100 && blue > 20, "red {red}, blue {blue}");
+    assert!(other_same as f32 > 0.99 * other_pixels as f32);
+}
