@@ -1,7 +1,7 @@
 // Stream feathers, step 2 (dissertation Sec. 6.4): the traced lines drawn as lit stream tubes
 // with arrows and feather barbs. wgpu has no geometry shaders, so the vertex shader expands
 // instanced primitives: one tube segment of SIDES quads per pair of consecutive points, and two
-// barbs (triangles) per BARB_EVERY-th point.
+// barbs (triangles) per BARB_EVERY-th point, drawn indirectly from the lists the tracer appends.
 // - Tube radius ∝ the transported concentration c of the traced flux.
 // - Arrows: chevrons whose period is a fixed integration time, so that their spacing and size
 //   along the tube are proportional to the transport speed.
@@ -45,7 +45,6 @@ struct DrawParams {
 
 const DRAW_COLOR_BY_FLUX: u32 = 1u;
 const SIDES: u32 = 8u;
-const BARB_EVERY: u32 = 3u;
 // Barb length at |j| = c_ref v_d^max in tube radii, and the cap relative to it (Rust twin:
 // src/feathers/barbs.rs).
 const BARB_LENGTH: f32 = 8.0;
@@ -61,6 +60,9 @@ const DIFFUSION_BLUE: vec3<f32> = vec3<f32>(0.1, 0.3, 1.0);
 @group(0) @binding(1) var<storage, read> points: array<StreamVertex>;
 @group(0) @binding(2) var<storage, read> lengths: array<u32>;
 @group(0) @binding(3) var<storage, read_write> tube_depth: array<atomic<u32>>;
+// Point slots of the traced segments and barb points (feathers_trace.wgsl), one per instance.
+@group(0) @binding(4) var<storage, read> segments: array<u32>;
+@group(0) @binding(5) var<storage, read> barb_points: array<u32>;
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
@@ -125,8 +127,9 @@ fn tube_radius(c: f32) -> f32 {
 @vertex
 fn tube_vs(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) -> VsOut {
     let m = draw.max_points;
-    let s = ii / (m - 1u);
-    let k = ii % (m - 1u);
+    let slot = segments[ii];
+    let s = slot / m;
+    let k = slot % m;
     let n = lengths[s];
     if s >= draw.seed_count || k + 1u >= n {
         return nothing();
@@ -165,10 +168,11 @@ fn tube_vs(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) -> 
 @vertex
 fn barb_vs(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) -> VsOut {
     let m = draw.max_points;
-    let s = ii / m;
-    let k = ii % m;
+    let slot = barb_points[ii];
+    let s = slot / m;
+    let k = slot % m;
     let n = lengths[s];
-    if s >= draw.seed_count || k >= n || k % BARB_EVERY != 1u {
+    if s >= draw.seed_count || k >= n {
         return nothing();
     }
     // Barb 0 along j_d (not when tracing a diffusive flux), barb 1 along j_a (not when

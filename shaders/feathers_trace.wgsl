@@ -46,6 +46,12 @@ struct TraceParams {
 // seed_count × (steps + 1) points, and the number of points of each line.
 @group(0) @binding(8) var<storage, read_write> points: array<StreamVertex>;
 @group(0) @binding(9) var<storage, read_write> lengths: array<u32>;
+// The draw lists: the point slot of every tube segment's first point and of every barb point,
+// appended per line, and the two indirect draws (tubes at 0..4, barbs at 4..8; the instance
+// counts at 1 and 5 start at 0) so that the draw touches only what was traced.
+@group(0) @binding(10) var<storage, read_write> segments: array<u32>;
+@group(0) @binding(11) var<storage, read_write> barb_points: array<u32>;
+@group(0) @binding(12) var<storage, read_write> draw_args: array<atomic<u32>, 8>;
 
 //!include common/sph_grid.wgsl
 //!include common/sph_volume.wgsl
@@ -246,4 +252,17 @@ fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
     }
     lengths[s] = count;
+    if count >= 2u {
+        let first = atomicAdd(&draw_args[1], count - 1u);
+        for (var k = 0u; k + 1u < count; k++) {
+            segments[first + k] = base + k;
+        }
+    }
+    let barbs = (count + BARB_EVERY - 2u) / BARB_EVERY;
+    if barbs > 0u {
+        let first = atomicAdd(&draw_args[5], barbs);
+        for (var b = 0u; b < barbs; b++) {
+            barb_points[first + b] = base + 1u + b * BARB_EVERY;
+        }
+    }
 }

@@ -28,6 +28,9 @@ pub const SCENES: &[EmbeddedAsset] = embed!(
     "scenes/orbiting_fluids.toml",
     "scenes/feather_drop.toml",
     "scenes/feather_gradient.toml",
+    "scenes/feather_solvent_drop.toml",
+    "scenes/t_sensor.toml",
+    "scenes/feather_checker.toml",
     "scenes/tiny.toml",
 );
 

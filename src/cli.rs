@@ -63,7 +63,8 @@ pub struct Cli {
 #[derive(clap::Subcommand, Debug, Clone)]
 pub enum Command {
     /// Measure a stage: `sphlux bench sph [--particles N ...] [--json]`, `sphlux bench raycast
-    /// [--scene S] [--frames N] [--size WxH] [--json]`.
+    /// [--scene S] [--frames N] [--size WxH] [--json]`, `sphlux bench feathers [--scene S]
+    /// [--time T] [--size WxH] [--json]`.
     Bench(BenchArgs),
 }
 
@@ -73,6 +74,9 @@ pub enum BenchWhat {
     Sph,
     /// The volume ray caster on frames of a scene.
     Raycast,
+    /// Stream feathers: the rows of the thesis's Table 6.1 (GPU tracer, frame rate, CPU
+    /// reference tracer).
+    Feathers,
 }
 
 #[derive(clap::Args, Debug, Clone)]
@@ -96,12 +100,18 @@ pub struct BenchArgs {
     /// raycast: frames rendered.
     #[arg(long, default_value_t = 4)]
     pub frames: u32,
-    /// raycast: image size.
-    #[arg(long, value_name = "WxH", value_parser = parse_size, default_value = "1024x1024")]
-    pub size: (u32, u32),
+    /// Image size (raycast default 1024x1024, feathers 1280x720).
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
     /// raycast: also write every frame, its error heat map and its cell classes to DIR.
     #[arg(long, value_name = "DIR")]
     pub images: Option<std::path::PathBuf>,
+    /// feathers: simulated time before tracing, in seconds.
+    #[arg(long, default_value_t = 0.3)]
+    pub time: f32,
+    /// feathers: lines the CPU reference tracer traces per row (scaled to all seeds).
+    #[arg(long, default_value_t = 64)]
+    pub cpu_lines: u32,
     /// Settings overrides for the benchmark scene, as with the main command.
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub set: Vec<String>,

@@ -12,7 +12,6 @@ use crate::camera::CameraPath;
 use crate::feathers::gpu::FeatherTracer;
 use crate::gpu::{GpuContext, GpuOptions, GpuTimer, PassTiming};
 use crate::output::{write_atomic, write_png_atomic};
-use crate::render::feathers::FeatherLines;
 use crate::render::{FrameInputs, FrameRenderer, OffscreenTarget, OFFSCREEN_FORMAT};
 use crate::scene::{sample_particles, LoadedScene};
 use crate::sim::gpu::{AdvanceStats, GpuSolver};
@@ -225,23 +224,16 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
         let lines = match (tracer.as_mut(), solver.as_ref()) {
             (Some(t), Some(s)) => {
                 let mut encoder = ctx.device.create_command_encoder(&Default::default());
-                let shape = t
-                    .trace(
-                        &ctx,
-                        &mut encoder,
-                        &s.flux_sources(),
-                        &settings.feathers,
-                        None,
-                    )
-                    .map_err(anyhow::Error::msg)?;
+                t.trace(
+                    &ctx,
+                    &mut encoder,
+                    &s.flux_sources(),
+                    &settings.feathers,
+                    None,
+                )
+                .map_err(anyhow::Error::msg)?;
                 ctx.queue.submit([encoder.finish()]);
-                Some(FeatherLines {
-                    points: t.points(),
-                    lengths: t.lengths(),
-                    shape,
-                    settings: &settings.feathers,
-                    concentration_ref: concentration_ref(&s.particles),
-                })
+                t.lines(&settings.feathers, concentration_ref(&s.particles))
             }
             _ => None,
         };

@@ -27,11 +27,27 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         adapter_name: cli.adapter.clone(),
     };
     if let Some(Command::Bench(b)) = &cli.command {
+        if b.what == BenchWhat::Feathers {
+            let opts = sphlux::feathers::bench::FeatherBenchOptions {
+                scene: b.scene.clone(),
+                time: b.time,
+                size: b.size.unwrap_or((1280, 720)),
+                cpu_lines: b.cpu_lines,
+                overrides: b.set.clone(),
+            };
+            let report = sphlux::feathers::bench::run(&gpu, &opts, !b.json)?;
+            if b.json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", sphlux::feathers::bench::format_report(&report));
+            }
+            return Ok(());
+        }
         if b.what == BenchWhat::Raycast {
             let opts = bench::RaycastBenchOptions {
                 scene: b.scene.clone().unwrap_or(assets::DEFAULT_SCENE.into()),
                 frames: b.frames,
-                size: b.size,
+                size: b.size.unwrap_or((1024, 1024)),
                 overrides: b.set.clone(),
                 images: b.images.clone(),
             };

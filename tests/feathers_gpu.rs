@@ -79,6 +79,14 @@ fn gpu_tracer_matches_the_cpu_reference_on_sph_data() {
             .unwrap();
         ctx.queue.submit([encoder.finish()]);
         let lines = tracer.read(&ctx).unwrap();
+        // The draw lists hold every traced segment and every third point (from the second).
+        let (segments, barb_points) = tracer.read_draw_counts(&ctx).unwrap();
+        let want_segments: usize = lines.iter().map(|l| l.len().saturating_sub(1)).sum();
+        let want_barbs: usize = lines.iter().map(|l| (l.len() + 1) / 3).sum();
+        assert_eq!(
+            (segments as usize, barb_points as usize),
+            (want_segments, want_barbs)
+        );
         let ts = TraceSettings {
             step: f.step as f64,
             duration: f.duration as f64,

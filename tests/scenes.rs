@@ -8,16 +8,8 @@ use sphlux::settings::{self, apply_override, parse_settings, FieldInit, Settings
 fn every_builtin_scene_parses_and_has_particles() {
     let list = scene::list_builtin();
     assert!(list.len() >= 4);
-    for name in [
-        "dam_break",
-        "dye_drop",
-        "checker_tank",
-        "radial_concentration",
-        "blocks_into_basin",
-        "checker_board",
-        "mixer",
-        "orbiting_fluids",
-    ] {
+    for (name, _) in &list {
+        let name = name.as_str();
         let loaded = scene::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(loaded.settings.name, name);
         assert!(
@@ -32,7 +24,7 @@ fn every_builtin_scene_parses_and_has_particles() {
             .camera_path()
             .unwrap_or_else(|e| panic!("{name}: camera path: {e}"));
     }
-    for (name, desc) in list {
+    for (name, desc) in &list {
         assert!(!desc.starts_with("(broken"), "{name}: {desc}");
     }
 }

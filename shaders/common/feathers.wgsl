@@ -25,3 +25,6 @@ const FLUX_DIFFUSIVE_MEAN: u32 = 1u;
 const FLUX_DIFFUSIVE_MAX: u32 = 2u;
 const FLUX_UNIFIED_MEAN: u32 = 3u;
 const FLUX_UNIFIED_MAX: u32 = 4u;
+
+// A barb may grow at every BARB_EVERY-th point of a line (at k % BARB_EVERY == 1).
+const BARB_EVERY: u32 = 3u;

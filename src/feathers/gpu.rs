@@ -12,6 +12,14 @@ use crate::sim::gpu::FluxSources;
 /// Speeds below this end a line (m/s): the line would not move a visible distance.
 pub const STAGNATION_SPEED: f32 = 1e-4;
 
+/// Quads around a tube (SIDES in feathers_draw.wgsl) and vertices per tube segment.
+pub const TUBE_SIDES: u32 = 8;
+pub const TUBE_VERTICES: u32 = TUBE_SIDES * 6;
+/// Two barbs of one triangle each per barb point.
+pub const BARB_VERTICES: u32 = 6;
+/// A barb point every BARB_EVERY points (common/feathers.wgsl).
+pub const BARB_EVERY: u32 = 3;
+
 /// Lines and points a trace holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TraceShape {
@@ -62,6 +70,11 @@ pub struct FeatherTracer {
     params: wgpu::Buffer,
     points: wgpu::Buffer,
     lengths: wgpu::Buffer,
+    /// Draw lists the trace appends: segment and barb point slots, and the two indirect
+    /// draws (tubes, barbs).
+    segments: wgpu::Buffer,
+    barb_points: wgpu::Buffer,
+    draw_args: wgpu::Buffer,
     shape: TraceShape,
     /// Shape of the last trace (None before any, or when the last had no sources).
     traced: Option<TraceShape>,
@@ -107,6 +120,17 @@ impl FeatherTracer {
             params,
             points: storage(ctx, "feathers points", 64 * 2),
             lengths: storage(ctx, "feathers lengths", 4),
+            segments: storage(ctx, "feathers segments", 4),
+            barb_points: storage(ctx, "feathers barb points", 4),
+            draw_args: ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("feathers draw args"),
+                size: 32,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::INDIRECT
+                    | wgpu::BufferUsages::COPY_DST
+                    | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
             shape,
             traced: None,
         }
@@ -147,6 +171,18 @@ impl FeatherTracer {
         if shape.seeds as u64 * 4 > self.lengths.size() {
             self.lengths = storage(ctx, "feathers lengths", shape.seeds as u64 * 4);
         }
+        let segment_bytes = shape.seeds as u64 * (shape.max_points as u64 - 1) * 4;
+        if segment_bytes > self.segments.size() {
+            self.segments = storage(ctx, "feathers segments", segment_bytes);
+        }
+        let barb_bytes = shape.seeds as u64 * shape.max_points.div_ceil(BARB_EVERY) as u64 * 4;
+        if barb_bytes > self.barb_points.size() {
+            self.barb_points = storage(ctx, "feathers barb points", barb_bytes);
+        }
+        // The instance counts start at 0; the trace adds its segments and barb points.
+        let args: [u32; 8] = [TUBE_VERTICES, 0, 0, 0, BARB_VERTICES, 0, 0, 0];
+        ctx.queue
+            .write_buffer(&self.draw_args, 0, bytemuck::cast_slice(&args));
         self.shape = shape;
         let (center, u, v) = seed_frame(settings);
         let params = TraceParams {
@@ -184,6 +220,9 @@ impl FeatherTracer {
             sources.jd,
             &self.points,
             &self.lengths,
+            &self.segments,
+            &self.barb_points,
+            &self.draw_args,
         ];
         let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("feathers trace"),
@@ -221,6 +260,31 @@ impl FeatherTracer {
 
     pub fn lengths(&self) -> &wgpu::Buffer {
         &self.lengths
+    }
+
+    /// What the renderer draws from this tracer's last trace.
+    pub fn lines<'a>(
+        &'a self,
+        settings: &'a FeatherSettings,
+        concentration_ref: f32,
+    ) -> Option<crate::render::feathers::FeatherLines<'a>> {
+        Some(crate::render::feathers::FeatherLines {
+            points: &self.points,
+            lengths: &self.lengths,
+            segments: &self.segments,
+            barb_points: &self.barb_points,
+            draw_args: &self.draw_args,
+            shape: self.traced?,
+            settings,
+            concentration_ref,
+        })
+    }
+
+    /// The instance counts of the last trace's draws: (tube segments, barb points).
+    pub fn read_draw_counts(&self, ctx: &GpuContext) -> Result<(u32, u32), crate::gpu::GpuError> {
+        let bytes = crate::gpu::read_buffer(ctx, &self.draw_args, 32)?;
+        let args: &[u32] = bytemuck::cast_slice(&bytes);
+        Ok((args[1], args[5]))
     }
 
     /// The last trace read back: each line's points (for tests and the benchmark).

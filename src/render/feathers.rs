@@ -11,11 +11,6 @@ use crate::feathers::gpu_types::{DrawParams, DRAW_COLOR_BY_FLUX};
 use crate::gpu::{shader_module, shaders, GpuContext};
 use crate::settings::{FeatherSettings, RenderSettings};
 
-/// Quads around a tube and vertices per segment (SIDES in feathers_draw.wgsl).
-pub const TUBE_SIDES: u32 = 8;
-const TUBE_VERTICES: u32 = TUBE_SIDES * 6;
-/// Two barbs of one triangle each per point.
-const BARB_VERTICES: u32 = 6;
 /// Integration time per arrow at arrow_scale 1 (s).
 pub const ARROW_PERIOD: f32 = 0.1;
 /// Tube colour when not coloured by flux (sRGB).
@@ -25,6 +20,10 @@ const BASE_COLOR: [f32; 3] = [0.85, 0.85, 0.8];
 pub struct FeatherLines<'a> {
     pub points: &'a wgpu::Buffer,
     pub lengths: &'a wgpu::Buffer,
+    /// The tracer's draw lists and indirect draws (tubes at byte 0, barbs at 16).
+    pub segments: &'a wgpu::Buffer,
+    pub barb_points: &'a wgpu::Buffer,
+    pub draw_args: &'a wgpu::Buffer,
     pub shape: TraceShape,
     pub settings: &'a FeatherSettings,
     /// Concentration at which a tube has `tube_radius` (the data's largest).
@@ -36,7 +35,8 @@ pub struct FeatherRenderer {
     tube: wgpu::RenderPipeline,
     barb: wgpu::RenderPipeline,
     params: wgpu::Buffer,
-    group: Option<(wgpu::BindGroup, [wgpu::Buffer; 3])>,
+    group: Option<(wgpu::BindGroup, [wgpu::Buffer; 5])>,
+    draw_args: Option<wgpu::Buffer>,
     shape: TraceShape,
 }
 
@@ -72,6 +72,8 @@ impl FeatherRenderer {
                     wgpu::ShaderStages::FRAGMENT,
                     wgpu::BufferBindingType::Storage { read_only: false },
                 ),
+                entry(4, wgpu::ShaderStages::VERTEX, read),
+                entry(5, wgpu::ShaderStages::VERTEX, read),
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -129,6 +131,7 @@ impl FeatherRenderer {
             barb,
             params,
             group: None,
+            draw_args: None,
             shape: TraceShape {
                 seeds: 0,
                 max_points: 2,
@@ -178,6 +181,8 @@ impl FeatherRenderer {
             lines.points.clone(),
             lines.lengths.clone(),
             tube_depth.clone(),
+            lines.segments.clone(),
+            lines.barb_points.clone(),
         ];
         if self.group.as_ref().is_none_or(|(_, k)| *k != key) {
             let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -200,26 +205,36 @@ impl FeatherRenderer {
                         binding: 3,
                         resource: tube_depth.as_entire_binding(),
                     },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: lines.segments.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 5,
+                        resource: lines.barb_points.as_entire_binding(),
+                    },
                 ],
             });
             self.group = Some((group, key));
         }
         self.shape = lines.shape;
+        self.draw_args = Some(lines.draw_args.clone());
     }
 
     /// Draws the tubes and barbs of the last prepared lines.
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
-        let Some((group, _)) = &self.group else {
+        let (Some((group, _)), Some(args)) = (&self.group, &self.draw_args) else {
             return;
         };
         let TraceShape { seeds, max_points } = self.shape;
         if seeds == 0 || max_points < 2 {
             return;
         }
+        // Instance counts from the trace: only traced segments and barb points are drawn.
         pass.set_bind_group(0, group, &[]);
         pass.set_pipeline(&self.tube);
-        pass.draw(0..TUBE_VERTICES, 0..seeds * (max_points - 1));
+        pass.draw_indirect(args, 0);
         pass.set_pipeline(&self.barb);
-        pass.draw(0..BARB_VERTICES, 0..seeds * max_points);
+        pass.draw_indirect(args, 16);
     }
 }
