@@ -78,6 +78,8 @@ struct WindowState {
     /// Wall-clock start of the simulation; it runs in real time or slower.
     sim_clock: Instant,
     timer: GpuTimer,
+    /// The stream feather tracer, retracing every frame while `feathers.enabled`.
+    tracer: crate::feathers::gpu::FeatherTracer,
     egui_ctx: egui::Context,
     egui_state: egui_winit::State,
     egui_renderer: egui_wgpu::Renderer,
@@ -151,6 +153,7 @@ impl App {
             Some(ctx.device.limits().max_texture_dimension_2d as usize),
         );
         let egui_renderer = egui_wgpu::Renderer::new(&ctx.device, format, Default::default());
+        let tracer = crate::feathers::gpu::FeatherTracer::new(&ctx);
         Ok(WindowState {
             window,
             surface,
@@ -161,6 +164,7 @@ impl App {
             still,
             still_fields,
             sim_clock: Instant::now(),
+            tracer,
             timer,
             egui_ctx,
             egui_state,
@@ -279,6 +283,12 @@ fn redraw(
             }
         }
     }
+    // The feathers trace the fluxes of a transport pass: take a first microsecond step.
+    if let Some(solver) = st.solver.as_mut() {
+        if settings.feathers.enabled && solver.time() == 0.0 {
+            solver.advance_to(&st.ctx, crate::headless::FIRST_FLUX_TIME)?;
+        }
+    }
     let (particles, fields) = match (&st.solver, &st.still) {
         (Some(s), _) => (&s.particles, Some(s.fields())),
         (None, Some(p)) => (p, st.still_fields.as_ref()),
@@ -288,6 +298,7 @@ fn redraw(
     // UI first, so this frame already shows its edits.
     let raw = st.egui_state.take_egui_input(&st.window);
     let stats = panel::Stats {
+        simulated: st.solver.is_some(),
         particles: particles.count,
         frame_ms: st.frame_ms,
         adapter: &st.ctx.summary.name,
@@ -303,6 +314,29 @@ fn redraw(
     st.timer.begin_frame();
     let mut encoder = st.ctx.device.create_command_encoder(&Default::default());
     let camera = st.orbit.camera();
+    // Retrace the stream feathers every frame, on the state the solver just reached.
+    let mut feathers = None;
+    if let (Some(solver), true) = (&st.solver, settings.feathers.enabled) {
+        match st.tracer.trace(
+            &st.ctx,
+            &mut encoder,
+            &solver.flux_sources(),
+            &settings.feathers,
+            Some(&mut st.timer),
+        ) {
+            Ok(_) => {
+                feathers = st.tracer.lines(
+                    &settings.feathers,
+                    crate::headless::concentration_ref(&solver.particles),
+                )
+            }
+            Err(e) => {
+                // Too many seeds or steps for this GPU: say so and draw none.
+                log::error!("{e}");
+                settings.feathers.enabled = false;
+            }
+        }
+    }
     st.renderer.render(
         &st.ctx,
         &mut encoder,
@@ -315,7 +349,7 @@ fn redraw(
             particle_spacing: settings.simulation.particle_spacing,
             particles,
             fields,
-            feathers: None,
+            feathers,
         },
         &mut st.timer,
     );
