@@ -1,6 +1,6 @@
 // Stream feathers, step 1 (dissertation Sec. 6.3–6.5): one thread per seed of the planar seed
 // grid traces a streamline through the chosen flux by classic RK4 with a fixed step and
-// duration, all seeds in parallel. The fluxes at any position come from the solver's particles
+// duration, all seeds in parallel (over several dispatches, see `seed`). The fluxes at any position come from the solver's particles
 // through its neighbour grid, with corrected SPH (Eq. 3.12): the advective flux
 // j_a = c(x) v(x) (Eq. 6.12) and the diffusive flux j_d(x) = Σ j_d,j V_j Ŵ_j (Eq. 6.14) of
 // the per-particle j_d of the transport pass (Eq. 6.13). A line ends where a stage leaves the
@@ -56,10 +56,10 @@ struct TraceParams {
 //!include common/sph_grid.wgsl
 //!include common/sph_volume.wgsl
 
-// The fields at one position (FluxSample in src/feathers/flux.rs); inside = false outside the
-// fluid.
+// The fields at one position (FluxSample in src/feathers/flux.rs); inside = 0 outside the
+// fluid (a u32: structs with bool members were mishandled by llvmpipe).
 struct Flux {
-    inside: bool,
+    inside: u32,
     concentration: f32,
     velocity: vec3<f32>,
     advective: vec3<f32>,
@@ -68,7 +68,7 @@ struct Flux {
 
 fn sample_flux(x: vec3<f32>) -> Flux {
     var out: Flux;
-    out.inside = false;
+    out.inside = 0u;
     let q = floor((x - params.grid_origin) / params.h);
     if any(q < vec3<f32>(0.0)) || any(q >= vec3<f32>(params.grid_dims)) {
         return out;
@@ -99,7 +99,7 @@ fn sample_flux(x: vec3<f32>) -> Flux {
     if sum_w < feather.min_coverage {
         return out;
     }
-    out.inside = true;
+    out.inside = 1u;
     out.concentration = sum_c / sum_w;
     out.velocity = sum_v / sum_w;
     out.advective = out.concentration * out.velocity;
@@ -192,66 +192,112 @@ fn store(slot: u32, x: vec3<f32>, f: Flux, t: vec4<f32>, time: f32) {
     points[slot] = p;
 }
 
-@compute @workgroup_size(64)
-fn trace(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let s = gid.x;
-    if s >= feather.seed_count {
-        return;
-    }
+// A line is traced over several dispatches: `seed` starts every line, each `advance` takes
+// up to STEPS_PER_DISPATCH RK4 steps of every running line, `finish` appends the draw lists.
+// Splitting keeps the loop iterations of one invocation small: llvmpipe (gallivm) stops every
+// loop of an invocation after 65 535 iterations in total, which one line through dense fluid
+// exceeds (its lines ended after ~70 steps, eight lanes at once).
+const STEPS_PER_DISPATCH: u32 = 4u;
+// lengths[s] holds the points written, with this bit while the line still runs.
+const RUNNING: u32 = 0x80000000u;
+
+fn seed_position(s: u32) -> vec3<f32> {
     let i = s % feather.resolution_x;
     let j = s / feather.resolution_x;
     let a = (f32(i) + 0.5) / f32(feather.resolution_x) - 0.5;
     let b = (f32(j) + 0.5) / f32(feather.resolution_y) - 0.5;
-    var x = feather.seed_center + a * feather.seed_u + b * feather.seed_v;
-    let base = s * (feather.steps + 1u);
-    let dt = feather.step;
+    return feather.seed_center + a * feather.seed_u + b * feather.seed_v;
+}
+
+// The first point of every line (the seed, if it lies in the fluid).
+@compute @workgroup_size(64)
+fn seed(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let s = gid.x;
+    if s >= feather.seed_count {
+        return;
+    }
+    let x = seed_position(s);
+    let here = sample_flux(x);
     var count = 0u;
-    var here = sample_flux(x);
-    if here.inside {
-        var t = decompose(here);
-        var ended = false;
-        for (var k = 0u; k < feather.steps; k++) {
-            store(base + count, x, here, t, f32(k) * dt);
-            count++;
-            if length(t.yzw) < feather.stagnation_speed {
-                ended = true;
-                break;
-            }
-            let k1 = t.yzw;
-            let f2 = sample_flux(x + 0.5 * dt * k1);
-            if !f2.inside {
-                ended = true;
-                break;
-            }
-            let k2 = decompose(f2).yzw;
-            let f3 = sample_flux(x + 0.5 * dt * k2);
-            if !f3.inside {
-                ended = true;
-                break;
-            }
-            let k3 = decompose(f3).yzw;
-            let f4 = sample_flux(x + dt * k3);
-            if !f4.inside {
-                ended = true;
-                break;
-            }
-            let k4 = decompose(f4).yzw;
-            let next = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-            let at_next = sample_flux(next);
-            if !at_next.inside {
-                ended = true;
-                break;
-            }
-            x = next;
-            here = at_next;
-            t = decompose(here);
-        }
-        if !ended {
-            store(base + count, x, here, t, f32(feather.steps) * dt);
-            count++;
+    if here.inside != 0u {
+        let t = decompose(here);
+        store(s * (feather.steps + 1u), x, here, t, 0.0);
+        count = 1u;
+        if length(t.yzw) >= feather.stagnation_speed && feather.steps > 0u {
+            count |= RUNNING;
         }
     }
     lengths[s] = count;
+}
+
+// Up to STEPS_PER_DISPATCH classic RK4 steps of every running line from its last point. A
+// stage outside the fluid ends the line; a point slower than the stagnation speed ends it
+// after that point; the last point of the duration ends it.
+@compute @workgroup_size(64)
+fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let s = gid.x;
+    if s >= feather.seed_count {
+        return;
+    }
+    var state = lengths[s];
+    if (state & RUNNING) == 0u {
+        return;
+    }
+    let base = s * (feather.steps + 1u);
+    let dt = feather.step;
+    var count = state & ~RUNNING;
+    var running = true;
+    for (var n = 0u; n < STEPS_PER_DISPATCH; n++) {
+        if running {
+            let last = points[base + count - 1u];
+            let x = last.position;
+            let k1 = last.velocity;
+            let f2 = sample_flux(x + 0.5 * dt * k1);
+            var ok = f2.inside != 0u;
+            var k2 = vec3<f32>(0.0);
+            var k3 = vec3<f32>(0.0);
+            var k4 = vec3<f32>(0.0);
+            if ok {
+                k2 = decompose(f2).yzw;
+                let f3 = sample_flux(x + 0.5 * dt * k2);
+                ok = f3.inside != 0u;
+                if ok {
+                    k3 = decompose(f3).yzw;
+                    let f4 = sample_flux(x + dt * k3);
+                    ok = f4.inside != 0u;
+                    if ok {
+                        k4 = decompose(f4).yzw;
+                    }
+                }
+            }
+            var next_t = vec4<f32>(0.0);
+            if ok {
+                let next = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+                let at_next = sample_flux(next);
+                ok = at_next.inside != 0u;
+                if ok {
+                    next_t = decompose(at_next);
+                    store(base + count, next, at_next, next_t, f32(count) * dt);
+                    count++;
+                }
+            }
+            running = ok && count < feather.steps + 1u
+                && length(next_t.yzw) >= feather.stagnation_speed;
+        }
+    }
+    lengths[s] = select(count, count | RUNNING, running);
+}
+
+// Ends every line and appends its segments and barb points to the draw lists.
+@compute @workgroup_size(64)
+fn finish(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let s = gid.x;
+    if s >= feather.seed_count {
+        return;
+    }
+    let count = lengths[s] & ~RUNNING;
+    lengths[s] = count;
+    let base = s * (feather.steps + 1u);
     if count >= 2u {
         let first = atomicAdd(&draw_args[1], count - 1u);
         for (var k = 0u; k + 1u < count; k++) {

@@ -17,7 +17,10 @@ fn gpu() -> GpuContext {
 }
 
 /// A block of water with a dye gradient across it, pushed sideways into a tank: advection and
-/// diffusion in different directions.
+/// diffusion in different directions. The seeds' top row lies above the block (no lines), the
+/// others leave it at its front or stagnate at different times, and each line takes 100 steps
+/// through dense fluid (more loop iterations than llvmpipe allows one invocation: a single-pass
+/// tracer ended its lines early there).
 fn settings(kind: &str) -> Settings {
     let text = format!(
         r#"
@@ -43,10 +46,10 @@ open_top = true
 [feathers]
 enabled = true
 flux = "{kind}"
-duration = 0.1
-step = 0.005
+duration = 0.4
+step = 0.004
 max_diffusive_speed = 0.05
-seeds = {{ center = [0.1, 0.06, 0.07], normal = [1.0, 0.0, 0.0], size = [0.1, 0.08], resolution = [4, 3] }}
+seeds = {{ center = [0.1, 0.09, 0.07], normal = [1.0, 0.0, 0.0], size = [0.1, 0.08], resolution = [4, 3] }}
 "#
     );
     parse_settings(&text, "feathers_gpu.toml", "feathers_gpu").unwrap()
@@ -96,8 +99,10 @@ fn gpu_tracer_matches_the_cpu_reference_on_sph_data() {
         let seeds = seed_points(&f.seeds);
         assert_eq!(lines.len(), seeds.len());
         let (mut max_err, mut points, mut max_c_err) = (0.0f64, 0usize, 0.0f64);
+        let mut ends = Vec::new();
         for (line, seed) in lines.iter().zip(&seeds) {
             let (cpu, _end) = trace(&fluid, kind, *seed, &ts);
+            ends.push((line.len(), cpu.len()));
             // A line that ends at the edge of the fluid may end one step apart in f32 and f64.
             assert!(
                 line.len().abs_diff(cpu.len()) <= 1,

@@ -427,3 +427,39 @@ fn feather_structs_match_wgsl() {
         ]
     );
 }
+
+#[test]
+fn feather_constants_match_wgsl() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
+    let (common, trace, draw) = (
+        read("common/feathers.wgsl"),
+        read("feathers_trace.wgsl"),
+        read("feathers_draw.wgsl"),
+    );
+    use sphlux::feathers::gpu::{BARB_EVERY, STEPS_PER_DISPATCH, TUBE_SIDES};
+    for (text, line) in [
+        (&common, format!("const BARB_EVERY: u32 = {BARB_EVERY}u;")),
+        (
+            &trace,
+            format!("const STEPS_PER_DISPATCH: u32 = {STEPS_PER_DISPATCH}u;"),
+        ),
+        (&draw, format!("const SIDES: u32 = {TUBE_SIDES}u;")),
+        (
+            &draw,
+            format!(
+                "const BARB_LENGTH: f32 = {:?};",
+                sphlux::feathers::barbs::BARB_LENGTH as f32
+            ),
+        ),
+        (
+            &draw,
+            format!(
+                "const MAX_RELATIVE_LENGTH: f32 = {:?};",
+                sphlux::feathers::barbs::MAX_RELATIVE_LENGTH as f32
+            ),
+        ),
+    ] {
+        assert!(text.contains(&line), "WGSL lacks `{line}`");
+    }
+}

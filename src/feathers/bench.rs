@@ -63,11 +63,13 @@ pub struct FeatherBenchRow {
     /// time from submit to finish (median of 3).
     pub integration_gpu_ms: f64,
     pub integration_wall_ms: f64,
-    /// Frames per second of the whole frame (volume and feathers, readback included), and of
-    /// the same frame without feathers.
+    /// Frames per second of the stream feathers alone (Table 6.1's Vis.: the frame with the
+    /// tubes, arrows and barbs and nothing else, readback included), of the volume frame with
+    /// them, and of the volume frame without them.
     pub visualisation_fps: f64,
-    pub frame_without_feathers_fps: f64,
-    /// Retracing every frame: 1 / (integration + frame).
+    pub volume_with_feathers_fps: f64,
+    pub volume_fps: f64,
+    /// Retracing every frame: 1 / (integration + feathers frame).
     pub retrace_fps: f64,
     /// The CPU reference tracer (f64, one thread) on the same particles: time for all seeds,
     /// scaled from `cpu_lines` lines, and its ratio to the GPU wall time.
@@ -105,6 +107,8 @@ pub fn run(
     let mut renderer = FrameRenderer::new(&ctx, OFFSCREEN_FORMAT);
     let mut timer = GpuTimer::new(&ctx, 8);
     let mut tracer = FeatherTracer::new(&ctx);
+    let no_particles =
+        crate::sim::ParticleBuffers::upload(&ctx, &crate::scene::ParticleSet::default(), 1)?;
     let mut rows = Vec::new();
     let mut scenes: Vec<&str> = TABLE_6_1.iter().map(|r| r.0).collect();
     scenes.dedup();
@@ -184,15 +188,24 @@ pub fn run(
             let integration_wall_ms = median(walls);
             // The frame with and without feathers (each twice: the first may grow buffers).
             let concentration_ref = crate::headless::concentration_ref(&solver.particles);
-            let mut frame_ms = |with: bool| -> anyhow::Result<f64> {
+            let mut frame_ms = |with: bool, volume: bool| -> anyhow::Result<f64> {
                 let mut best = f64::INFINITY;
+                let mut render = settings.render.clone();
+                if !volume {
+                    // Nothing but the feathers: particles mode without particles.
+                    render.mode = crate::settings::RenderMode::Particles;
+                }
                 for _ in 0..2 {
                     let inputs = FrameInputs {
                         camera: &camera,
-                        settings: &settings.render,
+                        settings: &render,
                         boundaries: &settings.boundaries,
                         particle_spacing: settings.simulation.particle_spacing,
-                        particles: &solver.particles,
+                        particles: if volume {
+                            &solver.particles
+                        } else {
+                            &no_particles
+                        },
                         fields: Some(solver.fields()),
                         feathers: if with {
                             tracer.lines(&f, concentration_ref)
@@ -206,8 +219,9 @@ pub fn run(
                 }
                 Ok(best)
             };
-            let with_ms = frame_ms(true)?;
-            let without_ms = frame_ms(false)?;
+            let feathers_ms = frame_ms(true, false)?;
+            let with_ms = frame_ms(true, true)?;
+            let without_ms = frame_ms(false, true)?;
             // CPU reference on a spread subset of the seeds.
             let ts = TraceSettings {
                 step: f.step as f64,
@@ -231,9 +245,10 @@ pub fn run(
                 step_ms: step * 1e3,
                 integration_gpu_ms: median(gpus),
                 integration_wall_ms,
-                visualisation_fps: 1e3 / with_ms,
-                frame_without_feathers_fps: 1e3 / without_ms,
-                retrace_fps: 1e3 / (integration_wall_ms + with_ms),
+                visualisation_fps: 1e3 / feathers_ms,
+                volume_with_feathers_fps: 1e3 / with_ms,
+                volume_fps: 1e3 / without_ms,
+                retrace_fps: 1e3 / (integration_wall_ms + feathers_ms),
                 cpu_ms,
                 cpu_lines: n as u32,
                 cpu_vs_gpu: cpu_ms / integration_wall_ms.max(1e-9),
@@ -255,11 +270,11 @@ pub fn run(
     })
 }
 
-const HEADER: &str = "scene (particles)              res.    dur. s  step ms   int. ms (GPU / wall)   vis. fps  (no feathers)  retrace fps   CPU ms    CPU ×   points     flux samples";
+const HEADER: &str = "scene (particles)              res.    dur. s  step ms   int. ms (GPU / wall)   vis. fps  volume fps (+ feathers)  retrace fps   CPU ms    CPU ×   points     flux samples";
 
 fn format_row(r: &FeatherBenchRow) -> String {
     format!(
-        "{:<30} {:>3}x{:<3} {:>6.2} {:>8.2} {:>9.1} / {:>9.1} {:>10.2} {:>14.2} {:>12.2} {:>8.0} {:>8.1} {:>8} {:>16}",
+        "{:<30} {:>3}x{:<3} {:>6.2} {:>8.2} {:>9.1} / {:>9.1} {:>10.2} {:>11.2} ({:>9.2}) {:>12.2} {:>8.0} {:>8.1} {:>8} {:>16}",
         format!("{} ({})", r.scene, r.particles),
         r.resolution[0],
         r.resolution[1],
@@ -268,7 +283,8 @@ fn format_row(r: &FeatherBenchRow) -> String {
         r.integration_gpu_ms,
         r.integration_wall_ms,
         r.visualisation_fps,
-        r.frame_without_feathers_fps,
+        r.volume_fps,
+        r.volume_with_feathers_fps,
         r.retrace_fps,
         r.cpu_ms,
         r.cpu_vs_gpu,

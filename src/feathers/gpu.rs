@@ -64,9 +64,15 @@ pub fn kind_index(kind: FluxKind) -> u32 {
         .expect("every kind is in ALL") as u32
 }
 
-/// Owns the trace pipeline and the line buffers.
+/// RK4 steps one `advance` dispatch takes (STEPS_PER_DISPATCH in feathers_trace.wgsl).
+pub const STEPS_PER_DISPATCH: u32 = 4;
+
+/// Owns the trace pipelines (seed, advance, finish) and the line buffers.
 pub struct FeatherTracer {
-    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    seed: wgpu::ComputePipeline,
+    advance: wgpu::ComputePipeline,
+    finish: wgpu::ComputePipeline,
     params: wgpu::Buffer,
     points: wgpu::Buffer,
     lengths: wgpu::Buffer,
@@ -95,16 +101,54 @@ impl FeatherTracer {
     pub fn new(ctx: &GpuContext) -> Self {
         let source = shaders::sph("feathers_trace.wgsl");
         let module = crate::gpu::shader_module(&ctx.device, "feathers_trace.wgsl", &source);
-        let pipeline = ctx
+        // One explicit layout for the three entry points (each uses a subset).
+        let entry = |binding: u32, ty: wgpu::BufferBindingType| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let entries: Vec<_> = (0..13)
+            .map(|b| {
+                entry(
+                    b,
+                    match b {
+                        0 | 1 => wgpu::BufferBindingType::Uniform,
+                        2..=7 => wgpu::BufferBindingType::Storage { read_only: true },
+                        _ => wgpu::BufferBindingType::Storage { read_only: false },
+                    },
+                )
+            })
+            .collect();
+        let layout = ctx
             .device
-            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("feathers trace"),
-                layout: None,
-                module: &module,
-                entry_point: Some("trace"),
-                compilation_options: Default::default(),
-                cache: None,
+                entries: &entries,
             });
+        let pipeline_layout = ctx
+            .device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("feathers trace"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+        let pipeline = |entry: &str| {
+            ctx.device
+                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry),
+                    layout: Some(&pipeline_layout),
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
+        };
+        let (seed, advance, finish) = (pipeline("seed"), pipeline("advance"), pipeline("finish"));
         let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("feathers trace params"),
             size: std::mem::size_of::<TraceParams>() as u64,
@@ -116,7 +160,10 @@ impl FeatherTracer {
             max_points: 2,
         };
         Self {
-            pipeline,
+            layout,
+            seed,
+            advance,
+            finish,
             params,
             points: storage(ctx, "feathers points", 64 * 2),
             lengths: storage(ctx, "feathers lengths", 4),
@@ -226,7 +273,7 @@ impl FeatherTracer {
         ];
         let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("feathers trace"),
-            layout: &self.pipeline.get_bind_group_layout(0),
+            layout: &self.layout,
             entries: &entries
                 .iter()
                 .enumerate()
@@ -241,9 +288,16 @@ impl FeatherTracer {
             label: Some("feathers trace"),
             timestamp_writes,
         });
-        pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &group, &[]);
-        pass.dispatch_workgroups(shape.seeds.div_ceil(64), 1, 1);
+        let groups = shape.seeds.div_ceil(64);
+        pass.set_pipeline(&self.seed);
+        pass.dispatch_workgroups(groups, 1, 1);
+        pass.set_pipeline(&self.advance);
+        for _ in 0..(shape.max_points - 1).div_ceil(STEPS_PER_DISPATCH) {
+            pass.dispatch_workgroups(groups, 1, 1);
+        }
+        pass.set_pipeline(&self.finish);
+        pass.dispatch_workgroups(groups, 1, 1);
         drop(pass);
         self.traced = Some(shape);
         Ok(shape)
