@@ -52,6 +52,15 @@ struct TraceParams {
 @group(0) @binding(10) var<storage, read_write> segments: array<u32>;
 @group(0) @binding(11) var<storage, read_write> barb_points: array<u32>;
 @group(0) @binding(12) var<storage, read_write> draw_args: array<atomic<u32>, 8>;
+// What the lookups read of each particle, gathered once per trace by `prepare`: position and
+// volume V = w v ρ0 / ρ (Eq. 3.11), velocity and concentration, decoded j_d. One 48-byte read
+// per neighbour instead of five buffers, a material lookup and a decode.
+struct FluxParticle {
+    position_volume: vec4<f32>,
+    velocity_concentration: vec4<f32>,
+    diffusive: vec4<f32>,
+}
+@group(0) @binding(13) var<storage, read_write> flux_particles: array<FluxParticle>;
 
 //!include common/sph_grid.wgsl
 //!include common/sph_volume.wgsl
@@ -75,6 +84,8 @@ fn sample_flux(x: vec3<f32>) -> Flux {
     }
     let c = vec3<i32>(q);
     let h2 = params.h * params.h;
+    // Σ V (h² − r²)³: poly6 without its constant, which cancels in corrected SPH (it only
+    // scales the coverage test).
     var sum_w = 0.0;
     var sum_c = 0.0;
     var sum_v = vec3<f32>(0.0);
@@ -83,20 +94,22 @@ fn sample_flux(x: vec3<f32>) -> Flux {
         for (var dy = -1; dy <= 1; dy++) {
             let range = fluid_row_near(x, c, dy, dz);
             for (var j = range.x; j < range.y; j++) {
-                let d = x - position[j].xyz;
+                let p = flux_particles[j];
+                let d = x - p.position_volume.xyz;
                 let r2 = dot(d, d);
                 if r2 >= h2 {
                     continue;
                 }
-                let w = volume(j) * w_poly6(r2, params.h);
+                let a = h2 - r2;
+                let w = p.position_volume.w * a * a * a;
                 sum_w += w;
-                sum_c += w * concentration[j];
-                sum_v += w * velocity[j].xyz;
-                sum_jd += w * decode_flux(jd[j]);
+                sum_c += w * p.velocity_concentration.w;
+                sum_v += w * p.velocity_concentration.xyz;
+                sum_jd += w * p.diffusive.xyz;
             }
         }
     }
-    if sum_w < feather.min_coverage {
+    if sum_w * (315.0 / (64.0 * PI * pow9(params.h))) < feather.min_coverage {
         return out;
     }
     out.inside = 1u;
@@ -207,6 +220,20 @@ fn seed_position(s: u32) -> vec3<f32> {
     let a = (f32(i) + 0.5) / f32(feather.resolution_x) - 0.5;
     let b = (f32(j) + 0.5) / f32(feather.resolution_y) - 0.5;
     return feather.seed_center + a * feather.seed_u + b * feather.seed_v;
+}
+
+// Gathers each particle's lookup data (one thread per particle).
+@compute @workgroup_size(64)
+fn prepare(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let j = gid.x + gid.y * groups.x * 64u;
+    if j >= params.particle_count {
+        return;
+    }
+    var p: FluxParticle;
+    p.position_volume = vec4<f32>(position[j].xyz, volume(j));
+    p.velocity_concentration = vec4<f32>(velocity[j].xyz, concentration[j]);
+    p.diffusive = vec4<f32>(decode_flux(jd[j]), 0.0);
+    flux_particles[j] = p;
 }
 
 // The first point of every line (the seed, if it lies in the fluid).

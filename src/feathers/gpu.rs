@@ -81,6 +81,9 @@ pub struct FeatherTracer {
     segments: wgpu::Buffer,
     barb_points: wgpu::Buffer,
     draw_args: wgpu::Buffer,
+    /// Each particle's lookup data, gathered by `prepare` (48 bytes per particle).
+    flux_particles: wgpu::Buffer,
+    prepare: wgpu::ComputePipeline,
     shape: TraceShape,
     /// Shape of the last trace (None before any, or when the last had no sources).
     traced: Option<TraceShape>,
@@ -112,7 +115,7 @@ impl FeatherTracer {
             },
             count: None,
         };
-        let entries: Vec<_> = (0..13)
+        let entries: Vec<_> = (0..14)
             .map(|b| {
                 entry(
                     b,
@@ -149,6 +152,7 @@ impl FeatherTracer {
                 })
         };
         let (seed, advance, finish) = (pipeline("seed"), pipeline("advance"), pipeline("finish"));
+        let prepare = pipeline("prepare");
         let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("feathers trace params"),
             size: std::mem::size_of::<TraceParams>() as u64,
@@ -164,6 +168,8 @@ impl FeatherTracer {
             seed,
             advance,
             finish,
+            prepare,
+            flux_particles: storage(ctx, "feathers flux particles", 48),
             params,
             points: storage(ctx, "feathers points", 64 * 2),
             lengths: storage(ctx, "feathers lengths", 4),
@@ -256,6 +262,19 @@ impl FeatherTracer {
             self.traced = Some(shape);
             return Ok(shape);
         }
+        let particle_bytes = sources.particle_count as u64 * 48;
+        if particle_bytes > self.flux_particles.size() {
+            if particle_bytes > limit {
+                return Err(format!(
+                    "stream feathers: {} particles need {} MiB of lookup data, more than a GPU \
+                     binding holds ({} MiB)",
+                    sources.particle_count,
+                    particle_bytes >> 20,
+                    limit >> 20
+                ));
+            }
+            self.flux_particles = storage(ctx, "feathers flux particles", particle_bytes);
+        }
         let entries = [
             sources.params,
             &self.params,
@@ -270,6 +289,7 @@ impl FeatherTracer {
             &self.segments,
             &self.barb_points,
             &self.draw_args,
+            &self.flux_particles,
         ];
         let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("feathers trace"),
@@ -289,6 +309,9 @@ impl FeatherTracer {
             timestamp_writes,
         });
         pass.set_bind_group(0, &group, &[]);
+        let (px, py) = crate::sim::gpu_types::dispatch_2d(sources.particle_count.div_ceil(64));
+        pass.set_pipeline(&self.prepare);
+        pass.dispatch_workgroups(px, py, 1);
         let groups = shape.seeds.div_ceil(64);
         pass.set_pipeline(&self.seed);
         pass.dispatch_workgroups(groups, 1, 1);
