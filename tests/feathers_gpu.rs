@@ -62,14 +62,7 @@ fn gpu_tracer_matches_the_cpu_reference_on_sph_data() {
     let mut solver = GpuSolver::new(&ctx, &SolverSetup::from_settings(&base)).unwrap();
     solver.advance_to(&ctx, 0.02).unwrap();
     let snap = solver.flux_snapshot(&ctx).unwrap();
-    let fluid = ParticleFluid::with_diffusive_flux(
-        snap.position.iter().map(|p| p.as_dvec3()).collect(),
-        snap.velocity.iter().map(|v| v.as_dvec3()).collect(),
-        snap.concentration.iter().map(|&c| c as f64).collect(),
-        snap.volume.iter().map(|&v| v as f64).collect(),
-        snap.jd.iter().map(|j| j.as_dvec3()).collect(),
-        snap.h as f64,
-    );
+    let fluid = ParticleFluid::from_snapshot(&snap);
     let mut tracer = FeatherTracer::new(&ctx);
     let mut summary = Vec::new();
     for kind in FluxKind::ALL {

@@ -3,9 +3,12 @@
 //! seen through the fluid in front of it, and the volume elsewhere is untouched.
 //! `SPHLUX_BLESS=1 cargo test --test feathers_render` rewrites the reference.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use sphlux::gpu::GpuOptions;
+
+mod common;
+use common::flip::{flip, write_failure};
 
 const REFERENCE: &str = "assets/reference/feather_gradient_frame0_256x160.png";
 /// Mean FLIP error allowed (as for the dam break golden image).
@@ -34,26 +37,6 @@ fn frame(extra: &[&str]) -> image::RgbaImage {
     render(tmp.path(), extra)
 }
 
-fn rgb(img: &image::RgbaImage) -> nv_flip::FlipImageRgb8 {
-    let data: Vec<u8> = img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect();
-    nv_flip::FlipImageRgb8::with_data(img.width(), img.height(), &data)
-}
-
-fn flip(reference: &image::RgbaImage, test: &image::RgbaImage) -> (f32, nv_flip::FlipImageFloat) {
-    let map = nv_flip::flip(
-        rgb(reference),
-        rgb(test),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    (nv_flip::FlipPool::from_image(&map).mean(), map)
-}
-
-fn failure_dir() -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("golden-failures");
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 /// Largest channel difference of two pixels, 0..1.
 fn diff(a: &image::Rgba<u8>, b: &image::Rgba<u8>) -> f32 {
     (0..3)
@@ -76,13 +59,7 @@ fn feather_frame_matches_reference() {
     let (mean, map) = flip(&reference, &actual);
     eprintln!("feather_gradient frame 0: mean FLIP {mean:.5} against {REFERENCE}");
     if mean > MAX_MEAN_FLIP {
-        let dir = failure_dir();
-        actual.save(dir.join("feathers_actual.png")).unwrap();
-        let d = map.apply_color_lut(&nv_flip::magma_lut());
-        image::RgbImage::from_raw(d.width(), d.height(), d.to_vec())
-            .unwrap()
-            .save(dir.join("feathers_flip.png"))
-            .unwrap();
+        let dir = write_failure("feathers", &actual, &map);
         panic!(
             "mean FLIP {mean:.4} > {MAX_MEAN_FLIP}: see {}/feathers_actual.png and feathers_flip.png",
             dir.display()

@@ -2,9 +2,12 @@
 //! FLIP perceptual metric. On failure the actual image and a FLIP error map are written next to
 //! the test's target directory. `SPHLUX_BLESS=1 cargo test --test golden` rewrites the reference.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use sphlux::gpu::GpuOptions;
+
+mod common;
+use common::flip::{flip, write_failure};
 
 const REFERENCE: &str = "assets/reference/dam_break_frame0_192x108.png";
 /// Mean FLIP error allowed. Renders on other GPUs differ by rasterisation ties at sphere edges;
@@ -29,27 +32,6 @@ fn render(dir: &Path, extra: &[&str]) -> image::RgbaImage {
     image::open(dir.join("frame_00000.png")).unwrap().to_rgba8()
 }
 
-fn rgb(img: &image::RgbaImage) -> nv_flip::FlipImageRgb8 {
-    let data: Vec<u8> = img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect();
-    nv_flip::FlipImageRgb8::with_data(img.width(), img.height(), &data)
-}
-
-/// Mean FLIP error and the error map.
-fn flip(reference: &image::RgbaImage, test: &image::RgbaImage) -> (f32, nv_flip::FlipImageFloat) {
-    let map = nv_flip::flip(
-        rgb(reference),
-        rgb(test),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    (nv_flip::FlipPool::from_image(&map).mean(), map)
-}
-
-fn failure_dir() -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("golden-failures");
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 #[test]
 fn dam_break_frame_matches_reference() {
     let tmp = tempfile::tempdir().unwrap();
@@ -66,13 +48,7 @@ fn dam_break_frame_matches_reference() {
     let (mean, map) = flip(&reference, &actual);
     eprintln!("dam break frame 0: mean FLIP {mean:.5} against {REFERENCE}");
     if mean > MAX_MEAN_FLIP {
-        let dir = failure_dir();
-        actual.save(dir.join("dam_break_actual.png")).unwrap();
-        let diff = map.apply_color_lut(&nv_flip::magma_lut());
-        image::RgbImage::from_raw(diff.width(), diff.height(), diff.to_vec())
-            .unwrap()
-            .save(dir.join("dam_break_flip.png"))
-            .unwrap();
+        let dir = write_failure("dam_break", &actual, &map);
         panic!(
             "mean FLIP {mean:.4} > {MAX_MEAN_FLIP}: see {}/dam_break_actual.png and dam_break_flip.png",
             dir.display()

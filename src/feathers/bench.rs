@@ -138,14 +138,7 @@ pub fn run(
         let mut solver = GpuSolver::new(&ctx, &SolverSetup::from_settings(&settings))?;
         solver.advance_to(&ctx, opts.time.max(crate::headless::FIRST_FLUX_TIME))?;
         let snap = solver.flux_snapshot(&ctx)?;
-        let fluid = ParticleFluid::with_diffusive_flux(
-            snap.position.iter().map(|p| p.as_dvec3()).collect(),
-            snap.velocity.iter().map(|v| v.as_dvec3()).collect(),
-            snap.concentration.iter().map(|&c| c as f64).collect(),
-            snap.volume.iter().map(|&v| v as f64).collect(),
-            snap.jd.iter().map(|j| j.as_dvec3()).collect(),
-            snap.h as f64,
-        );
+        let fluid = ParticleFluid::from_snapshot(&snap);
         let camera = path.camera_at(opts.time);
         for &(_, res, duration, step) in TABLE_6_1.iter().filter(|r| r.0 == name) {
             let mut f = settings.feathers.clone();

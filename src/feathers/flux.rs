@@ -54,18 +54,15 @@ impl ParticleFluid {
         h: f64,
         diffusivity: f64,
     ) -> Self {
-        let mut fluid = Self {
-            diffusive_flux: vec![DVec3::ZERO; position.len()],
+        let n = position.len();
+        let mut fluid = Self::with_diffusive_flux(
             position,
             velocity,
             concentration,
             volume,
+            vec![DVec3::ZERO; n],
             h,
-            grid: HashMap::new(),
-        };
-        for (i, p) in fluid.position.iter().enumerate() {
-            fluid.grid.entry(fluid.cell(*p)).or_default().push(i as u32);
-        }
+        );
         fluid.diffusive_flux = (0..fluid.position.len())
             .map(|i| fluid.particle_diffusive_flux(i, diffusivity))
             .collect();
@@ -94,6 +91,19 @@ impl ParticleFluid {
             fluid.grid.entry(fluid.cell(*p)).or_default().push(i as u32);
         }
         fluid
+    }
+
+    /// The fluid the solver's flux lookups see (its state at the start of the last step, with
+    /// its own j_d), in f64.
+    pub fn from_snapshot(snap: &crate::sim::gpu::FluxSnapshot) -> Self {
+        Self::with_diffusive_flux(
+            snap.position.iter().map(|p| p.as_dvec3()).collect(),
+            snap.velocity.iter().map(|v| v.as_dvec3()).collect(),
+            snap.concentration.iter().map(|&c| c as f64).collect(),
+            snap.volume.iter().map(|&v| v as f64).collect(),
+            snap.jd.iter().map(|j| j.as_dvec3()).collect(),
+            snap.h as f64,
+        )
     }
 
     fn cell(&self, p: DVec3) -> IVec3 {

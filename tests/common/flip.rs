@@ -1,0 +1,45 @@
+//! The FLIP comparison of golden-image tests (golden.rs, feathers_render.rs).
+
+use std::path::{Path, PathBuf};
+
+fn rgb(img: &image::RgbaImage) -> nv_flip::FlipImageRgb8 {
+    let data: Vec<u8> = img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect();
+    nv_flip::FlipImageRgb8::with_data(img.width(), img.height(), &data)
+}
+
+/// Mean FLIP error and the error map.
+pub fn flip(
+    reference: &image::RgbaImage,
+    test: &image::RgbaImage,
+) -> (f32, nv_flip::FlipImageFloat) {
+    let map = nv_flip::flip(
+        rgb(reference),
+        rgb(test),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    (nv_flip::FlipPool::from_image(&map).mean(), map)
+}
+
+/// Where a failing test writes its actual image and FLIP map.
+pub fn failure_dir() -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("golden-failures");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Writes `actual` and the FLIP `map` as `NAME_actual.png` and `NAME_flip.png` and returns
+/// the directory.
+pub fn write_failure(
+    name: &str,
+    actual: &image::RgbaImage,
+    map: &nv_flip::FlipImageFloat,
+) -> PathBuf {
+    let dir = failure_dir();
+    actual.save(dir.join(format!("{name}_actual.png"))).unwrap();
+    let d = map.apply_color_lut(&nv_flip::magma_lut());
+    image::RgbImage::from_raw(d.width(), d.height(), d.to_vec())
+        .unwrap()
+        .save(dir.join(format!("{name}_flip.png")))
+        .unwrap();
+    dir
+}
