@@ -5,31 +5,15 @@
 
 use std::path::Path;
 
-use sphlux::gpu::GpuOptions;
-
 mod common;
-use common::flip::{flip, write_failure};
+use common::flip::{flip, render_frame0, write_failure};
 
 const REFERENCE: &str = "assets/reference/feather_gradient_frame0_256x160.png";
 /// Mean FLIP error allowed (as for the dam break golden image).
 const MAX_MEAN_FLIP: f32 = 0.03;
 
 fn render(dir: &Path, extra: &[&str]) -> image::RgbaImage {
-    let mut loaded = sphlux::scene::load("feather_gradient").unwrap();
-    let mut sets = vec![
-        "output.frames=1".to_string(),
-        "output.width=256".into(),
-        "output.height=160".into(),
-        format!(
-            "output.dir={}",
-            toml::Value::String(dir.to_string_lossy().into_owned())
-        ),
-    ];
-    sets.extend(extra.iter().map(|s| s.to_string()));
-    loaded.settings = sphlux::settings::apply_overrides(loaded.settings, &sets).unwrap();
-    let path = loaded.camera_path().unwrap();
-    sphlux::headless::run(&loaded, &path, &GpuOptions::default()).unwrap();
-    image::open(dir.join("frame_00000.png")).unwrap().to_rgba8()
+    render_frame0("feather_gradient", (256, 160), dir, extra)
 }
 
 fn frame(extra: &[&str]) -> image::RgbaImage {

@@ -4,10 +4,8 @@
 
 use std::path::Path;
 
-use sphlux::gpu::GpuOptions;
-
 mod common;
-use common::flip::{flip, write_failure};
+use common::flip::{flip, render_frame0, write_failure};
 
 const REFERENCE: &str = "assets/reference/dam_break_frame0_192x108.png";
 /// Mean FLIP error allowed. Renders on other GPUs differ by rasterisation ties at sphere edges;
@@ -15,21 +13,7 @@ const REFERENCE: &str = "assets/reference/dam_break_frame0_192x108.png";
 const MAX_MEAN_FLIP: f32 = 0.03;
 
 fn render(dir: &Path, extra: &[&str]) -> image::RgbaImage {
-    let mut loaded = sphlux::scene::load("dam_break").unwrap();
-    let mut sets = vec![
-        "output.frames=1".to_string(),
-        "output.width=192".into(),
-        "output.height=108".into(),
-        format!(
-            "output.dir={}",
-            toml::Value::String(dir.to_string_lossy().into_owned())
-        ),
-    ];
-    sets.extend(extra.iter().map(|s| s.to_string()));
-    loaded.settings = sphlux::settings::apply_overrides(loaded.settings, &sets).unwrap();
-    let path = loaded.camera_path().unwrap();
-    sphlux::headless::run(&loaded, &path, &GpuOptions::default()).unwrap();
-    image::open(dir.join("frame_00000.png")).unwrap().to_rgba8()
+    render_frame0("dam_break", (192, 108), dir, extra)
 }
 
 #[test]

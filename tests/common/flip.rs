@@ -1,4 +1,5 @@
-//! The FLIP comparison of golden-image tests (golden.rs, feathers_render.rs).
+//! The FLIP comparison and the frame-0 render of the golden-image tests (golden.rs,
+//! feathers_render.rs).
 
 use std::path::{Path, PathBuf};
 
@@ -42,4 +43,28 @@ pub fn write_failure(
         .save(dir.join(format!("{name}_flip.png")))
         .unwrap();
     dir
+}
+
+/// Frame 0 of built-in `scene` rendered headless at `size` into `dir`, with `extra` overrides.
+pub fn render_frame0(
+    scene: &str,
+    size: (u32, u32),
+    dir: &Path,
+    extra: &[&str],
+) -> image::RgbaImage {
+    let mut loaded = sphlux::scene::load(scene).unwrap();
+    let mut sets = vec![
+        "output.frames=1".to_string(),
+        format!("output.width={}", size.0),
+        format!("output.height={}", size.1),
+        format!(
+            "output.dir={}",
+            toml::Value::String(dir.to_string_lossy().into_owned())
+        ),
+    ];
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    loaded.settings = sphlux::settings::apply_overrides(loaded.settings, &sets).unwrap();
+    let path = loaded.camera_path().unwrap();
+    sphlux::headless::run(&loaded, &path, &sphlux::gpu::GpuOptions::default()).unwrap();
+    image::open(dir.join("frame_00000.png")).unwrap().to_rgba8()
 }
