@@ -9,7 +9,7 @@ use anyhow::Context;
 use serde::Serialize;
 
 use crate::camera::CameraPath;
-use crate::feathers::gpu::FeatherTracer;
+use crate::feathers::gpu::{concentration_ref, FeatherTracer, FIRST_FLUX_TIME};
 use crate::gpu::{GpuContext, GpuOptions, GpuTimer, PassTiming};
 use crate::output::{write_atomic, write_png_atomic};
 use crate::render::{FrameInputs, FrameRenderer, OffscreenTarget, OFFSCREEN_FORMAT};
@@ -49,20 +49,6 @@ pub struct RunReport {
     pub total_s: f64,
     /// The settings tree after every override: replaying it reproduces the run.
     pub settings: serde_json::Value,
-}
-
-/// Simulated time of frame 0 when stream feathers are on (s): one short step computes the
-/// fluxes they trace.
-pub const FIRST_FLUX_TIME: f32 = 1e-6;
-
-/// The concentration at which a feather tube has its nominal radius: the data's largest.
-pub fn concentration_ref(particles: &ParticleBuffers) -> f32 {
-    let r = particles.range(crate::settings::Quantity::Concentration);
-    if r.max > 0.0 {
-        r.max
-    } else {
-        1.0
-    }
 }
 
 /// Number of frames to render: `output.frames`, or the camera path's duration × fps (at least 1).

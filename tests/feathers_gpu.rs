@@ -4,7 +4,7 @@
 use glam::DVec3;
 use sphlux::feathers::decompose::FluxKind;
 use sphlux::feathers::flux::ParticleFluid;
-use sphlux::feathers::gpu::{FeatherTracer, STAGNATION_SPEED};
+use sphlux::feathers::gpu::FeatherTracer;
 use sphlux::feathers::trace::{seed_points, trace, TraceSettings};
 use sphlux::gpu::GpuContext;
 use sphlux::settings::{parse_settings, Settings};
@@ -83,12 +83,7 @@ fn gpu_tracer_matches_the_cpu_reference_on_sph_data() {
             (segments as usize, barb_points as usize),
             (want_segments, want_barbs)
         );
-        let ts = TraceSettings {
-            step: f.step as f64,
-            duration: f.duration as f64,
-            max_diffusive_speed: f.max_diffusive_speed as f64,
-            stagnation_speed: STAGNATION_SPEED as f64,
-        };
+        let ts = TraceSettings::of(f);
         let seeds = seed_points(&f.seeds);
         assert_eq!(lines.len(), seeds.len());
         let (mut max_err, mut points, mut max_c_err) = (0.0f64, 0usize, 0.0f64);

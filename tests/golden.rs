@@ -5,7 +5,7 @@
 use std::path::Path;
 
 mod common;
-use common::flip::{flip, render_frame0, write_failure};
+use common::flip::{check_reference, flip, render_frame0};
 
 const REFERENCE: &str = "assets/reference/dam_break_frame0_192x108.png";
 /// Mean FLIP error allowed. Renders on other GPUs differ by rasterisation ties at sphere edges;
@@ -20,24 +20,7 @@ fn render(dir: &Path, extra: &[&str]) -> image::RgbaImage {
 fn dam_break_frame_matches_reference() {
     let tmp = tempfile::tempdir().unwrap();
     let actual = render(tmp.path(), &[]);
-    let reference_path = Path::new(env!("CARGO_MANIFEST_DIR")).join(REFERENCE);
-    if std::env::var_os("SPHLUX_BLESS").is_some() {
-        actual.save(&reference_path).unwrap();
-        return;
-    }
-    let reference = image::open(&reference_path)
-        .unwrap_or_else(|e| panic!("{REFERENCE}: {e} (SPHLUX_BLESS=1 writes it)"))
-        .to_rgba8();
-    assert_eq!(reference.dimensions(), actual.dimensions());
-    let (mean, map) = flip(&reference, &actual);
-    eprintln!("dam break frame 0: mean FLIP {mean:.5} against {REFERENCE}");
-    if mean > MAX_MEAN_FLIP {
-        let dir = write_failure("dam_break", &actual, &map);
-        panic!(
-            "mean FLIP {mean:.4} > {MAX_MEAN_FLIP}: see {}/dam_break_actual.png and dam_break_flip.png",
-            dir.display()
-        );
-    }
+    check_reference("dam_break", REFERENCE, &actual, MAX_MEAN_FLIP);
 }
 
 #[test]

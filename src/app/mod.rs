@@ -286,7 +286,7 @@ fn redraw(
     // The feathers trace the fluxes of a transport pass: take a first microsecond step.
     if let Some(solver) = st.solver.as_mut() {
         if settings.feathers.enabled && solver.time() == 0.0 {
-            solver.advance_to(&st.ctx, crate::headless::FIRST_FLUX_TIME)?;
+            solver.advance_to(&st.ctx, crate::feathers::gpu::FIRST_FLUX_TIME)?;
         }
     }
     let (particles, fields) = match (&st.solver, &st.still) {
@@ -327,7 +327,7 @@ fn redraw(
             Ok(_) => {
                 feathers = st.tracer.lines(
                     &settings.feathers,
-                    crate::headless::concentration_ref(&solver.particles),
+                    crate::feathers::gpu::concentration_ref(&solver.particles),
                 )
             }
             Err(e) => {

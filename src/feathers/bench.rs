@@ -8,7 +8,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::flux::ParticleFluid;
-use super::gpu::{FeatherTracer, TraceShape, STAGNATION_SPEED};
+use super::gpu::{FeatherTracer, TraceShape};
 use super::trace::{seed_points, trace, TraceSettings};
 use crate::gpu::{GpuContext, GpuOptions, GpuTimer};
 use crate::render::{FrameInputs, FrameRenderer, OffscreenTarget, OFFSCREEN_FORMAT};
@@ -136,7 +136,7 @@ pub fn run(
             eprintln!("{name}: simulating to t = {} s …", opts.time);
         }
         let mut solver = GpuSolver::new(&ctx, &SolverSetup::from_settings(&settings))?;
-        solver.advance_to(&ctx, opts.time.max(crate::headless::FIRST_FLUX_TIME))?;
+        solver.advance_to(&ctx, opts.time.max(crate::feathers::gpu::FIRST_FLUX_TIME))?;
         let snap = solver.flux_snapshot(&ctx)?;
         let fluid = ParticleFluid::from_snapshot(&snap);
         let camera = path.camera_at(opts.time);
@@ -180,7 +180,7 @@ pub fn run(
                 .sum();
             let integration_wall_ms = median(walls);
             // The frame with and without feathers (each twice: the first may grow buffers).
-            let concentration_ref = crate::headless::concentration_ref(&solver.particles);
+            let concentration_ref = crate::feathers::gpu::concentration_ref(&solver.particles);
             let mut frame_ms = |with: bool, volume: bool| -> anyhow::Result<f64> {
                 let mut best = f64::INFINITY;
                 let mut render = settings.render.clone();
@@ -216,12 +216,7 @@ pub fn run(
             let with_ms = frame_ms(true, true)?;
             let without_ms = frame_ms(false, true)?;
             // CPU reference on a spread subset of the seeds.
-            let ts = TraceSettings {
-                step: f.step as f64,
-                duration: f.duration as f64,
-                max_diffusive_speed: f.max_diffusive_speed as f64,
-                stagnation_speed: STAGNATION_SPEED as f64,
-            };
+            let ts = TraceSettings::of(&f);
             let seeds = seed_points(&f.seeds);
             let n = (opts.cpu_lines as usize).clamp(1, seeds.len());
             let stride = seeds.len() / n;

@@ -1,7 +1,7 @@
 //! The GPU streamline tracer (shaders/feathers_trace.wgsl): every seed of the planar grid traced
 //! in parallel through the solver's particles. CPU reference: [`super::trace`].
 
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 
 use super::decompose::FluxKind;
 use super::gpu_types::{StreamVertex, TraceParams};
@@ -9,8 +9,21 @@ use crate::gpu::{shaders, GpuContext, GpuTimer};
 use crate::settings::FeatherSettings;
 use crate::sim::gpu::FluxSources;
 
-/// Speeds below this end a line (m/s): the line would not move a visible distance.
-pub const STAGNATION_SPEED: f32 = 1e-4;
+use super::trace::STAGNATION_SPEED;
+
+/// Simulated time of the first frame when stream feathers are on (s): one short step computes
+/// the fluxes they trace.
+pub const FIRST_FLUX_TIME: f32 = 1e-6;
+
+/// The concentration at which a tube has its nominal radius: the data's largest.
+pub fn concentration_ref(particles: &crate::sim::ParticleBuffers) -> f32 {
+    let r = particles.range(crate::settings::Quantity::Concentration);
+    if r.max > 0.0 {
+        r.max
+    } else {
+        1.0
+    }
+}
 
 /// Quads around a tube (SIDES in feathers_draw.wgsl) and vertices per tube segment.
 pub const TUBE_SIDES: u32 = 8;
@@ -43,18 +56,10 @@ pub fn steps(settings: &FeatherSettings) -> u32 {
     ((settings.duration / settings.step).round() as u32).max(1)
 }
 
-/// The seed plane's centre and its two axes scaled by width and height (as `seed_points`).
+/// The seed plane's centre and its two axes scaled by width and height, in f32.
 pub fn seed_frame(settings: &FeatherSettings) -> (Vec3, Vec3, Vec3) {
-    let p = &settings.seeds;
-    let n = DVec3::from(p.normal.map(|c| c as f64)).normalize();
-    let helper = if n.y.abs() < 0.9 { DVec3::Y } else { DVec3::X };
-    let u = helper.cross(n).normalize();
-    let v = n.cross(u);
-    (
-        Vec3::from(p.center),
-        (u * p.size[0] as f64).as_vec3(),
-        (v * p.size[1] as f64).as_vec3(),
-    )
+    let (c, u, v) = super::trace::seed_axes(&settings.seeds);
+    (c.as_vec3(), u.as_vec3(), v.as_vec3())
 }
 
 pub fn kind_index(kind: FluxKind) -> u32 {
@@ -84,7 +89,6 @@ pub struct FeatherTracer {
     /// Each particle's lookup data, gathered by `prepare` (48 bytes per particle).
     flux_particles: wgpu::Buffer,
     prepare: wgpu::ComputePipeline,
-    shape: TraceShape,
     /// Shape of the last trace (None before any, or when the last had no sources).
     traced: Option<TraceShape>,
 }
@@ -159,10 +163,6 @@ impl FeatherTracer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let shape = TraceShape {
-            seeds: 1,
-            max_points: 2,
-        };
         Self {
             layout,
             seed,
@@ -184,7 +184,6 @@ impl FeatherTracer {
                     | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             }),
-            shape,
             traced: None,
         }
     }
@@ -236,7 +235,6 @@ impl FeatherTracer {
         let args: [u32; 8] = [TUBE_VERTICES, 0, 0, 0, BARB_VERTICES, 0, 0, 0];
         ctx.queue
             .write_buffer(&self.draw_args, 0, bytemuck::cast_slice(&args));
-        self.shape = shape;
         let (center, u, v) = seed_frame(settings);
         let params = TraceParams {
             seed_center: center.to_array(),
@@ -249,7 +247,7 @@ impl FeatherTracer {
             steps: shape.max_points - 1,
             kind: kind_index(settings.flux),
             max_diffusive_speed: settings.max_diffusive_speed,
-            stagnation_speed: STAGNATION_SPEED,
+            stagnation_speed: STAGNATION_SPEED as f32,
             min_coverage: super::flux::MIN_COVERAGE as f32,
             _pad0: 0.0,
             _pad1: 0.0,
@@ -329,14 +327,6 @@ impl FeatherTracer {
     /// The shape of the last trace.
     pub fn traced(&self) -> Option<TraceShape> {
         self.traced
-    }
-
-    pub fn points(&self) -> &wgpu::Buffer {
-        &self.points
-    }
-
-    pub fn lengths(&self) -> &wgpu::Buffer {
-        &self.lengths
     }
 
     /// What the renderer draws from this tracer's last trace.

@@ -103,22 +103,42 @@ pub fn trace(
     )
 }
 
-/// The seed points of a planar grid (`feathers.seeds`): `resolution` points at the centres of
-/// a regular subdivision of the `size` rectangle around `center`, perpendicular to `normal`.
-pub fn seed_points(plane: &crate::settings::SeedPlane) -> Vec<DVec3> {
+/// Speeds below this end a line (m/s): it would not move a visible distance.
+pub const STAGNATION_SPEED: f64 = 1e-4;
+
+impl TraceSettings {
+    /// The tracing parameters of `feathers.*`.
+    pub fn of(f: &crate::settings::FeatherSettings) -> Self {
+        Self {
+            step: f.step as f64,
+            duration: f.duration as f64,
+            max_diffusive_speed: f.max_diffusive_speed as f64,
+            stagnation_speed: STAGNATION_SPEED,
+        }
+    }
+}
+
+/// The seed plane's centre and its two in-plane axes scaled by width and height; the first
+/// axis is as horizontal as the normal allows.
+pub fn seed_axes(plane: &crate::settings::SeedPlane) -> (DVec3, DVec3, DVec3) {
     let n = DVec3::from(plane.normal.map(|c| c as f64)).normalize();
-    // Two axes in the plane: the first as horizontal as the normal allows.
     let helper = if n.y.abs() < 0.9 { DVec3::Y } else { DVec3::X };
     let u = helper.cross(n).normalize();
     let v = n.cross(u);
-    let c = DVec3::from(plane.center.map(|c| c as f64));
-    let [nx, ny] = plane.resolution;
     let [w, h] = plane.size.map(|s| s as f64);
+    (DVec3::from(plane.center.map(|c| c as f64)), u * w, v * h)
+}
+
+/// The seed points of a planar grid (`feathers.seeds`): `resolution` points at the centres of
+/// a regular subdivision of the `size` rectangle around `center`, perpendicular to `normal`.
+pub fn seed_points(plane: &crate::settings::SeedPlane) -> Vec<DVec3> {
+    let (c, u, v) = seed_axes(plane);
+    let [nx, ny] = plane.resolution;
     let mut seeds = Vec::with_capacity((nx * ny) as usize);
     for j in 0..ny {
         for i in 0..nx {
-            let a = ((i as f64 + 0.5) / nx as f64 - 0.5) * w;
-            let b = ((j as f64 + 0.5) / ny as f64 - 0.5) * h;
+            let a = (i as f64 + 0.5) / nx as f64 - 0.5;
+            let b = (j as f64 + 0.5) / ny as f64 - 0.5;
             seeds.push(c + a * u + b * v);
         }
     }

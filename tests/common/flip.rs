@@ -68,3 +68,33 @@ pub fn render_frame0(
     sphlux::headless::run(&loaded, &path, &sphlux::gpu::GpuOptions::default()).unwrap();
     image::open(dir.join("frame_00000.png")).unwrap().to_rgba8()
 }
+
+/// Compares `actual` with the committed reference image `reference` (relative to the crate)
+/// through FLIP, panicking above `max_mean` with the actual image and error map written out;
+/// `SPHLUX_BLESS=1` rewrites the reference instead. Returns the reference (None when blessed).
+pub fn check_reference(
+    name: &str,
+    reference: &str,
+    actual: &image::RgbaImage,
+    max_mean: f32,
+) -> Option<image::RgbaImage> {
+    let reference_path = Path::new(env!("CARGO_MANIFEST_DIR")).join(reference);
+    if std::env::var_os("SPHLUX_BLESS").is_some() {
+        actual.save(&reference_path).unwrap();
+        return None;
+    }
+    let expected = image::open(&reference_path)
+        .unwrap_or_else(|e| panic!("{reference}: {e} (SPHLUX_BLESS=1 writes it)"))
+        .to_rgba8();
+    assert_eq!(expected.dimensions(), actual.dimensions());
+    let (mean, map) = flip(&expected, actual);
+    eprintln!("{name}: mean FLIP {mean:.5} against {reference}");
+    if mean > max_mean {
+        let dir = write_failure(name, actual, &map);
+        panic!(
+            "mean FLIP {mean:.4} > {max_mean}: see {}/{name}_actual.png and {name}_flip.png",
+            dir.display()
+        );
+    }
+    Some(expected)
+}
