@@ -55,6 +55,27 @@ pub struct Cli {
     #[arg(long)]
     pub list_scenes: bool,
 
+    /// Window: take a screenshot (panels included) after N drawn frames.
+    #[arg(long, value_name = "N")]
+    pub screenshot_after: Option<u32>,
+
+    /// Window: the file for the --screenshot-after screenshot (default: the next free
+    /// captures/screenshot_NNNN.png).
+    #[arg(long, value_name = "FILE.png")]
+    pub screenshot: Option<PathBuf>,
+
+    /// Window: close once the --screenshot-after screenshot is written.
+    #[arg(long)]
+    pub exit: bool,
+
+    /// Headless: draw the window's panels into every frame (demo recordings).
+    #[arg(long)]
+    pub ui: bool,
+
+    /// Headless: also encode the frames as an MP4 (needs ffmpeg on PATH).
+    #[arg(long, value_name = "FILE.mp4")]
+    pub video: Option<PathBuf>,
+
     /// Use the first GPU adapter whose name contains this text (also WGPU_ADAPTER_NAME).
     #[arg(long, value_name = "NAME")]
     pub adapter: Option<String>,

@@ -131,8 +131,96 @@ fn remove_stale_frames(dir: &Path, keep: u32) -> usize {
     removed
 }
 
+/// Extras of headless output beyond the PNG frames.
+#[derive(Clone, Debug, Default)]
+pub struct HeadlessExtras {
+    /// Draw the window's panels into every frame (`--ui`, for demo recordings).
+    pub ui: bool,
+    /// Also encode the frames as an MP4 through ffmpeg (`--video FILE.mp4`).
+    pub video: Option<PathBuf>,
+}
+
 /// Renders every frame of `path` for `scene` into `scene.settings.output.dir`.
 pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::Result<RunReport> {
+    run_with(scene, path, gpu, &HeadlessExtras::default())
+}
+
+/// The panels drawn into headless frames: a fresh egui context fed a window of the frame's
+/// size and no input.
+struct HeadlessUi {
+    ctx: egui::Context,
+    overlay: crate::app::overlay::UiOverlay,
+    panel: crate::app::panel::PanelState,
+    first: bool,
+}
+
+impl HeadlessUi {
+    #[allow(clippy::too_many_arguments)]
+    fn draw(
+        &mut self,
+        gpu: &GpuContext,
+        target: &OffscreenTarget,
+        settings: &crate::settings::Settings,
+        status: &crate::app::live::SimStatus,
+        particles: u32,
+        camera: crate::camera::Camera,
+        frame_ms: f32,
+    ) {
+        let size = target.size;
+        let input = || egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(size.0 as f32, size.1 as f32),
+            )),
+            ..Default::default()
+        };
+        let info = crate::app::panel::PanelInfo {
+            status,
+            simulated: settings.simulation.enabled,
+            particles,
+            frame_ms,
+            adapter: &gpu.summary.name,
+            scene: &settings.name,
+            pass_times: &[],
+            timestamps: false,
+            counters: None,
+            recording: None,
+            camera,
+            size,
+            pixels_per_point: 1.0,
+        };
+        // The panels show the settings; edits (there is no input) would go nowhere.
+        let mut shown = settings.clone();
+        let mut run = |panel: &mut crate::app::panel::PanelState| {
+            self.ctx.run_ui(input(), |ui| {
+                crate::app::panel::ui(ui, &mut shown, panel, &info);
+            })
+        };
+        let mut full = run(&mut self.panel);
+        if std::mem::take(&mut self.first) {
+            // egui sizes some widgets on their first pass: draw the second, with the font
+            // textures of both.
+            let second = run(&mut self.panel);
+            full.textures_delta.append(second.textures_delta);
+            full.shapes = second.shapes;
+            full.pixels_per_point = second.pixels_per_point;
+        }
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        let extra = self
+            .overlay
+            .draw(gpu, &self.ctx, &mut encoder, &target.view, size, full);
+        gpu.queue
+            .submit(extra.into_iter().chain([encoder.finish()]));
+    }
+}
+
+/// [`run`] with `--ui` and `--video`.
+pub fn run_with(
+    scene: &LoadedScene,
+    path: &CameraPath,
+    gpu: &GpuOptions,
+    extras: &HeadlessExtras,
+) -> anyhow::Result<RunReport> {
     let started = Instant::now();
     let settings = &scene.settings;
     let out_dir = PathBuf::from(&settings.output.dir);
@@ -181,6 +269,20 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
     };
     let mut renderer = FrameRenderer::new(&ctx, OFFSCREEN_FORMAT);
     let target = OffscreenTarget::new(&ctx, width, height);
+    let mut video = match &extras.video {
+        Some(p) => Some(
+            crate::video::VideoEncoder::start(p, (width, height), settings.output.fps)
+                .map_err(anyhow::Error::msg)?,
+        ),
+        None => None,
+    };
+    let mut ui = extras.ui.then(|| HeadlessUi {
+        ctx: egui::Context::default(),
+        overlay: crate::app::overlay::UiOverlay::new(&ctx, OFFSCREEN_FORMAT),
+        panel: crate::app::panel::PanelState::new(&settings.name, &settings.view.capture_dir),
+        first: true,
+    });
+    let mut status = crate::app::live::SimStatus::default();
     let mut timer = GpuTimer::new(&ctx, 8);
     ctx.check_errors()?;
 
@@ -240,7 +342,7 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
             (None, Some(p)) => p,
             (None, None) => unreachable!("either the solver or the still particles exist"),
         };
-        let image = renderer.render_offscreen(
+        renderer.render_offscreen_unread(
             &ctx,
             &target,
             &FrameInputs {
@@ -257,6 +359,31 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
             },
             &mut timer,
         )?;
+        if let Some(ui) = ui.as_mut() {
+            if let Some(s) = &simulation {
+                status.time = s.time;
+                status.dt = s.last_dt;
+                status.steps += s.steps;
+                status.avg_density_error = s.avg_density_error;
+                status.max_density_error = s.max_density_error;
+            }
+            let ms = records
+                .last()
+                .map_or(0.0, |r: &FrameRecord| r.wall_ms as f32);
+            ui.draw(
+                &ctx,
+                &target,
+                settings,
+                &status,
+                particles.count,
+                camera,
+                ms,
+            );
+        }
+        let image = target.read(&ctx)?;
+        if let Some(v) = video.as_mut() {
+            v.push(image.as_raw()).map_err(anyhow::Error::msg)?;
+        }
         let gpu_times = timer.read(&ctx);
         ctx.check_errors()?;
         let file = format!("frame_{index:05}.png");
@@ -273,6 +400,10 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
         });
     }
     progress.finish();
+    if let Some(v) = video.take() {
+        let (file, n) = v.finish().map_err(anyhow::Error::msg)?;
+        log::info!("encoded {n} frames to {}", file.display());
+    }
 
     let report = RunReport {
         sphlux_version: env!("CARGO_PKG_VERSION"),

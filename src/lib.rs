@@ -26,3 +26,4 @@ pub mod render;
 pub mod scene;
 pub mod settings;
 pub mod sim;
+pub mod video;

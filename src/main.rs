@@ -91,16 +91,43 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     loaded.settings = settings::apply_overrides(loaded.settings, &overrides)?;
     // Resolve the camera path before anything is written, so a bad one leaves no frames.
     let path = loaded.camera_path()?;
-    if !cli.headless {
-        match app::display_available() {
-            Ok(event_loop) => return app::run_window(event_loop, loaded, path, gpu),
-            Err(why) => eprintln!(
-                "no display ({why}): rendering headless to {}",
-                loaded.settings.output.dir
-            ),
+    if cli.exit && cli.screenshot_after.is_none() {
+        anyhow::bail!("--exit closes the window after the --screenshot-after screenshot: give --screenshot-after N too");
+    }
+    if let Some(v) = &cli.video {
+        if v.extension().and_then(|e| e.to_str()) != Some("mp4") {
+            anyhow::bail!("--video {}: the file needs the extension .mp4", v.display());
+        }
+        if !sphlux::video::ffmpeg_available() {
+            anyhow::bail!("--video {}: {}", v.display(), sphlux::video::NO_FFMPEG);
         }
     }
-    let report = headless::run(&loaded, &path, &gpu)?;
+    if !cli.headless {
+        match app::display_available() {
+            Ok(event_loop) => {
+                let options = app::WindowOptions {
+                    screenshot_after: cli.screenshot_after,
+                    screenshot_file: cli.screenshot.clone(),
+                    exit_after_screenshot: cli.exit,
+                };
+                return app::run_window(event_loop, loaded, path, gpu, options);
+            }
+            Err(why) => {
+                if cli.screenshot_after.is_some() {
+                    anyhow::bail!("--screenshot-after needs a window, and there is no display ({why}); run under `xvfb-run -a` or use --headless");
+                }
+                eprintln!(
+                    "no display ({why}): rendering headless to {}",
+                    loaded.settings.output.dir
+                )
+            }
+        }
+    }
+    let extras = headless::HeadlessExtras {
+        ui: cli.ui,
+        video: cli.video.clone(),
+    };
+    let report = headless::run_with(&loaded, &path, &gpu, &extras)?;
     eprintln!(
         "wrote {} frames of \"{}\" ({} particles, {}x{}) to {} in {:.1} s",
         report.frames.len(),

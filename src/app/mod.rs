@@ -1,25 +1,36 @@
-//! The interactive window: winit 0.30 + egui over the same render seam as headless output.
-//! Drag with the left mouse button to orbit, scroll to zoom. The full panels come later; this
-//! window already edits the settings tree that scene files and `--set` write.
+//! The interactive window: winit 0.30 + egui over the render path headless output uses. Each
+//! frame draws the scene and the panels into a canvas (as headless draws into its offscreen
+//! target), copies it to the window, and reads it back asynchronously for screenshots and
+//! recordings. The solver runs decoupled from drawing (see `view.*` in the settings) and
+//! nothing waits for the GPU except what the user asks to wait for (measure, save on exit).
 
-mod panel;
+mod canvas;
+pub mod capture;
+pub mod live;
+pub mod overlay;
+pub mod panel;
+pub mod replay;
 
-use std::sync::Arc;
+use std::path::PathBuf;
+use std::sync::{mpsc, Arc};
 use std::time::Instant;
 
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, EventLoop};
+use winit::keyboard::ModifiersState;
 use winit::window::{Window, WindowId};
 
 use crate::camera::{CameraPath, OrbitController};
-use crate::gpu::{GpuContext, GpuOptions, GpuTimer};
-use crate::render::{FrameInputs, FrameRenderer};
-use crate::scene::{sample_particles, LoadedScene};
+use crate::gpu::{AsyncReadback, GpuContext, GpuOptions};
+use crate::render::OFFSCREEN_FORMAT;
+use crate::scene::LoadedScene;
 use crate::settings::Settings;
-use crate::sim::gpu::GpuSolver;
-use crate::sim::setup::SolverSetup;
-use crate::sim::ParticleBuffers;
+use canvas::{BlitRenderer, Canvas};
+use capture::Recorder;
+use live::{LiveScene, SyncOutcome};
+use overlay::UiOverlay;
+use panel::{Action, PanelInfo, PanelState};
 
 /// Opens the platform event loop if a display is reachable; says why not otherwise.
 pub fn display_available() -> Result<EventLoop<()>, String> {
@@ -33,18 +44,31 @@ pub fn display_available() -> Result<EventLoop<()>, String> {
     EventLoop::new().map_err(|e| format!("cannot open the event loop: {e}"))
 }
 
+/// Command-line extras of the window.
+#[derive(Clone, Debug, Default)]
+pub struct WindowOptions {
+    /// Take a screenshot after this many drawn frames.
+    pub screenshot_after: Option<u32>,
+    /// Where that screenshot goes (default: the next free name in `view.capture_dir`).
+    pub screenshot_file: Option<PathBuf>,
+    /// Close the window once that screenshot is written.
+    pub exit_after_screenshot: bool,
+}
+
 /// Runs the window until it is closed.
 pub fn run_window(
     event_loop: EventLoop<()>,
     scene: LoadedScene,
     path: CameraPath,
     gpu: GpuOptions,
+    options: WindowOptions,
 ) -> anyhow::Result<()> {
     let mut app = App {
         settings: scene.settings.clone(),
         scene,
-        start_camera: path.camera_at(0.0),
+        path,
         gpu,
+        options,
         state: None,
         error: None,
     };
@@ -58,10 +82,19 @@ pub fn run_window(
 struct App {
     scene: LoadedScene,
     settings: Settings,
-    start_camera: crate::camera::Camera,
+    path: CameraPath,
     gpu: GpuOptions,
+    options: WindowOptions,
     state: Option<WindowState>,
     error: Option<anyhow::Error>,
+}
+
+/// Why the canvas is being read back.
+#[derive(Default)]
+struct GrabRequest {
+    screenshot: Option<PathBuf>,
+    /// Exit once the screenshot is written (`--exit`).
+    then_exit: bool,
 }
 
 struct WindowState {
@@ -69,25 +102,44 @@ struct WindowState {
     surface: wgpu::Surface<'static>,
     config: wgpu::SurfaceConfiguration,
     ctx: GpuContext,
-    renderer: FrameRenderer,
-    /// The running simulation, or the still particles when `simulation.enabled` is false.
-    solver: Option<GpuSolver>,
-    still: Option<ParticleBuffers>,
-    /// Surface flags of the still particles, for the volume renderer.
-    still_fields: Option<wgpu::Buffer>,
-    /// Wall-clock start of the simulation; it runs in real time or slower.
-    sim_clock: Instant,
-    timer: GpuTimer,
-    /// The stream feather tracer, retracing every frame while `feathers.enabled`.
-    tracer: crate::feathers::gpu::FeatherTracer,
+    live: LiveScene,
+    blit: BlitRenderer,
+    canvas: Canvas,
+    grab: AsyncReadback,
+    /// What the grab in flight is for.
+    grab_for: Option<GrabRequest>,
+    /// Asked for and not yet started (a grab was in flight).
+    pending: GrabRequest,
+    recorder: Option<Recorder>,
+    overlay: UiOverlay,
     egui_ctx: egui::Context,
     egui_state: egui_winit::State,
-    egui_renderer: egui_wgpu::Renderer,
+    panel: PanelState,
     orbit: OrbitController,
-    dragging: bool,
+    home: OrbitController,
+    /// The mouse button dragging the camera, if any.
+    drag: Option<MouseButton>,
+    modifiers: ModifiersState,
     cursor: Option<(f64, f64)>,
     last_frame: Instant,
     frame_ms: f32,
+    frames: u32,
+    vsync: bool,
+    done_tx: mpsc::Sender<Result<String, String>>,
+    done_rx: mpsc::Receiver<Result<String, String>>,
+    /// Exit when the screenshot written by the next message is done.
+    exit_on_saved: bool,
+    last_sync_error: Option<String>,
+}
+
+fn present_mode(vsync: bool, caps: &wgpu::SurfaceCapabilities) -> wgpu::PresentMode {
+    if vsync {
+        wgpu::PresentMode::AutoVsync
+    } else if caps.present_modes.contains(&wgpu::PresentMode::Immediate) {
+        wgpu::PresentMode::Immediate
+    } else {
+        wgpu::PresentMode::AutoNoVsync
+    }
 }
 
 impl App {
@@ -95,16 +147,14 @@ impl App {
         let attrs = Window::default_attributes()
             .with_title(format!("sphlux — {}", self.settings.name))
             .with_inner_size(winit::dpi::PhysicalSize::new(
-                self.settings.output.width.max(640),
-                self.settings.output.height.max(400),
+                self.settings.output.width.max(1280),
+                self.settings.output.height.max(720),
             ));
         let window = Arc::new(event_loop.create_window(attrs)?);
         let instance = GpuContext::create_instance();
         let surface = instance.create_surface(window.clone())?;
         let ctx = pollster::block_on(GpuContext::new(instance, Some(&surface), &self.gpu))?;
         let caps = surface.get_capabilities(&ctx.adapter);
-        // The surface is configured with a plain (non-sRGB) format, as egui wants, and the scene
-        // renders through an sRGB view of the same texture, as headless output does.
         let format = caps
             .formats
             .first()
@@ -113,36 +163,30 @@ impl App {
                 anyhow::anyhow!("the window surface supports no formats on this adapter")
             })?
             .remove_srgb_suffix();
-        let scene_format = format.add_srgb_suffix();
+        // The canvas holds sRGB bytes; an sRGB view of the surface takes them unchanged.
+        let view_format = format.add_srgb_suffix();
         let size = window.inner_size();
+        let vsync = self.settings.view.vsync;
         let config = wgpu::SurfaceConfiguration {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
             format,
             width: size.width.max(1),
             height: size.height.max(1),
-            present_mode: wgpu::PresentMode::AutoVsync,
+            present_mode: present_mode(vsync, &caps),
             desired_maximum_frame_latency: 2,
             alpha_mode: caps.alpha_modes[0],
-            view_formats: if scene_format != format {
-                vec![scene_format]
+            view_formats: if view_format != format {
+                vec![view_format]
             } else {
                 vec![]
             },
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
         surface.configure(&ctx.device, &config);
-        let set = sample_particles(&self.settings);
-        let (solver, still) = if self.settings.simulation.enabled {
-            let setup = SolverSetup::from_settings(&self.settings);
-            (Some(GpuSolver::new(&ctx, &setup)?), None)
-        } else {
-            (None, Some(ParticleBuffers::upload(&ctx, &set, set.len())?))
-        };
-        let still_fields = still.as_ref().map(|_| {
-            crate::sim::still_fields(&ctx, &set, self.settings.simulation.particle_spacing)
-        });
-        let renderer = FrameRenderer::new(&ctx, scene_format);
-        let timer = GpuTimer::new(&ctx, 8);
+        let live = LiveScene::new(&ctx, &self.settings, OFFSCREEN_FORMAT)?;
+        let blit = BlitRenderer::new(&ctx, view_format);
+        let canvas = blit.canvas(&ctx, (config.width, config.height));
+        let grab = AsyncReadback::for_texture(&ctx, config.width, config.height);
         let egui_ctx = egui::Context::default();
         let egui_state = egui_winit::State::new(
             egui_ctx.clone(),
@@ -152,28 +196,46 @@ impl App {
             None,
             Some(ctx.device.limits().max_texture_dimension_2d as usize),
         );
-        let egui_renderer = egui_wgpu::Renderer::new(&ctx.device, format, Default::default());
-        let tracer = crate::feathers::gpu::FeatherTracer::new(&ctx);
+        let overlay = UiOverlay::new(&ctx, OFFSCREEN_FORMAT);
+        let home = OrbitController::from_camera(&self.path.camera_at(0.0));
+        let (done_tx, done_rx) = mpsc::channel();
+        let builtin = crate::scene::list_builtin()
+            .iter()
+            .any(|(n, _)| *n == self.settings.name);
+        let scene_name = if builtin {
+            self.settings.name.clone()
+        } else {
+            self.scene.source.clone()
+        };
         Ok(WindowState {
             window,
             surface,
             config,
             ctx,
-            renderer,
-            solver,
-            still,
-            still_fields,
-            sim_clock: Instant::now(),
-            tracer,
-            timer,
+            live,
+            blit,
+            canvas,
+            grab,
+            grab_for: None,
+            pending: GrabRequest::default(),
+            recorder: None,
+            overlay,
             egui_ctx,
             egui_state,
-            egui_renderer,
-            orbit: OrbitController::from_camera(&self.start_camera),
-            dragging: false,
+            panel: PanelState::new(&scene_name, &self.settings.view.capture_dir),
+            orbit: home.clone(),
+            home,
+            drag: None,
+            modifiers: ModifiersState::empty(),
             cursor: None,
             last_frame: Instant::now(),
             frame_ms: 0.0,
+            frames: 0,
+            vsync,
+            done_tx,
+            done_rx,
+            exit_on_saved: false,
+            last_sync_error: None,
         })
     }
 }
@@ -198,21 +260,35 @@ impl ApplicationHandler for App {
         };
         let consumed = st.egui_state.on_window_event(&st.window, &event).consumed;
         match event {
-            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::CloseRequested => {
+                finish_recording(st);
+                event_loop.exit();
+            }
             WindowEvent::Resized(size) => {
                 st.config.width = size.width.max(1);
                 st.config.height = size.height.max(1);
                 st.surface.configure(&st.ctx.device, &st.config);
             }
-            WindowEvent::MouseInput {
-                state,
-                button: MouseButton::Left,
-                ..
-            } => st.dragging = state == ElementState::Pressed && !consumed,
+            WindowEvent::ModifiersChanged(m) => st.modifiers = m.state(),
+            WindowEvent::MouseInput { state, button, .. } => {
+                if state == ElementState::Pressed {
+                    if !consumed && !st.egui_ctx.is_pointer_over_egui() {
+                        st.drag = Some(button);
+                    }
+                } else if st.drag == Some(button) {
+                    st.drag = None;
+                }
+            }
             WindowEvent::CursorMoved { position, .. } => {
-                if let (true, Some((x, y))) = (st.dragging, st.cursor) {
-                    st.orbit
-                        .drag((position.x - x) as f32, (position.y - y) as f32);
+                if let (Some(button), Some((x, y))) = (st.drag, st.cursor) {
+                    let (dx, dy) = ((position.x - x) as f32, (position.y - y) as f32);
+                    let pan = matches!(button, MouseButton::Right | MouseButton::Middle)
+                        || st.modifiers.shift_key();
+                    if pan {
+                        st.orbit.pan(dx, dy, st.config.height as f32);
+                    } else if button == MouseButton::Left {
+                        st.orbit.drag(dx, dy);
+                    }
                 }
                 st.cursor = Some((position.x, position.y));
             }
@@ -224,9 +300,23 @@ impl ApplicationHandler for App {
                 st.orbit.zoom(lines);
             }
             WindowEvent::RedrawRequested => {
-                if let Err(e) = redraw(st, &mut self.settings, &self.scene) {
-                    self.error = Some(e);
-                    event_loop.exit();
+                match redraw(
+                    st,
+                    &mut self.settings,
+                    &mut self.scene,
+                    &mut self.path,
+                    &self.options,
+                ) {
+                    Ok(true) => {}
+                    Ok(false) => {
+                        finish_recording(st);
+                        event_loop.exit();
+                    }
+                    Err(e) => {
+                        finish_recording(st);
+                        self.error = Some(e);
+                        event_loop.exit();
+                    }
                 }
             }
             _ => {}
@@ -240,174 +330,365 @@ impl ApplicationHandler for App {
     }
 }
 
+fn finish_recording(st: &mut WindowState) {
+    if let Some(r) = st.recorder.take() {
+        match r.finish() {
+            Ok(m) => log::info!("{m}"),
+            Err(e) => log::error!("{e}"),
+        }
+    }
+}
+
+/// One frame. Returns false when the window should close.
 fn redraw(
     st: &mut WindowState,
     settings: &mut Settings,
-    scene: &LoadedScene,
-) -> anyhow::Result<()> {
+    scene: &mut LoadedScene,
+    path: &mut CameraPath,
+    options: &WindowOptions,
+) -> anyhow::Result<bool> {
+    let now = Instant::now();
+    let wall_dt = (now - st.last_frame).as_secs_f32().min(0.25);
+    st.frame_ms = if st.frame_ms == 0.0 {
+        wall_dt * 1e3
+    } else {
+        0.9 * st.frame_ms + 0.1 * wall_dt * 1e3
+    };
+    st.last_frame = now;
+
+    // Results of background writers.
+    while let Ok(r) = st.done_rx.try_recv() {
+        match r {
+            Ok(m) => {
+                st.panel.say(m);
+                if std::mem::take(&mut st.exit_on_saved) {
+                    return Ok(false);
+                }
+            }
+            Err(e) => {
+                st.panel.say(format!("error: {e}"));
+                if st.exit_on_saved {
+                    anyhow::bail!("{e}");
+                }
+            }
+        }
+    }
+
+    // The settings edited last frame reach the solver and renderer.
+    match st.live.sync(&st.ctx, settings) {
+        Ok(SyncOutcome::Rebuilt) => {
+            st.panel
+                .say("the particles changed: the scene starts again");
+            st.last_sync_error = None;
+        }
+        Ok(_) => st.last_sync_error = None,
+        Err(e) => {
+            let e = format!("not applied: {e:#}");
+            if st.last_sync_error.as_deref() != Some(&e) {
+                st.panel.say(e.clone());
+                st.last_sync_error = Some(e);
+            }
+        }
+    }
+    if st.vsync != settings.view.vsync {
+        st.vsync = settings.view.vsync;
+        let caps = st.surface.get_capabilities(&st.ctx.adapter);
+        st.config.present_mode = present_mode(st.vsync, &caps);
+        st.surface.configure(&st.ctx.device, &st.config);
+    }
+    let size = (st.config.width, st.config.height);
+    if st.canvas.size != size {
+        st.canvas = st.blit.canvas(&st.ctx, size);
+        if st.grab.is_idle() {
+            st.grab = AsyncReadback::for_texture(&st.ctx, size.0, size.1);
+        }
+    }
+
+    let camera = if settings.view.follow_path {
+        path.camera_at(st.live.time())
+    } else {
+        st.orbit.camera()
+    };
+
+    // Panels first, so this frame already shows their edits.
+    let raw = st.egui_state.take_egui_input(&st.window);
+    let info = PanelInfo {
+        status: &st.live.status,
+        simulated: st.live.solver.is_some(),
+        particles: st.live.particle_count(),
+        frame_ms: st.frame_ms,
+        adapter: &st.ctx.summary.name,
+        scene: &scene.settings.name,
+        pass_times: &st.live.pass_times,
+        timestamps: st.live.timer.supported(),
+        counters: st.live.counters,
+        recording: st
+            .recorder
+            .as_ref()
+            .map(|r| (r.target.display().to_string(), r.frames)),
+        camera,
+        size,
+        pixels_per_point: st.window.scale_factor() as f32,
+    };
+    let mut actions = Vec::new();
+    let full = st.egui_ctx.run_ui(raw, |ui| {
+        actions = panel::ui(ui, settings, &mut st.panel, &info);
+    });
+    st.egui_state
+        .handle_platform_output(&st.window, full.platform_output.clone());
+    for action in actions {
+        handle_action(st, settings, scene, path, action, &camera)?;
+    }
+    if let Some(n) = options.screenshot_after {
+        if st.frames == n {
+            // A settled frame: the solver has reached its target time.
+            st.live.settle(&st.ctx, settings)?;
+            st.pending.screenshot = Some(options.screenshot_file.clone().unwrap_or_else(|| {
+                capture::next_free(
+                    std::path::Path::new(&settings.view.capture_dir),
+                    "screenshot",
+                    "png",
+                )
+            }));
+            st.pending.then_exit = options.exit_after_screenshot;
+        }
+    }
+
+    let mut encoder = st.ctx.device.create_command_encoder(&Default::default());
+    st.live.advance(
+        &st.ctx,
+        &mut encoder,
+        settings,
+        wall_dt,
+        settings.view.playing,
+    );
+    if let Err(e) = st.live.render(
+        &st.ctx,
+        &mut encoder,
+        &st.canvas.view,
+        size,
+        &camera,
+        settings,
+    ) {
+        // E.g. too many feather seeds for this GPU: say so and go on without them.
+        st.panel.say(format!("error: {e:#}"));
+        settings.feathers.enabled = false;
+        return Ok(true);
+    }
+    let extra = st.overlay.draw(
+        &st.ctx,
+        &st.egui_ctx,
+        &mut encoder,
+        &st.canvas.view,
+        size,
+        full,
+    );
+    // Read the canvas back for a screenshot or the recording.
+    let wants_grab = st.pending.screenshot.is_some() || st.recorder.is_some();
+    if wants_grab && st.grab.encode_texture(&mut encoder, &st.canvas.texture) {
+        st.grab_for = Some(std::mem::take(&mut st.pending));
+    }
+
     let frame = match st.surface.get_current_texture() {
-        wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
+        wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => {
+            Some(f)
+        }
         wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
             st.surface.configure(&st.ctx.device, &st.config);
-            return Ok(());
+            None
         }
-        wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
-            return Ok(())
-        }
+        wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => None,
         other => anyhow::bail!(
             "cannot draw to the window: {other:?}. Update the GPU driver or run with --headless."
         ),
     };
-    let view = frame.texture.create_view(&Default::default());
-    let scene_view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
-        format: Some(st.renderer.color_format()),
-        ..Default::default()
-    });
-    let size = (st.config.width, st.config.height);
-
-    // Advance the simulation towards the wall-clock time, at most one frame (1/30 s) of scene
-    // time per drawn frame, so a slow machine shows slow motion rather than skipping. (A
-    // blocking step per frame; issue 6 decouples the solver from the frame rate.)
-    if let Some(solver) = st.solver.as_mut() {
-        let target = st
-            .sim_clock
-            .elapsed()
-            .as_secs_f32()
-            .min(solver.time() + 1.0 / 30.0);
-        if target > solver.time() {
-            if let Err(e) = solver.advance_to(&st.ctx, target) {
-                log::error!("{e}");
-                st.still = None;
-                st.solver = None;
-                return Err(e.into());
-            }
-        }
+    if let Some(f) = &frame {
+        let view = f.texture.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(f.texture.format().add_srgb_suffix()),
+            ..Default::default()
+        });
+        st.blit.draw(&mut encoder, &st.canvas, &view);
     }
-    // The feathers trace the fluxes of a transport pass: take a first microsecond step.
-    if let Some(solver) = st.solver.as_mut() {
-        if settings.feathers.enabled && solver.time() == 0.0 {
-            solver.advance_to(&st.ctx, crate::feathers::gpu::FIRST_FLUX_TIME)?;
-        }
-    }
-    let (particles, fields) = match (&st.solver, &st.still) {
-        (Some(s), _) => (&s.particles, Some(s.fields())),
-        (None, Some(p)) => (p, st.still_fields.as_ref()),
-        (None, None) => anyhow::bail!("no particles to draw"),
-    };
-
-    // UI first, so this frame already shows its edits.
-    let raw = st.egui_state.take_egui_input(&st.window);
-    let stats = panel::Stats {
-        simulated: st.solver.is_some(),
-        particles: particles.count,
-        frame_ms: st.frame_ms,
-        adapter: &st.ctx.summary.name,
-        scene: &scene.source,
-    };
-    let mut full = st
-        .egui_ctx
-        .run_ui(raw, |ui| panel::ui(ui, settings, &stats));
-    st.egui_state
-        .handle_platform_output(&st.window, full.platform_output);
-    let prims = st.egui_ctx.tessellate(full.shapes, full.pixels_per_point);
-
-    st.timer.begin_frame();
-    let mut encoder = st.ctx.device.create_command_encoder(&Default::default());
-    let camera = st.orbit.camera();
-    // Retrace the stream feathers every frame, on the state the solver just reached.
-    let mut feathers = None;
-    if let (Some(solver), true) = (&st.solver, settings.feathers.enabled) {
-        match st.tracer.trace(
-            &st.ctx,
-            &mut encoder,
-            &solver.flux_sources(),
-            &settings.feathers,
-            Some(&mut st.timer),
-        ) {
-            Ok(_) => {
-                feathers = st.tracer.lines(
-                    &settings.feathers,
-                    crate::feathers::gpu::concentration_ref(&solver.particles),
-                )
-            }
-            Err(e) => {
-                // Too many seeds or steps for this GPU: say so and draw none.
-                log::error!("{e}");
-                settings.feathers.enabled = false;
-            }
-        }
-    }
-    st.renderer.render(
-        &st.ctx,
-        &mut encoder,
-        &scene_view,
-        size,
-        &FrameInputs {
-            camera: &camera,
-            settings: &settings.render,
-            boundaries: &settings.boundaries,
-            particle_spacing: settings.simulation.particle_spacing,
-            particles,
-            fields,
-            feathers,
-        },
-        &mut st.timer,
-    );
-
-    let screen = egui_wgpu::ScreenDescriptor {
-        size_in_pixels: [size.0, size.1],
-        pixels_per_point: full.pixels_per_point,
-    };
-    for (id, deltas) in &full.textures_delta.set {
-        for delta in deltas {
-            st.egui_renderer
-                .update_texture(&st.ctx.device, &st.ctx.queue, *id, delta);
-        }
-    }
-    let extra = st.egui_renderer.update_buffers(
-        &st.ctx.device,
-        &st.ctx.queue,
-        &mut encoder,
-        &prims,
-        &screen,
-    );
-    {
-        let mut pass = encoder
-            .begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("egui"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Load,
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            })
-            .forget_lifetime();
-        st.egui_renderer.render(&mut pass, &prims, &screen);
-    }
-    for id in &full.textures_delta.free {
-        st.egui_renderer.free_texture(id);
-    }
-    // Applied above; egui checks (in debug builds) that no delta is dropped unhandled.
-    full.textures_delta.clear();
     st.ctx
         .queue
         .submit(extra.into_iter().chain([encoder.finish()]));
-    st.ctx.queue.present(frame);
-    st.ctx.check_errors()?;
-    // A volume frame that lacked room for its particle–cell pairs; the next one has it.
-    if st.renderer.grow_if_needed(&st.ctx)? {
-        st.window.request_redraw();
+    if let Some(f) = frame {
+        st.ctx.queue.present(f);
     }
-    let now = Instant::now();
-    st.frame_ms = 0.9 * st.frame_ms + 0.1 * (now - st.last_frame).as_secs_f32() * 1e3;
-    st.last_frame = now;
+    st.live.after_submit(&st.ctx)?;
+    st.grab.submitted();
+    take_grab(st, settings, false)?;
+    st.frames += 1;
+    Ok(true)
+}
+
+/// Hands a canvas read back to the screenshot writer or the recorder.
+fn take_grab(st: &mut WindowState, settings: &Settings, wait: bool) -> anyhow::Result<()> {
+    let bytes = if wait || st.grab_for.as_ref().is_some_and(|g| g.then_exit) {
+        // `--exit` wants this very frame: wait for it.
+        st.grab.wait(&st.ctx)
+    } else {
+        st.grab.try_take(&st.ctx)
+    };
+    let Some(bytes) = bytes else { return Ok(()) };
+    let request = st.grab_for.take().unwrap_or_default();
+    let image = image::RgbaImage::from_raw(st.canvas.size.0, st.canvas.size.1, bytes?);
+    let Some(image) = image else {
+        // The window was resized while the grab was in flight.
+        return Ok(());
+    };
+    if let Some(r) = st.recorder.as_mut() {
+        r.push(image.clone());
+    }
+    if let Some(file) = request.screenshot {
+        st.exit_on_saved = request.then_exit;
+        capture::save_screenshot(file, image, st.done_tx.clone());
+    }
+    let _ = settings;
     Ok(())
+}
+
+fn handle_action(
+    st: &mut WindowState,
+    settings: &mut Settings,
+    scene: &mut LoadedScene,
+    path: &mut CameraPath,
+    action: Action,
+    camera: &crate::camera::Camera,
+) -> anyhow::Result<()> {
+    let capture_dir = PathBuf::from(&settings.view.capture_dir);
+    match action {
+        Action::Step => st.live.step_frame(),
+        Action::Reset => {
+            if let Err(e) = st.live.reset(&st.ctx, settings) {
+                st.panel.say(format!("error: {e:#}"));
+            }
+        }
+        Action::LoadScene(name) => match crate::scene::load(&name) {
+            Ok(loaded) => match loaded.camera_path() {
+                Ok(p) => {
+                    let view = settings.view.clone();
+                    *settings = loaded.settings.clone();
+                    settings.view = view;
+                    *scene = loaded;
+                    *path = p;
+                    st.home = OrbitController::from_camera(&path.camera_at(0.0));
+                    st.orbit = st.home.clone();
+                    st.live.reset(&st.ctx, settings)?;
+                    st.window.set_title(&format!("sphlux — {}", settings.name));
+                    st.panel.say(format!("loaded {}", scene.source));
+                }
+                Err(e) => st.panel.say(format!("error: {e}")),
+            },
+            Err(e) => st.panel.say(format!("error: {e}")),
+        },
+        Action::Screenshot => {
+            st.pending.screenshot = Some(capture::next_free(&capture_dir, "screenshot", "png"));
+        }
+        Action::ToggleRecording => match st.recorder.take() {
+            Some(r) => {
+                st.panel.say("finishing the recording…");
+                let tx = st.done_tx.clone();
+                std::thread::spawn(move || {
+                    let _ = tx.send(r.finish());
+                });
+            }
+            None => {
+                match Recorder::start(
+                    &capture_dir,
+                    settings.view.record,
+                    st.canvas.size,
+                    settings.output.fps,
+                ) {
+                    Ok(r) => {
+                        st.panel.say(format!("recording to {}", r.target.display()));
+                        st.recorder = Some(r);
+                    }
+                    Err(e) => st.panel.say(format!("error: {e}")),
+                }
+            }
+        },
+        Action::SaveScene => {
+            let file = PathBuf::from(&st.panel.scene_file);
+            let fps = settings.output.fps;
+            let frame = (st.live.time() * fps + 1e-3).floor() as u32;
+            let held = (!settings.view.follow_path).then_some(camera);
+            let mut s = replay::replay_settings(settings, path, held, frame);
+            s.output.width = st.canvas.size.0;
+            s.output.height = st.canvas.size.1;
+            match replay::save_scene(&file, &s) {
+                Ok(()) => st.panel.say(format!(
+                    "saved {}: `sphlux --headless --scene {}` renders this view as its frame {frame}",
+                    file.display(),
+                    file.display()
+                )),
+                Err(e) => st.panel.say(format!("error: {e}")),
+            }
+        }
+        Action::ResetCamera => {
+            st.orbit = st.home.clone();
+        }
+        Action::AddKeyframe => {
+            let keys = &mut settings.camera.keyframes;
+            if settings.camera.file.is_some() || settings.camera.orbit.is_some() {
+                // Start a keyframe path of our own.
+                settings.camera.file = None;
+                settings.camera.orbit = None;
+                keys.clear();
+            }
+            let t = st.live.time();
+            let t = match keys.last() {
+                Some(k) if k.time >= t => k.time + 1.0,
+                _ => t,
+            };
+            keys.push(replay::keyframe(camera, t));
+            st.panel
+                .say(format!("keyframe {} at t = {t:.2} s", keys.len()));
+            refresh_path(st, settings, scene, path);
+        }
+        Action::ClearKeyframes => {
+            settings.camera.keyframes.clear();
+            refresh_path(st, settings, scene, path);
+        }
+        Action::SaveCameraPath => {
+            let file = PathBuf::from(&st.panel.camera_file);
+            match replay::save_camera_path(&file, path) {
+                Ok(()) => st.panel.say(format!("saved {}", file.display())),
+                Err(e) => st.panel.say(format!("error: {e}")),
+            }
+        }
+        Action::LoadCameraPath => match crate::scene::load_camera_path(&st.panel.camera_file, None)
+        {
+            Ok(p) => {
+                replay::inline_camera(settings, &p);
+                *path = p;
+                st.panel
+                    .say(format!("loaded camera path {}", st.panel.camera_file));
+            }
+            Err(e) => st.panel.say(format!("error: {e}")),
+        },
+        Action::Measure => {
+            let size = st.canvas.size;
+            st.panel.measurement = Some(
+                st.live
+                    .measure_full_rate(&st.ctx, camera, settings, size)
+                    .map_err(|e| format!("{e:#}")),
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The camera path after an edit of `settings.camera`.
+fn refresh_path(
+    st: &mut WindowState,
+    settings: &Settings,
+    scene: &mut LoadedScene,
+    path: &mut CameraPath,
+) {
+    scene.settings.camera = settings.camera.clone();
+    match scene.camera_path() {
+        Ok(p) => *path = p,
+        Err(e) => st.panel.say(format!("error: {e}")),
+    }
 }

@@ -1,65 +1,566 @@
-//! The one panel of the minimal window: render settings and statistics. Every control edits
-//! the settings tree, so what is set here can be replayed with `--set`.
+//! The window's panels. Every control edits the one settings tree (`Settings`), so whatever is
+//! set here a scene file and `--set key.path=value` can set too; buttons that do something
+//! (reset, screenshot, save) come back as [`Action`]s for the window to carry out.
 
-use crate::settings::{Quantity, Settings};
+use std::collections::VecDeque;
 
-pub struct Stats<'a> {
-    /// The solver runs (stream feathers need it).
+use glam::{Vec2, Vec3};
+
+use super::live::{Measurement, SimStatus};
+use crate::camera::Camera;
+use crate::feathers::decompose::FluxKind;
+use crate::gpu::PassTiming;
+use crate::render::raycast::gpu_types::FrameCounters;
+use crate::settings::{
+    Quantity, RecordFormat, RenderMode, Settings, VolumeDiagnostic, DEFAULT_OPACITY,
+};
+
+/// What a panel asks the window to do.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Action {
+    /// Advance one output frame (1/fps of scene time) while paused.
+    Step,
+    /// Start the scene again from the settings.
+    Reset,
+    /// Load a built-in scene or scene file.
+    LoadScene(String),
+    Screenshot,
+    ToggleRecording,
+    /// Write the settings and camera as a scene file (path in [`PanelState::scene_file`]).
+    SaveScene,
+    ResetCamera,
+    /// Append the current camera as a keyframe at the current scene time.
+    AddKeyframe,
+    ClearKeyframes,
+    SaveCameraPath,
+    LoadCameraPath,
+    /// Measure the current frame against full rate.
+    Measure,
+}
+
+/// Panel state that is not a setting (text being typed, messages, the last measurement).
+pub struct PanelState {
+    pub scenes: Vec<(String, String)>,
+    pub scene_choice: String,
+    pub scene_file: String,
+    pub camera_file: String,
+    pub messages: VecDeque<String>,
+    pub measurement: Option<Result<Measurement, String>>,
+    pub ffmpeg: bool,
+    /// The seed-plane handle is being dragged.
+    dragging_seed: bool,
+}
+
+impl PanelState {
+    pub fn new(scene: &str, capture_dir: &str) -> Self {
+        Self {
+            scenes: crate::scene::list_builtin(),
+            scene_choice: scene.to_string(),
+            scene_file: format!("{capture_dir}/scene.toml"),
+            camera_file: format!("{capture_dir}/camera_path.toml"),
+            messages: VecDeque::new(),
+            measurement: None,
+            ffmpeg: crate::video::ffmpeg_available(),
+            dragging_seed: false,
+        }
+    }
+
+    /// Shows `text` in the panel (and logs it).
+    pub fn say(&mut self, text: impl Into<String>) {
+        let text = text.into();
+        log::info!("{text}");
+        self.messages.push_front(text);
+        self.messages.truncate(6);
+    }
+}
+
+/// Read-only facts the panels show.
+pub struct PanelInfo<'a> {
+    pub status: &'a SimStatus,
     pub simulated: bool,
     pub particles: u32,
     pub frame_ms: f32,
     pub adapter: &'a str,
     pub scene: &'a str,
+    pub pass_times: &'a [PassTiming],
+    pub timestamps: bool,
+    pub counters: Option<FrameCounters>,
+    /// The recording in progress: where to, and frames so far.
+    pub recording: Option<(String, u32)>,
+    pub camera: Camera,
+    /// The frame's size in pixels and egui's points per pixel.
+    pub size: (u32, u32),
+    pub pixels_per_point: f32,
 }
 
-pub fn ui(ui: &mut egui::Ui, settings: &mut Settings, stats: &Stats<'_>) {
-    egui::Window::new("sphlux")
-        .default_pos([12.0, 12.0])
-        .resizable(false)
-        .show(ui.ctx(), |ui| {
-            ui.label(format!("scene: {}", stats.scene));
-            ui.label(format!(
-                "{} particles · {:.1} ms/frame",
-                stats.particles, stats.frame_ms
-            ));
-            ui.label(format!("adapter: {}", stats.adapter));
-            ui.separator();
+/// Draws the panels (when `settings.view.panels`) and the seed-plane handle; returns the
+/// actions asked for. Keyboard shortcuts are read here too.
+pub fn ui(
+    ui: &mut egui::Ui,
+    settings: &mut Settings,
+    state: &mut PanelState,
+    info: &PanelInfo<'_>,
+) -> Vec<Action> {
+    let ctx = ui.ctx().clone();
+    let mut actions = keyboard(&ctx, settings);
+    if !settings.view.panels {
+        return actions;
+    }
+    egui::Panel::left("sphlux panels")
+        .resizable(true)
+        .default_size(300.0)
+        .show(ui, |ui| {
+            ui.heading("sphlux");
+            ui.small(format!("{} · {}", info.scene, info.adapter));
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                simulation(ui, settings, state, info, &mut actions);
+                rendering(ui, settings);
+                feathers(ui, settings, info);
+                statistics(ui, settings, state, info, &mut actions);
+                camera(ui, settings, state, &mut actions);
+                capture(ui, settings, state, info, &mut actions);
+                if !state.messages.is_empty() {
+                    ui.separator();
+                    for m in &state.messages {
+                        ui.small(m);
+                    }
+                }
+            });
+        });
+    if settings.feathers.enabled {
+        seed_handle(&ctx, settings, state, info);
+    }
+    actions
+}
+
+/// Space play/pause, S screenshot, R record, F1 panels, Home camera reset (not while typing).
+pub fn keyboard(ctx: &egui::Context, settings: &mut Settings) -> Vec<Action> {
+    let mut actions = Vec::new();
+    if ctx.egui_wants_keyboard_input() {
+        return actions;
+    }
+    ctx.input(|i| {
+        if i.key_pressed(egui::Key::Space) {
+            settings.view.playing = !settings.view.playing;
+        }
+        if i.key_pressed(egui::Key::S) {
+            actions.push(Action::Screenshot);
+        }
+        if i.key_pressed(egui::Key::R) {
+            actions.push(Action::ToggleRecording);
+        }
+        if i.key_pressed(egui::Key::F1) {
+            settings.view.panels = !settings.view.panels;
+        }
+        if i.key_pressed(egui::Key::Home) {
+            actions.push(Action::ResetCamera);
+        }
+    });
+    actions
+}
+
+fn log_slider(ui: &mut egui::Ui, v: &mut f32, range: std::ops::RangeInclusive<f32>, text: &str) {
+    ui.add(
+        egui::Slider::new(v, range)
+            .logarithmic(true)
+            .smallest_positive(1e-9)
+            .text(text),
+    );
+}
+
+fn simulation(
+    ui: &mut egui::Ui,
+    settings: &mut Settings,
+    state: &mut PanelState,
+    info: &PanelInfo<'_>,
+    actions: &mut Vec<Action>,
+) {
+    egui::CollapsingHeader::new("Simulation")
+        .default_open(true)
+        .show(ui, |ui| {
+            ui.horizontal(|ui| {
+                let v = &mut settings.view;
+                let label = if v.playing { "Pause" } else { "Play" };
+                if ui.button(label).on_hover_text("space").clicked() {
+                    v.playing = !v.playing;
+                }
+                if ui
+                    .add_enabled(!v.playing, egui::Button::new("Step"))
+                    .on_hover_text("one output frame (1/fps) of scene time")
+                    .clicked()
+                {
+                    actions.push(Action::Step);
+                }
+                if ui.button("Reset").clicked() {
+                    actions.push(Action::Reset);
+                }
+            });
+            ui.horizontal(|ui| {
+                egui::ComboBox::from_id_salt("scene picker")
+                    .selected_text(state.scene_choice.clone())
+                    .show_ui(ui, |ui| {
+                        for (name, description) in &state.scenes {
+                            ui.selectable_value(&mut state.scene_choice, name.clone(), name)
+                                .on_hover_text(description);
+                        }
+                    });
+                if ui.button("load scene").clicked() {
+                    actions.push(Action::LoadScene(state.scene_choice.clone()));
+                }
+            });
+            let s = info.status;
+            if info.simulated {
+                ui.label(format!(
+                    "t = {:.3} s · dt = {:.2} ms · step {}",
+                    s.time,
+                    s.dt * 1e3,
+                    s.steps
+                ));
+                ui.label(format!(
+                    "{} particles · PCISPH {} iterations · ρ error {:.2} % (max {:.2} %)",
+                    info.particles,
+                    s.iterations,
+                    100.0 * s.avg_density_error,
+                    100.0 * s.max_density_error
+                ));
+            } else {
+                ui.label(format!(
+                    "{} still particles (simulation off)",
+                    info.particles
+                ));
+            }
+            if let Some(f) = &s.failure {
+                ui.colored_label(egui::Color32::LIGHT_RED, format!("stopped: {f}"));
+                ui.small("change the settings and reset");
+            }
+            let v = &mut settings.view;
+            ui.add(egui::Slider::new(&mut v.steps_per_frame, 1..=64).text("steps per frame"));
+            ui.add(
+                egui::Slider::new(&mut v.speed, 0.0..=4.0)
+                    .text("speed × real time")
+                    .custom_formatter(|x, _| {
+                        if x == 0.0 {
+                            "max".into()
+                        } else {
+                            format!("{x:.2}")
+                        }
+                    }),
+            )
+            .on_hover_text("0 = as fast as the steps per frame allow");
+            let sim = &mut settings.simulation;
+            ui.checkbox(&mut sim.enabled, "simulate (off: still particles)");
+            ui.horizontal(|ui| {
+                ui.label("gravity");
+                for g in &mut sim.gravity {
+                    ui.add(egui::DragValue::new(g).speed(0.05).range(-100.0..=100.0));
+                }
+            });
+            log_slider(ui, &mut sim.pressure.eta, 1e-4..=0.1, "η (density error)");
+            ui.add(
+                egui::Slider::new(&mut sim.pressure.max_iterations, 3..=200)
+                    .text("max PCISPH iterations"),
+            );
+            sim.pressure.min_iterations =
+                sim.pressure.min_iterations.min(sim.pressure.max_iterations);
+            let mut spacing_mm = sim.particle_spacing * 1e3;
+            if ui
+                .add(
+                    egui::DragValue::new(&mut spacing_mm)
+                        .speed(0.05)
+                        .range(0.5..=100.0)
+                        .prefix("spacing ")
+                        .suffix(" mm"),
+                )
+                .on_hover_text("restarts the scene")
+                .changed()
+            {
+                sim.particle_spacing = spacing_mm * 1e-3;
+            }
+            let many = settings.materials.len() > 1;
+            for m in &mut settings.materials {
+                let title = if many {
+                    format!("material “{}”", m.name)
+                } else {
+                    "material".into()
+                };
+                egui::CollapsingHeader::new(title)
+                    .default_open(!many)
+                    .show(ui, |ui| {
+                        log_slider(ui, &mut m.viscosity, 0.0..=0.1, "viscosity ν m²/s");
+                        ui.add(
+                            egui::Slider::new(&mut m.surface_tension, 0.0..=5.0)
+                                .text("surface tension γ"),
+                        );
+                        ui.add(egui::Slider::new(&mut m.adhesion, 0.0..=5.0).text("adhesion β"));
+                        log_slider(ui, &mut m.diffusivity, 0.0..=1e-2, "diffusivity D m²/s");
+                        log_slider(
+                            ui,
+                            &mut m.heat_conductivity,
+                            0.0..=100.0,
+                            "conductivity κ W/(m·K)",
+                        );
+                    });
+            }
+        });
+}
+
+fn rendering(ui: &mut egui::Ui, settings: &mut Settings) {
+    egui::CollapsingHeader::new("Rendering")
+        .default_open(true)
+        .show(ui, |ui| {
             let r = &mut settings.render;
-            egui::ComboBox::from_label("colour by")
+            let mode_label = |m: RenderMode| match m {
+                RenderMode::Particles => "particles",
+                RenderMode::Volume => "volume",
+                RenderMode::Surface => "surface",
+                RenderMode::VolumeSurface => "volume + surface",
+            };
+            egui::ComboBox::from_label("mode")
+                .selected_text(mode_label(r.mode))
+                .show_ui(ui, |ui| {
+                    for m in [
+                        RenderMode::Particles,
+                        RenderMode::Volume,
+                        RenderMode::Surface,
+                        RenderMode::VolumeSurface,
+                    ] {
+                        ui.selectable_value(&mut r.mode, m, mode_label(m));
+                    }
+                });
+            egui::ComboBox::from_label("quantity")
                 .selected_text(r.color_by.label())
                 .show_ui(ui, |ui| {
                     for q in Quantity::ALL {
                         ui.selectable_value(&mut r.color_by, q, q.label());
                     }
                 });
-            egui::ComboBox::from_label("colour map")
-                .selected_text(r.colormap.clone())
-                .show_ui(ui, |ui| {
-                    for a in crate::assets::TRANSFER_FUNCTIONS {
-                        let name = crate::assets::stem(a.path);
-                        ui.selectable_value(&mut r.colormap, name.to_string(), name);
-                    }
-                });
-            ui.add(egui::Slider::new(&mut r.particle_scale, 0.2..=3.0).text("particle size"));
+            transfer_function(ui, r);
+            let auto = r.range == [0.0, 0.0];
+            ui.horizontal(|ui| {
+                let mut manual = !auto;
+                if ui.checkbox(&mut manual, "range").changed() {
+                    r.range = if manual { [0.0, 1.0] } else { [0.0, 0.0] };
+                }
+                if manual {
+                    ui.add(egui::DragValue::new(&mut r.range[0]).speed(0.01));
+                    ui.add(egui::DragValue::new(&mut r.range[1]).speed(0.01));
+                } else {
+                    ui.small("auto (initial data)");
+                }
+            });
+            if r.mode == RenderMode::Particles {
+                ui.add(egui::Slider::new(&mut r.particle_scale, 0.2..=3.0).text("particle size"));
+            }
             ui.add(egui::Slider::new(&mut r.ambient, 0.0..=1.0).text("ambient"));
             ui.add(egui::Slider::new(&mut r.specular, 0.0..=1.0).text("specular"));
-            ui.checkbox(&mut r.show_boundaries, "show boundaries");
-            feathers(ui, settings, stats);
-            ui.small("drag: orbit · wheel: zoom");
+            ui.horizontal(|ui| {
+                ui.color_edit_button_rgb(&mut r.background);
+                ui.label("background");
+                ui.checkbox(&mut r.show_boundaries, "boundaries");
+            });
+            if r.mode.ray_cast() {
+                let v = &mut r.volume;
+                egui::CollapsingHeader::new("adaptive ray casting")
+                    .default_open(true)
+                    .show(ui, |ui| {
+                        ui.add(
+                            egui::Slider::new(&mut v.error_tolerance, 0.0..=0.5)
+                                .logarithmic(true)
+                                .smallest_positive(1e-4)
+                                .text("E_I")
+                                .custom_formatter(|x, _| {
+                                    if x == 0.0 {
+                                        "off".into()
+                                    } else {
+                                        format!("{x:.4}")
+                                    }
+                                }),
+                        )
+                        .on_hover_text("screen-space error tolerance; far left = off (full rate)");
+                        ui.add(egui::Slider::new(&mut v.relax, 0.0..=1.0).text("E_relax"));
+                        ui.checkbox(&mut v.super_pixels, "super-pixels");
+                        ui.checkbox(&mut v.greedy, "greedy sampling levels");
+                        ui.checkbox(&mut v.surface_detection, "surface detection");
+                        ui.checkbox(&mut v.adapt_surface_cells, "adapt surface cells");
+                        ui.checkbox(&mut v.merge_cells, "merge cells");
+                        egui::ComboBox::from_label("D_xy (bundle px)")
+                            .selected_text(v.bundle.to_string())
+                            .show_ui(ui, |ui| {
+                                for b in [4, 8, 16] {
+                                    ui.selectable_value(&mut v.bundle, b, b.to_string());
+                                }
+                            });
+                        egui::ComboBox::from_label("D_z (samples per cell)")
+                            .selected_text(v.samples_per_cell.to_string())
+                            .show_ui(ui, |ui| {
+                                for d in [2, 4, 8, 16, 32] {
+                                    ui.selectable_value(&mut v.samples_per_cell, d, d.to_string());
+                                }
+                            });
+                        log_slider(ui, &mut v.absorption, 1.0..=1000.0, "absorption 1/m");
+                        let diag_label = |d: VolumeDiagnostic| match d {
+                            VolumeDiagnostic::None => "none",
+                            VolumeDiagnostic::Cells => "cell classes",
+                            VolumeDiagnostic::Error => "error heat map",
+                        };
+                        egui::ComboBox::from_label("overlay")
+                            .selected_text(diag_label(v.diagnostic))
+                            .show_ui(ui, |ui| {
+                                for d in [
+                                    VolumeDiagnostic::None,
+                                    VolumeDiagnostic::Cells,
+                                    VolumeDiagnostic::Error,
+                                ] {
+                                    ui.selectable_value(&mut v.diagnostic, d, diag_label(d));
+                                }
+                            });
+                    });
+                if r.mode.shows_surface() {
+                    let s = &mut r.surface;
+                    ui.add(egui::Slider::new(&mut s.iso, 0.05..=0.95).text("surface iso"));
+                    ui.add(egui::Slider::new(&mut s.opacity, 0.0..=1.0).text("surface opacity"));
+                }
+            }
         });
 }
 
+/// The colour map preset and an opacity curve editor over it: drag points, double-click to add
+/// one, right-click to remove one.
+fn transfer_function(ui: &mut egui::Ui, r: &mut crate::settings::RenderSettings) {
+    egui::ComboBox::from_label("transfer function")
+        .selected_text(r.colormap.clone())
+        .show_ui(ui, |ui| {
+            for a in crate::assets::TRANSFER_FUNCTIONS {
+                let name = crate::assets::stem(a.path);
+                if ui
+                    .selectable_value(&mut r.colormap, name.to_string(), name)
+                    .clicked()
+                {
+                    // A preset brings its own opacity curve.
+                    r.volume.opacity.clear();
+                }
+            }
+        });
+    let Ok(map) = crate::render::colormap::ColorMap::resolve(&r.colormap) else {
+        ui.colored_label(egui::Color32::LIGHT_RED, "unknown colour map");
+        return;
+    };
+    let mut curve: Vec<[f32; 2]> = r.volume.opacity_curve(&map).to_vec();
+    if curve.is_empty() {
+        curve = DEFAULT_OPACITY.to_vec();
+    }
+    let width = ui.available_width().min(280.0);
+    let (rect, response) =
+        ui.allocate_exact_size(egui::vec2(width, 70.0), egui::Sense::click_and_drag());
+    let painter = ui.painter_at(rect);
+    let to_srgb = |c: [f32; 3]| {
+        let c = c.map(|x| (crate::render::linear_to_srgb(x) * 255.0) as u8);
+        egui::Color32::from_rgb(c[0], c[1], c[2])
+    };
+    let columns = 64;
+    for i in 0..columns {
+        let t0 = i as f32 / columns as f32;
+        let t1 = (i + 1) as f32 / columns as f32;
+        let x0 = rect.left() + t0 * rect.width();
+        let x1 = rect.left() + t1 * rect.width();
+        painter.rect_filled(
+            egui::Rect::from_min_max(egui::pos2(x0, rect.top()), egui::pos2(x1, rect.bottom())),
+            0.0,
+            to_srgb(map.sample(0.5 * (t0 + t1))),
+        );
+    }
+    let to_screen = |p: [f32; 2]| {
+        egui::pos2(
+            rect.left() + p[0] * rect.width(),
+            rect.bottom() - p[1] * rect.height(),
+        )
+    };
+    let from_screen = |q: egui::Pos2| {
+        [
+            ((q.x - rect.left()) / rect.width()).clamp(0.0, 1.0),
+            ((rect.bottom() - q.y) / rect.height()).clamp(0.0, 1.0),
+        ]
+    };
+    let points: Vec<egui::Pos2> = curve.iter().map(|&p| to_screen(p)).collect();
+    painter.add(egui::Shape::line(
+        points.clone(),
+        egui::Stroke::new(2.0, egui::Color32::WHITE),
+    ));
+    for p in &points {
+        painter.circle(
+            *p,
+            4.0,
+            egui::Color32::BLACK,
+            egui::Stroke::new(1.5, egui::Color32::WHITE),
+        );
+    }
+    let mut changed = false;
+    if let Some(pos) = response.interact_pointer_pos() {
+        let nearest = points
+            .iter()
+            .enumerate()
+            .min_by(|a, b| {
+                a.1.distance(pos)
+                    .partial_cmp(&b.1.distance(pos))
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            })
+            .map(|(i, p)| (i, p.distance(pos)));
+        let q = from_screen(pos);
+        if response.double_clicked() {
+            let at = curve.partition_point(|p| p[0] < q[0]);
+            curve.insert(at, q);
+            changed = true;
+        } else if response.secondary_clicked() {
+            if let (Some((i, d)), true) = (nearest, curve.len() > 1) {
+                if d < 12.0 {
+                    curve.remove(i);
+                    changed = true;
+                }
+            }
+        } else if response.dragged() {
+            if let Some((i, d)) = nearest {
+                if d < 24.0 {
+                    // Keep the values increasing: a point stays between its neighbours.
+                    let lo = if i > 0 { curve[i - 1][0] + 1e-3 } else { 0.0 };
+                    let hi = if i + 1 < curve.len() {
+                        curve[i + 1][0] - 1e-3
+                    } else {
+                        1.0
+                    };
+                    curve[i] = [q[0].clamp(lo, hi.max(lo)), q[1]];
+                    changed = true;
+                }
+            }
+        }
+    }
+    response.on_hover_text(
+        "opacity over the colour map: drag points, double-click adds, right-click removes",
+    );
+    if changed && crate::settings::valid_opacity_curve(&curve) {
+        r.volume.opacity = curve;
+    }
+    ui.horizontal(|ui| {
+        if ui.small_button("preset curve").clicked() {
+            r.volume.opacity.clear();
+        }
+        ui.small(if r.volume.opacity.is_empty() {
+            "curve: the preset's"
+        } else {
+            "curve: edited"
+        });
+    });
+}
+
 /// Stream feathers (dissertation ch. 6): every `feathers.*` setting.
-fn feathers(ui: &mut egui::Ui, settings: &mut Settings, stats: &Stats<'_>) {
-    use crate::feathers::decompose::FluxKind;
-    egui::CollapsingHeader::new("stream feathers").show(ui, |ui| {
+fn feathers(ui: &mut egui::Ui, settings: &mut Settings, info: &PanelInfo<'_>) {
+    egui::CollapsingHeader::new("Stream feathers").show(ui, |ui| {
         let f = &mut settings.feathers;
         ui.add_enabled(
-            stats.simulated,
+            info.simulated,
             egui::Checkbox::new(&mut f.enabled, "show (retraced every frame)"),
         );
-        if !stats.simulated {
-            ui.small("needs simulation.enabled: the lines follow the solver's fluxes");
+        if !info.simulated {
+            ui.small("needs the simulation: the lines follow the solver's fluxes");
         }
         let label = |k: FluxKind| match k {
             FluxKind::Advective => "advective",
@@ -76,26 +577,14 @@ fn feathers(ui: &mut egui::Ui, settings: &mut Settings, stats: &Stats<'_>) {
                 }
             });
         ui.add(egui::Slider::new(&mut f.duration, 0.05..=4.0).text("duration s"));
-        ui.add(
-            egui::Slider::new(&mut f.step, 0.001..=0.05)
-                .logarithmic(true)
-                .text("step s"),
-        );
-        ui.add(
-            egui::Slider::new(&mut f.max_diffusive_speed, 0.001..=1.0)
-                .logarithmic(true)
-                .text("v_d max m/s"),
-        );
+        log_slider(ui, &mut f.step, 0.001..=0.05, "step s");
+        log_slider(ui, &mut f.max_diffusive_speed, 0.001..=1.0, "v_d max m/s");
         ui.add(egui::Slider::new(&mut f.epsilon, 0.0..=1.0).text("barb ε"));
-        ui.add(
-            egui::Slider::new(&mut f.tube_radius, 0.0005..=0.02)
-                .logarithmic(true)
-                .text("tube radius m"),
-        );
+        log_slider(ui, &mut f.tube_radius, 0.0005..=0.02, "tube radius m");
         ui.add(egui::Slider::new(&mut f.arrow_scale, 0.1..=5.0).text("arrow scale"));
         ui.add(egui::Slider::new(&mut f.barb_scale, 0.1..=10.0).text("barb scale"));
         ui.checkbox(&mut f.color_by_flux, "colour by dominant flux");
-        ui.label("seed plane");
+        ui.label("seed plane (drag the handle in the view)");
         let p = &mut f.seeds;
         ui.horizontal(|ui| {
             ui.label("centre");
@@ -125,4 +614,284 @@ fn feathers(ui: &mut egui::Ui, settings: &mut Settings, stats: &Stats<'_>) {
             }
         });
     });
+}
+
+/// The seed plane's outline and a handle at its centre, drawn over the scene; dragging the
+/// handle moves the centre parallel to the screen.
+fn seed_handle(
+    ctx: &egui::Context,
+    settings: &mut Settings,
+    state: &mut PanelState,
+    info: &PanelInfo<'_>,
+) {
+    let ppp = info.pixels_per_point.max(1e-3);
+    let screen = Vec2::new(info.size.0 as f32, info.size.1 as f32) / ppp;
+    let cam = &info.camera;
+    let view_proj = cam.projection(screen.x / screen.y.max(1.0)) * cam.view();
+    let project = |p: Vec3| -> Option<egui::Pos2> {
+        let c = view_proj * p.extend(1.0);
+        (c.w > 1e-6).then(|| {
+            let n = c.truncate() / c.w;
+            egui::pos2((0.5 + 0.5 * n.x) * screen.x, (0.5 - 0.5 * n.y) * screen.y)
+        })
+    };
+    let plane = &settings.feathers.seeds;
+    let center = Vec3::from(plane.center);
+    // The plane's edge vectors (scaled by its size), as the tracer seeds it.
+    let (_, u, v) = crate::feathers::trace::seed_axes(plane);
+    let (hu, hv) = (0.5 * u.as_vec3(), 0.5 * v.as_vec3());
+    let corners = [
+        center - hu - hv,
+        center + hu - hv,
+        center + hu + hv,
+        center - hu + hv,
+    ];
+    let Some(c) = project(center) else { return };
+    let painter = ctx.layer_painter(egui::LayerId::new(
+        egui::Order::Background,
+        egui::Id::unique("seed plane"),
+    ));
+    let outline: Option<Vec<egui::Pos2>> = corners.iter().map(|&q| project(q)).collect();
+    let colour = egui::Color32::from_rgb(255, 200, 60);
+    if let Some(mut outline) = outline {
+        outline.push(outline[0]);
+        painter.add(egui::Shape::dashed_line(
+            &outline,
+            egui::Stroke::new(1.5, colour),
+            6.0,
+            4.0,
+        ));
+    }
+    let area = egui::Area::new(egui::Id::unique("seed handle"))
+        .fixed_pos(c - egui::vec2(9.0, 9.0))
+        .order(egui::Order::Middle)
+        .show(ctx, |ui| {
+            let (rect, response) =
+                ui.allocate_exact_size(egui::vec2(18.0, 18.0), egui::Sense::drag());
+            let active = response.hovered() || response.dragged();
+            ui.painter().circle(
+                rect.center(),
+                if active { 8.0 } else { 6.0 },
+                colour.gamma_multiply(0.6),
+                egui::Stroke::new(2.0, colour),
+            );
+            response.on_hover_text("seed plane: drag to move")
+        });
+    let response = area.inner;
+    state.dragging_seed = response.dragged();
+    if response.dragged() {
+        let d = response.drag_delta();
+        // World length of one point at the centre's depth.
+        let forward = (cam.target - cam.eye).normalize_or(Vec3::NEG_Z);
+        let right = forward.cross(cam.up).normalize_or(Vec3::X);
+        let up = right.cross(forward);
+        let depth = (center - cam.eye).dot(forward).max(1e-4);
+        let per_point = 2.0 * depth * (0.5 * cam.fov_deg.to_radians()).tan() / screen.y.max(1.0);
+        let moved = center + per_point * (d.x * right - d.y * up);
+        settings.feathers.seeds.center = moved.to_array();
+    }
+}
+
+fn statistics(
+    ui: &mut egui::Ui,
+    settings: &Settings,
+    state: &mut PanelState,
+    info: &PanelInfo<'_>,
+    actions: &mut Vec<Action>,
+) {
+    egui::CollapsingHeader::new("Statistics").show(ui, |ui| {
+        let fps = if info.frame_ms > 0.0 {
+            1e3 / info.frame_ms
+        } else {
+            0.0
+        };
+        ui.label(format!("{fps:.1} fps ({:.1} ms per frame)", info.frame_ms));
+        if info.simulated {
+            ui.label(format!("{:.0} solver steps/s", info.status.steps_per_s));
+        }
+        if info.pass_times.is_empty() {
+            ui.small(if info.timestamps {
+                "GPU pass times: waiting for the first readback"
+            } else {
+                "GPU pass times: this adapter has no timestamp queries"
+            });
+        } else {
+            egui::Grid::new("pass times").striped(true).show(ui, |ui| {
+                for t in info.pass_times {
+                    ui.label(t.pass);
+                    ui.label(format!("{:.2} ms", t.ms));
+                    ui.end_row();
+                }
+            });
+        }
+        if let (Some(c), true) = (info.counters, settings.render.mode.ray_cast()) {
+            let v = &settings.render.volume;
+            let b = v.bundle as u64;
+            let full = c.non_empty_cells as u64 * v.samples_per_cell as u64;
+            ui.label(format!(
+                "{} non-empty cells · {} samples ({} per ray bundle)",
+                c.non_empty_cells,
+                c.bundle_samples as u64 * b * b,
+                c.bundle_samples
+            ));
+            if full > 0 {
+                ui.label(format!(
+                    "samples vs full rate ≈ {:.1} % (D_z per non-empty cell)",
+                    100.0 * c.bundle_samples as f64 / full as f64
+                ));
+            }
+        }
+        let measurable = settings.render.mode.ray_cast();
+        if ui
+            .add_enabled(measurable, egui::Button::new("measure against full rate"))
+            .on_hover_text("renders this frame at E_I and at full rate, side by side")
+            .clicked()
+        {
+            actions.push(Action::Measure);
+        }
+        match &state.measurement {
+            Some(Ok(m)) => {
+                ui.label(format!(
+                    "E_I {:.4}: {:.1} ms vs full rate {:.1} ms → speed-up ×{:.2}",
+                    m.error_tolerance, m.adaptive_ms, m.full_ms, m.speedup
+                ));
+                ui.label(format!(
+                    "samples {:.1} % · particle reads {:.1} % of full rate",
+                    100.0 * m.samples_ratio,
+                    100.0 * m.reads_ratio
+                ));
+                ui.label(format!(
+                    "error vs full rate: max {:.4}, mean {:.5}{}",
+                    m.max_error,
+                    m.mean_error,
+                    if m.error_tolerance > 0.0 && m.max_error <= m.error_tolerance {
+                        " (within E_I)"
+                    } else {
+                        ""
+                    }
+                ));
+                ui.label(format!("{} non-empty cells:", m.non_empty_cells));
+                for (class, share) in &m.class_share {
+                    ui.small(format!("  {class}: {:.1} %", 100.0 * share));
+                }
+            }
+            Some(Err(e)) => {
+                ui.colored_label(egui::Color32::LIGHT_RED, e);
+            }
+            None => {}
+        }
+    });
+}
+
+fn camera(
+    ui: &mut egui::Ui,
+    settings: &mut Settings,
+    state: &mut PanelState,
+    actions: &mut Vec<Action>,
+) {
+    egui::CollapsingHeader::new("Camera").show(ui, |ui| {
+        ui.small("left drag: orbit · right or middle drag, or shift+drag: pan · wheel: zoom");
+        ui.horizontal(|ui| {
+            if ui.button("reset").on_hover_text("Home").clicked() {
+                actions.push(Action::ResetCamera);
+            }
+            if ui.button("add keyframe").clicked() {
+                actions.push(Action::AddKeyframe);
+            }
+            if ui.button("clear").clicked() {
+                actions.push(Action::ClearKeyframes);
+            }
+        });
+        let cam = &settings.camera;
+        ui.label(if let Some(f) = &cam.file {
+            format!("path: file {f}")
+        } else if !cam.keyframes.is_empty() {
+            format!(
+                "path: {} keyframes over {:.2} s",
+                cam.keyframes.len(),
+                cam.keyframes.last().map_or(0.0, |k| k.time)
+            )
+        } else if cam.orbit.is_some() {
+            "path: orbit".into()
+        } else {
+            "path: default orbit".into()
+        });
+        ui.checkbox(
+            &mut settings.view.follow_path,
+            "follow the path while playing",
+        );
+        ui.horizontal(|ui| {
+            ui.add(egui::TextEdit::singleline(&mut state.camera_file).desired_width(150.0));
+            if ui.button("save").clicked() {
+                actions.push(Action::SaveCameraPath);
+            }
+            if ui.button("load").clicked() {
+                actions.push(Action::LoadCameraPath);
+            }
+        });
+    });
+}
+
+fn capture(
+    ui: &mut egui::Ui,
+    settings: &mut Settings,
+    state: &mut PanelState,
+    info: &PanelInfo<'_>,
+    actions: &mut Vec<Action>,
+) {
+    egui::CollapsingHeader::new("Capture")
+        .default_open(true)
+        .show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.label("folder");
+                ui.add(
+                    egui::TextEdit::singleline(&mut settings.view.capture_dir).desired_width(150.0),
+                );
+            });
+            ui.horizontal(|ui| {
+                if ui.button("Screenshot").on_hover_text("S").clicked() {
+                    actions.push(Action::Screenshot);
+                }
+                let recording = info.recording.is_some();
+                let label = if recording {
+                    "Stop recording"
+                } else {
+                    "Record"
+                };
+                if ui.button(label).on_hover_text("R").clicked() {
+                    actions.push(Action::ToggleRecording);
+                }
+            });
+            ui.horizontal(|ui| {
+                ui.radio_value(&mut settings.view.record, RecordFormat::Png, "PNG sequence");
+                ui.add_enabled_ui(state.ffmpeg, |ui| {
+                    ui.radio_value(&mut settings.view.record, RecordFormat::Mp4, "MP4");
+                })
+                .response
+                .on_disabled_hover_text(crate::video::NO_FFMPEG);
+            });
+            if !state.ffmpeg {
+                ui.small("MP4 needs ffmpeg on PATH (not found)");
+            }
+            if let Some((to, frames)) = &info.recording {
+                ui.colored_label(
+                    egui::Color32::LIGHT_RED,
+                    format!("recording: {frames} frames → {to}"),
+                );
+            }
+            ui.separator();
+            ui.horizontal(|ui| {
+                ui.add(egui::TextEdit::singleline(&mut state.scene_file).desired_width(150.0));
+                if ui
+                    .button("save scene")
+                    .on_hover_text(
+                        "settings and camera as a scene file: `sphlux --headless --scene FILE` \
+                         renders this frame",
+                    )
+                    .clicked()
+                {
+                    actions.push(Action::SaveScene);
+                }
+            });
+        });
 }

@@ -35,6 +35,18 @@ impl OrbitController {
         self.pitch = (self.pitch + dy * RAD_PER_PIXEL).clamp(-1.55, 1.55);
     }
 
+    /// Moves the target (and the eye with it) by a drag of `dx`, `dy` pixels in a view
+    /// `height` pixels high, so the point under the cursor follows it.
+    pub fn pan(&mut self, dx: f32, dy: f32, height: f32) {
+        let cam = self.camera();
+        let forward = (cam.target - cam.eye).normalize_or(Vec3::NEG_Z);
+        let right = forward.cross(Vec3::Y).normalize_or(Vec3::X);
+        let up = right.cross(forward);
+        let per_pixel =
+            2.0 * self.distance * (0.5 * self.fov_deg.to_radians()).tan() / height.max(1.0);
+        self.target += per_pixel * (-dx * right + dy * up);
+    }
+
     /// Zooms by `lines` wheel steps (positive: closer).
     pub fn zoom(&mut self, lines: f32) {
         self.distance = (self.distance * 0.9f32.powf(lines)).clamp(1e-3, 1e4);

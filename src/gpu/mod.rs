@@ -7,13 +7,15 @@ mod timing;
 
 pub use compute::ComputeStage;
 pub use context::{AdapterSummary, GpuContext, GpuError, GpuOptions};
-pub use readback::{read_buffer, read_buffers, read_texture_rgba8, ReadbackError};
+pub use readback::{read_buffer, read_buffers, read_texture_rgba8, AsyncReadback, ReadbackError};
 pub use timing::{GpuTimer, PassTiming};
 
 /// WGSL sources of every pass, compiled in. Keep in sync with the files in `shaders/`
 /// (the naga test validates each file there, with its includes resolved).
 pub mod shaders {
     pub const PARTICLES: &str = include_str!("../../shaders/particles.wgsl");
+    /// The window canvas copied onto the surface.
+    pub const BLIT: &str = include_str!("../../shaders/blit.wgsl");
     pub const BOUNDS: &str = include_str!("../../shaders/bounds.wgsl");
 
     /// Shared pieces, pulled into a pass by a line `//!include common/NAME.wgsl`.

@@ -111,6 +111,31 @@ impl GpuTimer {
         }
     }
 
+    /// The resolved timestamps of this frame and its pass labels, for an asynchronous readback
+    /// (decode the bytes with [`Self::decode`]); none without support or passes.
+    pub fn resolve_source(&self) -> Option<(&wgpu::Buffer, u64, Vec<&'static str>)> {
+        let q = self.queries.as_ref()?;
+        let n = 2 * self.labels.len() as u64;
+        (n > 0).then(|| (&q.resolve, n * 8, self.labels.clone()))
+    }
+
+    /// Pass times from resolved timestamps read back for `labels`.
+    pub fn decode(&self, labels: &[&'static str], bytes: &[u8]) -> Vec<PassTiming> {
+        let Some(q) = &self.queries else {
+            return Vec::new();
+        };
+        let stamps: &[u64] = bytemuck::cast_slice(bytes);
+        labels
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| 2 * i + 1 < stamps.len())
+            .map(|(i, &pass)| PassTiming {
+                pass,
+                ms: stamps[2 * i + 1].saturating_sub(stamps[2 * i]) as f64 * q.period_ns * 1e-6,
+            })
+            .collect()
+    }
+
     /// Reads the resolved times (blocks until the GPU is done). Empty without support.
     pub fn read(&self, ctx: &GpuContext) -> Vec<PassTiming> {
         let Some(q) = &self.queries else {

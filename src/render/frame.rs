@@ -59,6 +59,11 @@ impl FrameRenderer {
         &self.volume
     }
 
+    /// The volume renderer, to grow its buffers from counters read back asynchronously.
+    pub fn volume_mut(&mut self) -> &mut VolumeRenderer {
+        &mut self.volume
+    }
+
     /// After a submitted frame: true when a buffer was too small for it and has been grown, so
     /// the frame should be rendered again.
     pub fn grow_if_needed(&mut self, ctx: &GpuContext) -> Result<bool, crate::gpu::GpuError> {
@@ -75,6 +80,18 @@ impl FrameRenderer {
         frame: &FrameInputs<'_>,
         timer: &mut GpuTimer,
     ) -> Result<image::RgbaImage, crate::gpu::GpuError> {
+        self.render_offscreen_unread(ctx, target, frame, timer)?;
+        Ok(target.read(ctx)?)
+    }
+
+    /// [`Self::render_offscreen`] without the readback (something more is drawn over it).
+    pub fn render_offscreen_unread(
+        &mut self,
+        ctx: &GpuContext,
+        target: &super::OffscreenTarget,
+        frame: &FrameInputs<'_>,
+        timer: &mut GpuTimer,
+    ) -> Result<(), crate::gpu::GpuError> {
         for _attempt in 0..4 {
             timer.begin_frame();
             let mut encoder = ctx.device.create_command_encoder(&Default::default());
@@ -85,7 +102,7 @@ impl FrameRenderer {
                 break;
             }
         }
-        Ok(target.read(ctx)?)
+        Ok(())
     }
 
     pub fn color_format(&self) -> wgpu::TextureFormat {

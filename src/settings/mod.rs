@@ -34,6 +34,8 @@ pub struct Settings {
     pub feathers: FeatherSettings,
     pub output: OutputSettings,
     pub camera: CameraSettings,
+    /// The interactive window: pace of the simulation, vsync, panels.
+    pub view: ViewSettings,
 }
 
 impl Default for Settings {
@@ -49,6 +51,7 @@ impl Default for Settings {
             feathers: FeatherSettings::default(),
             output: OutputSettings::default(),
             camera: CameraSettings::default(),
+            view: ViewSettings::default(),
         }
     }
 }
@@ -853,6 +856,56 @@ impl Default for OutputSettings {
     }
 }
 
+/// The interactive window (and headless `--ui` frames, which draw its panels). The solver runs
+/// decoupled from drawing: each drawn frame records at most `steps_per_frame` solver steps
+/// towards a target time that moves at `speed` × wall-clock time, in whole output frames
+/// (1/`output.fps`), so the states it shows are the ones headless output renders.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ViewSettings {
+    /// Simulation starts running (false: paused until play). Default true.
+    pub playing: bool,
+    /// Most solver steps recorded per drawn frame. Default 4.
+    pub steps_per_frame: u32,
+    /// Target simulation speed: scene seconds per wall-clock second; 0 = as fast as
+    /// `steps_per_frame` allows. Default 1.
+    pub speed: f32,
+    /// Wait for the display's vertical sync. Default true.
+    pub vsync: bool,
+    /// Show the panels (F1 toggles). Default true.
+    pub panels: bool,
+    /// Follow the camera keyframes while playing (false: the mouse steers). Default false.
+    pub follow_path: bool,
+    /// Where screenshots, recordings and saved scenes go. Default "captures".
+    pub capture_dir: String,
+    /// Recording format: "png" (a numbered sequence) or "mp4" (needs ffmpeg). Default "png".
+    pub record: RecordFormat,
+}
+
+/// How the window records.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum RecordFormat {
+    #[default]
+    Png,
+    Mp4,
+}
+
+impl Default for ViewSettings {
+    fn default() -> Self {
+        Self {
+            playing: true,
+            steps_per_frame: 4,
+            speed: 1.0,
+            vsync: true,
+            panels: true,
+            follow_path: false,
+            capture_dir: "captures".into(),
+            record: RecordFormat::Png,
+        }
+    }
+}
+
 /// The camera path: a file (`file = "camera_paths/flyby.toml"`, relative to the scene file or
 /// a built-in path), or inline `[camera.orbit]` or `[[camera.keyframes]]`.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
@@ -1222,6 +1275,15 @@ impl Settings {
             return bad(
                 "render.volume.sampling_rate".into(),
                 "must lie in (0, 16]".into(),
+            );
+        }
+        if !(1..=256).contains(&self.view.steps_per_frame) {
+            return bad("view.steps_per_frame".into(), "must lie in [1, 256]".into());
+        }
+        if !(self.view.speed.is_finite() && self.view.speed >= 0.0) {
+            return bad(
+                "view.speed".into(),
+                "must be 0 (unlimited) or a positive factor of real time".into(),
             );
         }
         if !(v.error_tolerance.is_finite() && (0.0..=1.0).contains(&v.error_tolerance)) {

@@ -163,6 +163,58 @@ pub struct GpuSolver {
     time: f32,
 }
 
+/// The materials as the GPU reads them.
+fn gpu_materials(materials: &[super::setup::MaterialParams]) -> [MaterialGpu; MAX_MATERIALS] {
+    let mut out = [MaterialGpu::zeroed(); MAX_MATERIALS];
+    for (g, m) in out.iter_mut().zip(materials) {
+        *g = MaterialGpu {
+            rest_density: m.rest_density as f32,
+            viscosity: m.viscosity as f32,
+            surface_tension: m.surface_tension as f32,
+            adhesion: m.adhesion as f32,
+            diffusivity: m.diffusivity as f32,
+            heat_conductivity: m.heat_conductivity as f32,
+            heat_capacity: m.heat_capacity as f32,
+            _pad: 0.0,
+        };
+    }
+    out
+}
+
+/// Writes the body forces and the dye inlet (and their flags) into `params`.
+fn set_body_forces(params: &mut SimParams, body: &super::setup::BodyForces) {
+    let f3 = |v: glam::DVec3| v.as_vec3().to_array();
+    params.body_flags = body.central.map_or(0, |_| super::gpu_types::body::CENTRAL)
+        | body.stirrer.map_or(0, |_| super::gpu_types::body::STIRRER)
+        | body.dye.map_or(0, |_| super::gpu_types::body::DYE);
+    let central = body.central.unwrap_or(super::setup::CentralGravityParams {
+        center: glam::DVec3::ZERO,
+        strength: 0.0,
+        softening: 1.0,
+    });
+    let stirrer = body.stirrer.unwrap_or(super::setup::StirrerParams {
+        center: glam::DVec3::ZERO,
+        axis: glam::DVec3::Y,
+        radius: 1.0,
+        strength: 0.0,
+    });
+    let dye = body.dye.unwrap_or(super::setup::DyeSourceParams {
+        center: glam::DVec3::ZERO,
+        radius: 0.0,
+        value: 0.0,
+    });
+    params.central_center = f3(central.center);
+    params.central_strength = central.strength as f32;
+    params.central_softening = central.softening as f32;
+    params.stirrer_center = f3(stirrer.center);
+    params.stirrer_strength = stirrer.strength as f32;
+    params.stirrer_axis = f3(stirrer.axis);
+    params.stirrer_radius = stirrer.radius as f32;
+    params.dye_center = f3(dye.center);
+    params.dye_radius = dye.radius as f32;
+    params.dye_value = dye.value as f32;
+}
+
 fn buffer(ctx: &GpuContext, label: &str, bytes: u64, extra: wgpu::BufferUsages) -> wgpu::Buffer {
     ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
@@ -251,19 +303,7 @@ impl GpuSolver {
         let (pgx, pgy) = dispatch_2d(n.div_ceil(WORKGROUP));
         let (cgx, cgy) = dispatch_2d(cell_count.div_ceil(WORKGROUP));
         let scan_blocks = cell_count.div_ceil(SCAN_BLOCK);
-        let mut materials = [MaterialGpu::zeroed(); MAX_MATERIALS];
-        for (g, m) in materials.iter_mut().zip(&p.materials) {
-            *g = MaterialGpu {
-                rest_density: m.rest_density as f32,
-                viscosity: m.viscosity as f32,
-                surface_tension: m.surface_tension as f32,
-                adhesion: m.adhesion as f32,
-                diffusivity: m.diffusivity as f32,
-                heat_conductivity: m.heat_conductivity as f32,
-                heat_capacity: m.heat_capacity as f32,
-                _pad: 0.0,
-            };
-        }
+        let materials = gpu_materials(&p.materials);
         let v = p.rest_volume();
         let v0_max = setup
             .fluid
@@ -275,27 +315,6 @@ impl GpuSolver {
         // The largest body acceleration (|g| without body forces): the first CFL time step
         // and the blow-up speed limit.
         let g = p.max_body_acceleration() as f32;
-        let body = &p.body;
-        let f3 = |v: glam::DVec3| v.as_vec3().to_array();
-        let body_flags = body.central.map_or(0, |_| super::gpu_types::body::CENTRAL)
-            | body.stirrer.map_or(0, |_| super::gpu_types::body::STIRRER)
-            | body.dye.map_or(0, |_| super::gpu_types::body::DYE);
-        let central = body.central.unwrap_or(super::setup::CentralGravityParams {
-            center: glam::DVec3::ZERO,
-            strength: 0.0,
-            softening: 1.0,
-        });
-        let stirrer = body.stirrer.unwrap_or(super::setup::StirrerParams {
-            center: glam::DVec3::ZERO,
-            axis: glam::DVec3::Y,
-            radius: 1.0,
-            strength: 0.0,
-        });
-        let dye = body.dye.unwrap_or(super::setup::DyeSourceParams {
-            center: glam::DVec3::ZERO,
-            radius: 0.0,
-            value: 0.0,
-        });
         let params = SimParams {
             grid_origin: origin.to_array(),
             h,
@@ -334,20 +353,22 @@ impl GpuSolver {
             boundary_conducts: conducts as u32,
             boundary_origin: packing.origin.to_array(),
             boundary_step: packing.step,
-            central_center: f3(central.center),
-            central_strength: central.strength as f32,
-            stirrer_center: f3(stirrer.center),
-            stirrer_strength: stirrer.strength as f32,
-            stirrer_axis: f3(stirrer.axis),
-            stirrer_radius: stirrer.radius as f32,
-            dye_center: f3(dye.center),
-            dye_radius: dye.radius as f32,
-            central_softening: central.softening as f32,
-            dye_value: dye.value as f32,
-            body_flags,
+            central_center: [0.0; 3],
+            central_strength: 0.0,
+            stirrer_center: [0.0; 3],
+            stirrer_strength: 0.0,
+            stirrer_axis: [0.0; 3],
+            stirrer_radius: 0.0,
+            dye_center: [0.0; 3],
+            dye_radius: 0.0,
+            central_softening: 0.0,
+            dye_value: 0.0,
+            body_flags: 0,
             _pad_body: 0,
             materials,
         };
+        let mut params = params;
+        set_body_forces(&mut params, &p.body);
 
         let particles = ParticleBuffers::upload(ctx, &setup.fluid, capacity.max(n as usize))?;
         let cap = particles.capacity as u64;
@@ -760,6 +781,54 @@ impl GpuSolver {
         self.time
     }
 
+    /// Applies a live edit of the settings: materials (viscosity, surface tension, adhesion,
+    /// diffusivity, heat), gravity and body forces, PCISPH η and iteration bounds, time-step
+    /// limits. What changes the particles, the grid or the boundaries needs a new solver;
+    /// this returns an error naming it when `params` differs there.
+    pub fn update_params(
+        &mut self,
+        ctx: &GpuContext,
+        params: &super::setup::SolverParams,
+    ) -> Result<(), SimError> {
+        if params.materials.len() as u32 != self.params.material_count {
+            return Err(SimError::Setup(
+                "the number of materials changed: reset the simulation".into(),
+            ));
+        }
+        if (params.spacing as f32 - self.params.spacing).abs() > 0.0
+            || (params.h as f32 - self.params.h).abs() > 0.0
+        {
+            return Err(SimError::Setup(
+                "the particle spacing or smoothing ratio changed: reset the simulation".into(),
+            ));
+        }
+        let q = &mut self.params;
+        q.gravity = params.gravity.as_vec3().to_array();
+        q.eta = params.eta as f32;
+        q.min_iterations = params.min_iterations;
+        q.max_iterations = params.max_iterations;
+        q.max_density_error = params.max_density_error as f32;
+        q.dt_min = params.dt_min as f32;
+        q.dt_max = params.dt_max as f32;
+        q.cfl_velocity = params.cfl_velocity as f32;
+        q.cfl_acceleration = params.cfl_acceleration as f32;
+        q.materials = gpu_materials(&params.materials);
+        set_body_forces(q, &params.body);
+        // The blow-up guard follows the strongest acceleration (stronger gravity, faster fluid).
+        let height = q.domain_max[1] - q.domain_min[1];
+        q.speed_limit = q.speed_limit.max(speed_limit(
+            params.max_body_acceleration() as f32,
+            height,
+            0.0,
+        ));
+        self.recorded_iterations = self
+            .recorded_iterations
+            .clamp(q.min_iterations.max(1), q.max_iterations.max(1));
+        ctx.queue
+            .write_buffer(&self.params_buf, 0, bytemuck::bytes_of(&self.params));
+        Ok(())
+    }
+
     /// Records `steps` steps; steps past the target time do nothing on the GPU. With a timer,
     /// each phase of the first step gets its own timed pass.
     pub fn encode_steps(
@@ -939,6 +1008,66 @@ impl GpuSolver {
         self.time = time;
         stats.time = time;
         Ok(stats)
+    }
+
+    /// Records up to `steps` steps towards `target` into `encoder`, without reading anything
+    /// back (the interactive window): steps past the target do nothing on the GPU. Copy
+    /// [`Self::state_sources`] into an [`crate::gpu::AsyncReadback`] after it and hand the
+    /// bytes to [`Self::accept_state`] when they arrive.
+    pub fn encode_live(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        steps: u32,
+        target: f32,
+    ) {
+        self.set_target_time(ctx, target);
+        self.set_recorded_iterations(ctx);
+        self.encode_steps(encoder, steps, None);
+    }
+
+    /// The step state and reduction buffers (and their sizes), for an asynchronous readback.
+    pub fn state_sources(&self) -> [(&wgpu::Buffer, u64); 2] {
+        [
+            (&self.state, std::mem::size_of::<StepState>() as u64),
+            (&self.reduce, std::mem::size_of::<ReduceGpu>() as u64),
+        ]
+    }
+
+    /// Takes a step state read back asynchronously: time, iteration recording, blow-up check.
+    pub fn accept_state(&mut self, bytes: &[u8]) -> Result<StepState, SimError> {
+        let n = std::mem::size_of::<StepState>();
+        let state = *bytemuck::from_bytes::<StepState>(&bytes[..n]);
+        let before = self.last_state;
+        if state.step < before.step {
+            // Read before a blocking advance that has since moved on.
+            return Ok(before);
+        }
+        self.adapt_recorded_iterations(&before, &state);
+        self.last_state = state;
+        self.time = state.time;
+        self.last_dt = state.dt.max(self.params.dt_min);
+        if state.failure != 0 {
+            return Err(SimError::BlewUp {
+                step: state.failed_step,
+                time: state.time,
+                what: match state.failure {
+                    1 => "positions, velocities, concentrations or temperatures became \
+                          non-finite"
+                        .into(),
+                    _ => format!(
+                        "a particle moved faster than {:.1} m/s",
+                        self.params.speed_limit
+                    ),
+                },
+            });
+        }
+        Ok(state)
+    }
+
+    /// The step state as last read back.
+    pub fn last_state(&self) -> &StepState {
+        &self.last_state
     }
 
     /// Runs `steps` steps towards `target` in one batch (no intermediate readback) and

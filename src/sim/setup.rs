@@ -336,28 +336,12 @@ pub fn boundary_volumes(position: &[Vec3], spacing: f64, h: f64) -> Vec<f32> {
         .collect()
 }
 
-impl SolverSetup {
+impl SolverParams {
+    /// The parameters alone (no particle sampling): what a live edit of the settings changes.
     pub fn from_settings(settings: &Settings) -> Self {
         let sim = &settings.simulation;
         let spacing = sim.particle_spacing as f64;
         let h = spacing * sim.smoothing_ratio as f64;
-        let fluid = sample_particles(settings);
-        let mut boundary_position = Vec::new();
-        let mut thermal = Vec::new();
-        for b in &settings.boundaries {
-            let points = sample_boundaries(std::slice::from_ref(b), spacing, h);
-            let th = match b.heat() {
-                (Some(t), k) => [t, k],
-                (None, _) => [0.0, 0.0],
-            };
-            thermal.extend(std::iter::repeat_n(th, points.len()));
-            boundary_position.extend(points);
-        }
-        let boundary = BoundaryParticles {
-            volume: boundary_volumes(&boundary_position, spacing, h),
-            position: boundary_position,
-            thermal,
-        };
         let (lo, hi) = crate::scene::scene_bounds(settings);
         let (mut lo, mut hi) = (lo.as_dvec3(), hi.as_dvec3());
         // Room above open containers for splashes; a margin of the kernel support elsewhere,
@@ -396,7 +380,7 @@ impl SolverSetup {
             })
             .collect();
         let ts = &sim.time_step;
-        let params = SolverParams {
+        SolverParams {
             spacing,
             h,
             gravity: Vec3::from(sim.gravity).as_dvec3(),
@@ -412,6 +396,30 @@ impl SolverSetup {
             domain_min,
             domain_max,
             body: BodyForces::from_settings(sim),
+        }
+    }
+}
+
+impl SolverSetup {
+    pub fn from_settings(settings: &Settings) -> Self {
+        let params = SolverParams::from_settings(settings);
+        let (spacing, h) = (params.spacing, params.h);
+        let fluid = sample_particles(settings);
+        let mut boundary_position = Vec::new();
+        let mut thermal = Vec::new();
+        for b in &settings.boundaries {
+            let points = sample_boundaries(std::slice::from_ref(b), spacing, h);
+            let th = match b.heat() {
+                (Some(t), k) => [t, k],
+                (None, _) => [0.0, 0.0],
+            };
+            thermal.extend(std::iter::repeat_n(th, points.len()));
+            boundary_position.extend(points);
+        }
+        let boundary = BoundaryParticles {
+            volume: boundary_volumes(&boundary_position, spacing, h),
+            position: boundary_position,
+            thermal,
         };
         Self {
             params,

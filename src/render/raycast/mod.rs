@@ -751,6 +751,25 @@ impl VolumeRenderer {
             return Ok(false);
         }
         let counters: FrameCounters = *bytemuck::from_bytes(&read_buffer(ctx, &s.counters, 32)?);
+        self.grow_for(ctx, &counters)
+    }
+
+    /// The counters buffer of the last frame (32 bytes of [`FrameCounters`]), for an
+    /// asynchronous readback; none before the first volume frame.
+    pub fn counters_buffer(&self) -> Option<&wgpu::Buffer> {
+        self.stages.as_ref().map(|s| &s.counters)
+    }
+
+    /// [`Self::grow_if_needed`] on counters read back some frames later (the window, which
+    /// never waits for the GPU): the frames in between may miss particles or run at full rate.
+    pub fn grow_for(
+        &mut self,
+        ctx: &GpuContext,
+        counters: &FrameCounters,
+    ) -> Result<bool, GpuError> {
+        let Some(s) = &self.stages else {
+            return Ok(false);
+        };
         // Cells beyond the analysis capacity were drawn at full rate (correct, slower): make
         // room, and render the frame again so that it does not depend on the frames before.
         let cells = counters.non_empty_cells;

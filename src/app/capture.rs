@@ -1,0 +1,136 @@
+//! Screenshots and recordings from the window. Frames come from the canvas through an
+//! asynchronous readback and are written on a background thread, so the window never waits
+//! on the GPU, the disk or ffmpeg.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+
+use crate::settings::RecordFormat;
+use crate::video::VideoEncoder;
+
+/// `DIR/PREFIX_NNNN.EXT` with the first number not taken.
+pub fn next_free(dir: &Path, prefix: &str, ext: &str) -> PathBuf {
+    (1..100_000)
+        .map(|n| {
+            dir.join(if ext.is_empty() {
+                format!("{prefix}_{n:04}")
+            } else {
+                format!("{prefix}_{n:04}.{ext}")
+            })
+        })
+        .find(|p| !p.exists())
+        .unwrap_or_else(|| dir.join(format!("{prefix}_overflow.{ext}")))
+}
+
+/// Writes one screenshot on a background thread; the result arrives on `done`.
+pub fn save_screenshot(
+    path: PathBuf,
+    image: image::RgbaImage,
+    done: mpsc::Sender<Result<String, String>>,
+) {
+    std::thread::spawn(move || {
+        let r = (|| {
+            if let Some(dir) = path.parent() {
+                std::fs::create_dir_all(dir)
+                    .map_err(|e| format!("creating {}: {e}", dir.display()))?;
+            }
+            crate::output::write_png_atomic(&path, &image).map_err(|e| format!("{e:#}"))?;
+            Ok(format!("screenshot saved: {}", path.display()))
+        })();
+        let _ = done.send(r);
+    });
+}
+
+enum Sink {
+    Png(PathBuf),
+    Video(VideoEncoder),
+}
+
+/// A recording in progress: a PNG sequence in a directory, or an MP4 through ffmpeg.
+pub struct Recorder {
+    tx: Option<mpsc::SyncSender<image::RgbaImage>>,
+    worker: Option<std::thread::JoinHandle<Result<String, String>>>,
+    pub target: PathBuf,
+    pub frames: u32,
+    pub size: (u32, u32),
+}
+
+impl Recorder {
+    /// Starts recording frames of `size` into `dir` (a new numbered sequence or video).
+    pub fn start(
+        dir: &Path,
+        format: RecordFormat,
+        size: (u32, u32),
+        fps: f32,
+    ) -> Result<Self, String> {
+        std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+        let (target, sink) = match format {
+            RecordFormat::Png => {
+                let d = next_free(dir, "recording", "");
+                std::fs::create_dir_all(&d)
+                    .map_err(|e| format!("creating {}: {e}", d.display()))?;
+                (d.clone(), Sink::Png(d))
+            }
+            RecordFormat::Mp4 => {
+                let p = next_free(dir, "recording", "mp4");
+                let enc = VideoEncoder::start(&p, size, fps)?;
+                (p, Sink::Video(enc))
+            }
+        };
+        // A short queue: when the disk or ffmpeg falls behind, frames are dropped (and
+        // counted) rather than the window waiting.
+        let (tx, rx) = mpsc::sync_channel::<image::RgbaImage>(8);
+        let worker = std::thread::spawn(move || {
+            let mut sink = sink;
+            let mut n = 0u32;
+            for frame in rx {
+                match &mut sink {
+                    Sink::Png(d) => {
+                        crate::output::write_png_atomic(
+                            &d.join(format!("frame_{n:05}.png")),
+                            &frame,
+                        )
+                        .map_err(|e| format!("{e:#}"))?;
+                    }
+                    Sink::Video(v) => v.push(frame.as_raw())?,
+                }
+                n += 1;
+            }
+            match sink {
+                Sink::Png(d) => Ok(format!("recorded {n} frames to {}", d.display())),
+                Sink::Video(v) => {
+                    let (p, n) = v.finish()?;
+                    Ok(format!("recorded {n} frames to {}", p.display()))
+                }
+            }
+        });
+        Ok(Self {
+            tx: Some(tx),
+            worker: Some(worker),
+            target,
+            frames: 0,
+            size,
+        })
+    }
+
+    /// Queues a frame; false when it was dropped (size changed, or the writer is behind).
+    pub fn push(&mut self, frame: image::RgbaImage) -> bool {
+        if (frame.width(), frame.height()) != self.size {
+            return false;
+        }
+        let Some(tx) = &self.tx else { return false };
+        let ok = tx.try_send(frame).is_ok();
+        self.frames += ok as u32;
+        ok
+    }
+
+    /// Ends the recording and waits for the writer (what it wrote, or what went wrong).
+    pub fn finish(mut self) -> Result<String, String> {
+        drop(self.tx.take());
+        match self.worker.take().map(|w| w.join()) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err("the recording writer crashed".into()),
+            None => Err("the recording was already finished".into()),
+        }
+    }
+}

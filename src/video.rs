@@ -1,0 +1,144 @@
+//! MP4 output through `ffmpeg` (when it is on PATH): raw RGBA frames piped into its stdin,
+//! H.264 out. The file appears under its name only when ffmpeg finished it (atomic, like every
+//! other output).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, Command, Stdio};
+
+/// Whether `ffmpeg` can be run.
+pub fn ffmpeg_available() -> bool {
+    Command::new("ffmpeg")
+        .arg("-version")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+/// What to tell a user who asked for MP4 without ffmpeg.
+pub const NO_FFMPEG: &str = "ffmpeg is not on PATH, so no MP4 can be written: install it \
+     (e.g. `apt-get install ffmpeg`) or record a PNG sequence instead";
+
+pub struct VideoEncoder {
+    child: Child,
+    stdin: Option<ChildStdin>,
+    tmp: PathBuf,
+    path: PathBuf,
+    size: (u32, u32),
+    frames: u32,
+}
+
+impl VideoEncoder {
+    /// Starts ffmpeg for frames of `size` at `fps`, writing `path` when finished.
+    pub fn start(path: &Path, size: (u32, u32), fps: f32) -> Result<Self, String> {
+        if !ffmpeg_available() {
+            return Err(NO_FFMPEG.into());
+        }
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+        }
+        let name = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("video.mp4");
+        let tmp = path.with_file_name(format!(".{name}.tmp{}.mp4", std::process::id()));
+        let child = Command::new("ffmpeg")
+            .args([
+                "-y",
+                "-loglevel",
+                "error",
+                "-f",
+                "rawvideo",
+                "-pix_fmt",
+                "rgba",
+            ])
+            .args(["-s", &format!("{}x{}", size.0, size.1)])
+            .args(["-framerate", &format!("{fps}")])
+            .args(["-i", "-"])
+            // H.264 in yuv420p (what players expect) needs even sizes.
+            .args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2"])
+            .args([
+                "-c:v",
+                "libx264",
+                "-pix_fmt",
+                "yuv420p",
+                "-movflags",
+                "+faststart",
+            ])
+            .arg(&tmp)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .map_err(|e| format!("starting ffmpeg: {e}"))?;
+        let mut enc = Self {
+            child,
+            stdin: None,
+            tmp,
+            path: path.to_path_buf(),
+            size,
+            frames: 0,
+        };
+        enc.stdin = enc.child.stdin.take();
+        Ok(enc)
+    }
+
+    pub fn size(&self) -> (u32, u32) {
+        self.size
+    }
+
+    /// Appends one frame of tightly packed RGBA rows.
+    pub fn push(&mut self, rgba: &[u8]) -> Result<(), String> {
+        if rgba.len() != self.size.0 as usize * self.size.1 as usize * 4 {
+            return Err(format!(
+                "a frame of {} bytes does not match the video size {}x{}",
+                rgba.len(),
+                self.size.0,
+                self.size.1
+            ));
+        }
+        let stdin = self.stdin.as_mut().ok_or("the video is already finished")?;
+        stdin
+            .write_all(rgba)
+            .map_err(|e| format!("ffmpeg stopped taking frames ({e}); see its message below"))?;
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Closes the stream, waits for ffmpeg and moves the file into place.
+    pub fn finish(mut self) -> Result<(PathBuf, u32), String> {
+        drop(self.stdin.take());
+        let mut message = String::new();
+        if let Some(mut e) = self.child.stderr.take() {
+            use std::io::Read;
+            let _ = e.read_to_string(&mut message);
+        }
+        let status = self
+            .child
+            .wait()
+            .map_err(|e| format!("waiting for ffmpeg: {e}"))?;
+        if !status.success() {
+            let _ = std::fs::remove_file(&self.tmp);
+            return Err(format!(
+                "ffmpeg failed ({status}) writing {}: {}",
+                self.path.display(),
+                message.trim()
+            ));
+        }
+        std::fs::rename(&self.tmp, &self.path)
+            .map_err(|e| format!("moving the video to {}: {e}", self.path.display()))?;
+        Ok((self.path.clone(), self.frames))
+    }
+}
+
+impl Drop for VideoEncoder {
+    /// An encoder dropped unfinished (an error on the way) leaves no partial file.
+    fn drop(&mut self) {
+        if self.stdin.take().is_some() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
