@@ -22,6 +22,15 @@ fn time_step() {
         state.failure = bad;
         state.failed_step = state.step;
     }
+    if state.target_time - state.time <= 0.0 {
+        // Live stepping: on to the next queued frame time.
+        for (var i = 0u; i < 4u; i++) {
+            if state.next_targets[i] > state.time {
+                state.target_time = state.next_targets[i];
+                break;
+            }
+        }
+    }
     let remaining = state.target_time - state.time;
     if state.failure != 0u || remaining <= 0.0 {
         for (var k = 0u; k < 18u; k++) {

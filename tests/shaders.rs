@@ -84,6 +84,10 @@ fn compiled_in_sources_match_files() {
     )
     .unwrap();
     assert_eq!(file, sphlux::gpu::shaders::PARTICLES);
+    let blit =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/blit.wgsl"))
+            .unwrap();
+    assert_eq!(blit, sphlux::gpu::shaders::BLIT);
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
     for (name, source) in sphlux::gpu::shaders::SPH
         .iter()
@@ -259,7 +263,8 @@ fn gpu_structs_match_wgsl() {
             recorded_iterations,
             capped_steps,
             peak_iterations,
-            dt_scale
+            dt_scale,
+            next_targets
         ]
     );
     assert_layout!(

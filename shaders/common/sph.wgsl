@@ -123,6 +123,10 @@ struct StepState {
     peak_iterations: u32,
     // Factor on the largest time step, lowered when a step ends too compressed.
     dt_scale: f32,
+    // Live stepping (the window): the frame times to go on to, in order, once `target_time`
+    // is reached; entries not after `time` are ignored (0 = none). Each frame is stepped to
+    // exactly as headless output steps to it.
+    next_targets: array<f32, 4>,
 }
 
 // Atomic reductions of one step (maxima of non-negative floats as their bit patterns).

@@ -221,11 +221,12 @@ impl LiveScene {
             return;
         };
         let shown = ((time as f64 * fps) + 1e-3).floor() as u32;
+        // Up to five frames ahead are queued on the GPU, which steps to each in turn.
+        let ahead = shown + 5;
         if playing {
-            let ahead = shown + 2;
             let wanted = if settings.view.speed > 0.0 {
                 self.clock = (self.clock + wall_dt as f64 * settings.view.speed as f64)
-                    .min(ahead as f64 / fps);
+                    .min((shown + 2) as f64 / fps);
                 (self.clock * fps + 1e-6).floor() as u32
             } else {
                 ahead
@@ -234,9 +235,17 @@ impl LiveScene {
         } else {
             self.clock = self.target_frame as f64 / fps;
         }
-        let target = self.target_time(settings);
+        let targets: Vec<f32> = if self.target_frame == 0 {
+            vec![self.target_time(settings)]
+        } else {
+            // The f32 frame times headless output steps to: frame / fps.
+            (shown + 1..=self.target_frame.min(ahead))
+                .map(|k| k as f32 / settings.output.fps)
+                .collect()
+        };
+        let target = targets.last().copied().unwrap_or(0.0);
         if let (Some(solver), true) = (self.solver.as_mut(), target > time) {
-            solver.encode_live(ctx, encoder, settings.view.steps_per_frame, target);
+            solver.encode_live(ctx, encoder, settings.view.steps_per_frame, &targets);
         }
     }
 

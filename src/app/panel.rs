@@ -196,6 +196,7 @@ fn simulation(
                 }
             });
             ui.horizontal(|ui| {
+                let label = ui.label("scene");
                 egui::ComboBox::from_id_salt("scene picker")
                     .selected_text(state.scene_choice.clone())
                     .show_ui(ui, |ui| {
@@ -203,7 +204,9 @@ fn simulation(
                             ui.selectable_value(&mut state.scene_choice, name.clone(), name)
                                 .on_hover_text(description);
                         }
-                    });
+                    })
+                    .response
+                    .labelled_by(label.id);
                 if ui.button("load scene").clicked() {
                     actions.push(Action::LoadScene(state.scene_choice.clone()));
                 }
@@ -250,9 +253,10 @@ fn simulation(
             let sim = &mut settings.simulation;
             ui.checkbox(&mut sim.enabled, "simulate (off: still particles)");
             ui.horizontal(|ui| {
-                ui.label("gravity");
+                let label = ui.label("gravity");
                 for g in &mut sim.gravity {
-                    ui.add(egui::DragValue::new(g).speed(0.05).range(-100.0..=100.0));
+                    ui.add(egui::DragValue::new(g).speed(0.05).range(-100.0..=100.0))
+                        .labelled_by(label.id);
                 }
             });
             log_slider(ui, &mut sim.pressure.eta, 1e-4..=0.1, "η (density error)");
@@ -292,13 +296,8 @@ fn simulation(
                                 .text("surface tension γ"),
                         );
                         ui.add(egui::Slider::new(&mut m.adhesion, 0.0..=5.0).text("adhesion β"));
-                        log_slider(ui, &mut m.diffusivity, 0.0..=1e-2, "diffusivity D m²/s");
-                        log_slider(
-                            ui,
-                            &mut m.heat_conductivity,
-                            0.0..=100.0,
-                            "conductivity κ W/(m·K)",
-                        );
+                        log_slider(ui, &mut m.diffusivity, 0.0..=1e-2, "D m²/s (diffusivity)");
+                        log_slider(ui, &mut m.heat_conductivity, 0.0..=100.0, "κ W/(m·K)");
                     });
             }
         });
@@ -587,30 +586,34 @@ fn feathers(ui: &mut egui::Ui, settings: &mut Settings, info: &PanelInfo<'_>) {
         ui.label("seed plane (drag the handle in the view)");
         let p = &mut f.seeds;
         ui.horizontal(|ui| {
-            ui.label("centre");
+            let label = ui.label("centre");
             for c in &mut p.center {
-                ui.add(egui::DragValue::new(c).speed(0.002));
+                ui.add(egui::DragValue::new(c).speed(0.002))
+                    .labelled_by(label.id);
             }
         });
         ui.horizontal(|ui| {
-            ui.label("normal");
+            let label = ui.label("normal");
             for c in &mut p.normal {
-                ui.add(egui::DragValue::new(c).speed(0.01).range(-1.0..=1.0));
+                ui.add(egui::DragValue::new(c).speed(0.01).range(-1.0..=1.0))
+                    .labelled_by(label.id);
             }
         });
         if p.normal.iter().all(|&c| c == 0.0) {
             p.normal = [0.0, 0.0, 1.0];
         }
         ui.horizontal(|ui| {
-            ui.label("size");
+            let label = ui.label("size");
             for c in &mut p.size {
-                ui.add(egui::DragValue::new(c).speed(0.002).range(0.001..=10.0));
+                ui.add(egui::DragValue::new(c).speed(0.002).range(0.001..=10.0))
+                    .labelled_by(label.id);
             }
         });
         ui.horizontal(|ui| {
-            ui.label("seeds");
+            let label = ui.label("seeds");
             for n in &mut p.resolution {
-                ui.add(egui::DragValue::new(n).range(1..=256));
+                ui.add(egui::DragValue::new(n).range(1..=256))
+                    .labelled_by(label.id);
             }
         });
     });
@@ -821,7 +824,9 @@ fn camera(
             "follow the path while playing",
         );
         ui.horizontal(|ui| {
-            ui.add(egui::TextEdit::singleline(&mut state.camera_file).desired_width(150.0));
+            let label = ui.label("file");
+            ui.add(egui::TextEdit::singleline(&mut state.camera_file).desired_width(130.0))
+                .labelled_by(label.id);
             if ui.button("save").clicked() {
                 actions.push(Action::SaveCameraPath);
             }
@@ -843,10 +848,11 @@ fn capture(
         .default_open(true)
         .show(ui, |ui| {
             ui.horizontal(|ui| {
-                ui.label("folder");
+                let label = ui.label("folder");
                 ui.add(
                     egui::TextEdit::singleline(&mut settings.view.capture_dir).desired_width(150.0),
-                );
+                )
+                .labelled_by(label.id);
             });
             ui.horizontal(|ui| {
                 if ui.button("Screenshot").on_hover_text("S").clicked() {
@@ -881,7 +887,9 @@ fn capture(
             }
             ui.separator();
             ui.horizontal(|ui| {
-                ui.add(egui::TextEdit::singleline(&mut state.scene_file).desired_width(150.0));
+                let label = ui.label("file");
+                ui.add(egui::TextEdit::singleline(&mut state.scene_file).desired_width(130.0))
+                    .labelled_by(label.id);
                 if ui
                     .button("save scene")
                     .on_hover_text(

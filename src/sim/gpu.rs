@@ -907,10 +907,23 @@ impl GpuSolver {
         c.dispatch_workgroups_indirect(&self.args, offset);
     }
 
-    /// Sets the time the next recorded steps advance to.
+    /// Sets the time the next recorded steps advance to (and no frame times after it).
     pub fn set_target_time(&self, ctx: &GpuContext, target: f32) {
+        self.set_targets(ctx, target, &[]);
+    }
+
+    /// Sets the time the next recorded steps advance to, then on to each of `next` (at most
+    /// four, increasing) without waiting for the CPU.
+    fn set_targets(&self, ctx: &GpuContext, target: f32, next: &[f32]) {
         ctx.queue
             .write_buffer(&self.state, 8, bytemuck::bytes_of(&target));
+        let mut queued = [0.0f32; 4];
+        for (q, t) in queued.iter_mut().zip(next) {
+            *q = *t;
+        }
+        let offset = std::mem::offset_of!(StepState, next_targets) as u64;
+        ctx.queue
+            .write_buffer(&self.state, offset, bytemuck::bytes_of(&queued));
     }
 
     /// Tells the GPU how many PCISPH iterations the next batch records per step, and resets
@@ -1010,18 +1023,23 @@ impl GpuSolver {
         Ok(stats)
     }
 
-    /// Records up to `steps` steps towards `target` into `encoder`, without reading anything
+    /// Records up to `steps` steps towards the frame times `targets` into `encoder`, without reading anything
     /// back (the interactive window): steps past the target do nothing on the GPU. Copy
     /// [`Self::state_sources`] into an [`crate::gpu::AsyncReadback`] after it and hand the
     /// bytes to [`Self::accept_state`] when they arrive.
+    /// `targets` are the frame times to step to, one after the other (the first up to five
+    /// are used), each reached exactly as [`Self::advance_to`] reaches it.
     pub fn encode_live(
         &mut self,
         ctx: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
         steps: u32,
-        target: f32,
+        targets: &[f32],
     ) {
-        self.set_target_time(ctx, target);
+        let Some((&first, rest)) = targets.split_first() else {
+            return;
+        };
+        self.set_targets(ctx, first, &rest[..rest.len().min(4)]);
         self.set_recorded_iterations(ctx);
         self.encode_steps(encoder, steps, None);
     }

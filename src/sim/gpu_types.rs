@@ -116,6 +116,8 @@ pub struct StepState {
     pub capped_steps: u32,
     pub peak_iterations: u32,
     pub dt_scale: f32,
+    /// Frame times to go on to once `target_time` is reached (live stepping; 0 = none).
+    pub next_targets: [f32; 4],
 }
 
 /// Atomic per-step reductions (`Reduce` in WGSL; maxima as f32 bit patterns).

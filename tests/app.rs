@@ -1,0 +1,351 @@
+//! The window's machinery without a window: settings edits reach the solver and the renderer,
+//! "Save scene" replays to the same image headless, and the panels edit the settings tree.
+
+#[allow(dead_code)]
+mod common;
+
+use egui_kittest::kittest::Queryable;
+use sphlux::app::live::{LiveScene, SyncOutcome};
+use sphlux::app::panel::{self, Action, PanelInfo, PanelState};
+use sphlux::app::replay;
+use sphlux::camera::{Camera, OrbitController};
+use sphlux::gpu::{GpuContext, GpuOptions};
+use sphlux::render::OFFSCREEN_FORMAT;
+use sphlux::settings::{RenderMode, Settings};
+
+fn gpu() -> GpuContext {
+    GpuContext::new_headless(&GpuOptions::default())
+        .expect("a GPU adapter (on machines without a GPU: apt-get install mesa-vulkan-drivers)")
+}
+
+fn tiny() -> sphlux::scene::LoadedScene {
+    sphlux::scene::load("tiny").expect("the built-in tiny scene")
+}
+
+fn mean_velocity(live: &LiveScene, ctx: &GpuContext) -> glam::Vec3 {
+    let snap = live.solver.as_ref().unwrap().snapshot(ctx).unwrap();
+    let n = snap.velocity.len() as f32;
+    snap.velocity
+        .iter()
+        .map(|v| v.truncate())
+        .sum::<glam::Vec3>()
+        / n
+}
+
+/// Gravity and viscosity edited on a running solver: the free-falling fluid's mean velocity
+/// follows the new gravity (internal SPH forces are pairwise and cancel: v̄ = g t), and the
+/// state equals that of a solver built with the edited settings.
+#[test]
+fn live_edits_reach_the_solver() {
+    let ctx = gpu();
+    let base = tiny().settings;
+    let mut edited = base.clone();
+    edited.simulation.gravity = [2.0, -3.0, 0.5];
+    edited.materials[0].viscosity *= 10.0;
+    edited.materials[0].surface_tension *= 0.5;
+    let t = 0.05;
+
+    let mut live = LiveScene::new(&ctx, &base, OFFSCREEN_FORMAT).unwrap();
+    assert_eq!(live.sync(&ctx, &base).unwrap(), SyncOutcome::Unchanged);
+    assert_eq!(live.sync(&ctx, &edited).unwrap(), SyncOutcome::Updated);
+    live.solver.as_mut().unwrap().advance_to(&ctx, t).unwrap();
+    let v = mean_velocity(&live, &ctx);
+    let expected = glam::Vec3::from(edited.simulation.gravity) * t;
+    assert!(
+        (v - expected).abs().max_element() < 2e-3,
+        "mean velocity {v} after {t} s under the edited gravity, expected g t = {expected}"
+    );
+
+    let mut fresh = LiveScene::new(&ctx, &edited, OFFSCREEN_FORMAT).unwrap();
+    fresh.solver.as_mut().unwrap().advance_to(&ctx, t).unwrap();
+    let a = live.solver.as_ref().unwrap().snapshot(&ctx).unwrap();
+    let b = fresh.solver.as_ref().unwrap().snapshot(&ctx).unwrap();
+    let max_dx = a
+        .position
+        .iter()
+        .zip(&b.position)
+        .map(|(p, q)| (p.truncate() - q.truncate()).abs().max_element())
+        .fold(0.0f32, f32::max);
+    assert!(
+        max_dx < 1e-6,
+        "edited solver and a solver built with the edits differ by {max_dx} m"
+    );
+
+    // Particles, spacing or boundaries need a new solver: the scene starts again.
+    let mut coarser = edited.clone();
+    coarser.simulation.particle_spacing = 0.03;
+    assert_eq!(live.sync(&ctx, &coarser).unwrap(), SyncOutcome::Rebuilt);
+    assert_eq!(live.time(), 0.0);
+    assert_eq!(
+        live.particle_count(),
+        64,
+        "4×4×4 particles at 3 cm in a 12 cm box"
+    );
+    // An invalid edit is refused with the field named, and the scene keeps running.
+    let mut bad = coarser.clone();
+    bad.render.volume.bundle = 5;
+    let err = live.sync(&ctx, &{
+        let mut b = bad.clone();
+        b.simulation.gravity = [0.0, -1.0, 0.0];
+        b
+    });
+    assert!(
+        format!("{:#}", err.unwrap_err()).contains("render.volume.bundle"),
+        "the error names the field"
+    );
+}
+
+/// A rendering edit made in the window gives the frame that `--set` gives headless.
+#[test]
+fn rendering_edits_reach_the_renderer() {
+    let ctx = gpu();
+    let mut scene = tiny();
+    scene.settings.simulation.enabled = false;
+    let path = scene.camera_path().unwrap();
+    let camera = path.camera_at(0.0);
+    let size = (64, 64);
+    let mut live = LiveScene::new(&ctx, &scene.settings, OFFSCREEN_FORMAT).unwrap();
+    let before = live
+        .render_image(&ctx, &camera, &scene.settings, size)
+        .unwrap();
+
+    let mut edited = scene.settings.clone();
+    edited.render.colormap = "coolwarm".into();
+    edited.render.particle_scale = 1.5;
+    assert_eq!(live.sync(&ctx, &edited).unwrap(), SyncOutcome::Unchanged);
+    let after = live.render_image(&ctx, &camera, &edited, size).unwrap();
+    assert_ne!(
+        before, after,
+        "the colour map and particle size change the frame"
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    let mut replayed = scene.clone();
+    replayed.settings = sphlux::settings::apply_overrides(
+        scene.settings.clone(),
+        &[
+            "render.colormap=\"coolwarm\"".into(),
+            "render.particle_scale=1.5".into(),
+            "output.frames=1".into(),
+            "output.width=64".into(),
+            "output.height=64".into(),
+            format!("output.dir={:?}", dir.path().to_string_lossy()),
+        ],
+    )
+    .unwrap();
+    sphlux::headless::run(&replayed, &path, &GpuOptions::default()).unwrap();
+    let headless = image::open(dir.path().join("frame_00000.png"))
+        .unwrap()
+        .to_rgba8();
+    assert_eq!(
+        after, headless,
+        "window edit and --set give different frames"
+    );
+}
+
+/// The window's live stepping (queued frame times, no readback waits) reaches the states
+/// headless output renders, and "Save scene" writes a file that renders the same image.
+#[test]
+fn saved_scene_replays_the_window_frame() {
+    let ctx = gpu();
+    let mut settings: Settings = tiny().settings;
+    settings.render.mode = RenderMode::Particles;
+    settings.view.playing = false;
+    let scene = tiny();
+    let path = scene.camera_path().unwrap();
+    let mut live = LiveScene::new(&ctx, &settings, OFFSCREEN_FORMAT).unwrap();
+    // Three "step" presses, then draws until the solver got there, as the window does.
+    for _ in 0..3 {
+        live.step_frame();
+    }
+    let canvas = sphlux::render::OffscreenTarget::new(&ctx, 32, 32);
+    let mut orbit = OrbitController::from_camera(&path.camera_at(0.0));
+    orbit.drag(40.0, -25.0);
+    orbit.zoom(1.5);
+    orbit.pan(5.0, 3.0, 64.0);
+    let camera: Camera = orbit.camera();
+    let frame = 3;
+    let goal = frame as f32 / settings.output.fps;
+    let mut draws = 0;
+    while live.time() < goal {
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        live.advance(&ctx, &mut encoder, &settings, 0.0, false);
+        live.render(
+            &ctx,
+            &mut encoder,
+            &canvas.view,
+            canvas.size,
+            &camera,
+            &settings,
+        )
+        .unwrap();
+        ctx.queue.submit([encoder.finish()]);
+        live.after_submit(&ctx).unwrap();
+        draws += 1;
+        assert!(draws < 2000, "the live solver never reached t = {goal}");
+    }
+    assert_eq!(
+        live.time(),
+        goal,
+        "live stepping stops exactly at the frame time"
+    );
+    let size = (96, 64);
+    let window_image = live.render_image(&ctx, &camera, &settings, size).unwrap();
+
+    let dir = tempfile::tempdir().unwrap();
+    let mut saved = replay::replay_settings(&settings, &path, Some(&camera), frame);
+    saved.output.width = size.0;
+    saved.output.height = size.1;
+    saved.output.dir = dir.path().join("out").to_string_lossy().into_owned();
+    let file = dir.path().join("saved.toml");
+    replay::save_scene(&file, &saved).unwrap();
+    let loaded = sphlux::scene::load(file.to_str().unwrap()).unwrap();
+    assert_eq!(loaded.settings.output.frames, frame + 1);
+    let replay_path = loaded.camera_path().unwrap();
+    sphlux::headless::run(&loaded, &replay_path, &GpuOptions::default()).unwrap();
+    let headless = image::open(dir.path().join("out/frame_00003.png"))
+        .unwrap()
+        .to_rgba8();
+    let max_diff = window_image
+        .as_raw()
+        .iter()
+        .zip(headless.as_raw())
+        .map(|(a, b)| a.abs_diff(*b))
+        .max()
+        .unwrap_or(0);
+    if max_diff > 0 {
+        let dir = common::flip::failure_dir();
+        window_image.save(dir.join("replay_window.png")).unwrap();
+        headless.save(dir.join("replay_headless.png")).unwrap();
+    }
+    assert_eq!(
+        max_diff, 0,
+        "the replayed headless frame differs from the window's (see the failure images)"
+    );
+}
+
+fn info<'a>(status: &'a sphlux::app::live::SimStatus) -> PanelInfo<'a> {
+    PanelInfo {
+        status,
+        simulated: true,
+        particles: 216,
+        frame_ms: 33.3,
+        adapter: "test adapter",
+        scene: "tiny",
+        pass_times: &[],
+        timestamps: false,
+        counters: None,
+        recording: None,
+        camera: Camera {
+            eye: glam::Vec3::new(0.0, 0.0, 1.0),
+            target: glam::Vec3::ZERO,
+            up: glam::Vec3::Y,
+            fov_deg: 45.0,
+        },
+        size: (900, 1400),
+        pixels_per_point: 1.0,
+    }
+}
+
+struct Ui {
+    settings: Settings,
+    panel: PanelState,
+    actions: Vec<Action>,
+}
+
+/// The panels drive the settings tree: clicking and typing in them changes the fields that a
+/// scene file and `--set` name, and their buttons come back as actions.
+#[test]
+fn panels_edit_the_settings_tree() {
+    let status = sphlux::app::live::SimStatus::default();
+    let mut settings = tiny().settings;
+    settings.render.mode = RenderMode::Volume;
+    let state = Ui {
+        panel: PanelState::new("tiny", "captures"),
+        settings,
+        actions: Vec::new(),
+    };
+    let mut harness = egui_kittest::Harness::builder()
+        .with_size([900.0, 1400.0])
+        .build_ui_state(
+            |ui, s: &mut Ui| {
+                let a = panel::ui(ui, &mut s.settings, &mut s.panel, &info(&status));
+                s.actions.extend(a);
+            },
+            state,
+        );
+    harness.run();
+    assert!(harness.state().settings.view.playing);
+    harness.get_by_label("Pause").click();
+    harness.run();
+    assert!(!harness.state().settings.view.playing, "Pause pauses");
+    harness.get_by_label("Step").click();
+    harness.get_by_label("Screenshot").click();
+    harness.get_by_label("save scene").click();
+    harness.run();
+    let actions = &harness.state().actions;
+    for a in [Action::Step, Action::Screenshot, Action::SaveScene] {
+        assert!(actions.contains(&a), "{a:?} missing from {actions:?}");
+    }
+    let before = harness.state().settings.render.volume.super_pixels;
+    harness.get_by_label("super-pixels").click();
+    harness.run();
+    assert_ne!(
+        harness.state().settings.render.volume.super_pixels,
+        before,
+        "the super-pixels toggle edits render.volume.super_pixels"
+    );
+    // Keyboard: space plays again, F1 hides the panels.
+    harness.key_press(egui::Key::Space);
+    harness.run();
+    assert!(harness.state().settings.view.playing, "space toggles play");
+    harness.key_press(egui::Key::F1);
+    harness.run();
+    assert!(!harness.state().settings.view.panels, "F1 hides the panels");
+    harness.key_press(egui::Key::F1);
+    harness.run();
+    // Every edit is a valid settings tree that a scene file can hold.
+    let s = &harness.state().settings;
+    s.validate().unwrap();
+    let text = replay::to_toml(s).unwrap();
+    let parsed = sphlux::settings::parse_settings(&text, "saved.toml", "tiny").unwrap();
+    assert_eq!(&parsed, s, "the settings survive a scene file");
+}
+
+/// The panels as drawn (egui_kittest snapshot on the software GPU).
+#[test]
+fn panels_snapshot() {
+    let status = sphlux::app::live::SimStatus {
+        time: 0.5,
+        dt: 0.002,
+        steps: 250,
+        iterations: 4,
+        avg_density_error: 0.004,
+        max_density_error: 0.012,
+        steps_per_s: 120.0,
+        failure: None,
+    };
+    let mut settings = tiny().settings;
+    settings.render.mode = RenderMode::Volume;
+    settings.render.volume.error_tolerance = 0.01;
+    let state = Ui {
+        panel: PanelState::new("tiny", "captures"),
+        settings,
+        actions: Vec::new(),
+    };
+    let mut harness = egui_kittest::Harness::builder()
+        .with_size([340.0, 1100.0])
+        .wgpu()
+        .build_ui_state(
+            |ui, s: &mut Ui| {
+                s.panel.ffmpeg = false;
+                let mut i = info(&status);
+                i.size = (340, 1100);
+                let a = panel::ui(ui, &mut s.settings, &mut s.panel, &i);
+                s.actions.extend(a);
+            },
+            state,
+        );
+    harness.run();
+    harness.snapshot("panels");
+}

@@ -1,0 +1,170 @@
+//! The real window under Xvfb on the software GPU, and headless MP4 output through ffmpeg.
+//! `.ci/run` installs xvfb and ffmpeg; where they are missing these tests fail and say so.
+
+use std::path::Path;
+use std::process::Command;
+
+fn have(tool: &str) -> bool {
+    Command::new("sh")
+        .args(["-c", &format!("command -v {tool}")])
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+/// Share of pixels in `region` (x0, y0, x1, y1) that `pred` holds for.
+fn share(
+    img: &image::RgbaImage,
+    region: (u32, u32, u32, u32),
+    pred: impl Fn([u8; 3]) -> bool,
+) -> f32 {
+    let (x0, y0, x1, y1) = region;
+    let mut n = 0;
+    let mut hit = 0;
+    for y in y0..y1.min(img.height()) {
+        for x in x0..x1.min(img.width()) {
+            let p = img.get_pixel(x, y).0;
+            n += 1;
+            hit += pred([p[0], p[1], p[2]]) as u32;
+        }
+    }
+    hit as f32 / n.max(1) as f32
+}
+
+/// Saturated colour (the colour map), not the grey of background, outlines or panels.
+fn colourful(p: [u8; 3]) -> bool {
+    let max = *p.iter().max().unwrap() as i32;
+    let min = *p.iter().min().unwrap() as i32;
+    max - min > 60
+}
+
+#[test]
+fn window_under_xvfb_shows_panels_and_fluid() {
+    assert!(
+        have("xvfb-run"),
+        "xvfb-run is missing: apt-get install -y xvfb xauth (.ci/run does)"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path().join("window.png");
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x720x24"])
+        .arg(env!("CARGO_BIN_EXE_sphlux"))
+        .args(["--scene", "dye_drop", "--set", "view.playing=false"])
+        .arg("--set")
+        .arg(format!(
+            "view.capture_dir={:?}",
+            dir.path().to_string_lossy()
+        ))
+        .args(["--screenshot-after", "5", "--exit", "--screenshot"])
+        .arg(&shot)
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "the window run failed:\n{log}");
+    let img = image::open(&shot)
+        .unwrap_or_else(|e| panic!("no screenshot at {} ({e}):\n{log}", shot.display()))
+        .to_rgba8();
+    assert_eq!(
+        (img.width(), img.height()),
+        (1280, 720),
+        "the window's size"
+    );
+    // The panel: egui's dark grey fill with light text on the left.
+    let panel = (0, 0, 280, 720);
+    let grey = share(&img, panel, |p| {
+        p.iter().all(|&c| (20..=40).contains(&c)) && !colourful(p)
+    });
+    let text = share(&img, panel, |p| p.iter().all(|&c| c > 150));
+    assert!(
+        grey > 0.5,
+        "no panel fill on the left ({grey:.2} of its pixels)"
+    );
+    assert!(
+        text > 0.005,
+        "no panel text on the left ({text:.4} of its pixels)"
+    );
+    // The fluid: colour-mapped particles in the view right of the panel.
+    let view = (340, 0, 1280, 720);
+    let fluid = share(&img, view, colourful);
+    assert!(
+        fluid > 0.02,
+        "no fluid in the view ({fluid:.4} of its pixels colourful)"
+    );
+    // The panels say what they show.
+    assert!(
+        log.contains("screenshot saved"),
+        "no screenshot message:\n{log}"
+    );
+}
+
+#[test]
+fn headless_video_is_a_playable_mp4() {
+    let dir = tempfile::tempdir().unwrap();
+    let video = dir.path().join("demo.mp4");
+    let out = Command::new(env!("CARGO_BIN_EXE_sphlux"))
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .args([
+            "--headless",
+            "--scene",
+            "tiny",
+            "--frames",
+            "6",
+            "--size",
+            "95x64",
+            "--ui",
+        ])
+        .arg("--out")
+        .arg(dir.path().join("frames"))
+        .arg("--video")
+        .arg(&video)
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    if !have("ffmpeg") {
+        // Without ffmpeg: a clear error and no half-written output.
+        assert!(
+            !out.status.success(),
+            "--video without ffmpeg succeeded:\n{log}"
+        );
+        assert!(
+            log.contains("ffmpeg is not on PATH"),
+            "unclear message:\n{log}"
+        );
+        assert!(!Path::new(&video).exists());
+        panic!(
+            "ffmpeg is missing: apt-get install -y ffmpeg (.ci/run does); checked the error only"
+        );
+    }
+    assert!(out.status.success(), "--video failed:\n{log}");
+    // ffprobe decodes every frame: the file plays.
+    let probe = Command::new("ffprobe")
+        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+        .args([
+            "-show_entries",
+            "stream=codec_name,width,height,nb_read_frames",
+        ])
+        .args(["-of", "default=noprint_wrappers=1"])
+        .arg(&video)
+        .output()
+        .unwrap();
+    let info = String::from_utf8_lossy(&probe.stdout);
+    assert!(
+        probe.status.success(),
+        "ffprobe rejects the video: {}",
+        String::from_utf8_lossy(&probe.stderr)
+    );
+    assert!(info.contains("codec_name=h264"), "{info}");
+    assert!(
+        info.contains("width=96") && info.contains("height=64"),
+        "odd widths are padded to even: {info}"
+    );
+    assert!(info.contains("nb_read_frames=6"), "{info}");
+    // No temporary files left beside it.
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
+}
