@@ -10,6 +10,11 @@ use crate::video::VideoEncoder;
 
 /// `DIR/PREFIX_NNNN.EXT` with the first number not taken.
 pub fn next_free(dir: &Path, prefix: &str, ext: &str) -> PathBuf {
+    next_free_except(dir, prefix, ext, &[])
+}
+
+/// [`next_free`], also skipping `reserved` (screenshots asked for and not yet written).
+pub fn next_free_except(dir: &Path, prefix: &str, ext: &str, reserved: &[PathBuf]) -> PathBuf {
     (1..100_000)
         .map(|n| {
             dir.join(if ext.is_empty() {
@@ -18,7 +23,7 @@ pub fn next_free(dir: &Path, prefix: &str, ext: &str) -> PathBuf {
                 format!("{prefix}_{n:04}.{ext}")
             })
         })
-        .find(|p| !p.exists())
+        .find(|p| !p.exists() && !reserved.contains(p))
         .unwrap_or_else(|| dir.join(format!("{prefix}_overflow.{ext}")))
 }
 

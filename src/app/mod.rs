@@ -130,6 +130,8 @@ struct WindowState {
     /// Exit when the screenshot written by the next message is done.
     exit_on_saved: bool,
     last_sync_error: Option<String>,
+    /// Screenshot files asked for in this session (not yet written, or written).
+    reserved: Vec<PathBuf>,
 }
 
 fn present_mode(vsync: bool, caps: &wgpu::SurfaceCapabilities) -> wgpu::PresentMode {
@@ -144,12 +146,16 @@ fn present_mode(vsync: bool, caps: &wgpu::SurfaceCapabilities) -> wgpu::PresentM
 
 impl App {
     fn init(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<WindowState> {
+        // The output size (`--size`) where it makes a usable window, else 1280×720.
+        let o = &self.settings.output;
+        let (w, h) = if o.width >= 640 && o.height >= 400 {
+            (o.width, o.height)
+        } else {
+            (1280, 720)
+        };
         let attrs = Window::default_attributes()
             .with_title(format!("sphlux — {}", self.settings.name))
-            .with_inner_size(winit::dpi::PhysicalSize::new(
-                self.settings.output.width.max(1280),
-                self.settings.output.height.max(720),
-            ));
+            .with_inner_size(winit::dpi::PhysicalSize::new(w, h));
         let window = Arc::new(event_loop.create_window(attrs)?);
         let instance = GpuContext::create_instance();
         let surface = instance.create_surface(window.clone())?;
@@ -236,6 +242,7 @@ impl App {
             done_rx,
             exit_on_saved: false,
             last_sync_error: None,
+            reserved: Vec::new(),
         })
     }
 }
@@ -583,7 +590,9 @@ fn handle_action(
             Err(e) => st.panel.say(format!("error: {e}")),
         },
         Action::Screenshot => {
-            st.pending.screenshot = Some(capture::next_free(&capture_dir, "screenshot", "png"));
+            let file = capture::next_free_except(&capture_dir, "screenshot", "png", &st.reserved);
+            st.reserved.push(file.clone());
+            st.pending.screenshot = Some(file);
         }
         Action::ToggleRecording => match st.recorder.take() {
             Some(r) => {

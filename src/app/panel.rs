@@ -697,7 +697,7 @@ fn seed_handle(
 
 fn statistics(
     ui: &mut egui::Ui,
-    settings: &Settings,
+    settings: &mut Settings,
     state: &mut PanelState,
     info: &PanelInfo<'_>,
     actions: &mut Vec<Action>,
@@ -708,7 +708,10 @@ fn statistics(
         } else {
             0.0
         };
-        ui.label(format!("{fps:.1} fps ({:.1} ms per frame)", info.frame_ms));
+        ui.horizontal(|ui| {
+            ui.label(format!("{fps:.1} fps ({:.1} ms per frame)", info.frame_ms));
+            ui.checkbox(&mut settings.view.vsync, "vsync");
+        });
         if info.simulated {
             ui.label(format!("{:.0} solver steps/s", info.status.steps_per_s));
         }
