@@ -349,3 +349,38 @@ fn panels_snapshot() {
     harness.run();
     harness.snapshot("panels");
 }
+
+/// The statistics panel's measurement: with the strict bound (E_relax = 0) the adaptive frame
+/// stays within E_I of the full-rate frame, takes fewer samples, and the cell classes add up.
+#[test]
+fn measurement_against_full_rate_holds_the_bound() {
+    let ctx = gpu();
+    let mut scene = sphlux::scene::load("radial_concentration").unwrap();
+    scene.settings.simulation.enabled = false;
+    scene.settings.render.mode = RenderMode::Volume;
+    scene.settings.render.volume.error_tolerance = 0.02;
+    scene.settings.render.volume.relax = 0.0;
+    let camera = scene.camera_path().unwrap().camera_at(0.0);
+    let mut live = LiveScene::new(&ctx, &scene.settings, OFFSCREEN_FORMAT).unwrap();
+    let m = live
+        .measure_full_rate(&ctx, &camera, &scene.settings, (96, 64))
+        .unwrap();
+    assert!(
+        m.max_error <= m.error_tolerance + 1e-4,
+        "max error {} above E_I {}",
+        m.max_error,
+        m.error_tolerance
+    );
+    assert!(m.samples_ratio > 0.0 && m.samples_ratio < 1.0, "{m:?}");
+    assert!(m.adaptive_ms > 0.0 && m.full_ms > 0.0 && m.speedup > 0.0);
+    let total: f32 = m.class_share.iter().map(|(_, s)| s).sum();
+    assert!((total - 1.0).abs() < 1e-4, "class shares sum to {total}");
+    assert!(m.non_empty_cells > 0);
+    // Particles mode has nothing to compare: a clear refusal.
+    let mut particles = scene.settings.clone();
+    particles.render.mode = RenderMode::Particles;
+    let err = live
+        .measure_full_rate(&ctx, &camera, &particles, (96, 64))
+        .unwrap_err();
+    assert!(format!("{err}").contains("ray-cast"), "{err}");
+}

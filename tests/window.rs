@@ -48,7 +48,14 @@ fn window_under_xvfb_shows_panels_and_fluid() {
     let out = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1280x720x24"])
         .arg(env!("CARGO_BIN_EXE_sphlux"))
-        .args(["--scene", "dye_drop", "--set", "view.playing=false"])
+        .args([
+            "--scene",
+            "dye_drop",
+            "--size",
+            "1024x576",
+            "--set",
+            "view.playing=false",
+        ])
         .arg("--set")
         .arg(format!(
             "view.capture_dir={:?}",
@@ -66,14 +73,19 @@ fn window_under_xvfb_shows_panels_and_fluid() {
         .to_rgba8();
     assert_eq!(
         (img.width(), img.height()),
-        (1280, 720),
-        "the window's size"
+        (1024, 576),
+        "the window has the --size"
     );
     // The panel: egui's dark grey fill with light text on the left.
-    let panel = (0, 0, 280, 720);
-    let grey = share(&img, panel, |p| {
-        p.iter().all(|&c| (20..=40).contains(&c)) && !colourful(p)
-    });
+    let panel = (0, 0, 280, 576);
+    // egui's dark panel fill is (27, 27, 27); the scene background is (20, 23, 28).
+    let fill = |p: [u8; 3]| p.iter().all(|&c| (26..=28).contains(&c));
+    let grey = share(&img, panel, fill);
+    let grey_in_view = share(&img, (340, 0, 1024, 576), fill);
+    assert!(
+        grey_in_view < 0.05,
+        "the panel fill covers the view ({grey_in_view:.2})"
+    );
     let text = share(&img, panel, |p| p.iter().all(|&c| c > 150));
     assert!(
         grey > 0.5,
@@ -84,7 +96,7 @@ fn window_under_xvfb_shows_panels_and_fluid() {
         "no panel text on the left ({text:.4} of its pixels)"
     );
     // The fluid: colour-mapped particles in the view right of the panel.
-    let view = (340, 0, 1280, 720);
+    let view = (340, 0, 1024, 576);
     let fluid = share(&img, view, colourful);
     assert!(
         fluid > 0.02,

@@ -477,10 +477,10 @@ fn redraw(
         &camera,
         settings,
     ) {
-        // E.g. too many feather seeds for this GPU: say so and go on without them.
+        // E.g. too many feather seeds for this GPU: say so and go on without them (this
+        // frame shows the last one under the panels).
         st.panel.say(format!("error: {e:#}"));
         settings.feathers.enabled = false;
-        return Ok(true);
     }
     let extra = st.overlay.draw(
         &st.ctx,
