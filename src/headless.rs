@@ -364,6 +364,7 @@ pub fn run_with(
                 status.time = s.time;
                 status.dt = s.last_dt;
                 status.steps += s.steps;
+                status.iterations = s.iterations / s.steps.max(1);
                 status.avg_density_error = s.avg_density_error;
                 status.max_density_error = s.max_density_error;
             }

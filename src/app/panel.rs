@@ -758,7 +758,7 @@ fn statistics(
         match &state.measurement {
             Some(Ok(m)) => {
                 ui.label(format!(
-                    "E_I {:.4}: {:.1} ms vs full rate {:.1} ms → speed-up ×{:.2}",
+                    "E_I {:.4}: {:.1} ms vs full rate {:.1} ms, speed-up {:.2}x",
                     m.error_tolerance, m.adaptive_ms, m.full_ms, m.speedup
                 ));
                 ui.label(format!(
@@ -885,7 +885,7 @@ fn capture(
             if let Some((to, frames)) = &info.recording {
                 ui.colored_label(
                     egui::Color32::LIGHT_RED,
-                    format!("recording: {frames} frames → {to}"),
+                    format!("recording: {frames} frames to {to}"),
                 );
             }
             ui.separator();
