@@ -133,7 +133,8 @@ pub fn ui(
     actions
 }
 
-/// Space play/pause, S screenshot, R record, F1 panels, Home camera reset (not while typing).
+/// Space play/pause, S screenshot, Ctrl+S save scene, R record, F1 panels, Home camera reset
+/// (not while typing).
 pub fn keyboard(ctx: &egui::Context, settings: &mut Settings) -> Vec<Action> {
     let mut actions = Vec::new();
     if ctx.egui_wants_keyboard_input() {
@@ -144,7 +145,11 @@ pub fn keyboard(ctx: &egui::Context, settings: &mut Settings) -> Vec<Action> {
             settings.view.playing = !settings.view.playing;
         }
         if i.key_pressed(egui::Key::S) {
-            actions.push(Action::Screenshot);
+            actions.push(if i.modifiers.command {
+                Action::SaveScene
+            } else {
+                Action::Screenshot
+            });
         }
         if i.key_pressed(egui::Key::R) {
             actions.push(Action::ToggleRecording);
