@@ -295,7 +295,15 @@ fn panels_edit_the_settings_tree() {
         before,
         "the super-pixels toggle edits render.volume.super_pixels"
     );
-    // Keyboard: space plays again, F1 hides the panels.
+    // Keyboard: Ctrl+S saves the scene, space plays again, F1 hides the panels.
+    harness.state_mut().actions.clear();
+    harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::S);
+    harness.run();
+    assert_eq!(
+        harness.state().actions,
+        vec![Action::SaveScene],
+        "Ctrl+S saves"
+    );
     harness.key_press(egui::Key::Space);
     harness.run();
     assert!(harness.state().settings.view.playing, "space toggles play");

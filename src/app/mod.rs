@@ -122,6 +122,7 @@ struct WindowState {
     modifiers: ModifiersState,
     cursor: Option<(f64, f64)>,
     last_frame: Instant,
+    started: Instant,
     frame_ms: f32,
     frames: u32,
     vsync: bool,
@@ -235,6 +236,7 @@ impl App {
             modifiers: ModifiersState::empty(),
             cursor: None,
             last_frame: Instant::now(),
+            started: Instant::now(),
             frame_ms: 0.0,
             frames: 0,
             vsync,
@@ -337,7 +339,21 @@ impl ApplicationHandler for App {
     }
 }
 
+/// What the session did, for the log (frames drawn, solver steps, both per second).
+fn summary(st: &WindowState) {
+    let wall = st.started.elapsed().as_secs_f32().max(1e-3);
+    let steps = st.live.status.steps;
+    log::info!(
+        "window: {} frames in {wall:.1} s ({:.1} fps); solver at t = {:.3} s after {steps} steps ({:.0} steps/s)",
+        st.frames,
+        st.frames as f32 / wall,
+        st.live.time(),
+        steps as f32 / wall
+    );
+}
+
 fn finish_recording(st: &mut WindowState) {
+    summary(st);
     if let Some(r) = st.recorder.take() {
         match r.finish() {
             Ok(m) => log::info!("{m}"),
