@@ -133,7 +133,13 @@ struct WindowState {
     last_sync_error: Option<String>,
     /// Screenshot files asked for in this session (not yet written, or written).
     reserved: Vec<PathBuf>,
+    /// Frames submitted and not yet finished by the GPU: at most `MAX_FRAMES_IN_FLIGHT`, so a
+    /// slow GPU shows fewer frames instead of queueing seconds of them.
+    in_flight: Arc<std::sync::atomic::AtomicU32>,
 }
+
+/// Frames the window lets the GPU fall behind by.
+const MAX_FRAMES_IN_FLIGHT: u32 = 2;
 
 fn present_mode(vsync: bool, caps: &wgpu::SurfaceCapabilities) -> wgpu::PresentMode {
     if vsync {
@@ -245,6 +251,7 @@ impl App {
             exit_on_saved: false,
             last_sync_error: None,
             reserved: Vec::new(),
+            in_flight: Default::default(),
         })
     }
 }
@@ -281,7 +288,7 @@ impl ApplicationHandler for App {
             WindowEvent::ModifiersChanged(m) => st.modifiers = m.state(),
             WindowEvent::MouseInput { state, button, .. } => {
                 if state == ElementState::Pressed {
-                    if !consumed && !st.egui_ctx.is_pointer_over_egui() {
+                    if !consumed && !pointer_on_ui(st) {
                         st.drag = Some(button);
                     }
                 } else if st.drag == Some(button) {
@@ -301,7 +308,7 @@ impl ApplicationHandler for App {
                 }
                 st.cursor = Some((position.x, position.y));
             }
-            WindowEvent::MouseWheel { delta, .. } if !consumed => {
+            WindowEvent::MouseWheel { delta, .. } if !consumed && !pointer_on_ui(st) => {
                 let lines = match delta {
                     MouseScrollDelta::LineDelta(_, y) => y,
                     MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
@@ -339,6 +346,16 @@ impl ApplicationHandler for App {
     }
 }
 
+/// Whether the cursor is over the panels, a popup or the seed handle (input goes to egui).
+fn pointer_on_ui(st: &WindowState) -> bool {
+    let over_panel = st.cursor.is_some_and(|(x, y)| {
+        let scale = st.window.scale_factor() as f32;
+        st.panel
+            .covers(egui::pos2(x as f32 / scale, y as f32 / scale))
+    });
+    over_panel || st.egui_ctx.is_pointer_over_egui() || st.egui_ctx.egui_is_using_pointer()
+}
+
 /// What the session did, for the log (frames drawn, solver steps, both per second).
 fn summary(st: &WindowState) {
     let wall = st.started.elapsed().as_secs_f32().max(1e-3);
@@ -370,6 +387,14 @@ fn redraw(
     path: &mut CameraPath,
     options: &WindowOptions,
 ) -> anyhow::Result<bool> {
+    use std::sync::atomic::Ordering;
+    // Frame pacing: while the GPU is `MAX_FRAMES_IN_FLIGHT` frames behind there is nothing new
+    // to show; come back shortly (the event loop keeps handling the window meanwhile).
+    let _ = st.ctx.device.poll(wgpu::PollType::Poll);
+    if st.in_flight.load(Ordering::Acquire) >= MAX_FRAMES_IN_FLIGHT {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+        return Ok(true);
+    }
     let now = Instant::now();
     let wall_dt = (now - st.last_frame).as_secs_f32().min(0.25);
     st.frame_ms = if st.frame_ms == 0.0 {
@@ -535,6 +560,11 @@ fn redraw(
     st.ctx
         .queue
         .submit(extra.into_iter().chain([encoder.finish()]));
+    st.in_flight.fetch_add(1, Ordering::AcqRel);
+    let in_flight = st.in_flight.clone();
+    st.ctx.queue.on_submitted_work_done(move || {
+        in_flight.fetch_sub(1, Ordering::AcqRel);
+    });
     if let Some(f) = frame {
         st.ctx.queue.present(f);
     }

@@ -49,9 +49,16 @@ pub struct PanelState {
     pub ffmpeg: bool,
     /// The seed-plane handle is being dragged.
     dragging_seed: bool,
+    /// Where the side panel was drawn last (points), so the window leaves input there to it.
+    pub panel_rect: Option<egui::Rect>,
 }
 
 impl PanelState {
+    /// Whether the panel covers `pos` (points).
+    pub fn covers(&self, pos: egui::Pos2) -> bool {
+        self.panel_rect.is_some_and(|r| r.contains(pos))
+    }
+
     pub fn new(scene: &str, capture_dir: &str) -> Self {
         Self {
             scenes: crate::scene::list_builtin(),
@@ -62,6 +69,7 @@ impl PanelState {
             measurement: None,
             ffmpeg: crate::video::ffmpeg_available(),
             dragging_seed: false,
+            panel_rect: None,
         }
     }
 
@@ -103,10 +111,11 @@ pub fn ui(
 ) -> Vec<Action> {
     let ctx = ui.ctx().clone();
     let mut actions = keyboard(&ctx, settings);
+    state.panel_rect = None;
     if !settings.view.panels {
         return actions;
     }
-    egui::Panel::left("sphlux panels")
+    let shown = egui::Panel::left("sphlux panels")
         .resizable(true)
         .default_size(300.0)
         .show(ui, |ui| {
@@ -127,6 +136,7 @@ pub fn ui(
                 }
             });
         });
+    state.panel_rect = Some(shown.response.rect);
     if settings.feathers.enabled {
         seed_handle(&ctx, settings, state, info);
     }
