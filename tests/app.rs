@@ -392,3 +392,46 @@ fn measurement_against_full_rate_holds_the_bound() {
         .unwrap_err();
     assert!(format!("{err}").contains("ray-cast"), "{err}");
 }
+
+/// The camera panel's files: keyframes added from cameras save to a camera path file that
+/// loads back to the same path, and a scene's inline camera round-trips too.
+#[test]
+fn camera_path_files_round_trip() {
+    let cams = [
+        Camera {
+            eye: glam::Vec3::new(1.0, 0.5, 2.0),
+            target: glam::Vec3::new(0.1, 0.2, 0.0),
+            up: glam::Vec3::Y,
+            fov_deg: 40.0,
+        },
+        Camera {
+            eye: glam::Vec3::new(-1.0, 0.7, 1.5),
+            target: glam::Vec3::new(0.0, 0.1, 0.0),
+            up: glam::Vec3::Y,
+            fov_deg: 35.0,
+        },
+    ];
+    let keys: Vec<_> = cams
+        .iter()
+        .enumerate()
+        .map(|(i, c)| replay::keyframe(c, i as f32 * 1.5))
+        .collect();
+    let path = sphlux::camera::CameraPath::Keyframes(keys);
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("cams/path.toml");
+    replay::save_camera_path(&file, &path).unwrap();
+    let back = sphlux::scene::load_camera_path(file.to_str().unwrap(), None).unwrap();
+    assert_eq!(back, path);
+    // The keyframes reproduce the cameras they were added from, at their times.
+    for (i, c) in cams.iter().enumerate() {
+        let at = back.camera_at(i as f32 * 1.5);
+        assert!((at.eye - c.eye).length() < 1e-5 && (at.target - c.target).length() < 1e-5);
+        assert!((at.fov_deg - c.fov_deg).abs() < 1e-4);
+    }
+    let mut settings = tiny().settings;
+    replay::inline_camera(&mut settings, &back);
+    assert_eq!(settings.camera.file, None);
+    let mut scene = tiny();
+    scene.settings = settings;
+    assert_eq!(scene.camera_path().unwrap(), path);
+}
