@@ -39,6 +39,16 @@ fn colourful(p: [u8; 3]) -> bool {
 
 #[test]
 fn window_under_xvfb_shows_panels_and_fluid() {
+    window_screenshot(1.0);
+}
+
+/// At half render scale the scene is rendered smaller and scaled up under sharp panels.
+#[test]
+fn window_at_half_render_scale() {
+    window_screenshot(0.5);
+}
+
+fn window_screenshot(render_scale: f32) {
     assert!(
         have("xvfb-run"),
         "xvfb-run is missing: apt-get install -y xvfb xauth (.ci/run does)"
@@ -61,6 +71,8 @@ fn window_under_xvfb_shows_panels_and_fluid() {
             "view.capture_dir={:?}",
             dir.path().to_string_lossy()
         ))
+        .arg("--set")
+        .arg(format!("view.render_scale={render_scale}"))
         .args(["--screenshot-after", "5", "--exit", "--screenshot"])
         .arg(&shot)
         .current_dir(dir.path())

@@ -12,10 +12,13 @@ pub struct Canvas {
     bind_group: wgpu::BindGroup,
 }
 
-/// Copies the canvas onto the surface (`shaders/blit.wgsl`).
+/// Copies the canvas onto the surface, and scales a smaller scene image up into the canvas
+/// (`shaders/blit.wgsl`).
 pub struct BlitRenderer {
     pipeline: wgpu::RenderPipeline,
+    upscale: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
 }
 
 impl BlitRenderer {
@@ -25,16 +28,24 @@ impl BlitRenderer {
             .device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("blit"),
-                entries: &[wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
+                entries: &[
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 0,
+                        visibility: wgpu::ShaderStages::FRAGMENT,
+                        ty: wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                            view_dimension: wgpu::TextureViewDimension::D2,
+                            multisampled: false,
+                        },
+                        count: None,
                     },
-                    count: None,
-                }],
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 1,
+                        visibility: wgpu::ShaderStages::FRAGMENT,
+                        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                        count: None,
+                    },
+                ],
             });
         let module = shader_module(&ctx.device, "blit", crate::gpu::shaders::BLIT);
         let pipeline_layout = ctx
@@ -44,30 +55,44 @@ impl BlitRenderer {
                 bind_group_layouts: &[Some(&layout)],
                 immediate_size: 0,
             });
-        let pipeline = ctx
-            .device
-            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("blit"),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: Default::default(),
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(surface_format.into())],
-                }),
-                multiview_mask: None,
-                cache: None,
-            });
-        Self { pipeline, layout }
+        let make = |entry: &str, format: wgpu::TextureFormat| {
+            ctx.device
+                .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some("blit"),
+                    layout: Some(&pipeline_layout),
+                    vertex: wgpu::VertexState {
+                        module: &module,
+                        entry_point: Some("vs_main"),
+                        compilation_options: Default::default(),
+                        buffers: &[],
+                    },
+                    primitive: Default::default(),
+                    depth_stencil: None,
+                    multisample: Default::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &module,
+                        entry_point: Some(entry),
+                        compilation_options: Default::default(),
+                        targets: &[Some(format.into())],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+        };
+        let pipeline = make("fs_main", surface_format);
+        let upscale = make("fs_upscale", OFFSCREEN_FORMAT);
+        let sampler = ctx.device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("upscale"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        Self {
+            pipeline,
+            upscale,
+            layout,
+            sampler,
+        }
     }
 
     /// A canvas of `size` pixels (in the offscreen format, readable and copyable).
@@ -92,10 +117,16 @@ impl BlitRenderer {
         let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("blit"),
             layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(&view),
-            }],
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(&self.sampler),
+                },
+            ],
         });
         Canvas {
             texture,
@@ -105,11 +136,31 @@ impl BlitRenderer {
         }
     }
 
-    /// Records the copy of `canvas` onto `target`.
+    /// Records the copy of `canvas` onto `target` (the surface).
     pub fn draw(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         canvas: &Canvas,
+        target: &wgpu::TextureView,
+    ) {
+        self.pass(encoder, &self.pipeline, canvas, target);
+    }
+
+    /// Records `scene` (smaller) scaled up bilinearly over all of `target` (the canvas).
+    pub fn upscale(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Canvas,
+        target: &wgpu::TextureView,
+    ) {
+        self.pass(encoder, &self.upscale, scene, target);
+    }
+
+    fn pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        pipeline: &wgpu::RenderPipeline,
+        source: &Canvas,
         target: &wgpu::TextureView,
     ) {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -128,8 +179,8 @@ impl BlitRenderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &canvas.bind_group, &[]);
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, &source.bind_group, &[]);
         pass.draw(0..3, 0..1);
     }
 }

@@ -105,6 +105,8 @@ struct WindowState {
     live: LiveScene,
     blit: BlitRenderer,
     canvas: Canvas,
+    /// The scene at `view.render_scale` of the canvas, when below 1.
+    scaled: Option<Canvas>,
     grab: AsyncReadback,
     /// What the grab in flight is for.
     grab_for: Option<GrabRequest>,
@@ -228,6 +230,7 @@ impl App {
             live,
             blit,
             canvas,
+            scaled: None,
             grab,
             grab_for: None,
             pending: GrabRequest::default(),
@@ -510,14 +513,29 @@ fn redraw(
         wall_dt,
         settings.view.playing,
     );
-    if let Err(e) = st.live.render(
+    let scale = settings.view.render_scale.clamp(0.1, 1.0);
+    let scene_size = (
+        ((size.0 as f32 * scale).round() as u32).max(1),
+        ((size.1 as f32 * scale).round() as u32).max(1),
+    );
+    if scene_size == size {
+        st.scaled = None;
+    } else if st.scaled.as_ref().is_none_or(|c| c.size != scene_size) {
+        st.scaled = Some(st.blit.canvas(&st.ctx, scene_size));
+    }
+    let scene_view = st.scaled.as_ref().map_or(&st.canvas.view, |c| &c.view);
+    let rendered = st.live.render(
         &st.ctx,
         &mut encoder,
-        &st.canvas.view,
-        size,
+        scene_view,
+        scene_size,
         &camera,
         settings,
-    ) {
+    );
+    if let Some(scaled) = &st.scaled {
+        st.blit.upscale(&mut encoder, scaled, &st.canvas.view);
+    }
+    if let Err(e) = rendered {
         // E.g. too many feather seeds for this GPU: say so and go on without them (this
         // frame shows the last one under the panels).
         st.panel.say(format!("error: {e:#}"));

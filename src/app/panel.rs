@@ -727,6 +727,10 @@ fn statistics(
             ui.label(format!("{fps:.1} fps ({:.1} ms per frame)", info.frame_ms));
             ui.checkbox(&mut settings.view.vsync, "vsync");
         });
+        ui.add(egui::Slider::new(&mut settings.view.render_scale, 0.25..=1.0).text("render scale"))
+            .on_hover_text(
+                "renders the scene smaller and scales it up, for slow GPUs (1 = as headless)",
+            );
         if info.simulated {
             ui.label(format!("{:.0} solver steps/s", info.status.steps_per_s));
         }

@@ -880,6 +880,10 @@ pub struct ViewSettings {
     pub capture_dir: String,
     /// Recording format: "png" (a numbered sequence) or "mp4" (needs ffmpeg). Default "png".
     pub record: RecordFormat,
+    /// The window renders the scene at this fraction of its size and scales it up (panels
+    /// stay sharp): for slow GPUs. Below 1 screenshots are the scaled image, not the headless
+    /// frame. Default 1.
+    pub render_scale: f32,
 }
 
 /// How the window records.
@@ -902,6 +906,7 @@ impl Default for ViewSettings {
             follow_path: false,
             capture_dir: "captures".into(),
             record: RecordFormat::Png,
+            render_scale: 1.0,
         }
     }
 }
@@ -1279,6 +1284,9 @@ impl Settings {
         }
         if !(1..=256).contains(&self.view.steps_per_frame) {
             return bad("view.steps_per_frame".into(), "must lie in [1, 256]".into());
+        }
+        if !(self.view.render_scale >= 0.1 && self.view.render_scale <= 1.0) {
+            return bad("view.render_scale".into(), "must lie in [0.1, 1]".into());
         }
         if !(self.view.speed.is_finite() && self.view.speed >= 0.0) {
             return bad(
