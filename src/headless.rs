@@ -165,6 +165,7 @@ impl HeadlessUi {
         particles: u32,
         camera: crate::camera::Camera,
         frame_ms: f32,
+        pass_times: &[crate::gpu::PassTiming],
     ) {
         let size = target.size;
         let input = || egui::RawInput {
@@ -181,8 +182,8 @@ impl HeadlessUi {
             frame_ms,
             adapter: &gpu.summary.name,
             scene: &settings.name,
-            pass_times: &[],
-            timestamps: false,
+            pass_times,
+            timestamps: !pass_times.is_empty(),
             counters: None,
             recording: None,
             camera,
@@ -368,9 +369,10 @@ pub fn run_with(
                 status.avg_density_error = s.avg_density_error;
                 status.max_density_error = s.max_density_error;
             }
-            let ms = records
-                .last()
-                .map_or(0.0, |r: &FrameRecord| r.wall_ms as f32);
+            // The previous frame's times: this one's are read after the panels are drawn.
+            let last = records.last();
+            let ms = last.map_or(0.0, |r: &FrameRecord| r.wall_ms as f32);
+            let passes = last.map_or(&[][..], |r| &r.gpu[..]);
             ui.draw(
                 &ctx,
                 &target,
@@ -379,6 +381,7 @@ pub fn run_with(
                 particles.count,
                 camera,
                 ms,
+                passes,
             );
         }
         let image = target.read(&ctx)?;
