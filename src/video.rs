@@ -84,10 +84,6 @@ impl VideoEncoder {
         Ok(enc)
     }
 
-    pub fn size(&self) -> (u32, u32) {
-        self.size
-    }
-
     /// Appends one frame of tightly packed RGBA rows.
     pub fn push(&mut self, rgba: &[u8]) -> Result<(), String> {
         if rgba.len() != self.size.0 as usize * self.size.1 as usize * 4 {

@@ -84,11 +84,8 @@ fn live_edits_reach_the_solver() {
     // An invalid edit is refused with the field named, and the scene keeps running.
     let mut bad = coarser.clone();
     bad.render.volume.bundle = 5;
-    let err = live.sync(&ctx, &{
-        let mut b = bad.clone();
-        b.simulation.gravity = [0.0, -1.0, 0.0];
-        b
-    });
+    bad.simulation.gravity = [0.0, -1.0, 0.0];
+    let err = live.sync(&ctx, &bad);
     assert!(
         format!("{:#}", err.unwrap_err()).contains("render.volume.bundle"),
         "the error names the field"

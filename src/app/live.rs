@@ -6,6 +6,7 @@
 use crate::camera::Camera;
 use crate::feathers::gpu::{concentration_ref, FeatherTracer, FIRST_FLUX_TIME};
 use crate::gpu::{AsyncReadback, GpuContext, GpuTimer, PassTiming};
+use crate::render::raycast::adaptive::over_background;
 use crate::render::raycast::gpu_types::FrameCounters;
 use crate::render::{FrameInputs, FrameRenderer};
 use crate::scene::sample_particles;
@@ -41,7 +42,7 @@ pub enum SyncOutcome {
 }
 
 pub struct LiveScene {
-    /// The settings the GPU state was built or last updated from.
+    /// The settings the solver was built or last updated from (only its parts are compared).
     applied: Settings,
     pub solver: Option<GpuSolver>,
     still: Option<ParticleBuffers>,
@@ -145,7 +146,7 @@ impl LiveScene {
             && self.applied.fluids == settings.fluids
             && self.applied.boundaries == settings.boundaries
         {
-            self.applied = settings.clone();
+            // Nothing the solver was built from changed (render and view edits need no sync).
             return Ok(SyncOutcome::Unchanged);
         }
         if let Err(e) = settings.validate() {
@@ -160,11 +161,6 @@ impl LiveScene {
         }
         self.applied = settings.clone();
         Ok(SyncOutcome::Updated)
-    }
-
-    /// The settings the GPU state follows.
-    pub fn applied(&self) -> &Settings {
-        &self.applied
     }
 
     /// Particle count of the scene.
@@ -429,12 +425,14 @@ impl LiveScene {
             .render
             .background
             .map(crate::render::srgb_to_linear);
+        let (image, full_image) = (
+            over_background(&image, bg),
+            over_background(&full_image, bg),
+        );
         let mut max_error = 0.0f32;
         let mut sum = 0.0f64;
         for (p, q) in image.iter().zip(&full_image) {
-            let e = (0..3)
-                .map(|c| ((p[c] + p[3] * bg[c]) - (q[c] + q[3] * bg[c])).abs())
-                .fold(0.0, f32::max);
+            let e = (0..3).map(|c| (p[c] - q[c]).abs()).fold(0.0, f32::max);
             max_error = max_error.max(e);
             sum += e as f64;
         }

@@ -607,14 +607,14 @@ fn redraw(
     }
     st.live.after_submit(&st.ctx)?;
     st.grab.submitted();
-    take_grab(st, settings, false)?;
+    take_grab(st)?;
     st.frames += 1;
     Ok(true)
 }
 
 /// Hands a canvas read back to the screenshot writer or the recorder.
-fn take_grab(st: &mut WindowState, settings: &Settings, wait: bool) -> anyhow::Result<()> {
-    let bytes = if wait || st.grab_for.as_ref().is_some_and(|g| g.then_exit) {
+fn take_grab(st: &mut WindowState) -> anyhow::Result<()> {
+    let bytes = if st.grab_for.as_ref().is_some_and(|g| g.then_exit) {
         // `--exit` wants this very frame: wait for it.
         st.grab.wait(&st.ctx)
     } else {
@@ -634,7 +634,6 @@ fn take_grab(st: &mut WindowState, settings: &Settings, wait: bool) -> anyhow::R
         st.exit_on_saved = request.then_exit;
         capture::save_screenshot(file, image, st.done_tx.clone());
     }
-    let _ = settings;
     Ok(())
 }
 

@@ -47,8 +47,6 @@ pub struct PanelState {
     pub messages: VecDeque<String>,
     pub measurement: Option<Result<Measurement, String>>,
     pub ffmpeg: bool,
-    /// The seed-plane handle is being dragged.
-    dragging_seed: bool,
     /// Where the side panel was drawn last (points), so the window leaves input there to it.
     pub panel_rect: Option<egui::Rect>,
 }
@@ -68,7 +66,6 @@ impl PanelState {
             messages: VecDeque::new(),
             measurement: None,
             ffmpeg: crate::video::ffmpeg_available(),
-            dragging_seed: false,
             panel_rect: None,
         }
     }
@@ -138,7 +135,7 @@ pub fn ui(
         });
     state.panel_rect = Some(shown.response.rect);
     if settings.feathers.enabled {
-        seed_handle(&ctx, settings, state, info);
+        seed_handle(&ctx, settings, info);
     }
     actions
 }
@@ -636,12 +633,7 @@ fn feathers(ui: &mut egui::Ui, settings: &mut Settings, info: &PanelInfo<'_>) {
 
 /// The seed plane's outline and a handle at its centre, drawn over the scene; dragging the
 /// handle moves the centre parallel to the screen.
-fn seed_handle(
-    ctx: &egui::Context,
-    settings: &mut Settings,
-    state: &mut PanelState,
-    info: &PanelInfo<'_>,
-) {
+fn seed_handle(ctx: &egui::Context, settings: &mut Settings, info: &PanelInfo<'_>) {
     let ppp = info.pixels_per_point.max(1e-3);
     let screen = Vec2::new(info.size.0 as f32, info.size.1 as f32) / ppp;
     let cam = &info.camera;
@@ -696,7 +688,6 @@ fn seed_handle(
             response.on_hover_text("seed plane: drag to move")
         });
     let response = area.inner;
-    state.dragging_seed = response.dragged();
     if response.dragged() {
         let d = response.drag_delta();
         // World length of one point at the centre's depth.

@@ -988,20 +988,8 @@ impl GpuSolver {
             self.adapt_recorded_iterations(&prev, &s);
             prev = s;
             ctx.check_errors()?;
-            if s.failure != 0 {
-                return Err(SimError::BlewUp {
-                    step: s.failed_step,
-                    time: s.time,
-                    what: match s.failure {
-                        1 => "positions, velocities, concentrations or temperatures became \
-                              non-finite"
-                            .into(),
-                        _ => format!(
-                            "a particle moved faster than {:.1} m/s",
-                            self.params.speed_limit
-                        ),
-                    },
-                });
+            if let Some(e) = self.failure(&s) {
+                return Err(e);
             }
             if s.step == start.step + stats.steps && s.time == time {
                 // Nothing happened: the step state and the target disagree.
@@ -1065,22 +1053,27 @@ impl GpuSolver {
         self.last_state = state;
         self.time = state.time;
         self.last_dt = state.dt.max(self.params.dt_min);
-        if state.failure != 0 {
-            return Err(SimError::BlewUp {
-                step: state.failed_step,
-                time: state.time,
-                what: match state.failure {
-                    1 => "positions, velocities, concentrations or temperatures became \
-                          non-finite"
-                        .into(),
-                    _ => format!(
-                        "a particle moved faster than {:.1} m/s",
-                        self.params.speed_limit
-                    ),
-                },
-            });
+        match self.failure(&state) {
+            Some(e) => Err(e),
+            None => Ok(state),
         }
-        Ok(state)
+    }
+
+    /// The error a step state reports, if the run blew up.
+    fn failure(&self, s: &StepState) -> Option<SimError> {
+        (s.failure != 0).then(|| SimError::BlewUp {
+            step: s.failed_step,
+            time: s.time,
+            what: match s.failure {
+                1 => {
+                    "positions, velocities, concentrations or temperatures became non-finite".into()
+                }
+                _ => format!(
+                    "a particle moved faster than {:.1} m/s",
+                    self.params.speed_limit
+                ),
+            },
+        })
     }
 
     /// The step state as last read back.
