@@ -1,11 +1,12 @@
 // Non-pressure accelerations and transport (Alg. 3.1 lines 8–12): gravity and the body
 // forces (central gravity, stirrer; body_acceleration in common/sph.wgsl), artificial
-// viscosity between approaching particles (Eq. 3.15, in the 2(d+2)ν form that matches a
-// kinematic viscosity ν, also against boundaries as friction), Akinci 2013 surface tension
+// viscosity between approaching particles (Eq. 3.15, also against boundaries as friction; the
+// material's viscosity arrives as K ν, with the K of setup::viscosity_factor that makes ν the
+// kinematic viscosity of a shear flow on the rest lattice), Akinci 2013 surface tension
 // with cohesion and curvature terms (Eq. 3.16) and adhesion to boundaries; the predicted
 // velocity v* (Eq. 3.13); concentration and heat rates from the conservative Laplacian
 // (Eq. 3.19, 3.20, harmonic means between materials, and with walls at a fixed temperature)
-// and the diffusive flux j_d (Eq. 6.13).
+// and the diffusive flux j_d (Eq. 6.13, with the pressure gradient's lattice correction).
 // Resets the pressure for the PCISPH solve.
 //!include common/kernels.wgsl
 //!include common/sph.wgsl
@@ -73,7 +74,7 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
                 let vx = dot(vi - velocity[j].xyz, xij);
                 if vx < 0.0 {
                     let nu = 0.5 * (mi.viscosity + mj.viscosity);
-                    a += (10.0 * nu * vol_j * vx / (r * r + 0.01 * h * h)) * grad;
+                    a += (nu * vol_j * vx / (r * r + 0.01 * h * h)) * grad;
                 }
                 let k_ij = 2.0 * mi.rest_density / (rho_i + fields[j].x);
                 let gamma = 0.5 * (mi.surface_tension + mj.surface_tension);
@@ -96,7 +97,7 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
                 let vb = boundary_volume[b];
                 let vx = dot(vi, xib);
                 if vx < 0.0 {
-                    a += (10.0 * mi.viscosity * vb * vx / (r * r + 0.01 * h * h)) * grad_spiky(xib, r, h);
+                    a += (mi.viscosity * vb * vx / (r * r + 0.01 * h * h)) * grad_spiky(xib, r, h);
                 }
                 if mi.adhesion != 0.0 {
                     a -= (mi.adhesion * mi.rest_density * vb * w_adhesion(r, h) / r) * xib;
@@ -117,6 +118,8 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
     let w = position[i].w;
     dc_dt[i] = flux_c / (w * params.rest_volume);
     dtemp_dt[i] = flux_t / (w * mi.rest_density * params.rest_volume * mi.heat_capacity);
-    jd[i] = encode_flux(j_d);
+    // The pressure gradient's lattice correction makes j_d exact for a linear field on the rest
+    // lattice (5.3 % short at h = 2s without it).
+    jd[i] = encode_flux(params.pressure_gradient_scale * j_d);
     fields[i].y = 0.0;
 }

@@ -12,30 +12,57 @@ fn gpu() -> GpuContext {
         .expect("a GPU adapter (CI installs mesa-vulkan-drivers)")
 }
 
-/// A block of 6×5×6 particles falling into a tank, with every term active: surface tension,
-/// adhesion, a concentration gradient, two temperatures, a heated wall and an initial velocity.
+/// A block of 6×5×6 particles of two materials (halves of different viscosity, diffusivity and
+/// conductivity) falling into a tank, with every term active: surface tension, adhesion, a
+/// checker board of dye and of temperature that really diffuse during the compared steps (the
+/// conductivities are large, so that heat moves kelvins in five steps), a heated wall and an
+/// initial velocity.
 fn scene() -> SolverSetup {
     scene_with("")
 }
 
 /// [`scene`] with `extra` lines in its `[simulation]` table.
 fn scene_with(extra: &str) -> SolverSetup {
+    scene_of(extra, "time_step = { max = 0.004 }", [0.3, 0.0, -0.2], 0.0)
+}
+
+/// [`scene`] with `extra` lines and a `time_step` line in `[simulation]`, the block's
+/// initial `velocity`, and the block `lift` metres above the floor.
+fn scene_of(extra: &str, time_step: &str, velocity: [f64; 3], lift: f64) -> SolverSetup {
     let text = r#"
 [simulation]
 particle_spacing = 0.02
-time_step = { max = 0.004 }
+TIME_STEP
 EXTRA
 
 [[materials]]
-name = "water"
+name = "a"
 adhesion = 0.5
-diffusivity = 1e-3
-heat_conductivity = 0.6
+viscosity = 1e-3
+diffusivity = 2e-3
+heat_conductivity = 400.0
+heat_capacity = 1000.0
+
+[[materials]]
+name = "b"
+adhesion = 0.5
+viscosity = 4e-4
+diffusivity = 5e-4
+heat_conductivity = 1600.0
+heat_capacity = 1000.0
 
 [[fluids]]
-shape = { kind = "box", min = [0.02, 0.0, 0.02], max = [0.14, 0.1, 0.14] }
-velocity = [0.3, 0.0, -0.2]
-concentration = { kind = "linear", start = [0.02, 0.0, 0.02], end = [0.14, 0.0, 0.02], start_value = 0.0, end_value = 1.0 }
+material = "a"
+shape = { kind = "box", min = [0.02, Y0, 0.02], max = [0.08, Y1, 0.14] }
+velocity = VELOCITY
+concentration = { kind = "checker", cell = 0.06, low = 0.0, high = 1.0 }
+temperature = { kind = "checker", cell = 0.04, low = 10.0, high = 40.0 }
+
+[[fluids]]
+material = "b"
+shape = { kind = "box", min = [0.08, Y0, 0.02], max = [0.14, Y1, 0.14] }
+velocity = VELOCITY
+concentration = { kind = "checker", cell = 0.06, low = 0.0, high = 1.0 }
 temperature = { kind = "checker", cell = 0.04, low = 10.0, high = 40.0 }
 
 [[boundaries]]
@@ -46,9 +73,23 @@ open_top = true
 temperature = 60.0
 heat_conductivity = 5.0
 "#
-    .replace("EXTRA", extra);
+    .replace("TIME_STEP", time_step)
+    .replace("EXTRA", extra)
+    .replace("VELOCITY", &format!("{velocity:?}"))
+    .replace("Y0", &format!("{lift:?}"))
+    .replace("Y1", &format!("{:?}", lift + 0.1));
     let settings = parse_settings(&text, "gpu_vs_cpu.toml", "gpu_vs_cpu").unwrap();
     SolverSetup::from_settings(&settings)
+}
+
+/// Which limit sets the time step of every compared step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Binding {
+    DtMax,
+    /// λv h / v_max (Eq. 2.13).
+    Velocity,
+    /// λa √(h / a_max) (Eq. 2.13).
+    Acceleration,
 }
 
 /// For each GPU particle (cell order) the CPU particle nearest to it.
@@ -86,7 +127,31 @@ impl MaxErr {
 fn gpu_step_matches_cpu_reference() {
     let setup = scene();
     assert!((150..500).contains(&setup.fluid.len()));
-    check_gpu_matches_cpu(&setup);
+    assert!(setup.fluid.material.contains(&0) && setup.fluid.material.contains(&1));
+    check_gpu_matches_cpu_bound_by(&setup, Binding::DtMax);
+    // δ as the GPU uses it is the solver's (tested against PCISPH's model in sph_reference).
+    let ctx = gpu();
+    let solver = GpuSolver::new(&ctx, &setup).unwrap();
+    assert_eq!(
+        solver.pcisph_delta_dt2(),
+        setup.params.pcisph_delta_dt2() as f32
+    );
+}
+
+#[test]
+fn gpu_matches_cpu_where_the_velocity_limit_binds() {
+    // 3 m/s upwards (out of the open tank, no wall hit in five steps): λv h / v = 5.3 ms,
+    // under the 20 ms cap.
+    let setup = scene_of("", "time_step = { max = 0.02 }", [0.3, 3.0, -0.2], 0.0);
+    check_gpu_matches_cpu_bound_by(&setup, Binding::Velocity);
+}
+
+#[test]
+fn gpu_matches_cpu_where_the_acceleration_limit_binds() {
+    // Slow fluid falling freely (4 cm above the floor) and a 20 ms cap: λa √(h / a_max) =
+    // 16 ms at a_max = g, less where surface tension adds to a_max.
+    let setup = scene_of("", "time_step = { max = 0.02 }", [0.3, 0.0, -0.2], 0.04);
+    check_gpu_matches_cpu_bound_by(&setup, Binding::Acceleration);
 }
 
 #[test]
@@ -161,13 +226,45 @@ fn a_lone_particle_on_the_gpu_falls_towards_the_centre_of_gravity() {
 }
 
 fn check_gpu_matches_cpu(setup: &SolverSetup) {
+    check_gpu_matches_cpu_bound_by(setup, Binding::DtMax);
+}
+
+/// Five steps on the GPU and on the CPU reference, the CPU's time steps checked against Eq.
+/// 2.13 by hand with the dissertation's λv = 0.4, λa = 0.25 (`binding` says which limit must
+/// set them), then every field compared relative to how much it changed since t = 0.
+fn check_gpu_matches_cpu_bound_by(setup: &SolverSetup, binding: Binding) {
     let setup = setup.clone();
     let ctx = gpu();
     let mut cpu = CpuSolver::new(&setup);
     let mut gpu_solver = GpuSolver::new(&ctx, &setup).unwrap();
     let mut t = 0.0;
+    let h = setup.params.h;
+    let mut bound_steps = 0;
     for step in 0..5 {
+        let v_max = cpu.state.v.iter().map(|v| v.length()).fold(0.0, f64::max);
+        let limits = [
+            (Binding::DtMax, setup.params.dt_max * cpu.state.dt_scale),
+            (Binding::Velocity, 0.4 * h / v_max),
+            (Binding::Acceleration, 0.25 * (h / cpu.state.a_max).sqrt()),
+        ];
+        let (bound, dt) = limits
+            .into_iter()
+            .fold((Binding::DtMax, f64::INFINITY), |a, b| {
+                if b.1 < a.1 {
+                    b
+                } else {
+                    a
+                }
+            });
+        bound_steps += (bound == binding) as u32;
         let stats = cpu.step(1.0);
+        // The second of time left is spread over whole steps.
+        let spread = 1.0 / (1.0 / dt - 1e-3).ceil();
+        assert!(
+            (stats.dt / spread - 1.0).abs() < 1e-9,
+            "step {step}: CPU Δt {} vs Eq. 2.13 {spread}",
+            stats.dt
+        );
         t += stats.dt;
         let g = gpu_solver.advance_to(&ctx, t as f32).unwrap();
         assert_eq!(g.steps, 1, "GPU took {} steps to reach t = {t}", g.steps);
@@ -178,10 +275,38 @@ fn check_gpu_matches_cpu(setup: &SolverSetup) {
         );
         assert!((g.last_dt as f64 - stats.dt).abs() < 1e-6 * stats.dt);
     }
+    // The named limit sets most steps (Δt_max × the adaptive scale may take over once a large
+    // step compressed the fluid).
+    assert!(bound_steps >= 3, "{binding:?} set {bound_steps} of 5 steps");
     let snap = gpu_solver.snapshot(&ctx).unwrap();
     let map = matching(&snap, &cpu);
     let st = &cpu.state;
-    // Scales for relative errors.
+    // Scales for relative errors: how much each transported field changed since t = 0 (so that
+    // switching a transport term off, or changing its mean, is an error of order 1).
+    // (The CPU keeps the setup's particle order.)
+    let change = |now: &[f64], then: &[f32]| {
+        now.iter()
+            .zip(then)
+            .map(|(a, &b)| (a - b as f64).abs())
+            .fold(0.0, f64::max)
+    };
+    let c_change = change(&st.c, &setup.fluid.concentration);
+    let t_change = change(&st.t, &setup.fluid.temperature);
+    eprintln!(
+        "largest change in 5 steps: concentration {c_change:.3e}, temperature {t_change:.3e} K"
+    );
+    assert!(c_change > 0.01, "the dye hardly diffused: {c_change}");
+    assert!(t_change > 1.0, "heat hardly flowed: {t_change} K");
+    let moved =
+        st.x.iter()
+            .zip(&setup.fluid.position)
+            .map(|(x, p)| (*x - p.as_dvec3()).length())
+            .fold(0.0, f64::max);
+    // Positions are compared relative to the largest displacement.
+    assert!(
+        moved > 1e-3,
+        "the fluid hardly moved ({moved} m): the test would not see errors"
+    );
     let v_scale = st.v.iter().map(|v| v.length()).fold(0.0, f64::max);
     let p_scale = st.pressure.iter().fold(1.0, |a: f64, &b| a.max(b));
     let jd_scale = st.jd.iter().map(|v| v.length()).fold(1e-12, f64::max);
@@ -194,17 +319,17 @@ fn check_gpu_matches_cpu(setup: &SolverSetup) {
         let f = snap.fields[gi].as_dvec4();
         let jd = snap.jd[gi].truncate().as_dvec3();
         // Positions in units of 10 µm (0.05 % of the spacing).
-        worst.add("position", (x - st.x[ci]).length() / 1e-5);
+        worst.add("position", (x - st.x[ci]).length() / moved);
         worst.add("velocity", (v - st.v[ci]).length() / v_scale);
         worst.add("density", (f.x - st.density[ci]).abs() / 1000.0);
         worst.add("pressure", (f.y - st.pressure[ci]).abs() / p_scale);
         worst.add(
             "concentration",
-            (snap.concentration[gi] as f64 - st.c[ci]).abs(),
+            (snap.concentration[gi] as f64 - st.c[ci]).abs() / c_change,
         );
         worst.add(
             "temperature",
-            (snap.temperature[gi] as f64 - st.t[ci]).abs() / 30.0,
+            (snap.temperature[gi] as f64 - st.t[ci]).abs() / t_change,
         );
         worst.add("j_d", (jd - st.jd[ci]).length() / jd_scale);
         worst.add("area", (snap.jd[gi].w as f64 - st.area[ci]).abs() / a_scale);
@@ -221,8 +346,9 @@ fn check_gpu_matches_cpu(setup: &SolverSetup) {
     // f32 against f64: PCISPH turns the ~1e-7 rounding of the number density into pressure
     // differences of a few 1e-4 relative, which move particles by micrometres per step.
     let tolerance = |what: &str| match what {
-        "position" => 1.0,
-        "velocity" | "pressure" => 2e-3,
+        "velocity" | "position" => 2e-3,
+        // Measured 4e-4 to 1.8e-3 (relative to the largest pressure, small in free fall).
+        "pressure" => 5e-3,
         _ => 1e-3,
     };
     for (what, err) in &worst.2 {
@@ -233,15 +359,6 @@ fn check_gpu_matches_cpu(setup: &SolverSetup) {
         );
     }
     assert!(flag_mismatch <= 2, "{flag_mismatch} surface flags differ");
-    let moved =
-        st.x.iter()
-            .zip(&setup.fluid.position)
-            .map(|(x, p)| (*x - p.as_dvec3()).length())
-            .fold(0.0, f64::max);
-    assert!(
-        moved > 1e-3,
-        "the fluid hardly moved ({moved} m): the test would not see errors"
-    );
 }
 
 #[test]

@@ -22,7 +22,8 @@ fn kernels_are_normalised_and_gradients_cancel_on_a_lattice() {
                 }
             }
         }
-        // Offset lattice: the sums are integrals up to discretisation error.
+        // Offset lattice: the sums are integrals up to discretisation error (coarse lattices,
+        // so only a sanity bound; the normalisation itself is tested by quadrature below).
         let poly6_err = (poly6 - 1.0).abs();
         let spiky_err = (spiky - 1.0).abs();
         assert!(poly6_err < 0.05, "poly6 Σ W s³ = {poly6} for s={s} h={h}");
@@ -60,6 +61,122 @@ fn kernels_are_normalised_and_gradients_cancel_on_a_lattice() {
         w_cohesion(0.1, 1.0) < 0.0 && w_cohesion(0.75, 1.0) > 0.0 && w_cohesion(1.0, 1.0) == 0.0
     );
     assert!(w_adhesion(0.4, 1.0) == 0.0 && w_adhesion(0.75, 1.0) > 0.0);
+}
+
+/// ∫ f(r) 4π r² dr over [0, h] by Simpson's rule (2000 intervals: exact to ~1e-12 for these
+/// polynomials).
+fn radial_integral(f: impl Fn(f64) -> f64, h: f64) -> f64 {
+    let n = 2000;
+    let dr = h / n as f64;
+    let g = |r: f64| 4.0 * std::f64::consts::PI * r * r * f(r);
+    let mut sum = g(0.0) + g(h);
+    for k in 1..n {
+        sum += if k % 2 == 1 { 4.0 } else { 2.0 } * g(k as f64 * dr);
+    }
+    sum * dr / 3.0
+}
+
+#[test]
+fn kernels_integrate_to_one_and_gradients_are_derivatives() {
+    for h in [0.02, 0.04, 1.0] {
+        let poly6 = radial_integral(|r| w_poly6(r * r, h), h);
+        let spiky = radial_integral(|r| w_spiky(r, h), h);
+        // Exact to quadrature error (measured 1 − 1e-9); a fine offset lattice (s = h/12) gives
+        // the same within 1e-3 (measured 1e-5; the coarse lattices above differ by percents).
+        let s = h / 12.0;
+        let n = 13i64;
+        let mut lattice = 0.0;
+        for i in -n..=n {
+            for j in -n..=n {
+                for k in -n..=n {
+                    let x =
+                        (DVec3::new(i as f64, j as f64, k as f64) + DVec3::new(0.3, 0.1, 0.2)) * s;
+                    lattice += w_poly6(x.length_squared(), h) * s * s * s;
+                }
+            }
+        }
+        eprintln!("h {h}: ∫ poly6 = {poly6:.9}, ∫ spiky = {spiky:.9}, fine lattice Σ poly6 s³ = {lattice:.5}");
+        assert!((poly6 - 1.0).abs() < 1e-6, "∫ poly6 = {poly6}");
+        assert!((spiky - 1.0).abs() < 1e-6, "∫ spiky = {spiky}");
+        assert!(
+            (lattice - 1.0).abs() < 1e-3,
+            "fine lattice Σ poly6 = {lattice}"
+        );
+        // The spiky gradient is the derivative of the spiky kernel (central differences along
+        // x_ij; the gradient with respect to x_i points along x_ij with slope dW/dr).
+        for r in [0.1 * h, 0.5 * h, 0.9 * h] {
+            let e = 1e-6 * h;
+            let fd = (w_spiky(r + e, h) - w_spiky(r - e, h)) / (2.0 * e);
+            let g = grad_spiky([r, 0.0, 0.0], r, h)[0];
+            assert!(
+                (g / fd - 1.0).abs() < 1e-6,
+                "spiky ∇W {g} vs dW/dr {fd} at r = {r}"
+            );
+            assert!((grad_spiky_norm(r, h) / fd.abs() - 1.0).abs() < 1e-6);
+        }
+    }
+}
+
+#[test]
+fn pcisph_delta_removes_the_density_error_of_the_prototype_particle() {
+    // PCISPH's model (Solenthaler & Pajarola 2009): every particle of a full rest neighbourhood
+    // gets the pressure p = δ ρ_err; the prototype particle i pushes each neighbour j away by
+    // Δx_j = −Δt² a_ij with the solver's pressure acceleration between the pair,
+    // a_ij = −s_g m (2 p / ρ0²) ∇W^spiky_ij (s_g the gradient correction), and i itself stays
+    // (Σ_j ∇W_ij = 0). Then i's density, recomputed with poly6 by brute force, must fall by
+    // ρ_err: δ is right when one update removes the error it was computed from (to first order).
+    use sphlux::sim::setup::rest_volume;
+    for (s, h) in [(0.02, 0.04), (0.01, 0.02), (0.01, 0.03)] {
+        let setup = SolverSetup::from_settings(
+            &parse_settings(
+                &format!(
+                    "[simulation]\nparticle_spacing = {s}\nsmoothing_ratio = {}\n",
+                    h / s
+                ),
+                "delta.toml",
+                "delta",
+            )
+            .unwrap(),
+        );
+        let p = &setup.params;
+        assert!((p.h / h - 1.0).abs() < 1e-6);
+        let (s, h) = (p.spacing, p.h);
+        let (rho0, dt) = (1000.0, 1e-3);
+        let v = rest_volume(s, h);
+        let m = rho0 * v;
+        let s_g = p.pressure_gradient_scale();
+        let rho_err = 1e-4 * rho0;
+        let delta = p.pcisph_delta_dt2() / (dt * dt);
+        let pressure = delta * rho_err;
+        let n = (h / s).ceil() as i64 + 1;
+        let mut density = 0.0;
+        for i in -n..=n {
+            for j in -n..=n {
+                for k in -n..=n {
+                    let xj = DVec3::new(i as f64, j as f64, k as f64) * s;
+                    let xij = -xj;
+                    let grad = DVec3::from(grad_spiky(xij.to_array(), xij.length(), h));
+                    let a_ij = -s_g * m * (2.0 * pressure / (rho0 * rho0)) * grad;
+                    let moved = xj - dt * dt * a_ij;
+                    density += m * w_poly6(moved.length_squared(), h);
+                }
+            }
+        }
+        let change = density - rho0;
+        eprintln!(
+            "s {s} h {h}: δΔt² {:.4e}, one update changes the density by {:.5} ρ_err",
+            p.pcisph_delta_dt2(),
+            change / rho_err
+        );
+        assert!(
+            (change / rho_err + 1.0).abs() < 2e-3,
+            "δ removes {:.4} of the density error",
+            -change / rho_err
+        );
+        // The CPU reference uses the same δ.
+        let cpu = CpuSolver::new(&setup);
+        assert_eq!(cpu.pcisph_delta_dt2(0), p.pcisph_delta_dt2());
+    }
 }
 
 fn tank(extra: &str) -> SolverSetup {

@@ -34,7 +34,7 @@ fn erf(x: f64) -> f64 {
 
 #[test]
 fn hydrostatic_tank_settles_with_linear_pressure() {
-    // 10×10×10 particles in a 0.2 m tank. Viscosity 0.01 m²/s damps the collapse of the cubic
+    // 10×10×10 particles in a 0.2 m tank. Viscosity 3.2e-3 m²/s damps the collapse of the cubic
     // start lattice within the settling second; no surface tension (its cohesion adds a
     // Laplace-like pressure that the hydrostatic law does not have).
     let s = 0.02;
@@ -44,7 +44,7 @@ fn hydrostatic_tank_settles_with_linear_pressure() {
 particle_spacing = 0.02
 [[materials]]
 name = "water"
-viscosity = 0.01
+viscosity = 3.2e-3
 surface_tension = 0.0
 [[fluids]]
 shape = { kind = "box", min = [0, 0, 0], max = [0.2, 0.2, 0.2] }
@@ -61,7 +61,9 @@ open_top = true
     // Average the interior pressure profile over 0.5 s of further snapshots.
     let rho0 = 1000.0;
     let g = 9.81;
-    let mut bins = [(0.0f64, 0usize); 10];
+    // Per height bin: Σ p, Σ y, count (the expected pressure is taken at the bin's mean height,
+    // not its centre: a particle layer off the centre by s/4 would read 5 % off).
+    let mut bins = [(0.0f64, 0.0f64, 0usize); 10];
     let mut surface_y = Vec::new();
     let (mut err_avg, mut err_max) = (0.0f64, 0.0f64);
     let snapshots = 10;
@@ -80,7 +82,8 @@ open_top = true
             }
             let b = ((x.y as f64 / s) as usize).min(9);
             bins[b].0 += f.y as f64;
-            bins[b].1 += 1;
+            bins[b].1 += x.y as f64;
+            bins[b].2 += 1;
         }
         for x in &snap.position {
             assert!(
@@ -100,14 +103,17 @@ open_top = true
     let top = surface_y.iter().sum::<f64>() / surface_y.len() as f64 + 0.5 * s;
     let mut worst = 0.0f64;
     let mut rows = Vec::new();
-    for (b, (p, n)) in bins.iter().enumerate() {
-        let y = (b as f64 + 0.5) * s;
-        let depth = top - y;
+    let mut profile = Vec::new();
+    for (b, (p, sum_y, n)) in bins.iter().enumerate() {
+        let centre = (b as f64 + 0.5) * s;
         // Away from the floor (one support radius) and below the surface layers.
-        if *n == 0 || y < 2.0 * s || depth < 3.0 * s {
+        if *n == 0 || centre < 2.0 * s || top - centre < 3.0 * s {
             continue;
         }
+        let y = sum_y / *n as f64;
+        let depth = top - y;
         let measured = p / *n as f64;
+        profile.push((y, measured));
         let expected = rho0 * g * depth;
         let rel = (measured - expected).abs() / expected;
         rows.push(format!(
@@ -123,11 +129,29 @@ open_top = true
         100.0 * worst,
         rows.join("\n  ")
     );
+    // The law itself, free of the surface estimate: dp/dy = −ρ g with the fluid's mean density
+    // (ρ0 times the mean compression).
+    let (slope, _) = fit_line(&profile);
+    let rho_g = rho0 * (1.0 + err_avg) * g;
+    let gradient_err = -slope / rho_g - 1.0;
+    eprintln!(
+        "hydrostatic: dp/dy = {slope:.0} Pa/m, −ρ g = {:.0} Pa/m ({:+.1} %)",
+        -rho_g,
+        100.0 * gradient_err
+    );
     assert!(rows.len() >= 4, "too few depth bins compared");
+    // Measured +1.1 %; without the pressure-gradient correction the column needs 5.6 % more.
+    assert!(
+        gradient_err.abs() < 0.03,
+        "dp/dy deviates {:.1} % from −ρ g",
+        100.0 * gradient_err
+    );
     assert!(err_avg < 0.01, "mean compression {err_avg} above η");
     assert!(err_max < 0.05, "max compression {err_max}");
+    // Measured 4.7 % at worst: the settled column keeps a layered pressure pattern of ±2 %
+    // around a surface estimate that is good to a millimetre (1 % at the shallowest bin).
     assert!(
-        worst < 0.10,
+        worst < 0.05,
         "pressure deviates {:.1} % from ρ0 g (H − y)",
         100.0 * worst
     );
@@ -156,9 +180,9 @@ max = [{len}, {top}, {depth}]
 open_top = true
 "#,
         h = 2.0 * a,
-        // Artificial viscosity of 5e-4 m²/s: with the default 2e-3 the front lags the
+        // Viscosity of 1.6e-4 m²/s: with the default 6.5e-4 the front lags the
         // experiment by 8–12 % for T > 2 (wall and floor friction at this coarse resolution).
-        nu = 5e-4,
+        nu = 1.6e-4,
         len = 5.0 * a,
         top = 3.0 * a
     );
@@ -476,4 +500,297 @@ open_top = true
         msg.contains("step") && msg.contains("time_step.max"),
         "{msg}"
     );
+}
+
+/// Least-squares slope and intercept of y over x.
+fn fit_line(pts: &[(f64, f64)]) -> (f64, f64) {
+    let n = pts.len() as f64;
+    let (sx, sy) = pts.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    let (mx, my) = (sx / n, sy / n);
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (x, y) in pts {
+        sxy += (x - mx) * (y - my);
+        sxx += (x - mx) * (x - mx);
+    }
+    let slope = sxy / sxx;
+    (slope, my - slope * mx)
+}
+
+#[test]
+fn a_shear_wave_decays_at_the_set_viscosity() {
+    // A free block without gravity, u_x = U cos(π y / L_y): the lowest shear mode with
+    // stress-free faces at y = 0 and L_y, which decays as e^(−ν k² t), k = π / L_y. Only the
+    // viscosity acts (no surface tension, no compression: the flow is divergence-free); the
+    // amplitude is projected on the mode in the middle of the block, away from its sheared ends.
+    // ν Δt / s² = 0.06 keeps the explicit viscosity stable.
+    let nu = 1.5e-3f64;
+    let (lx, ly, lz) = (0.3f64, 0.16f64, 0.06f64);
+    let text = format!(
+        r#"
+[simulation]
+particle_spacing = 0.01
+gravity = [0, 0, 0]
+[[materials]]
+name = "water"
+viscosity = {nu}
+surface_tension = 0.0
+[[fluids]]
+shape = {{ kind = "box", min = [0, 0, 0], max = [{lx}, {ly}, {lz}] }}
+"#
+    );
+    let mut setup = setup(&text);
+    let k = std::f64::consts::PI / ly;
+    let u0 = 0.02f64;
+    for (p, v) in setup
+        .fluid
+        .position
+        .iter()
+        .zip(setup.fluid.velocity.iter_mut())
+    {
+        v.x = (u0 * (k * p.y as f64).cos()) as f32;
+    }
+    let ctx = gpu();
+    let mut solver = GpuSolver::new(&ctx, &setup).unwrap();
+    let amplitude = |s: &Snapshot| {
+        let (mut num, mut den) = (0.0f64, 0.0f64);
+        for (p, v) in s.position.iter().zip(&s.velocity) {
+            if (p.x as f64 - 0.5 * lx).abs() > 0.05 {
+                continue;
+            }
+            let m = (k * p.y as f64).cos();
+            num += v.x as f64 * m;
+            den += m * m;
+        }
+        num / den
+    };
+    let mut pts = vec![(0.0, amplitude(&solver.snapshot(&ctx).unwrap()).ln())];
+    for i in 1..=8 {
+        let t = 0.05 * i as f64;
+        solver.advance_to(&ctx, t as f32).unwrap();
+        pts.push((t, amplitude(&solver.snapshot(&ctx).unwrap()).ln()));
+    }
+    let (slope, _) = fit_line(&pts);
+    let fitted = -slope / (k * k);
+    let decay = (pts.last().unwrap().1 - pts[0].1).exp();
+    eprintln!(
+        "shear wave: fitted ν {fitted:.4e} m²/s for ν = {nu:.1e} ({:+.1} %), amplitude ×{decay:.3} in 0.4 s",
+        100.0 * (fitted / nu - 1.0)
+    );
+    // The lattice factor is exact for a quadratic profile in the bulk; the SPH decay can only be
+    // slower than ν k²: the surface layers lack half their neighbours, and the lattice sum of
+    // cos(k Δy) − 1 is below that of −(k Δy)²/2. Measured −6.4 %; the unscaled 2(d+2) form gave
+    // −67 %, and ν × 1.1 gives +3 %, ν × 0.9 −16 %.
+    assert!(
+        (0.88..1.01).contains(&(fitted / nu)),
+        "fitted ν {fitted:.3e} vs {nu:.1e}"
+    );
+}
+
+#[test]
+fn steady_conduction_through_two_layers_meets_the_series_formula() {
+    // Two resting layers, conductivities κa and κb = 4κa, between walls held at 0 °C (below a)
+    // and 40 °C (above b), each wall as conductive as the layer it touches. In the steady state
+    // each layer's profile is linear and the heat flux is continuous: the interface temperature
+    // follows from any two bulk points by the series-conductor formula
+    //   T_int = (κa/la T_A + κb/lb T_B) / (κa/la + κb/lb),
+    // with la, lb their distances to the interface. The pair conductivity across the interface
+    // decides whether the bulk lines meet there: the harmonic mean (Eq. 3.20) is the series
+    // conductance of a pair half in a, half in b; the arithmetic mean conducts 56 % more and
+    // leaves a jump. Starts from the steady profile predicted with the walls' first particle
+    // layers (half a spacing outside) as the fixed-temperature planes, so that 1.6 s settles it.
+    let (ka, kb) = (625.0f64, 2500.0f64);
+    let (s, n) = (0.01f64, 8usize);
+    let y_int = n as f64 * s;
+    let top = 2.0 * y_int;
+    let (t_lo, t_hi) = (0.0f64, 40.0f64);
+    // Series conductors from the planes y = −s/2 and top + s/2 to the interface.
+    let t_int0 = (ka * t_lo + kb * t_hi) / (ka + kb);
+    let g_a = (t_int0 - t_lo) / (y_int + 0.5 * s);
+    let (t_start, t_end) = (
+        t_lo + 0.5 * s * g_a,
+        t_hi - 0.5 * s * (t_hi - t_int0) / (y_int + 0.5 * s),
+    );
+    let text = format!(
+        r#"
+[simulation]
+particle_spacing = {s}
+gravity = [0, 0, 0]
+[[materials]]
+name = "a"
+surface_tension = 0.0
+heat_conductivity = {ka}
+heat_capacity = 1000.0
+[[materials]]
+name = "b"
+surface_tension = 0.0
+heat_conductivity = {kb}
+heat_capacity = 1000.0
+[[fluids]]
+material = "a"
+shape = {{ kind = "box", min = [0, 0, 0], max = [0.06, {y_int}, 0.06] }}
+temperature = {{ kind = "linear", start = [0, 0, 0], end = [0, {y_int}, 0], start_value = {t_start}, end_value = {t_int0} }}
+[[fluids]]
+material = "b"
+shape = {{ kind = "box", min = [0, {y_int}, 0], max = [0.06, {top}, 0.06] }}
+temperature = {{ kind = "linear", start = [0, {y_int}, 0], end = [0, {top}, 0], start_value = {t_int0}, end_value = {t_end} }}
+[[boundaries]]
+kind = "box"
+min = [0, -0.03, 0]
+max = [0.06, 0, 0.06]
+temperature = {t_lo}
+heat_conductivity = {ka}
+[[boundaries]]
+kind = "box"
+min = [0, {top}, 0]
+max = [0.06, {wall_top}, 0.06]
+temperature = {t_hi}
+heat_conductivity = {kb}
+"#,
+        wall_top = top + 0.03
+    );
+    let ctx = gpu();
+    let setup = setup(&text);
+    assert_eq!(setup.fluid.len(), 2 * 6 * 6 * n);
+    let mut solver = GpuSolver::new(&ctx, &setup).unwrap();
+    let layer_means = |snap: &Snapshot| -> Vec<f64> {
+        let mut layers = vec![(0.0f64, 0usize); 2 * n];
+        for (p, &t) in snap.position.iter().zip(&snap.temperature) {
+            let k = ((p.y as f64 / s).floor() as usize).min(2 * n - 1);
+            layers[k].0 += t as f64;
+            layers[k].1 += 1;
+        }
+        layers.iter().map(|(sum, c)| sum / *c as f64).collect()
+    };
+    solver.advance_to(&ctx, 1.2).unwrap();
+    let earlier = layer_means(&solver.snapshot(&ctx).unwrap());
+    solver.advance_to(&ctx, 1.6).unwrap();
+    let snap = solver.snapshot(&ctx).unwrap();
+    let means = layer_means(&snap);
+    let settling = means
+        .iter()
+        .zip(&earlier)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    // Bulk lines: two layers away from the walls and from the interface.
+    let y = |k: usize| (k as f64 + 0.5) * s;
+    let line =
+        |ks: std::ops::Range<usize>| fit_line(&ks.map(|k| (y(k), means[k])).collect::<Vec<_>>());
+    let (ga, ca) = line(2..n - 2);
+    let (gb, cb) = line(n + 2..2 * n - 2);
+    let (ya, yb) = (y(2), y(2 * n - 3));
+    let (ta, tb) = (ga * ya + ca, gb * yb + cb);
+    let (la, lb) = (y_int - ya, yb - y_int);
+    let series = (ka / la * ta + kb / lb * tb) / (ka / la + kb / lb);
+    let (from_a, from_b) = (ga * y_int + ca, gb * y_int + cb);
+    let flux_ratio = (ka * ga) / (kb * gb);
+    eprintln!(
+        "two layers: interface {from_a:.3} °C (from a), {from_b:.3} °C (from b), series formula {series:.3} °C; \
+         flux κa g_a / κb g_b = {flux_ratio:.4}; largest change of a layer mean over the last 0.4 s {settling:.3} K\n  layers {means:.2?}"
+    );
+    // Measured: harmonic mean 31.900 / 31.954 °C against 31.969 °C (jump 0.05 K), settling
+    // 0.035 K; the arithmetic mean 32.427 / 31.689 °C against 31.916 °C (jump 0.74 K).
+    assert!(settling < 0.06, "not steady: layers moved {settling} K");
+    assert!((flux_ratio - 1.0).abs() < 0.015, "flux ratio {flux_ratio}");
+    assert!(
+        (from_a - from_b).abs() < 0.2,
+        "the bulk lines jump by {:.3} K at the interface",
+        from_a - from_b
+    );
+    for (what, t) in [("a", from_a), ("b", from_b)] {
+        assert!(
+            (t - series).abs() < 0.15,
+            "layer {what} meets the interface at {t:.3} °C, the series formula gives {series:.3} °C"
+        );
+    }
+}
+
+#[test]
+fn the_solver_s_diffusive_flux_is_minus_d_grad_c_on_a_resting_gradient() {
+    // j_d (Eq. 6.13) of a resting block with c = x / 0.16: −D ∇c = (−D / 0.16, 0, 0) wherever the
+    // neighbourhood is complete, after the first step (j_d of its start positions).
+    let d = 1e-3f64;
+    let text = still_block(
+        &format!("[[materials]]\nname = \"water\"\nsurface_tension = 0.0\ndiffusivity = {d}\n"),
+        "[[fluids]]\nshape = { kind = \"box\", min = [0, 0, 0], max = [0.16, 0.1, 0.1] }\n\
+         concentration = { kind = \"linear\", start = [0, 0, 0], end = [0.16, 0, 0], start_value = 0.0, end_value = 1.0 }\n",
+        0.004,
+    );
+    let ctx = gpu();
+    let setup = setup(&text);
+    let mut solver = GpuSolver::new(&ctx, &setup).unwrap();
+    solver.advance_to(&ctx, 0.004).unwrap();
+    let snap = solver.snapshot(&ctx).unwrap();
+    let expected = glam::DVec3::new(-d / 0.16, 0.0, 0.0);
+    let h = setup.params.h as f32;
+    let (mut worst, mut checked) = (0.0f64, 0);
+    for (p, j) in snap.position.iter().zip(&snap.jd) {
+        let inside =
+            p.x > h && p.x < 0.16 - h && p.y > h && p.y < 0.1 - h && p.z > h && p.z < 0.1 - h;
+        if !inside {
+            continue;
+        }
+        let err = (j.truncate().as_dvec3() - expected).length() / expected.length();
+        worst = worst.max(err);
+        checked += 1;
+    }
+    eprintln!(
+        "j_d on a linear gradient: worst relative error {worst:.2e} over {checked} particles"
+    );
+    assert!(checked > 100);
+    // Measured 3e-4 (f32 and the flux encoding); without the lattice correction 5.3 %.
+    assert!(worst < 0.01, "j_d deviates {worst} from −D∇c");
+}
+
+/// A lone particle (spacing 0.01, h = 0.02) with `velocity` under `gravity`, default time-step
+/// settings.
+fn lone_particle(velocity: [f64; 3], gravity: [f64; 3]) -> SolverSetup {
+    setup(&format!(
+        "[simulation]\nparticle_spacing = 0.01\ngravity = {gravity:?}\n\n[[fluids]]\n\
+         shape = {{ kind = \"box\", min = [0.195, 0.195, 0.195], max = [0.205, 0.205, 0.205] }}\n\
+         velocity = {velocity:?}\n"
+    ))
+}
+
+#[test]
+fn the_time_step_follows_eq_2_13_where_each_cfl_limit_binds() {
+    // Eq. 2.13 with the dissertation's λv = 0.4 and λa = 0.25, by hand: a lone particle keeps
+    // its speed (no force), or falls at |g| (a_max = |g| from the first step on), so the CFL step
+    // is the same every step. A target 4.5 CFL steps away is reached in 5 equal steps of
+    // T / 5 (the time left is spread evenly; λ × 1.5 would take 3).
+    let h = 0.02f64;
+    let cases = [
+        ("velocity", [5.0, 0.0, 0.0], [0.0; 3], 0.4 * h / 5.0),
+        (
+            "acceleration",
+            [0.0; 3],
+            [0.0, -100.0, 0.0],
+            0.25 * (h / 100.0).sqrt(),
+        ),
+    ];
+    let ctx = gpu();
+    for (limit, v, g, dt) in cases {
+        let setup = lone_particle(v, g);
+        assert_eq!(setup.fluid.len(), 1);
+        assert!(dt < setup.params.dt_max, "{limit}: Δt_max binds");
+        let target = 4.5 * dt;
+        let cpu = sphlux::sim::reference::CpuSolver::new(&setup);
+        let cpu_dt = cpu.time_step(target);
+        let mut solver = GpuSolver::new(&ctx, &setup).unwrap();
+        let stats = solver.advance_to(&ctx, target as f32).unwrap();
+        eprintln!(
+            "{limit} limit: Eq. 2.13 Δt {dt:.4e} s, GPU {} steps of {:.4e} s, CPU first step {cpu_dt:.4e} s",
+            stats.steps, stats.last_dt
+        );
+        assert_eq!(stats.steps, 5, "{limit}: GPU steps to 4.5 Δt");
+        let spread = target / 5.0;
+        assert!(
+            (stats.last_dt as f64 / spread - 1.0).abs() < 1e-5,
+            "{limit}: GPU Δt {} vs {spread}",
+            stats.last_dt
+        );
+        assert!(
+            (cpu_dt / spread - 1.0).abs() < 1e-9,
+            "{limit}: CPU Δt {cpu_dt} vs {spread}"
+        );
+    }
 }

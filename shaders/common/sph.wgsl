@@ -8,7 +8,8 @@ const WG: u32 = 64u;
 
 struct Material {
     rest_density: f32,
-    // Artificial kinematic viscosity ν (Eq. 3.15).
+    // Artificial kinematic viscosity ν (Eq. 3.15) times the lattice factor K
+    // (setup::viscosity_factor).
     viscosity: f32,
     // Surface tension γ (Eq. 3.16) and adhesion β (Akinci et al. 2013).
     surface_tension: f32,

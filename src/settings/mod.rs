@@ -244,7 +244,9 @@ pub struct Material {
     /// Rest density ρ0 in kg/m³. Default 1000.
     pub rest_density: f32,
     /// Artificial kinematic viscosity ν in m²/s (Eq. 3.15), acting between approaching
-    /// particles. Default 2e-3 (smaller values let a resting tank at 4 ms steps slosh).
+    /// particles and scaled so that a shear flow on the rest lattice feels exactly ν
+    /// (`sim::setup::viscosity_factor`). Default 6.5e-4 (smaller values let a resting tank at
+    /// 4 ms steps slosh; it is what the unscaled 2(d+2) form gave at 2e-3).
     pub viscosity: f32,
     /// Surface tension coefficient γ (Akinci 2013, Eq. 3.16). Default 0.0728.
     pub surface_tension: f32,
@@ -263,7 +265,7 @@ impl Default for Material {
         Self {
             name: "water".into(),
             rest_density: 1000.0,
-            viscosity: 2e-3,
+            viscosity: 6.5e-4,
             surface_tension: 0.0728,
             adhesion: 0.0,
             diffusivity: 1e-4,

@@ -25,7 +25,6 @@ use super::gpu_types::{
     args, dispatch_2d, MaterialGpu, ReduceGpu, SimParams, StepState, MAX_MATERIALS, SCAN_BLOCK,
     WORKGROUP,
 };
-use super::reference::prototype_gradient_sum;
 use super::setup::SolverSetup;
 use super::ParticleBuffers;
 use crate::gpu::{
@@ -163,13 +162,15 @@ pub struct GpuSolver {
     time: f32,
 }
 
-/// The materials as the GPU reads them.
-fn gpu_materials(materials: &[super::setup::MaterialParams]) -> [MaterialGpu; MAX_MATERIALS] {
+/// The materials as the GPU reads them; the viscosity includes the factor K of
+/// `setup::viscosity_factor`.
+fn gpu_materials(params: &super::setup::SolverParams) -> [MaterialGpu; MAX_MATERIALS] {
     let mut out = [MaterialGpu::zeroed(); MAX_MATERIALS];
-    for (g, m) in out.iter_mut().zip(materials) {
+    let k_visc = params.viscosity_factor();
+    for (g, m) in out.iter_mut().zip(&params.materials) {
         *g = MaterialGpu {
             rest_density: m.rest_density as f32,
-            viscosity: m.viscosity as f32,
+            viscosity: (k_visc * m.viscosity) as f32,
             surface_tension: m.surface_tension as f32,
             adhesion: m.adhesion as f32,
             diffusivity: m.diffusivity as f32,
@@ -303,7 +304,7 @@ impl GpuSolver {
         let (pgx, pgy) = dispatch_2d(n.div_ceil(WORKGROUP));
         let (cgx, cgy) = dispatch_2d(cell_count.div_ceil(WORKGROUP));
         let scan_blocks = cell_count.div_ceil(SCAN_BLOCK);
-        let materials = gpu_materials(&p.materials);
+        let materials = gpu_materials(p);
         let v = p.rest_volume();
         let v0_max = setup
             .fluid
@@ -334,12 +335,7 @@ impl GpuSolver {
             dt_max: p.dt_max as f32,
             cfl_velocity: p.cfl_velocity as f32,
             cfl_acceleration: p.cfl_acceleration as f32,
-            delta_dt2: (1.0
-                / (2.0
-                    * v
-                    * v
-                    * prototype_gradient_sum(p.spacing, p.h)
-                    * p.pressure_gradient_scale())) as f32,
+            delta_dt2: p.pcisph_delta_dt2() as f32,
             speed_limit: speed_limit(g, height, v0_max),
             material_count: p.materials.len() as u32,
             partial_count: pgx * pgy,
@@ -707,6 +703,11 @@ impl GpuSolver {
         &self.fields
     }
 
+    /// PCISPH's δ·Δt² as the GPU uses it (see `SolverParams::pcisph_delta_dt2`).
+    pub fn pcisph_delta_dt2(&self) -> f32 {
+        self.params.delta_dt2
+    }
+
     pub fn particle_count(&self) -> u32 {
         self.params.particle_count
     }
@@ -812,7 +813,7 @@ impl GpuSolver {
         q.dt_max = params.dt_max as f32;
         q.cfl_velocity = params.cfl_velocity as f32;
         q.cfl_acceleration = params.cfl_acceleration as f32;
-        q.materials = gpu_materials(&params.materials);
+        q.materials = gpu_materials(params);
         set_body_forces(q, &params.body);
         // The blow-up guard follows the strongest acceleration (stronger gravity, faster fluid).
         let height = q.domain_max[1] - q.domain_min[1];

@@ -17,8 +17,8 @@
 //! difference the other way round together with |∇W|), and with the symmetric weight V_i V_j,
 //! so that Σ v_i c_i and Σ m_i C_i T_i are conserved exactly.
 //!
-//! A resting tank at ν = 2·10⁻³ m²/s keeps particle noise of about 0.1 m/s (the collapse of the
-//! cubic start lattice is damped slowly); at ν = 10⁻² it settles, with the hydrostatic
+//! A resting tank at ν = 6.5·10⁻⁴ m²/s keeps particle noise of about 0.1 m/s (the collapse of
+//! the cubic start lattice is damped slowly); at ν = 3.2·10⁻³ it settles, with the hydrostatic
 //! pressure gradient within 1 % of ρ0 g.
 
 use glam::{DVec3, Vec3};
@@ -200,14 +200,7 @@ impl CpuSolver {
             time: 0.0,
         };
         let grad_scale = p.pressure_gradient_scale();
-        // The pressure gradient is scaled by grad_scale, so is the density response to it.
-        let k = prototype_gradient_sum(p.spacing, p.h) * grad_scale;
-        let v = p.rest_volume();
-        let delta_dt2 = p
-            .materials
-            .iter()
-            .map(|_| 1.0 / (2.0 * v * v * k))
-            .collect();
+        let delta_dt2 = p.materials.iter().map(|_| p.pcisph_delta_dt2()).collect();
         Self {
             params: p.clone(),
             boundary_x: setup
@@ -228,6 +221,11 @@ impl CpuSolver {
             delta_dt2,
             grad_scale,
         }
+    }
+
+    /// PCISPH's δ·Δt² of `material` (see [`SolverParams::pcisph_delta_dt2`]).
+    pub fn pcisph_delta_dt2(&self, material: usize) -> f64 {
+        self.delta_dt2[material]
     }
 
     /// A CPU solver continuing from a GPU state (e.g. to time the reference on a warmed-up
@@ -313,6 +311,10 @@ impl CpuSolver {
             });
             normal[i] = h * sum;
         }
+        let k_visc = p.viscosity_factor();
+        // j_d's SPH gradient gets the pressure gradient's lattice correction, so that it is
+        // exact for a linear field on the rest lattice (5.3 % short at h = 2s without it).
+        let jd_scale = p.pressure_gradient_scale();
         let mut v_star = vec![DVec3::ZERO; n];
         let mut dc = vec![0.0; n];
         let mut dtemp = vec![0.0; n];
@@ -342,10 +344,11 @@ impl CpuSolver {
                 let vij = vi - st.v[j];
                 let vx = vij.dot(xij);
                 // Artificial viscosity (Eq. 3.15) between approaching particles, in the form
-                // 2(d+2) ν Σ V_j (v_ij·x_ij)/(r² + 0.01h²) ∇W_ij that matches a kinematic ν.
+                // K ν Σ V_j (v_ij·x_ij)/(r² + 0.01h²) ∇W_ij whose K makes ν kinematic
+                // (`setup::viscosity_factor`).
                 if vx < 0.0 {
                     let nu = 0.5 * (mi.viscosity + mj.viscosity);
-                    a += 10.0 * nu * st.volume[j] * vx / (r * r + 0.01 * h * h) * grad;
+                    a += k_visc * nu * st.volume[j] * vx / (r * r + 0.01 * h * h) * grad;
                 }
                 // Surface tension (Eq. 3.16): cohesion and curvature, weighted by K_ij.
                 let k_ij = 2.0 * mi.rest_density / (rho_i + st.density[j]);
@@ -373,7 +376,7 @@ impl CpuSolver {
                 let vx = vi.dot(xib);
                 if vx < 0.0 {
                     let grad = DVec3::from(grad_spiky(xib.to_array(), r, h));
-                    a += 10.0 * mi.viscosity * vb * vx / (r * r + 0.01 * h * h) * grad;
+                    a += k_visc * mi.viscosity * vb * vx / (r * r + 0.01 * h * h) * grad;
                 }
                 a -= mi.adhesion * mi.rest_density * vb * w_adhesion(r, h) * xib / r;
                 // Heat exchange with a wall at a fixed temperature (Eq. 3.20).
@@ -387,7 +390,7 @@ impl CpuSolver {
             v_star[i] = vi + dt * a;
             dc[i] = flux_c / rest_v(st.w[i]);
             dtemp[i] = flux_t / (mass_i * mi.heat_capacity);
-            st.jd[i] = jd;
+            st.jd[i] = jd_scale * jd;
         }
 
         // 4. PCISPH from zero pressure (Solenthaler & Pajarola 2009). (A warm start from the

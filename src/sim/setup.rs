@@ -178,6 +178,52 @@ impl SolverParams {
     pub fn pressure_gradient_scale(&self) -> f64 {
         pressure_gradient_scale(self.spacing, self.h)
     }
+
+    /// PCISPH's δ·Δt² (Solenthaler & Pajarola 2009; Δt-independent), in Pa per kg/m³ of density
+    /// error times s²: 1 / (2 v² s_g Σ), with Σ the prototype gradient sum of
+    /// [`super::reference::prototype_gradient_sum`] and s_g the pressure gradient's lattice
+    /// correction (the density response to a pressure step is scaled by it too).
+    pub fn pcisph_delta_dt2(&self) -> f64 {
+        let v = self.rest_volume();
+        let k = super::reference::prototype_gradient_sum(self.spacing, self.h)
+            * self.pressure_gradient_scale();
+        1.0 / (2.0 * v * v * k)
+    }
+
+    /// See [`viscosity_factor`].
+    pub fn viscosity_factor(&self) -> f64 {
+        viscosity_factor(self.spacing, self.h)
+    }
+}
+
+/// The factor K of the artificial viscosity a_i = K ν Σ_j V_j (v_ij·x_ij)/(r² + 0.01h²) ∇W_ij
+/// over approaching pairs (Eq. 3.15) that makes ν the kinematic viscosity a shear flow feels on
+/// the rest lattice: 1 / S, with S that sum for u = (y²/2, 0, 0) (∇²u = 1) at the origin.
+/// The continuum factor of the full sum is 2(d+2) = 10, but only approaching pairs count (half
+/// of them in a shear flow) and the lattice sum at h = 2s is 0.65 of the integral: with 10, a
+/// shear wave decayed at 0.33 ν (measured, tests/sph_validation.rs). K = 30.9 at h = 2s.
+pub fn viscosity_factor(spacing: f64, h: f64) -> f64 {
+    let n = (h / spacing).ceil() as i64;
+    let v = rest_volume(spacing, h);
+    let mut s = 0.0;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                // x_ij = x_i − x_j with x_i at the origin, where u_i = 0.
+                let xj = [i as f64 * spacing, j as f64 * spacing, k as f64 * spacing];
+                let xij = xj.map(|x| -x);
+                let r = (xij[0] * xij[0] + xij[1] * xij[1] + xij[2] * xij[2]).sqrt();
+                if r <= 0.0 || r >= h {
+                    continue;
+                }
+                let vx = -0.5 * xj[1] * xj[1] * xij[0];
+                if vx < 0.0 {
+                    s += v * vx / (r * r + 0.01 * h * h) * super::kernels::grad_spiky(xij, r, h)[0];
+                }
+            }
+        }
+    }
+    1.0 / s
 }
 
 /// The factor that makes the SPH pressure gradient Σ_j v (p_j − p_i) ∇W_ij (spiky kernel)
