@@ -109,10 +109,11 @@ fn gpu_tracer_matches_the_cpu_reference_on_sph_data() {
             points > 4 * seeds.len(),
             "{kind:?}: only {points} points traced"
         );
-        // f32 on the GPU against f64 over 20 RK4 steps through the same particles.
-        assert!(max_err < 1e-5, "{kind:?}: positions differ by {max_err} m");
+        // f32 on the GPU against f64 over 20 RK4 steps through the same particles: measured
+        // at most 2.5e-7 m (lines of centimetres) and 5.5e-7 in c (range 0..1).
+        assert!(max_err < 2e-6, "{kind:?}: positions differ by {max_err} m");
         assert!(
-            max_c_err < 1e-4,
+            max_c_err < 5e-6,
             "{kind:?}: concentrations differ by {max_c_err}"
         );
         summary.push(format!(

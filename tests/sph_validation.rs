@@ -521,7 +521,8 @@ fn a_shear_wave_decays_at_the_set_viscosity() {
     // A free block without gravity, u_x = U cos(π y / L_y): the lowest shear mode with
     // stress-free faces at y = 0 and L_y, which decays as e^(−ν k² t), k = π / L_y. Only the
     // viscosity acts (no surface tension, no compression: the flow is divergence-free); the
-    // amplitude is projected on the mode in the middle of the block, away from its sheared ends.
+    // amplitude is projected on the mode in the middle of the block, away from its sheared ends,
+    // and fitted over 0.4 s.
     // ν Δt / s² = 0.06 keeps the explicit viscosity stable.
     let nu = 1.5e-3f64;
     let (lx, ly, lz) = (0.3f64, 0.16f64, 0.06f64);
@@ -564,6 +565,24 @@ shape = {{ kind = "box", min = [0, 0, 0], max = [{lx}, {ly}, {lz}] }}
         num / den
     };
     let mut pts = vec![(0.0, amplitude(&solver.snapshot(&ctx).unwrap()).ln())];
+    // The bulk's initial rate: after one step on the undisturbed lattice, particles at least h
+    // from the free faces decelerate at ∂u/∂t = −ν k² u (the lattice sum of the cos mode is
+    // within 1 % of its Taylor term at k h = 0.39).
+    let first = solver.advance_to(&ctx, 0.004).unwrap();
+    let snap = solver.snapshot(&ctx).unwrap();
+    let h = setup.params.h;
+    let (mut num, mut den) = (0.0f64, 0.0f64);
+    for (p, v) in snap.position.iter().zip(&snap.velocity) {
+        let y = p.y as f64;
+        let z = p.z as f64;
+        if (p.x as f64 - 0.5 * lx).abs() > 0.05 || y < h || y > ly - h || z < h || z > lz - h {
+            continue;
+        }
+        let u_start = u0 * (k * y).cos();
+        num -= (v.x as f64 - u_start) / first.last_dt as f64 * u_start;
+        den += k * k * u_start * u_start;
+    }
+    let bulk = num / den;
     for i in 1..=8 {
         let t = 0.05 * i as f64;
         solver.advance_to(&ctx, t as f32).unwrap();
@@ -573,15 +592,20 @@ shape = {{ kind = "box", min = [0, 0, 0], max = [{lx}, {ly}, {lz}] }}
     let fitted = -slope / (k * k);
     let decay = (pts.last().unwrap().1 - pts[0].1).exp();
     eprintln!(
-        "shear wave: fitted ν {fitted:.4e} m²/s for ν = {nu:.1e} ({:+.1} %), amplitude ×{decay:.3} in 0.4 s",
-        100.0 * (fitted / nu - 1.0)
+        "shear wave: fitted ν {fitted:.4e} m²/s for ν = {nu:.1e} ({:+.1} %), amplitude ×{decay:.3} in 0.4 s; \
+         bulk's initial rate gives ν {bulk:.4e} ({:+.1} %)",
+        100.0 * (fitted / nu - 1.0),
+        100.0 * (bulk / nu - 1.0)
     );
-    // The lattice factor is exact for a quadratic profile in the bulk; the SPH decay can only be
-    // slower than ν k²: the surface layers lack half their neighbours, and the lattice sum of
-    // cos(k Δy) − 1 is below that of −(k Δy)²/2. Measured −6.4 %; the unscaled 2(d+2) form gave
-    // −67 %, and ν × 1.1 gives +3 %, ν × 0.9 −16 %.
+    // The bulk feels exactly ν (measured −0.2 %; ν × 1.1 gives +10 %, the unscaled 2(d+2) form
+    // −67 %). The whole wave decays 6.4 % slower: its free faces (y, and z at 6 layers deep)
+    // have particles with half a neighbourhood.
     assert!(
-        (0.88..1.01).contains(&(fitted / nu)),
+        (bulk / nu - 1.0).abs() < 0.03,
+        "the bulk's initial rate gives ν {bulk:.3e} vs {nu:.1e}"
+    );
+    assert!(
+        (fitted / nu - 1.0).abs() < 0.12,
         "fitted ν {fitted:.3e} vs {nu:.1e}"
     );
 }
