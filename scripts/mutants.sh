@@ -4,12 +4,13 @@
 # should catch it and records which tests failed. Every mutation must be caught; a mutation
 # that survives is a hole in the net (or, where a table says so, physically harmless).
 #
-#   scripts/mutants.sh [TABLE.tsv ...]        (default: scripts/mutants_*.tsv)
+#   scripts/mutants.sh [TABLE.tsv ...]     (default: mutants_solver.tsv and mutants_render.tsv)
+#   MUTANTS_REV=eefda3a MUTANTS_DIR=/tmp/sphlux-mutants-before scripts/mutants.sh scripts/mutants_before.tsv
 #
 # Table lines: id <TAB> file <TAB> old <TAB> new <TAB> test binaries (comma-separated names of
 # tests/*.rs). `old` is a literal that must occur exactly once in `file`; lines with the same id
 # are applied together (a bug written twice, in the WGSL and in its CPU twin). Lines starting
-# with # are comments. The copy of HEAD (commit first) lives in ${MUTANTS_DIR:-/tmp/sphlux-mutants} with its own target
+# with # are comments. The copy of HEAD (commit first; or of $MUTANTS_REV) lives in ${MUTANTS_DIR:-/tmp/sphlux-mutants} with its own target
 # directory, seeded from the tree's target/ (each mutation rebuilds the crate and links the
 # named test binaries). Needs python3.
 # Not run by CI: about 3–5 minutes per mutation here. The report goes to stdout and to
@@ -19,20 +20,21 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 work="${MUTANTS_DIR:-/tmp/sphlux-mutants}"
 tables=("$@")
 if [ ${#tables[@]} -eq 0 ]; then
-  tables=("$root"/scripts/mutants_*.tsv)
+  tables=("$root"/scripts/mutants_solver.tsv "$root"/scripts/mutants_render.tsv)
 fi
 
-# The committed tree (HEAD), so that what is measured can be named and rerun; commit first.
+# The committed tree, so that what is measured can be named and rerun; commit first.
+rev="${MUTANTS_REV:-HEAD}"
 rm -rf "$work/tree"
 mkdir -p "$work/tree"
-git -C "$root" archive HEAD | tar -x -C "$work/tree"
+git -C "$root" archive "$rev" | tar -x -C "$work/tree"
 export CARGO_TARGET_DIR="$work/target"
 # Seeded from the tree's own build, so that only the crate itself is rebuilt.
 if [ ! -d "$work/target" ] && [ -d "$root/target" ]; then
   cp -a --reflink=auto "$root/target" "$work/target"
 fi
 cd "$work/tree"
-git -C "$root" rev-parse --short HEAD > "$work/revision" 2>/dev/null || true
+git -C "$root" rev-parse --short "$rev" > "$work/revision" 2>/dev/null || true
 
 # All mutation lines of all tables, comments dropped.
 lines="$work/mutations.tsv"
