@@ -31,7 +31,8 @@ git -C "$root" archive "$rev" | tar -x -C "$work/tree"
 export CARGO_TARGET_DIR="$work/target"
 # Seeded from the tree's own build, so that only the crate itself is rebuilt.
 if [ ! -d "$work/target" ] && [ -d "$root/target" ]; then
-  cp -a --reflink=auto "$root/target" "$work/target"
+  # (A build running meanwhile may remove files under the copy's feet: those are rebuilt.)
+  cp -a --reflink=auto "$root/target" "$work/target" 2>/dev/null || true
 fi
 cd "$work/tree"
 git -C "$root" rev-parse --short "$rev" > "$work/revision" 2>/dev/null || true
