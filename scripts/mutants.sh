@@ -18,7 +18,8 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 work="${MUTANTS_DIR:-/tmp/sphlux-mutants}"
-tables=("$@")
+tables=()
+for t in "$@"; do tables+=("$(realpath "$t")"); done
 if [ ${#tables[@]} -eq 0 ]; then
   tables=("$root"/scripts/mutants_solver.tsv "$root"/scripts/mutants_render.tsv)
 fi
@@ -28,6 +29,8 @@ rev="${MUTANTS_REV:-HEAD}"
 rm -rf "$work/tree"
 mkdir -p "$work/tree"
 git -C "$root" archive "$rev" | tar -x -C "$work/tree"
+# Fresh times: the archive carries commit times, older than the seeded build outputs.
+find "$work/tree" -type f -exec touch {} +
 export CARGO_TARGET_DIR="$work/target"
 # Seeded from the tree's own build, so that only the crate itself is rebuilt.
 if [ ! -d "$work/target" ] && [ -d "$root/target" ]; then
@@ -84,7 +87,8 @@ missed=0
 for id in $ids; do
   files=$(files_of "$id")
   for f in $files; do cp "$f" "$f.orig"; done
-  restore() { for f in $files; do mv "$f.orig" "$f"; done; }
+  # Restored files get a new time too, so that the next build sees them.
+  restore() { for f in $files; do mv "$f.orig" "$f"; touch "$f"; done; }
   if ! apply "$id"; then
     restore
     echo "| $id | not applicable | |" >> "$report.tmp"
