@@ -1,6 +1,6 @@
 //! The sampling error analysis of dissertation Sec. 5.3–5.4 on the CPU: interval arithmetic,
 //! the transfer-function bounds table, and the strict screen-space bound of adaptive ray
-//! casting against the full-rate image, on three small scenes.
+//! casting against the full-rate image, on five small scenes.
 
 use std::collections::HashSet;
 
@@ -12,7 +12,7 @@ use sphlux::render::raycast::adaptive::{
     merged_cells, over_background, render_adaptive, AdaptiveSettings, Bounds, CellChoice,
     TransferBounds,
 };
-use sphlux::render::raycast::gpu_types::RaycastParams;
+use sphlux::render::raycast::gpu_types::{RaycastParams, RC_SUPER_PIXEL};
 use sphlux::render::raycast::{
     error_heat, raycast_params, reference, support_radius, transfer_table, VolumeRenderer,
 };
@@ -130,7 +130,16 @@ fn scenes() -> Vec<Scene> {
             [q, if i % 2 == 0 { 0.05 } else { 0.9 }]
         })
         .collect();
-    vec![slab, ball, checker, radial]
+    // A gentle gradient along the first camera's view, faint: cells whose own bounds are
+    // narrow, where coarse levels change pixels (the error bound is tested where it is used).
+    let mut gradient = lattice(
+        "faint block, gentle gradient along the view",
+        11,
+        |p| p.x.abs() <= 0.2 && p.y.abs() <= 0.14 && p.z.abs() <= 0.14,
+        |p| 0.4 + 0.2 * (p.z + 0.14) / 0.28,
+    );
+    gradient.settings.volume.absorption = 4.0;
+    vec![slab, ball, checker, radial, gradient]
 }
 
 fn cameras() -> Vec<Camera> {
@@ -177,15 +186,49 @@ struct Measured {
     full_samples: u64,
     super_pixels: usize,
     coarse_cells: usize,
+    /// Merged cells (Sec. 5.5.2) of two or more sampled cells.
+    merged: usize,
+}
+
+/// Merged cells of two or more cells in `cells` (bundle by bundle, front to back).
+fn merged_groups(cells: &[(u32, u32, CellChoice, bool)], samples_per_cell: u32) -> usize {
+    cells
+        .chunk_by(|a, b| a.0 == b.0)
+        .map(|bundle| {
+            let choices: Vec<CellChoice> = bundle.iter().map(|c| c.2).collect();
+            merged_cells(&choices, samples_per_cell)
+                .iter()
+                .filter(|g| g.len() > 1)
+                .count()
+        })
+        .sum()
 }
 
 fn measure(scene: &Scene, camera: &Camera, a: &AdaptiveSettings) -> Measured {
+    measure_against(scene, camera, a, &full_rate(scene, camera))
+}
+
+/// The brute-force full-rate image of `scene` from `camera`, over the background.
+fn full_rate(scene: &Scene, camera: &Camera) -> Vec<[f32; 4]> {
     let s = &scene.settings;
     let (params, map) = params_for(scene, camera);
     let transfer = transfer_table(&map, &s.volume);
     let dz = s.volume.samples_per_cell;
     let (_, full) = reference::render(&params, dz, &transfer, &scene.positions, &scene.quantity);
-    let full = over_background(&full, background());
+    over_background(&full, background())
+}
+
+/// The CPU twin's adaptive frame against the full-rate image `full`.
+fn measure_against(
+    scene: &Scene,
+    camera: &Camera,
+    a: &AdaptiveSettings,
+    full: &[[f32; 4]],
+) -> Measured {
+    let s = &scene.settings;
+    let (params, map) = params_for(scene, camera);
+    let transfer = transfer_table(&map, &s.volume);
+    let dz = s.volume.samples_per_cell;
     let frame = render_adaptive(
         &params,
         dz,
@@ -216,6 +259,7 @@ fn measure(scene: &Scene, camera: &Camera, a: &AdaptiveSettings) -> Measured {
             .iter()
             .filter(|c| matches!(c.2, CellChoice::Level(l) if l > 0))
             .count(),
+        merged: merged_groups(&frame.cells, dz),
     }
 }
 
@@ -319,17 +363,35 @@ fn with_no_tolerance_the_adaptive_image_is_the_full_rate_image() {
 
 #[test]
 fn strict_bound_holds_and_the_renderer_adapts() {
+    // Two configurations: with super-pixels (the default), which take every cell they can (a
+    // super-pixel's own error, half the level-0 width, is below any level's, so no cell goes
+    // to a coarser level), and with the greedy's levels only, where coarse and merged cells
+    // carry the savings.
+    let (mut merged, mut worst) = (0usize, 0.0f32);
     for scene in scenes() {
-        let (mut samples, mut full) = (0, 0);
+        let (mut samples, mut full_samples, mut coarse) = (0, 0, 0);
         for (f, camera) in cameras().iter().enumerate() {
-            for e_i in [0.001f32, 0.004, 0.01] {
-                let m = measure(&scene, camera, &strict(e_i));
+            let full = full_rate(&scene, camera);
+            for (super_pixels, e_i) in [
+                (true, 0.001f32),
+                (true, 0.004),
+                (true, 0.01),
+                (false, 0.004),
+                (false, 0.01),
+            ] {
+                let a = AdaptiveSettings {
+                    super_pixels,
+                    ..strict(e_i)
+                };
+                let m = measure_against(&scene, camera, &a, &full);
                 println!(
-                    "{:<55} frame {f} E_I {e_i:<6} max error {:.5}  samples {:5.1} % of full rate, {} coarse cells, {} super-pixels",
+                    "{:<55} frame {f} {:<12} E_I {e_i:<6} max error {:.5}  samples {:5.1} % of full rate, {} coarse cells ({} merged), {} super-pixels",
                     scene.name,
+                    if super_pixels { "super-pixels" } else { "levels only" },
                     m.max_error,
                     100.0 * m.samples as f64 / m.full_samples as f64,
                     m.coarse_cells,
+                    m.merged,
                     m.super_pixels
                 );
                 assert!(
@@ -340,16 +402,31 @@ fn strict_bound_holds_and_the_renderer_adapts() {
                 );
                 if e_i == 0.01 {
                     samples += m.samples;
-                    full += m.full_samples;
+                    full_samples += m.full_samples;
+                }
+                if !super_pixels {
+                    coarse += m.coarse_cells;
+                    merged += m.merged;
+                    worst = worst.max(m.max_error / e_i);
                 }
             }
         }
         assert!(
-            samples < full,
+            samples < full_samples,
             "{}: no samples saved at E_I = 0.01",
             scene.name
         );
+        assert!(coarse > 0, "{}: no cell above level 0", scene.name);
     }
+    // The bound is tested where the levels change pixels: at levels only, the faint gradient's
+    // frames reach 0.27 E_I (the other scenes' coarse cells change nothing: uniform or hidden),
+    // and coarse cells merge (71 merged cells in the gradient, 110 in the slab).
+    println!("levels only: {merged} merged cells, largest error {worst:.3} E_I");
+    assert!(merged > 0, "no merged cells");
+    assert!(
+        worst > 0.1,
+        "coarse levels change no pixel by 0.1 E_I ({worst:.3} E_I)"
+    );
 }
 
 #[test]
@@ -377,47 +454,96 @@ fn relaxed_estimate_saves_at_least_as_many_samples() {
     }
 }
 
+/// The GPU with one volume renderer kept from frame to frame, as the viewer keeps it, and the
+/// particle buffers of the last scene: building the renderer's pipelines (when the buffers
+/// change) costs llvmpipe more than a frame, 0.5 s against 0.3 s.
+struct Gpu {
+    ctx: GpuContext,
+    volume: VolumeRenderer,
+    timer: GpuTimer,
+    scene: Option<(&'static str, ParticleBuffers, wgpu::Buffer)>,
+}
+
+impl Gpu {
+    fn new() -> Self {
+        let ctx = GpuContext::new_headless(&Default::default())
+            .expect("a GPU adapter (install mesa-vulkan-drivers)");
+        let volume = VolumeRenderer::new(&ctx, OFFSCREEN_FORMAT, DEPTH_FORMAT);
+        let timer = GpuTimer::new(&ctx, 4);
+        Self {
+            ctx,
+            volume,
+            timer,
+            scene: None,
+        }
+    }
+}
+
+/// One GPU frame: the image over the background, samples evaluated, particles read, and the
+/// greedy's choice per non-empty cell.
+struct GpuFrame {
+    image: Vec<[f32; 4]>,
+    samples: u64,
+    reads: u64,
+    choices: Vec<u32>,
+}
+
+impl GpuFrame {
+    /// Cells sampled above level 0.
+    fn coarse_cells(&self) -> usize {
+        self.choices
+            .iter()
+            .filter(|&&c| c > 0 && c != RC_SUPER_PIXEL)
+            .count()
+    }
+}
+
 /// The GPU's adaptive frame (E_I from `a`) composited over the background, and its samples.
 fn render_gpu(
-    ctx: &GpuContext,
+    gpu: &mut Gpu,
     scene: &Scene,
     camera: &Camera,
     a: &AdaptiveSettings,
 ) -> (Vec<[f32; 4]>, u64) {
-    let (image, samples, _) = render_gpu_with(ctx, scene, camera, a, true, VolumeDiagnostic::None);
-    (image, samples)
+    let f = render_gpu_with(gpu, scene, camera, a, true, VolumeDiagnostic::None);
+    (f.image, f.samples)
 }
 
-/// As [`render_gpu`], with cell merging on or off; also the particles read.
+/// As [`render_gpu`], with cell merging on or off and the diagnostic view `diagnostic`.
 fn render_gpu_with(
-    ctx: &GpuContext,
+    gpu: &mut Gpu,
     scene: &Scene,
     camera: &Camera,
     a: &AdaptiveSettings,
     merge: bool,
     diagnostic: VolumeDiagnostic,
-) -> (Vec<[f32; 4]>, u64, u64) {
-    let set = ParticleSet {
-        position: scene.positions.iter().map(|p| p.truncate()).collect(),
-        velocity: vec![Vec3::ZERO; scene.positions.len()],
-        concentration: scene.quantity.clone(),
-        temperature: vec![20.0; scene.positions.len()],
-        material: vec![0; scene.positions.len()],
-    };
-    let particles = ParticleBuffers::upload(ctx, &set, set.len()).unwrap();
-    let fields: Vec<f32> = scene
-        .surface
-        .iter()
-        .flat_map(|&s| [1.0, 0.0, if s { 0.0 } else { -1.0 }, 0.0])
-        .collect();
-    let fields_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("test fields"),
-        size: (fields.len() * 4) as u64,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    ctx.queue
-        .write_buffer(&fields_buf, 0, bytemuck::cast_slice(&fields));
+) -> GpuFrame {
+    let ctx = &gpu.ctx;
+    if gpu.scene.as_ref().is_none_or(|c| c.0 != scene.name) {
+        let set = ParticleSet {
+            position: scene.positions.iter().map(|p| p.truncate()).collect(),
+            velocity: vec![Vec3::ZERO; scene.positions.len()],
+            concentration: scene.quantity.clone(),
+            temperature: vec![20.0; scene.positions.len()],
+            material: vec![0; scene.positions.len()],
+        };
+        let particles = ParticleBuffers::upload(ctx, &set, set.len()).unwrap();
+        let fields: Vec<f32> = scene
+            .surface
+            .iter()
+            .flat_map(|&s| [1.0, 0.0, if s { 0.0 } else { -1.0 }, 0.0])
+            .collect();
+        let fields_buf = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("test fields"),
+            size: (fields.len() * 4) as u64,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        ctx.queue
+            .write_buffer(&fields_buf, 0, bytemuck::cast_slice(&fields));
+        gpu.scene = Some((scene.name, particles, fields_buf));
+    }
+    let (_, particles, fields_buf) = gpu.scene.as_ref().expect("set above");
     let mut s = scene.settings.clone();
     s.volume.error_tolerance = a.error_tolerance;
     s.volume.relax = a.relax;
@@ -427,20 +553,19 @@ fn render_gpu_with(
     s.volume.adapt_surface_cells = a.adapt_surface_cells;
     s.volume.merge_cells = merge;
     s.volume.diagnostic = diagnostic;
-    let mut volume = VolumeRenderer::new(ctx, OFFSCREEN_FORMAT, DEPTH_FORMAT);
-    let mut timer = GpuTimer::new(ctx, 4);
+    let (volume, timer) = (&mut gpu.volume, &mut gpu.timer);
     for _ in 0..3 {
         timer.begin_frame();
         let mut encoder = ctx.device.create_command_encoder(&Default::default());
         volume.prepare(
             ctx,
             &mut encoder,
-            &mut timer,
+            timer,
             camera,
             SIZE,
             &s,
-            &particles,
-            Some(&fields_buf),
+            particles,
+            Some(fields_buf),
             support_radius(S),
             None,
         );
@@ -452,34 +577,47 @@ fn render_gpu_with(
     let (_, image) = volume.read_image(ctx).unwrap();
     let counters = volume.read_counters(ctx).unwrap();
     let b = s.volume.bundle as u64;
-    (
-        over_background(&image, background()),
-        counters.bundle_samples as u64 * b * b,
-        counters.particle_reads as u64,
-    )
+    GpuFrame {
+        image: over_background(&image, background()),
+        samples: counters.bundle_samples as u64 * b * b,
+        reads: counters.particle_reads as u64,
+        choices: if a.error_tolerance > 0.0 {
+            volume.read_choices(ctx).unwrap()
+        } else {
+            Vec::new()
+        },
+    }
 }
 
 #[test]
 fn gpu_adaptive_frames_keep_the_strict_bound_and_save_samples() {
-    let ctx = GpuContext::new_headless(&Default::default())
-        .expect("a GPU adapter (install mesa-vulkan-drivers)");
+    let mut gpu = Gpu::new();
     for scene in scenes() {
-        let (mut saved, mut all) = (0u64, 0u64);
+        let (mut saved, mut all, mut coarse) = (0u64, 0u64, 0usize);
         for (f, camera) in cameras().iter().enumerate() {
             // The promise: within E_I of the same renderer's full-rate image.
-            let (full, full_samples) = render_gpu(&ctx, &scene, camera, &strict(0.0));
-            for e_i in [0.001f32, 0.004, 0.01] {
-                let a = strict(e_i);
-                let (image, samples) = render_gpu(&ctx, &scene, camera, &a);
+            let (full, full_samples) = render_gpu(&mut gpu, &scene, camera, &strict(0.0));
+            // With super-pixels, and with the greedy's levels only (as in the CPU sweep).
+            for (super_pixels, e_i) in
+                [(true, 0.001f32), (true, 0.004), (true, 0.01), (false, 0.01)]
+            {
+                let a = AdaptiveSettings {
+                    super_pixels,
+                    ..strict(e_i)
+                };
+                let frame =
+                    render_gpu_with(&mut gpu, &scene, camera, &a, true, VolumeDiagnostic::None);
                 let err = full
                     .iter()
-                    .zip(&image)
+                    .zip(&frame.image)
                     .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs()))
                     .fold(0.0, f32::max);
                 println!(
-                    "GPU {:<55} frame {f} E_I {e_i:<6} max error {err:.5}  samples {:5.1} %",
+                    "GPU {:<55} frame {f} {:<12} E_I {e_i:<6} max error {err:.5}  samples {:5.1} %, {} coarse cells",
                     scene.name,
-                    100.0 * samples as f64 / full_samples as f64,
+                    if super_pixels { "super-pixels" } else { "levels only" },
+                    100.0 * frame.samples as f64 / full_samples as f64,
+                    frame.coarse_cells(),
                 );
                 assert!(
                     err <= e_i,
@@ -487,15 +625,32 @@ fn gpu_adaptive_frames_keep_the_strict_bound_and_save_samples() {
                     scene.name
                 );
                 if e_i == 0.01 {
-                    saved += full_samples - samples.min(full_samples);
+                    saved += full_samples - frame.samples.min(full_samples);
                     all += full_samples;
                     // The same choices as the CPU twin, up to rounding at the thresholds.
-                    let cpu = cpu_adaptive_samples(&scene, camera, &a);
+                    let cpu = cpu_adaptive(&scene, camera, &a);
+                    let cpu_coarse = cpu
+                        .cells
+                        .iter()
+                        .filter(|c| matches!(c.2, CellChoice::Level(l) if l > 0))
+                        .count();
                     assert!(
-                        (cpu as f64 - samples as f64).abs() <= 0.02 * cpu as f64,
-                        "{} frame {f}: GPU {samples} samples, CPU {cpu}",
-                        scene.name
+                        (cpu.samples as f64 - frame.samples as f64).abs()
+                            <= 0.02 * cpu.samples as f64,
+                        "{} frame {f}: GPU {} samples, CPU {}",
+                        scene.name,
+                        frame.samples,
+                        cpu.samples
                     );
+                    if !super_pixels {
+                        coarse += frame.coarse_cells();
+                        assert!(
+                            frame.coarse_cells().abs_diff(cpu_coarse) <= 2 + cpu_coarse / 50,
+                            "{} frame {f}: GPU {} coarse cells, CPU {cpu_coarse}",
+                            scene.name,
+                            frame.coarse_cells()
+                        );
+                    }
                 }
             }
         }
@@ -504,11 +659,8 @@ fn gpu_adaptive_frames_keep_the_strict_bound_and_save_samples() {
             "{}: the GPU saved no samples",
             scene.name
         );
+        assert!(coarse > 0, "{}: no GPU cell above level 0", scene.name);
     }
-}
-
-fn cpu_adaptive_samples(scene: &Scene, camera: &Camera, a: &AdaptiveSettings) -> u64 {
-    cpu_adaptive(scene, camera, a).samples
 }
 
 /// The CPU twin's adaptive frame of `scene` from `camera`.
@@ -559,8 +711,7 @@ fn merged_cells_keep_d_z_samples_and_skip_super_pixels() {
 
 #[test]
 fn cell_merging_changes_no_pixel_and_reads_each_particle_once() {
-    let ctx = GpuContext::new_headless(&Default::default())
-        .expect("a GPU adapter (install mesa-vulkan-drivers)");
+    let mut gpu = Gpu::new();
     // The thesis's relaxed estimate (E_relax = 1), with the surface cells of these small
     // scenes (nearly all cells) free to adapt: many cells at coarser levels.
     let a = AdaptiveSettings {
@@ -572,10 +723,11 @@ fn cell_merging_changes_no_pixel_and_reads_each_particle_once() {
     let (mut merged_all, mut unmerged_all) = (0u64, 0u64);
     for scene in scenes() {
         let camera = &cameras()[0];
-        let (merged, samples_m, reads_m) =
-            render_gpu_with(&ctx, &scene, camera, &a, true, VolumeDiagnostic::None);
-        let (unmerged, samples_u, reads_u) =
-            render_gpu_with(&ctx, &scene, camera, &a, false, VolumeDiagnostic::None);
+        let none = VolumeDiagnostic::None;
+        let m = render_gpu_with(&mut gpu, &scene, camera, &a, true, none);
+        let (merged, samples_m, reads_m) = (m.image, m.samples, m.reads);
+        let u = render_gpu_with(&mut gpu, &scene, camera, &a, false, none);
+        let (unmerged, samples_u, reads_u) = (u.image, u.samples, u.reads);
         let diff = merged
             .iter()
             .zip(&unmerged)
@@ -661,11 +813,10 @@ fn without_the_greedy_the_error_exceeds_e_i() {
     // coarse sampling thins the layer and the bright end shows through; the greedy bounds the
     // change against the radiance behind and keeps E_I.
     let (scene, camera) = column();
-    let ctx = GpuContext::new_headless(&Default::default())
-        .expect("a GPU adapter (install mesa-vulkan-drivers)");
-    let (gpu_full, _) = render_gpu(&ctx, &scene, &camera, &strict(0.0));
-    let gpu_error = |a: &AdaptiveSettings| {
-        let (image, _) = render_gpu(&ctx, &scene, &camera, a);
+    let mut gpu = Gpu::new();
+    let (gpu_full, _) = render_gpu(&mut gpu, &scene, &camera, &strict(0.0));
+    let mut gpu_error = |a: &AdaptiveSettings| {
+        let (image, _) = render_gpu(&mut gpu, &scene, &camera, a);
         gpu_full
             .iter()
             .zip(&image)
@@ -701,15 +852,14 @@ fn without_the_greedy_the_error_exceeds_e_i() {
 
 #[test]
 fn the_error_heat_map_shows_the_difference_to_full_rate() {
-    let ctx = GpuContext::new_headless(&Default::default())
-        .expect("a GPU adapter (install mesa-vulkan-drivers)");
+    let mut gpu = Gpu::new();
     let scene = &scenes()[0];
     let camera = &cameras()[2];
     let a = strict(0.01);
     let none = VolumeDiagnostic::None;
-    let (full, _, _) = render_gpu_with(&ctx, scene, camera, &strict(0.0), true, none);
-    let (adaptive, _, _) = render_gpu_with(&ctx, scene, camera, &a, true, none);
-    let (heat, _, _) = render_gpu_with(&ctx, scene, camera, &a, true, VolumeDiagnostic::Error);
+    let full = render_gpu_with(&mut gpu, scene, camera, &strict(0.0), true, none).image;
+    let adaptive = render_gpu_with(&mut gpu, scene, camera, &a, true, none).image;
+    let heat = render_gpu_with(&mut gpu, scene, camera, &a, true, VolumeDiagnostic::Error).image;
     let mut lit = 0;
     for ((f, p), h) in full.iter().zip(&adaptive).zip(&heat) {
         let e = (0..3).map(|c| (f[c] - p[c]).abs()).fold(0.0, f32::max);

@@ -45,16 +45,29 @@ pub fn write_failure(
     dir
 }
 
-/// Frame 0 of built-in `scene` rendered headless at `size` into `dir`, with `extra` overrides.
+/// Frame 0 of `scene` (built-in name or file) rendered headless at `size` into `dir`, with
+/// `extra` overrides.
 pub fn render_frame0(
     scene: &str,
     size: (u32, u32),
     dir: &Path,
     extra: &[&str],
 ) -> image::RgbaImage {
+    render_frame(scene, size, dir, extra, 0)
+}
+
+/// Frame `index` of `scene` (at t = index / output.fps, after simulating there), as
+/// [`render_frame0`].
+pub fn render_frame(
+    scene: &str,
+    size: (u32, u32),
+    dir: &Path,
+    extra: &[&str],
+    index: u32,
+) -> image::RgbaImage {
     let mut loaded = sphlux::scene::load(scene).unwrap();
     let mut sets = vec![
-        "output.frames=1".to_string(),
+        format!("output.frames={}", index + 1),
         format!("output.width={}", size.0),
         format!("output.height={}", size.1),
         format!(
@@ -66,29 +79,53 @@ pub fn render_frame0(
     loaded.settings = sphlux::settings::apply_overrides(loaded.settings, &sets).unwrap();
     let path = loaded.camera_path().unwrap();
     sphlux::headless::run(&loaded, &path, &sphlux::gpu::GpuOptions::default()).unwrap();
-    image::open(dir.join("frame_00000.png")).unwrap().to_rgba8()
+    image::open(dir.join(format!("frame_{index:05}.png")))
+        .unwrap()
+        .to_rgba8()
 }
 
 /// Compares `actual` with the committed reference image `reference` (relative to the crate)
-/// through FLIP, panicking above `max_mean` with the actual image and error map written out;
-/// `SPHLUX_BLESS=1` rewrites the reference instead. Returns the reference (None when blessed).
+/// through FLIP, panicking above `max_mean` with the actual image and error map written out.
+/// `SPHLUX_BLESS=1` prints the FLIP against the old reference (where there is one) and
+/// rewrites it. Returns the reference in effect (the new one when blessed).
 pub fn check_reference(
     name: &str,
     reference: &str,
     actual: &image::RgbaImage,
     max_mean: f32,
-) -> Option<image::RgbaImage> {
+) -> image::RgbaImage {
     let reference_path = Path::new(env!("CARGO_MANIFEST_DIR")).join(reference);
+    let old = image::open(&reference_path).map(|i| i.to_rgba8());
     if std::env::var_os("SPHLUX_BLESS").is_some() {
-        actual.save(&reference_path).unwrap();
-        return None;
+        match &old {
+            Ok(old) if old.dimensions() == actual.dimensions() => {
+                let (mean, map) = flip(old, actual);
+                let dir = write_failure(&format!("{name}_blessed"), actual, &map);
+                let verdict = if mean > max_mean {
+                    "above the limit: the image changed"
+                } else {
+                    "within the limit"
+                };
+                eprintln!(
+                    "{name}: blessing {reference}: mean FLIP {mean:.5} against the old reference, \
+                     {verdict} ({max_mean}; map in {}/{name}_blessed_flip.png)",
+                    dir.display()
+                );
+            }
+            Ok(old) => eprintln!(
+                "{name}: blessing {reference}: the old reference is {:?}, the new {:?}",
+                old.dimensions(),
+                actual.dimensions()
+            ),
+            Err(e) => eprintln!("{name}: blessing {reference}: no old reference ({e})"),
+        }
+        sphlux::output::write_png_atomic(&reference_path, actual).unwrap();
+        return actual.clone();
     }
-    let expected = image::open(&reference_path)
-        .unwrap_or_else(|e| panic!("{reference}: {e} (SPHLUX_BLESS=1 writes it)"))
-        .to_rgba8();
+    let expected = old.unwrap_or_else(|e| panic!("{reference}: {e} (SPHLUX_BLESS=1 writes it)"));
     assert_eq!(expected.dimensions(), actual.dimensions());
     let (mean, map) = flip(&expected, actual);
-    eprintln!("{name}: mean FLIP {mean:.5} against {reference}");
+    eprintln!("{name}: mean FLIP {mean:.5} against {reference} (limit {max_mean})");
     if mean > max_mean {
         let dir = write_failure(name, actual, &map);
         panic!(
@@ -96,5 +133,5 @@ pub fn check_reference(
             dir.display()
         );
     }
-    Some(expected)
+    expected
 }
