@@ -314,7 +314,7 @@ impl CpuSolver {
         let k_visc = p.viscosity_factor();
         // j_d's SPH gradient gets the pressure gradient's lattice correction, so that it is
         // exact for a linear field on the rest lattice (5.3 % short at h = 2s without it).
-        let jd_scale = p.pressure_gradient_scale();
+        let jd_scale = self.grad_scale;
         let mut v_star = vec![DVec3::ZERO; n];
         let mut dc = vec![0.0; n];
         let mut dtemp = vec![0.0; n];
