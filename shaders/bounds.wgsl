@@ -2,12 +2,7 @@
 // sphere, drawn as depth-tested lines. Line vertices come from src/render/bounds.rs
 // (`boundary_lines`, the CPU side that tests project to check where lines land).
 
-// Keep in sync with `CameraUniform` in src/render/particles.rs.
-struct Camera {
-    view: mat4x4<f32>,
-    proj: mat4x4<f32>,
-    viewport: vec4<f32>,
-}
+//!include common/camera.wgsl
 
 // Keep in sync with `BoundsParams` in src/render/bounds.rs.
 struct BoundsParams {

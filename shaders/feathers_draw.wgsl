@@ -43,12 +43,8 @@ struct DrawParams {
     seed_count: u32,
 }
 
-const DRAW_COLOR_BY_FLUX: u32 = 1u;
-const SIDES: u32 = 8u;
-// Barb length at |j| = c_ref v_d^max in tube radii, and the cap relative to it (Rust twin:
-// src/feathers/barbs.rs).
-const BARB_LENGTH: f32 = 8.0;
-const MAX_RELATIVE_LENGTH: f32 = 2.5;
+// From the prelude: DRAW_COLOR_BY_FLUX, SIDES (of a tube), BARB_LENGTH (at |j| = c_ref v_d^max,
+// in tube radii) and MAX_RELATIVE_LENGTH (the cap relative to it); see src/feathers/barbs.rs.
 // Thinnest tube, relative to tube_radius (a line of no concentration stays visible).
 const MIN_RADIUS: f32 = 0.2;
 const MAX_RADIUS: f32 = 2.0;

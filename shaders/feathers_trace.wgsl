@@ -210,7 +210,6 @@ fn store(slot: u32, x: vec3<f32>, f: Flux, t: vec4<f32>, time: f32) {
 // Splitting keeps the loop iterations of one invocation small: llvmpipe (gallivm) stops every
 // loop of an invocation after 65 535 iterations in total, which one line through dense fluid
 // exceeds (its lines ended after ~70 steps, eight lanes at once).
-const STEPS_PER_DISPATCH: u32 = 4u;
 // lengths[s] holds the points written, with this bit while the line still runs.
 const RUNNING: u32 = 0x80000000u;
 
@@ -223,9 +222,9 @@ fn seed_position(s: u32) -> vec3<f32> {
 }
 
 // Gathers each particle's lookup data (one thread per particle).
-@compute @workgroup_size(64)
+@compute @workgroup_size(FEATHER_WG)
 fn prepare(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let j = gid.x + gid.y * groups.x * 64u;
+    let j = gid.x + gid.y * groups.x * FEATHER_WG;
     if j >= params.particle_count {
         return;
     }
@@ -237,7 +236,7 @@ fn prepare(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
 }
 
 // The first point of every line (the seed, if it lies in the fluid).
-@compute @workgroup_size(64)
+@compute @workgroup_size(FEATHER_WG)
 fn seed(@builtin(global_invocation_id) gid: vec3<u32>) {
     let s = gid.x;
     if s >= feather.seed_count {
@@ -260,7 +259,7 @@ fn seed(@builtin(global_invocation_id) gid: vec3<u32>) {
 // Up to STEPS_PER_DISPATCH classic RK4 steps of every running line from its last point. A
 // stage outside the fluid ends the line; a point slower than the stagnation speed ends it
 // after that point; the last point of the duration ends it.
-@compute @workgroup_size(64)
+@compute @workgroup_size(FEATHER_WG)
 fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
     let s = gid.x;
     if s >= feather.seed_count {
@@ -316,7 +315,7 @@ fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
 }
 
 // Ends every line and appends its segments and barb points to the draw lists.
-@compute @workgroup_size(64)
+@compute @workgroup_size(FEATHER_WG)
 fn finish(@builtin(global_invocation_id) gid: vec3<u32>) {
     let s = gid.x;
     if s >= feather.seed_count {

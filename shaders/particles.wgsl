@@ -1,13 +1,7 @@
 // Particles as lit sphere impostors: one view-aligned quad per particle (instanced, 6 vertices),
 // shaded as a sphere with depth written per fragment. CPU twin: src/render/reference.rs.
 
-// Keep in sync with `CameraUniform` in src/render/particles.rs.
-struct Camera {
-    view: mat4x4<f32>,
-    proj: mat4x4<f32>,
-    // x, y: target size in pixels; z, w: 1 / size.
-    viewport: vec4<f32>,
-}
+//!include common/camera.wgsl
 
 // Keep in sync with `ParticleParams` in src/render/particles.rs.
 struct ParticleParams {

@@ -30,10 +30,9 @@
 
 //!include common/raycast_cells.wgsl
 
-// D_z (set when the pipeline is built) and the levels 0 … log2 D_z.
-const SAMPLES: u32 = 16u;
+// SAMPLES = D_z and BUNDLE = D_xy come from the prelude (per pipeline variant); the levels
+// are 0 … log2 D_z.
 const LEVELS: u32 = firstTrailingBit(SAMPLES) + 1u;
-const TF_SIZE: u32 = 256u;
 
 struct Bounds {
     lo: vec3<f32>,
@@ -81,8 +80,8 @@ fn ray_length(pixel: vec2<f32>) -> f32 {
 
 // Shortest and longest path length per unit depth over the rays of bundle b.
 fn ray_length_range(b: vec2<u32>) -> vec2<f32> {
-    let p0 = vec2<f32>(b * BUNDLE_SIZE);
-    let p1 = min(p0 + vec2<f32>(f32(BUNDLE_SIZE - 1u)), vec2<f32>(params.size) - vec2<f32>(1.0));
+    let p0 = vec2<f32>(b * BUNDLE);
+    let p1 = min(p0 + vec2<f32>(f32(BUNDLE - 1u)), vec2<f32>(params.size) - vec2<f32>(1.0));
     var hi = max(max(ray_length(p0), ray_length(p1)), max(ray_length(vec2<f32>(p0.x, p1.y)), ray_length(vec2<f32>(p1.x, p0.y))));
     let size = vec2<f32>(params.size);
     let n0 = ((p0 + vec2<f32>(0.5)) / size * 2.0 - vec2<f32>(1.0)) * params.tan_half;
@@ -97,16 +96,13 @@ fn ray_length_range(b: vec2<u32>) -> vec2<f32> {
 // (x_min, y_min, x_max, y_max): at depth s the bundle's rays cross the rectangle s · that.
 fn footprint(b: vec2<u32>) -> vec4<f32> {
     let size = vec2<f32>(params.size);
-    let p0 = vec2<f32>(b * BUNDLE_SIZE);
-    let p1 = min(p0 + vec2<f32>(f32(BUNDLE_SIZE - 1u)), size - vec2<f32>(1.0));
+    let p0 = vec2<f32>(b * BUNDLE);
+    let p1 = min(p0 + vec2<f32>(f32(BUNDLE - 1u)), size - vec2<f32>(1.0));
     let n0 = ((p0 + vec2<f32>(0.5)) / size * 2.0 - vec2<f32>(1.0)) * params.tan_half;
     let n1 = ((p1 + vec2<f32>(0.5)) / size * 2.0 - vec2<f32>(1.0)) * params.tan_half;
     // Rows grow downwards: view y = −ndc.y · tan.
     return vec4<f32>(min(n0.x, n1.x), min(-n0.y, -n1.y), max(n0.x, n1.x), max(-n0.y, -n1.y));
 }
-
-// Ray bundle size D_xy (set when the pipeline is built).
-const BUNDLE_SIZE: u32 = 8u;
 
 // Particles with q = φ / d above this count as surface here: the solver flags q > −0.5; the
 // renderer widens the band, since a missed surface particle lets a super-pixel spread fluid

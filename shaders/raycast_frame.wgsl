@@ -7,9 +7,7 @@
 @group(0) @binding(1) var<storage, read_write> counters: FrameCounters;
 @group(0) @binding(2) var<storage, read_write> frame: FrameInfo;
 
-// Samples per cell along the ray, D_z (set when the pipeline is built).
-const SAMPLES: u32 = 16u;
-
+// SAMPLES (samples per cell along the ray, D_z) comes from the prelude.
 @compute @workgroup_size(1)
 fn frame_info() {
     let near = bitcast<f32>(atomicLoad(&counters.depth_min));

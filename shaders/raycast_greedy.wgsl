@@ -17,7 +17,7 @@
 // the upper transparency in front of each cell (as f32 bits).
 @group(0) @binding(5) var<storage, read_write> cell_choice: array<u32>;
 
-const SAMPLES: u32 = 16u;
+// SAMPLES = D_z comes from the prelude.
 const LEVELS: u32 = firstTrailingBit(SAMPLES) + 1u;
 
 fn lo_of(idx: u32, l: u32) -> vec4<f32> {

@@ -12,8 +12,7 @@
 @group(0) @binding(4) var<storage, read> view_particles: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> pairs: array<u32>;
 
-// Ray bundle size D_xy in pixels (set when the pipeline is built).
-const BUNDLE: u32 = 8u;
+// BUNDLE (ray bundle size D_xy in pixels, per pipeline variant) comes from the prelude.
 
 struct CellBox {
     lo: vec3<u32>,

@@ -35,11 +35,8 @@
 
 //!include common/raycast_cells.wgsl
 
-// D_xy and D_z (set when the pipeline is built).
-const BUNDLE: u32 = 8u;
-const SAMPLES: u32 = 16u;
+// BUNDLE = D_xy, SAMPLES = D_z and TF_SIZE come from the prelude (per pipeline variant).
 const THREADS: u32 = BUNDLE * BUNDLE;
-const TF_SIZE: u32 = 256u;
 const LEVELS: u32 = firstTrailingBit(SAMPLES) + 1u;
 
 var<workgroup> cache_particle: array<vec4<f32>, THREADS>;

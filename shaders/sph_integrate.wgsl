@@ -44,9 +44,9 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     }
     let temp = b_temperature[i] + dt * a_temperature[i];
     if !(is_finite(speed) && is_finite(x.x) && is_finite(x.y) && is_finite(x.z) && is_finite(c) && is_finite(temp)) {
-        atomicMax(&reduce.bad, 1u);
+        atomicMax(&reduce.bad, FAILURE_NON_FINITE);
     } else if speed > params.speed_limit {
-        atomicMax(&reduce.bad, 2u);
+        atomicMax(&reduce.bad, FAILURE_TOO_FAST);
     }
     a_position[i] = vec4<f32>(x, old.w);
     // w: the material index, as it came in.

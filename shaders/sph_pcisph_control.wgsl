@@ -13,11 +13,10 @@
 @group(0) @binding(3) var<storage, read_write> reduce: Reduce;
 @group(1) @binding(0) var<storage, read_write> args: array<u32>;
 
-const THREADS: u32 = 256u;
 var<workgroup> sums: array<f32, 256>;
 var<workgroup> done_shared: u32;
 
-@compute @workgroup_size(256)
+@compute @workgroup_size(CONTROL_THREADS)
 fn control(@builtin(local_invocation_index) t: u32) {
     if t == 0u {
         done_shared = state.done;
@@ -31,12 +30,12 @@ fn control(@builtin(local_invocation_index) t: u32) {
         return;
     }
     var s = 0.0;
-    for (var k = t; k < params.partial_count; k += THREADS) {
+    for (var k = t; k < params.partial_count; k += CONTROL_THREADS) {
         s += partials[k];
     }
     sums[t] = s;
     workgroupBarrier();
-    for (var o = THREADS / 2u; o > 0u; o = o / 2u) {
+    for (var o = CONTROL_THREADS / 2u; o > 0u; o = o / 2u) {
         if t < o {
             sums[t] += sums[t + o];
         }

@@ -1,6 +1,7 @@
 //! sphlux: GPU SPH fluid transport with live visualisation, after Hochstetter (2018).
 //!
-//! Module map (see `../shared/ARCHITECTURE.md`):
+//! Module map (the data flow and a table from the dissertation's equations to the code are in
+//! `docs/architecture.md`):
 //! - [`settings`]: the one serde settings tree (scene file, `--set`, panels) and its errors;
 //! - [`scene`]: built-in scenes and sampling of fluid blocks into particles;
 //! - [`camera`]: cameras, camera paths (keyframes, orbit) and the mouse orbit controller;

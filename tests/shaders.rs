@@ -4,36 +4,72 @@
 use std::mem::{offset_of, size_of};
 use std::path::Path;
 
+use sphlux::gpu::shaders::{ConstValue, Constant};
+use sphlux::render::raycast::gpu_types::{
+    wgsl_constants as raycast_constants, DEFAULT_BUNDLE, DEFAULT_SAMPLES,
+};
+
 use sphlux::feathers::gpu_types::{DrawParams, StreamVertex, TraceParams};
 use sphlux::render::bounds::BoundsParams;
 use sphlux::render::particles::{CameraUniform, ParticleParams};
 use sphlux::render::raycast::gpu_types::{FrameCounters, FrameInfo, RaycastParams};
 use sphlux::sim::gpu_types::{MaterialGpu, ReduceGpu, SimParams, StepState};
 
-/// Reads a WGSL file with its `//!include` pieces resolved from the files in shaders/.
+/// The prelude constants a pass is composed with at run time, by its owner.
+fn constants_for(file: &str) -> Vec<Constant> {
+    let name = file.rsplit('/').next().unwrap_or(file);
+    if name.starts_with("sph_") {
+        sphlux::sim::gpu_types::WGSL_CONSTANTS.to_vec()
+    } else if name.starts_with("raycast_") {
+        raycast_constants(DEFAULT_BUNDLE, DEFAULT_SAMPLES)
+    } else if name.starts_with("feathers_") {
+        sphlux::feathers::gpu::wgsl_constants()
+    } else if name == "live_args.wgsl" {
+        sphlux::gpu::live::WGSL_CONSTANTS.to_vec()
+    } else {
+        Vec::new()
+    }
+}
+
+/// Every constant list that reaches a prelude.
+fn all_constants() -> Vec<Constant> {
+    let mut all = sphlux::sim::gpu_types::WGSL_CONSTANTS.to_vec();
+    all.extend(raycast_constants(DEFAULT_BUNDLE, DEFAULT_SAMPLES));
+    all.extend(sphlux::feathers::gpu::wgsl_constants());
+    all.extend(sphlux::gpu::live::WGSL_CONSTANTS.iter().copied());
+    all
+}
+
+/// Reads a WGSL file behind its prelude, with its `//!include` pieces resolved from the files
+/// in shaders/.
 fn composed(path: &Path) -> Result<String, String> {
     let src = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
-    sphlux::gpu::shaders::compose(&src, &|p: &str| std::fs::read_to_string(root.join(p)).ok())
+    let name = path.file_name().unwrap().to_string_lossy().to_string();
+    sphlux::gpu::shaders::compose_with(&name, &src, &constants_for(&name), &|p: &str| {
+        std::fs::read_to_string(root.join(p)).ok()
+    })
+    .map_err(|e| e.to_string())
 }
 
 fn validate(path: &Path) -> Result<naga::Module, String> {
     let src = composed(path)?;
-    let module = naga::front::wgsl::parse_str(&src).map_err(|e| e.emit_to_string(&src))?;
+    validate_source(&src)
+}
+
+fn validate_source(src: &str) -> Result<naga::Module, String> {
+    let module = naga::front::wgsl::parse_str(src).map_err(|e| e.emit_to_string(src))?;
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
         naga::valid::Capabilities::all(),
     )
     .validate(&module)
-    .map_err(|e| e.emit_to_string(&src))?;
+    .map_err(|e| e.emit_to_string(src))?;
     Ok(module)
 }
 
-#[test]
-fn every_shader_validates() {
+fn shader_files() -> Vec<std::path::PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
-    // Passes at the top validate with their includes; shared pieces (common/) are checked
-    // through the passes that include them, and each must be included somewhere.
     let mut files = Vec::new();
     let mut dirs = vec![dir.clone()];
     while let Some(d) = dirs.pop() {
@@ -47,6 +83,15 @@ fn every_shader_validates() {
         }
     }
     files.sort();
+    files
+}
+
+#[test]
+fn every_shader_validates() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    // Passes at the top validate with their prelude and includes; shared pieces (common/) are
+    // checked through the passes that include them, and each must be included somewhere.
+    let files = shader_files();
     assert!(
         files.len() >= 3,
         "expected the passes and common/ pieces in {}",
@@ -58,7 +103,7 @@ fn every_shader_validates() {
         .filter_map(|f| validate(f).err().map(|e| format!("{}:\n{e}", f.display())))
         .collect();
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));
-    let sources: Vec<String> = passes
+    let sources: Vec<String> = files
         .iter()
         .map(|f| std::fs::read_to_string(f).unwrap())
         .collect();
@@ -78,51 +123,90 @@ fn every_shader_validates() {
 }
 
 #[test]
-fn compiled_in_sources_match_files() {
-    let file = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/particles.wgsl"),
-    )
-    .unwrap();
-    assert_eq!(file, sphlux::gpu::shaders::PARTICLES);
-    let blit =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/blit.wgsl"))
-            .unwrap();
-    assert_eq!(blit, sphlux::gpu::shaders::BLIT);
+fn every_bundle_and_sample_variant_validates() {
+    // The ray caster builds one pipeline per (D_xy, D_z) the settings allow: each composes.
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
-    for (name, source) in sphlux::gpu::shaders::SPH
-        .iter()
-        .chain(sphlux::gpu::shaders::RAYCAST)
-        .chain(sphlux::gpu::shaders::FEATHERS)
-        .chain(sphlux::gpu::shaders::COMMON)
-    {
+    for (bundle, samples) in [(4, 8), (8, 16), (16, 32), (16, 2)] {
+        for file in [
+            "raycast_grid.wgsl",
+            "raycast_analyse.wgsl",
+            "raycast_march.wgsl",
+        ] {
+            let src = std::fs::read_to_string(dir.join(file)).unwrap();
+            let text = sphlux::gpu::shaders::compose_with(
+                file,
+                &src,
+                &raycast_constants(bundle, samples),
+                &|p: &str| std::fs::read_to_string(dir.join(p)).ok(),
+            )
+            .unwrap();
+            assert!(text.contains(&format!("const BUNDLE: u32 = {bundle}u;")));
+            validate_source(&text).unwrap_or_else(|e| panic!("{file} at {bundle}/{samples}: {e}"));
+        }
+    }
+}
+
+#[test]
+fn no_shader_declares_a_rust_constant_itself() {
+    // A constant that Rust owns reaches WGSL only through the prelude: a shader that declares
+    // one itself (a stale copy that could disagree) fails here, and so does a prelude value
+    // that differs from its Rust constant.
+    let all = all_constants();
+    for f in shader_files() {
+        let text = std::fs::read_to_string(&f).unwrap();
+        for c in &all {
+            for pattern in [format!("const {}:", c.name), format!("const {} ", c.name)] {
+                assert!(
+                    !text.contains(&pattern),
+                    "{} declares {} itself; it comes from the prelude",
+                    f.display(),
+                    c.name
+                );
+            }
+        }
+    }
+    use sphlux::sim::gpu_types as sim;
+    let value = |list: &[Constant], name: &str| {
+        list.iter()
+            .find(|c| c.name == name)
+            .unwrap_or_else(|| panic!("{name} is in no prelude"))
+            .value
+    };
+    let u = ConstValue::U32;
+    let s = sim::WGSL_CONSTANTS;
+    assert_eq!(value(s, "WG"), u(sim::WORKGROUP));
+    assert_eq!(value(s, "ARGS_ACCEL"), u(sim::args::ACCEL as u32 / 4));
+    assert_eq!(value(s, "FAILURE_TOO_FAST"), u(sim::failure::TOO_FAST));
+    let r = raycast_constants(4, 32);
+    assert_eq!(value(&r, "BUNDLE"), u(4));
+    assert_eq!(value(&r, "SAMPLES"), u(32));
+    assert_eq!(
+        value(&r, "RC_CLIP"),
+        u(sphlux::render::raycast::gpu_types::RC_CLIP)
+    );
+    let f = sphlux::feathers::gpu::wgsl_constants();
+    assert_eq!(value(&f, "SIDES"), u(sphlux::feathers::gpu::TUBE_SIDES));
+    assert_eq!(
+        value(&f, "BARB_LENGTH"),
+        ConstValue::F32(sphlux::feathers::barbs::BARB_LENGTH as f32)
+    );
+}
+
+#[test]
+fn compiled_in_sources_match_files() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let table = sphlux::gpu::shaders::FILES;
+    for (name, source) in table {
         let file = std::fs::read_to_string(dir.join(name)).unwrap();
         assert_eq!(&file, source, "{name} differs from its compiled-in copy");
     }
-    // Every SPH pass file is compiled in.
-    for e in std::fs::read_dir(&dir).unwrap().flatten() {
-        let name = e.file_name().to_string_lossy().to_string();
-        if name.starts_with("sph_") {
-            assert!(
-                sphlux::gpu::shaders::SPH.iter().any(|(n, _)| *n == name),
-                "{name} is not in gpu::shaders::SPH"
-            );
-        }
-        if name.starts_with("feathers_") {
-            assert!(
-                sphlux::gpu::shaders::FEATHERS
-                    .iter()
-                    .any(|(n, _)| *n == name),
-                "{name} is not in gpu::shaders::FEATHERS"
-            );
-        }
-        if name.starts_with("raycast_") {
-            assert!(
-                sphlux::gpu::shaders::RAYCAST
-                    .iter()
-                    .any(|(n, _)| *n == name),
-                "{name} is not in gpu::shaders::RAYCAST"
-            );
-        }
+    // Every file under shaders/ is compiled in.
+    for f in shader_files() {
+        let name = f.strip_prefix(&dir).unwrap().to_string_lossy().to_string();
+        assert!(
+            table.iter().any(|(n, _)| *n == name),
+            "{name} is not in gpu::shaders::FILES"
+        );
     }
 }
 
@@ -431,40 +515,4 @@ fn feather_structs_match_wgsl() {
             seed_count
         ]
     );
-}
-
-#[test]
-fn feather_constants_match_wgsl() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
-    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
-    let (common, trace, draw) = (
-        read("common/feathers.wgsl"),
-        read("feathers_trace.wgsl"),
-        read("feathers_draw.wgsl"),
-    );
-    use sphlux::feathers::gpu::{BARB_EVERY, STEPS_PER_DISPATCH, TUBE_SIDES};
-    for (text, line) in [
-        (&common, format!("const BARB_EVERY: u32 = {BARB_EVERY}u;")),
-        (
-            &trace,
-            format!("const STEPS_PER_DISPATCH: u32 = {STEPS_PER_DISPATCH}u;"),
-        ),
-        (&draw, format!("const SIDES: u32 = {TUBE_SIDES}u;")),
-        (
-            &draw,
-            format!(
-                "const BARB_LENGTH: f32 = {:?};",
-                sphlux::feathers::barbs::BARB_LENGTH as f32
-            ),
-        ),
-        (
-            &draw,
-            format!(
-                "const MAX_RELATIVE_LENGTH: f32 = {:?};",
-                sphlux::feathers::barbs::MAX_RELATIVE_LENGTH as f32
-            ),
-        ),
-    ] {
-        assert!(text.contains(&line), "WGSL lacks `{line}`");
-    }
 }

@@ -19,12 +19,6 @@ struct StreamVertex {
     _pad1: f32,
 }
 
-// Which flux a line follows (settings feathers.flux; FluxKind in src/feathers/decompose.rs).
-const FLUX_ADVECTIVE: u32 = 0u;
-const FLUX_DIFFUSIVE_MEAN: u32 = 1u;
-const FLUX_DIFFUSIVE_MAX: u32 = 2u;
-const FLUX_UNIFIED_MEAN: u32 = 3u;
-const FLUX_UNIFIED_MAX: u32 = 4u;
-
-// A barb may grow at every BARB_EVERY-th point of a line (at k % BARB_EVERY == 1).
-const BARB_EVERY: u32 = 3u;
+// From the prelude (feathers::gpu_types::WGSL_CONSTANTS): FLUX_* (which flux a line follows,
+// FluxKind in order) and BARB_EVERY (a barb may grow at every BARB_EVERY-th point of a line, at
+// k % BARB_EVERY == 1).

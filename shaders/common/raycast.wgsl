@@ -57,24 +57,9 @@ struct RaycastParams {
     _pad3: f32,
 }
 
-const RC_SUPER_PIXELS: u32 = 1u;
-const RC_GREEDY: u32 = 2u;
-const RC_SURFACE_DETECTION: u32 = 4u;
-// Draw cells in the colour of their class (grey full rate, green coarser, yellow super-pixel).
-const RC_DIAGNOSTIC_CELLS: u32 = 8u;
-// Draw the error heat map against the full-rate image (|I − I_full| / E_I).
-const RC_DIAGNOSTIC_ERROR: u32 = 256u;
-// Merge consecutive cells at coarser levels (Sec. 5.5.2).
-const RC_MERGE_CELLS: u32 = 16u;
-// Let cells with surface particles adapt (beyond the thesis; the coverage test keeps the bound).
-const RC_ADAPT_SURFACE: u32 = 32u;
-// What the march draws: the volume, the iso-surface, or both.
-const RC_VOLUME: u32 = 64u;
-const RC_SURFACE: u32 = 128u;
-// Stop each ray at the depth of the nearest stream feather (the march's tube_depth binding).
-const RC_CLIP: u32 = 512u;
-// Cell choice written by the greedy pass: a level 0 … log2 D_z, or a super-pixel.
-const RC_SUPER_PIXEL: u32 = 255u;
+// The RC_* flag bits of RaycastParams.flags, RC_SUPER_PIXEL, RC_WG, RC_PAIR_NEXT/INDEX,
+// RC_MIN_COVERAGE, TF_SIZE, BUNDLE and SAMPLES come from the prelude, generated from
+// render::raycast::gpu_types (see the doc comment of each there).
 
 // Per-frame values found on the GPU (sph-style: no readback between passes).
 struct FrameInfo {
@@ -111,13 +96,10 @@ struct FrameCounters {
     _pad2: u32,
 }
 
-const RC_WG: u32 = 64u;
 
 // A particle–cell pair is the particle index with this bit set where the particle overlaps
 // the next depth cell of the bundle too (Sec. 5.5.2: in a merged cell those references are
 // redundant, the next cell holds them).
-const RC_PAIR_NEXT: u32 = 0x80000000u;
-const RC_PAIR_INDEX: u32 = 0x7fffffffu;
 
 // Linear cell index C = (C_y · M_x + C_x) · M_z + C_z (Eq. 5.6 with the bundle row-major, so
 // that the cells of a ray bundle are contiguous and in depth order).
@@ -133,7 +115,6 @@ fn rc_sample_depth(i: f32, f: FrameInfo) -> f32 {
 // A sample lies inside the fluid where Σ V_j (1 − r²/h²)³ exceeds this (a full neighbourhood
 // sums to about 5): without it the corrected-SPH quotient jumps from nothing to a full sample at
 // the very edge of a lone particle's support, where f32 and f64 round differently.
-const RC_MIN_COVERAGE: f32 = 1e-3;
 
 // Unnormalised poly6 (1 − r²/h²)³: the corrected-SPH quotient of Eq. 3.12 cancels the constant.
 fn rc_kernel(r2: f32) -> f32 {

@@ -2,9 +2,9 @@
 // (keep in sync; tests/shaders.rs compares sizes and offsets). Included through
 // `//!include common/sph.wgsl`.
 
-const MAX_MATERIALS: u32 = 8u;
-// Threads per workgroup of the per-particle and per-cell passes.
-const WG: u32 = 64u;
+// MAX_MATERIALS, WG (threads per workgroup of the per-particle and per-cell passes), BODY_*
+// (bits of SimParams.body_flags), ARGS_* (u32 offsets of the indirect dispatch arguments) and
+// FAILURE_* come from the prelude: sim::gpu_types::WGSL_CONSTANTS.
 
 struct Material {
     rest_density: f32,
@@ -84,13 +84,8 @@ struct SimParams {
     dye_value: f32,
     body_flags: u32,
     _pad_body: u32,
-    materials: array<Material, 8>,
+    materials: array<Material, MAX_MATERIALS>,
 }
-
-// Bits of SimParams.body_flags (Rust twin: gpu_types::body).
-const BODY_CENTRAL: u32 = 1u;
-const BODY_STIRRER: u32 = 2u;
-const BODY_DYE: u32 = 4u;
 
 // Step bookkeeping, written by the time-step and PCISPH control passes only.
 struct StepState {
@@ -142,13 +137,6 @@ struct Reduce {
     _pad2: u32,
 }
 
-// Offsets (in u32) of the indirect dispatch arguments.
-const ARGS_PARTICLES: u32 = 0u;
-const ARGS_CELLS: u32 = 3u;
-const ARGS_SCAN: u32 = 6u;
-const ARGS_ONE: u32 = 9u;
-const ARGS_PREDICT: u32 = 12u;
-const ARGS_ACCEL: u32 = 15u;
 
 // Linear thread index of a 2-D dispatch of WG-thread workgroups.
 fn linear_id(gid: vec3<u32>, groups: vec3<u32>) -> u32 {

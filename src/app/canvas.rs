@@ -47,7 +47,11 @@ impl BlitRenderer {
                     },
                 ],
             });
-        let module = shader_module(&ctx.device, "blit", crate::gpu::shaders::BLIT);
+        let module = shader_module(
+            &ctx.device,
+            "blit",
+            &crate::gpu::shaders::source("blit.wgsl", &[]).expect("compiled-in shaders compose"),
+        );
         let pipeline_layout = ctx
             .device
             .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {

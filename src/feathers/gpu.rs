@@ -106,7 +106,8 @@ fn storage(ctx: &GpuContext, label: &str, bytes: u64) -> wgpu::Buffer {
 
 impl FeatherTracer {
     pub fn new(ctx: &GpuContext) -> Self {
-        let source = shaders::sph("feathers_trace.wgsl");
+        let source = shaders::source("feathers_trace.wgsl", &wgsl_constants())
+            .expect("compiled-in shaders compose");
         let module = crate::gpu::shader_module(&ctx.device, "feathers_trace.wgsl", &source);
         // One explicit layout for the three entry points (each uses a subset).
         let entry = |binding: u32, ty: wgpu::BufferBindingType| wgpu::BindGroupLayoutEntry {
@@ -378,4 +379,33 @@ impl FeatherTracer {
             })
             .collect())
     }
+}
+
+/// The WGSL prelude of the feather passes: the solver's constants (the trace reads its
+/// buffers) and the feathers' own. The shaders declare none of these.
+pub fn wgsl_constants() -> Vec<crate::gpu::Constant> {
+    use super::decompose::FluxKind;
+    use super::gpu_types::{DRAW_COLOR_BY_FLUX, FEATHER_WG};
+    use crate::gpu::Constant;
+    crate::sim::gpu_types::WGSL_CONSTANTS
+        .iter()
+        .copied()
+        .chain([
+            Constant::u32("FEATHER_WG", FEATHER_WG),
+            Constant::u32("FLUX_ADVECTIVE", kind_index(FluxKind::Advective)),
+            Constant::u32("FLUX_DIFFUSIVE_MEAN", kind_index(FluxKind::DiffusiveMean)),
+            Constant::u32("FLUX_DIFFUSIVE_MAX", kind_index(FluxKind::DiffusiveMax)),
+            Constant::u32("FLUX_UNIFIED_MEAN", kind_index(FluxKind::UnifiedMean)),
+            Constant::u32("FLUX_UNIFIED_MAX", kind_index(FluxKind::UnifiedMax)),
+            Constant::u32("BARB_EVERY", BARB_EVERY),
+            Constant::u32("STEPS_PER_DISPATCH", STEPS_PER_DISPATCH),
+            Constant::u32("SIDES", TUBE_SIDES),
+            Constant::u32("DRAW_COLOR_BY_FLUX", DRAW_COLOR_BY_FLUX),
+            Constant::f32("BARB_LENGTH", super::barbs::BARB_LENGTH as f32),
+            Constant::f32(
+                "MAX_RELATIVE_LENGTH",
+                super::barbs::MAX_RELATIVE_LENGTH as f32,
+            ),
+        ])
+        .collect()
 }

@@ -69,3 +69,6 @@ pub struct DrawParams {
 
 /// `DRAW_COLOR_BY_FLUX` in feathers_draw.wgsl.
 pub const DRAW_COLOR_BY_FLUX: u32 = 1;
+
+/// Threads per workgroup of the trace passes.
+pub const FEATHER_WG: u32 = 64;

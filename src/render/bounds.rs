@@ -115,7 +115,11 @@ impl BoundsRenderer {
                 },
             ],
         });
-        let module = shader_module(device, "bounds.wgsl", shaders::BOUNDS);
+        let module = shader_module(
+            device,
+            "bounds.wgsl",
+            &shaders::source("bounds.wgsl", &[]).expect("compiled-in shaders compose"),
+        );
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("bounds"),
             bind_group_layouts: &[Some(&layout)],

@@ -81,7 +81,11 @@ impl FeatherRenderer {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let source = shaders::sph("feathers_draw.wgsl");
+        let source = shaders::source(
+            "feathers_draw.wgsl",
+            &crate::feathers::gpu::wgsl_constants(),
+        )
+        .expect("compiled-in shaders compose");
         let module = shader_module(device, "feathers_draw.wgsl", &source);
         let pipeline = |label: &str, vs: &str| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {

@@ -135,7 +135,11 @@ impl ParticleRenderer {
                 entry(8, vs, ro),
             ],
         });
-        let module = shader_module(device, "particles.wgsl", shaders::PARTICLES);
+        let module = shader_module(
+            device,
+            "particles.wgsl",
+            &shaders::source("particles.wgsl", &[]).expect("compiled-in shaders compose"),
+        );
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("particles"),
             bind_group_layouts: &[Some(&layout)],

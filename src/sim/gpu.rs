@@ -1241,7 +1241,9 @@ fn make_pipeline_sparse(
     group0: &[Option<&wgpu::Buffer>],
     group1: Option<&wgpu::Buffer>,
 ) -> Pipeline {
-    ComputeStage::new(ctx, file, &shaders::sph(file), entry, group0, group1)
+    let source = shaders::source(file, super::gpu_types::WGSL_CONSTANTS)
+        .expect("compiled-in shaders compose");
+    ComputeStage::new(ctx, file, &source, entry, group0, group1)
 }
 
 #[cfg(test)]

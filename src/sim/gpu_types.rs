@@ -3,6 +3,8 @@
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::gpu::Constant;
+
 /// Most fluid materials a scene may define (`MAX_MATERIALS` in WGSL).
 pub const MAX_MATERIALS: usize = 8;
 /// Threads per workgroup of the per-particle and per-cell passes (`WG` in WGSL).
@@ -27,6 +29,39 @@ pub mod body {
     pub const STIRRER: u32 = 2;
     pub const DYE: u32 = 4;
 }
+
+/// Threads of the PCISPH control pass, which reduces the per-workgroup error sums.
+pub const CONTROL_THREADS: u32 = 256;
+
+/// Why a run stopped (`ReduceGpu::bad`, `StepState::failure`; `FAILURE_*` in WGSL).
+pub mod failure {
+    /// A position, velocity, concentration or temperature became non-finite.
+    pub const NON_FINITE: u32 = 1;
+    /// A particle moved faster than `SimParams::speed_limit`.
+    pub const TOO_FAST: u32 = 2;
+}
+
+/// The constants above as the WGSL prelude of every SPH pass declares them
+/// (`gpu::shaders`): the shaders use these names and declare none of them.
+pub const WGSL_CONSTANTS: &[Constant] = &[
+    Constant::u32("MAX_MATERIALS", MAX_MATERIALS as u32),
+    Constant::u32("WG", WORKGROUP),
+    Constant::u32("SCAN_BLOCK", SCAN_BLOCK),
+    Constant::u32("SCAN_THREADS", SCAN_BLOCK / 2),
+    Constant::u32("CONTROL_THREADS", CONTROL_THREADS),
+    Constant::u32("BODY_CENTRAL", body::CENTRAL),
+    Constant::u32("BODY_STIRRER", body::STIRRER),
+    Constant::u32("BODY_DYE", body::DYE),
+    Constant::u32("FAILURE_NON_FINITE", failure::NON_FINITE),
+    Constant::u32("FAILURE_TOO_FAST", failure::TOO_FAST),
+    // WGSL indexes the arguments as u32 words.
+    Constant::u32("ARGS_PARTICLES", (args::PARTICLES / 4) as u32),
+    Constant::u32("ARGS_CELLS", (args::CELLS / 4) as u32),
+    Constant::u32("ARGS_SCAN", (args::SCAN / 4) as u32),
+    Constant::u32("ARGS_ONE", (args::ONE / 4) as u32),
+    Constant::u32("ARGS_PREDICT", (args::PREDICT / 4) as u32),
+    Constant::u32("ARGS_ACCEL", (args::ACCEL / 4) as u32),
+];
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]

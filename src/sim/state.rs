@@ -19,7 +19,12 @@ pub struct ParticleBuffers {
     pub concentration: wgpu::Buffer,
     /// `f32` temperature in °C.
     pub temperature: wgpu::Buffer,
+    /// The live particle count on the GPU (`u32` in the first word, then the capacity and two
+    /// zero words): what every stage that loops over particles reads, so that a GPU pass can
+    /// change it. Read it through `gpu::LiveArgs` (indirect dispatch and draw arguments).
+    pub live: wgpu::Buffer,
     pub capacity: u32,
+    /// The count at upload (the live count may differ once a GPU pass changes it).
     pub count: u32,
     /// Value ranges of the initial data, for automatic colour-map ranges.
     pub ranges: [QuantityRange; 5],
@@ -85,6 +90,7 @@ impl ParticleBuffers {
             velocity: storage(ctx, "particle velocity", capacity * 16),
             concentration: storage(ctx, "particle concentration", capacity * 4),
             temperature: storage(ctx, "particle temperature", capacity * 4),
+            live: storage(ctx, "particle live count", 16),
             capacity: capacity as u32,
             count: set.len() as u32,
             ranges: [
@@ -108,6 +114,11 @@ impl ParticleBuffers {
             .map(|(v, &m)| v.extend(f32::from_bits(m)))
             .collect();
         let q = &ctx.queue;
+        q.write_buffer(
+            &buffers.live,
+            0,
+            bytemuck::cast_slice(&[buffers.count, buffers.capacity, 0, 0]),
+        );
         q.write_buffer(&buffers.position, 0, bytemuck::cast_slice(&pos));
         q.write_buffer(&buffers.velocity, 0, bytemuck::cast_slice(&vel));
         q.write_buffer(

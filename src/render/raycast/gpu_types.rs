@@ -3,6 +3,8 @@
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::gpu::Constant;
+
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct RaycastParams {
@@ -57,8 +59,46 @@ pub const RC_SURFACE: u32 = 128;
 pub const RC_CLIP: u32 = 512;
 /// Bit of a particle–cell pair: the particle overlaps the next cell along the ray too.
 pub const RC_PAIR_NEXT: u32 = 1 << 31;
+/// The other particle index bits of a pair.
+pub const RC_PAIR_INDEX: u32 = !RC_PAIR_NEXT;
 /// Cell choice for a super-pixel (levels are 0 … log2 D_z).
 pub const RC_SUPER_PIXEL: u32 = 255;
+/// Threads per workgroup of the per-particle, per-cell and per-bundle passes.
+pub const RC_WG: u32 = 64;
+/// Default ray bundle size D_xy and samples per cell D_z (settings render.volume).
+pub const DEFAULT_BUNDLE: u32 = 8;
+pub const DEFAULT_SAMPLES: u32 = 16;
+
+/// The WGSL prelude of the ray-casting passes for bundle size D_xy = `bundle` and D_z =
+/// `samples` samples per cell (one pipeline variant per pair). The scan constants come from
+/// the solver's list, whose scan the ray caster shares (common/scan.wgsl).
+pub fn wgsl_constants(bundle: u32, samples: u32) -> Vec<Constant> {
+    let scan = crate::sim::gpu_types::WGSL_CONSTANTS
+        .iter()
+        .filter(|c| c.name.starts_with("SCAN_"));
+    scan.copied()
+        .chain([
+            Constant::u32("RC_SUPER_PIXELS", RC_SUPER_PIXELS),
+            Constant::u32("RC_GREEDY", RC_GREEDY),
+            Constant::u32("RC_SURFACE_DETECTION", RC_SURFACE_DETECTION),
+            Constant::u32("RC_DIAGNOSTIC_CELLS", RC_DIAGNOSTIC_CELLS),
+            Constant::u32("RC_DIAGNOSTIC_ERROR", RC_DIAGNOSTIC_ERROR),
+            Constant::u32("RC_MERGE_CELLS", RC_MERGE_CELLS),
+            Constant::u32("RC_ADAPT_SURFACE", RC_ADAPT_SURFACE),
+            Constant::u32("RC_VOLUME", RC_VOLUME),
+            Constant::u32("RC_SURFACE", RC_SURFACE),
+            Constant::u32("RC_CLIP", RC_CLIP),
+            Constant::u32("RC_PAIR_NEXT", RC_PAIR_NEXT),
+            Constant::u32("RC_PAIR_INDEX", RC_PAIR_INDEX),
+            Constant::u32("RC_SUPER_PIXEL", RC_SUPER_PIXEL),
+            Constant::u32("RC_WG", RC_WG),
+            Constant::f32("RC_MIN_COVERAGE", super::MIN_COVERAGE as f32),
+            Constant::u32("TF_SIZE", super::TF_SIZE as u32),
+            Constant::u32("BUNDLE", bundle),
+            Constant::u32("SAMPLES", samples),
+        ])
+        .collect()
+}
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]

@@ -21,13 +21,15 @@ use crate::render::colormap::ColorMap;
 use crate::settings::{opacity_at, RenderSettings, VolumeDiagnostic, VolumeSettings};
 use crate::sim::ParticleBuffers;
 
-/// Kernel sum below which a sample counts as outside the fluid (`RC_MIN_COVERAGE` in
-/// common/raycast.wgsl).
+/// Kernel sum Σ V_j (1 − r²/h²)³ below which a sample counts as outside the fluid
+/// (`RC_MIN_COVERAGE` in WGSL): without it the corrected-SPH quotient jumps from nothing to a
+/// full sample at the very edge of a lone particle's support, where f32 and f64 round
+/// differently.
 pub const MIN_COVERAGE: f64 = 1e-3;
 
 /// Entries of the transfer-function table.
 pub const TF_SIZE: usize = 256;
-const WG: u32 = 64;
+const WG: u32 = gpu_types::RC_WG;
 
 /// The transfer function as the GPU reads it: the colour map's linear RGB and the opacity curve.
 pub fn transfer_table(colormap: &ColorMap, volume: &VolumeSettings) -> Vec<[f32; 4]> {
@@ -275,7 +277,11 @@ impl VolumeRenderer {
         let module = crate::gpu::shader_module(
             device,
             "raycast_composite.wgsl",
-            &shaders::sph("raycast_composite.wgsl"),
+            &shaders::source(
+                "raycast_composite.wgsl",
+                &gpu_types::wgsl_constants(gpu_types::DEFAULT_BUNDLE, gpu_types::DEFAULT_SAMPLES),
+            )
+            .expect("compiled-in shaders compose"),
         );
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("raycast composite"),
@@ -415,21 +421,9 @@ impl VolumeRenderer {
         .iter()
         .map(|b| b.size())
         .sum();
-        let source = |file: &str| {
-            shaders::sph(file)
-                .replace(
-                    "const BUNDLE: u32 = 8u;",
-                    &format!("const BUNDLE: u32 = {}u;", layout.bundle),
-                )
-                .replace(
-                    "const SAMPLES: u32 = 16u;",
-                    &format!("const SAMPLES: u32 = {}u;", layout.samples),
-                )
-                .replace(
-                    "const BUNDLE_SIZE: u32 = 8u;",
-                    &format!("const BUNDLE_SIZE: u32 = {}u;", layout.bundle),
-                )
-        };
+        let constants = gpu_types::wgsl_constants(layout.bundle, layout.samples);
+        let source =
+            |file: &str| shaders::source(file, &constants).expect("compiled-in shaders compose");
         let stage = |file: &str, entry: &str, group0: &[Option<&wgpu::Buffer>]| {
             ComputeStage::new(ctx, file, &source(file), entry, group0, None)
         };
