@@ -9,14 +9,13 @@ use anyhow::Context;
 use serde::Serialize;
 
 use crate::camera::CameraPath;
-use crate::feathers::gpu::{concentration_ref, FeatherTracer, FIRST_FLUX_TIME};
-use crate::gpu::{GpuContext, GpuOptions, GpuTimer, PassTiming};
+use crate::gpu::{GpuContext, GpuOptions, PassTiming};
 use crate::output::{write_atomic, write_png_atomic};
-use crate::render::{FrameInputs, FrameRenderer, OffscreenTarget, OFFSCREEN_FORMAT};
-use crate::scene::{sample_particles, LoadedScene};
-use crate::sim::gpu::{AdvanceStats, GpuSolver};
-use crate::sim::setup::SolverSetup;
-use crate::sim::ParticleBuffers;
+use crate::render::{OffscreenTarget, OFFSCREEN_FORMAT};
+use crate::runtime::Runtime;
+use crate::scene::LoadedScene;
+use crate::sim::gpu::AdvanceStats;
+use crate::ui::{PanelInfo, PanelState, SimStatus, UiOverlay};
 
 /// One frame's record in `run.json`.
 #[derive(Serialize, Debug, Clone)]
@@ -149,8 +148,8 @@ pub fn run(scene: &LoadedScene, path: &CameraPath, gpu: &GpuOptions) -> anyhow::
 /// size and no input.
 struct HeadlessUi {
     ctx: egui::Context,
-    overlay: crate::app::overlay::UiOverlay,
-    panel: crate::app::panel::PanelState,
+    overlay: UiOverlay,
+    panel: PanelState,
     first: bool,
 }
 
@@ -161,7 +160,7 @@ impl HeadlessUi {
         gpu: &GpuContext,
         target: &OffscreenTarget,
         settings: &crate::settings::Settings,
-        status: &crate::app::live::SimStatus,
+        status: &SimStatus,
         particles: u32,
         camera: crate::camera::Camera,
         frame_ms: f32,
@@ -175,7 +174,7 @@ impl HeadlessUi {
             )),
             ..Default::default()
         };
-        let info = crate::app::panel::PanelInfo {
+        let info = PanelInfo {
             status,
             simulated: settings.simulation.enabled,
             particles,
@@ -192,9 +191,9 @@ impl HeadlessUi {
         };
         // The panels show the settings; edits (there is no input) would go nowhere.
         let mut shown = settings.clone();
-        let mut run = |panel: &mut crate::app::panel::PanelState| {
+        let mut run = |panel: &mut PanelState| {
             self.ctx.run_ui(input(), |ui| {
-                crate::app::panel::ui(ui, &mut shown, panel, &info);
+                crate::ui::panel::ui(ui, &mut shown, panel, &info);
             })
         };
         let mut full = run(&mut self.panel);
@@ -229,46 +228,29 @@ pub fn run_with(
     let (width, height) = (settings.output.width, settings.output.height);
 
     let ctx = GpuContext::new_headless(gpu)?;
-    let set = sample_particles(settings);
-    if set.is_empty() {
+    let mut runtime = Runtime::new(&ctx, settings, OFFSCREEN_FORMAT)?;
+    let particle_count = runtime.particle_count();
+    if particle_count == 0 {
         log::warn!(
             "scene \"{}\" has no fluid particles; frames show the background only",
             settings.name
         );
     }
     log::info!(
-        "scene \"{}\": {} particles, {frames} frames at {width}x{height} → {}",
+        "scene \"{}\": {particle_count} particles, {frames} frames at {width}x{height} → {}",
         settings.name,
-        set.len(),
         out_dir.display()
     );
-    let mut solver = if settings.simulation.enabled {
-        Some(GpuSolver::new(&ctx, &SolverSetup::from_settings(settings))?)
-    } else {
-        None
-    };
-    if !settings.output.export_dir.is_empty() && solver.is_none() {
+    let simulated = runtime.solver().is_some();
+    if !settings.output.export_dir.is_empty() && !simulated {
         log::warn!("output.export_dir is set but simulation.enabled is false: nothing is exported");
     }
-    let still = match solver {
-        Some(_) => None,
-        None => Some(ParticleBuffers::upload(&ctx, &set, set.len())?),
-    };
-    let still_fields = still
-        .as_ref()
-        .map(|_| crate::sim::still_fields(&ctx, &set, settings.simulation.particle_spacing));
-    let mut tracer = match (&solver, settings.feathers.enabled) {
-        (Some(_), true) => Some(FeatherTracer::new(&ctx)),
-        (None, true) => {
-            log::warn!(
-                "feathers.enabled is set but simulation.enabled is false: stream feathers trace \
-                 the solver's fluxes, so none are drawn"
-            );
-            None
-        }
-        _ => None,
-    };
-    let mut renderer = FrameRenderer::new(&ctx, OFFSCREEN_FORMAT);
+    if settings.feathers.enabled && !simulated {
+        log::warn!(
+            "feathers.enabled is set but simulation.enabled is false: stream feathers trace \
+             the solver's fluxes, so none are drawn"
+        );
+    }
     let target = OffscreenTarget::new(&ctx, width, height);
     let mut video = match &extras.video {
         Some(p) => Some(
@@ -279,12 +261,10 @@ pub fn run_with(
     };
     let mut ui = extras.ui.then(|| HeadlessUi {
         ctx: egui::Context::default(),
-        overlay: crate::app::overlay::UiOverlay::new(&ctx, OFFSCREEN_FORMAT),
-        panel: crate::app::panel::PanelState::new(&settings.name, &settings.view.capture_dir),
+        overlay: UiOverlay::new(&ctx, OFFSCREEN_FORMAT),
+        panel: PanelState::new(&settings.name, &settings.view.capture_dir),
         first: true,
     });
-    let mut status = crate::app::live::SimStatus::default();
-    let mut timer = GpuTimer::new(&ctx, 8);
     ctx.check_errors()?;
 
     std::fs::create_dir_all(&out_dir)
@@ -303,31 +283,9 @@ pub fn run_with(
         let t0 = Instant::now();
         let time_s = index as f32 / settings.output.fps;
         let camera = path.camera_at(time_s);
-        let simulation = match solver.as_mut() {
-            Some(s) if index > 0 => Some(s.advance_to(&ctx, time_s)?),
-            // The feathers need the fluxes of one transport pass: frame 0 shows the state
-            // after a first step of a microsecond.
-            Some(s) if tracer.is_some() => Some(s.advance_to(&ctx, FIRST_FLUX_TIME)?),
-            _ => None,
-        };
-        let lines = match (tracer.as_mut(), solver.as_ref()) {
-            (Some(t), Some(s)) => {
-                let mut encoder = ctx.device.create_command_encoder(&Default::default());
-                t.trace(
-                    &ctx,
-                    &mut encoder,
-                    &s.flux_sources(),
-                    &settings.feathers,
-                    None,
-                )
-                .map_err(anyhow::Error::msg)?;
-                ctx.queue.submit([encoder.finish()]);
-                t.lines(&settings.feathers, concentration_ref(&s.particles))
-            }
-            _ => None,
-        };
+        let simulation = runtime.advance_to_frame(&ctx, settings, index)?;
         if !settings.output.export_dir.is_empty() {
-            if let Some(s) = solver.as_ref() {
+            if let Some(s) = runtime.solver() {
                 let snap = s.snapshot(&ctx)?;
                 let title = format!("sphlux {} t={time_s:.4}s", settings.name);
                 crate::export::write_vtk(
@@ -338,37 +296,8 @@ pub fn run_with(
                 )?;
             }
         }
-        let particles = match (&solver, &still) {
-            (Some(s), _) => &s.particles,
-            (None, Some(p)) => p,
-            (None, None) => unreachable!("either the solver or the still particles exist"),
-        };
-        renderer.render_offscreen_unread(
-            &ctx,
-            &target,
-            &FrameInputs {
-                camera: &camera,
-                settings: &settings.render,
-                boundaries: &settings.boundaries,
-                particle_spacing: settings.simulation.particle_spacing,
-                particles,
-                fields: solver
-                    .as_ref()
-                    .map(|s| s.fields())
-                    .or(still_fields.as_ref()),
-                feathers: lines,
-            },
-            &mut timer,
-        )?;
+        runtime.render_offscreen(&ctx, &target, &camera, settings)?;
         if let Some(ui) = ui.as_mut() {
-            if let Some(s) = &simulation {
-                status.time = s.time;
-                status.dt = s.last_dt;
-                status.steps += s.steps;
-                status.iterations = s.iterations / s.steps.max(1);
-                status.avg_density_error = s.avg_density_error;
-                status.max_density_error = s.max_density_error;
-            }
             // The previous frame's times: this one's are read after the panels are drawn.
             let last = records.last();
             let ms = last.map_or(0.0, |r: &FrameRecord| r.wall_ms as f32);
@@ -377,8 +306,8 @@ pub fn run_with(
                 &ctx,
                 &target,
                 settings,
-                &status,
-                particles.count,
+                &runtime.status,
+                particle_count,
                 camera,
                 ms,
                 passes,
@@ -388,7 +317,7 @@ pub fn run_with(
         if let Some(v) = video.as_mut() {
             v.push(image.as_raw()).map_err(anyhow::Error::msg)?;
         }
-        let gpu_times = timer.read(&ctx);
+        let gpu_times = runtime.timer.read(&ctx);
         ctx.check_errors()?;
         let file = format!("frame_{index:05}.png");
         write_png_atomic(&out_dir.join(&file), &image)?;
@@ -414,7 +343,7 @@ pub fn run_with(
         scene: settings.name.clone(),
         scene_source: scene.source.clone(),
         adapter: ctx.summary.clone(),
-        particles: set.len() as u32,
+        particles: particle_count,
         width,
         height,
         fps: settings.output.fps,

@@ -28,18 +28,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     };
     if let Some(Command::Bench(b)) = &cli.command {
         if b.what == BenchWhat::Feathers {
-            let opts = sphlux::feathers::bench::FeatherBenchOptions {
+            let opts = sphlux::bench::feathers::FeatherBenchOptions {
                 scene: b.scene.clone(),
                 time: b.time,
                 size: b.size.unwrap_or((1280, 720)),
                 cpu_lines: b.cpu_lines,
                 overrides: b.set.clone(),
             };
-            let report = sphlux::feathers::bench::run(&gpu, &opts, !b.json)?;
+            let report = sphlux::bench::feathers::run(&gpu, &opts, !b.json)?;
             if b.json {
                 println!("{}", serde_json::to_string_pretty(&report)?);
             } else {
-                print!("{}", sphlux::feathers::bench::format_report(&report));
+                print!("{}", sphlux::bench::feathers::format_report(&report));
             }
             return Ok(());
         }

@@ -5,13 +5,14 @@
 mod common;
 
 use egui_kittest::kittest::Queryable;
-use sphlux::app::live::{LiveScene, SyncOutcome};
-use sphlux::app::panel::{self, Action, PanelInfo, PanelState};
 use sphlux::app::replay;
 use sphlux::camera::{Camera, OrbitController};
 use sphlux::gpu::{GpuContext, GpuOptions};
 use sphlux::render::OFFSCREEN_FORMAT;
+use sphlux::runtime::measure::against_full_rate;
+use sphlux::runtime::{Runtime, SyncOutcome};
 use sphlux::settings::{RenderMode, Settings};
+use sphlux::ui::panel::{self, Action, PanelInfo, PanelState};
 
 fn gpu() -> GpuContext {
     GpuContext::new_headless(&GpuOptions::default())
@@ -22,8 +23,8 @@ fn tiny() -> sphlux::scene::LoadedScene {
     sphlux::scene::load("tiny").expect("the built-in tiny scene")
 }
 
-fn mean_velocity(live: &LiveScene, ctx: &GpuContext) -> glam::Vec3 {
-    let snap = live.solver.as_ref().unwrap().snapshot(ctx).unwrap();
+fn mean_velocity(live: &Runtime, ctx: &GpuContext) -> glam::Vec3 {
+    let snap = live.solver().unwrap().snapshot(ctx).unwrap();
     let n = snap.velocity.len() as f32;
     snap.velocity
         .iter()
@@ -45,10 +46,14 @@ fn live_edits_reach_the_solver() {
     edited.materials[0].surface_tension *= 0.5;
     let t = 0.05;
 
-    let mut live = LiveScene::new(&ctx, &base, OFFSCREEN_FORMAT).unwrap();
+    let mut live = Runtime::new(&ctx, &base, OFFSCREEN_FORMAT).unwrap();
     assert_eq!(live.sync(&ctx, &base).unwrap(), SyncOutcome::Unchanged);
     assert_eq!(live.sync(&ctx, &edited).unwrap(), SyncOutcome::Updated);
-    live.solver.as_mut().unwrap().advance_to(&ctx, t).unwrap();
+    live.source
+        .solver_mut()
+        .unwrap()
+        .advance_to(&ctx, t)
+        .unwrap();
     let v = mean_velocity(&live, &ctx);
     let expected = glam::Vec3::from(edited.simulation.gravity) * t;
     assert!(
@@ -56,10 +61,15 @@ fn live_edits_reach_the_solver() {
         "mean velocity {v} after {t} s under the edited gravity, expected g t = {expected}"
     );
 
-    let mut fresh = LiveScene::new(&ctx, &edited, OFFSCREEN_FORMAT).unwrap();
-    fresh.solver.as_mut().unwrap().advance_to(&ctx, t).unwrap();
-    let a = live.solver.as_ref().unwrap().snapshot(&ctx).unwrap();
-    let b = fresh.solver.as_ref().unwrap().snapshot(&ctx).unwrap();
+    let mut fresh = Runtime::new(&ctx, &edited, OFFSCREEN_FORMAT).unwrap();
+    fresh
+        .source
+        .solver_mut()
+        .unwrap()
+        .advance_to(&ctx, t)
+        .unwrap();
+    let a = live.solver().unwrap().snapshot(&ctx).unwrap();
+    let b = fresh.solver().unwrap().snapshot(&ctx).unwrap();
     let max_dx = a
         .position
         .iter()
@@ -101,7 +111,7 @@ fn rendering_edits_reach_the_renderer() {
     let path = scene.camera_path().unwrap();
     let camera = path.camera_at(0.0);
     let size = (64, 64);
-    let mut live = LiveScene::new(&ctx, &scene.settings, OFFSCREEN_FORMAT).unwrap();
+    let mut live = Runtime::new(&ctx, &scene.settings, OFFSCREEN_FORMAT).unwrap();
     let before = live
         .render_image(&ctx, &camera, &scene.settings, size)
         .unwrap();
@@ -150,7 +160,7 @@ fn saved_scene_replays_the_window_frame() {
     settings.view.playing = false;
     let scene = tiny();
     let path = scene.camera_path().unwrap();
-    let mut live = LiveScene::new(&ctx, &settings, OFFSCREEN_FORMAT).unwrap();
+    let mut live = Runtime::new(&ctx, &settings, OFFSCREEN_FORMAT).unwrap();
     // Three "step" presses, then draws until the solver got there, as the window does.
     for _ in 0..3 {
         live.step_frame();
@@ -167,7 +177,7 @@ fn saved_scene_replays_the_window_frame() {
     while live.time() < goal {
         let mut encoder = ctx.device.create_command_encoder(&Default::default());
         live.advance(&ctx, &mut encoder, &settings, 0.0, false);
-        live.render(
+        live.record_frame(
             &ctx,
             &mut encoder,
             &canvas.view,
@@ -176,6 +186,7 @@ fn saved_scene_replays_the_window_frame() {
             &settings,
         )
         .unwrap();
+        live.encode_readbacks(&mut encoder, &settings);
         ctx.queue.submit([encoder.finish()]);
         live.after_submit(&ctx).unwrap();
         draws += 1;
@@ -221,7 +232,7 @@ fn saved_scene_replays_the_window_frame() {
     );
 }
 
-fn info<'a>(status: &'a sphlux::app::live::SimStatus) -> PanelInfo<'a> {
+fn info<'a>(status: &'a sphlux::ui::SimStatus) -> PanelInfo<'a> {
     PanelInfo {
         status,
         simulated: true,
@@ -254,7 +265,7 @@ struct Ui {
 /// scene file and `--set` name, and their buttons come back as actions.
 #[test]
 fn panels_edit_the_settings_tree() {
-    let status = sphlux::app::live::SimStatus::default();
+    let status = sphlux::ui::SimStatus::default();
     let mut settings = tiny().settings;
     settings.render.mode = RenderMode::Volume;
     let state = Ui {
@@ -320,7 +331,7 @@ fn panels_edit_the_settings_tree() {
 /// The panels as drawn (egui_kittest snapshot on the software GPU).
 #[test]
 fn panels_snapshot() {
-    let status = sphlux::app::live::SimStatus {
+    let status = sphlux::ui::SimStatus {
         time: 0.5,
         dt: 0.002,
         steps: 250,
@@ -366,10 +377,8 @@ fn measurement_against_full_rate_holds_the_bound() {
     scene.settings.render.volume.error_tolerance = 0.02;
     scene.settings.render.volume.relax = 0.0;
     let camera = scene.camera_path().unwrap().camera_at(0.0);
-    let mut live = LiveScene::new(&ctx, &scene.settings, OFFSCREEN_FORMAT).unwrap();
-    let m = live
-        .measure_full_rate(&ctx, &camera, &scene.settings, (96, 64))
-        .unwrap();
+    let mut live = Runtime::new(&ctx, &scene.settings, OFFSCREEN_FORMAT).unwrap();
+    let m = against_full_rate(&mut live, &ctx, &camera, &scene.settings, (96, 64)).unwrap();
     assert!(
         m.max_error <= m.error_tolerance + 1e-4,
         "max error {} above E_I {}",
@@ -384,9 +393,7 @@ fn measurement_against_full_rate_holds_the_bound() {
     // Particles mode has nothing to compare: a clear refusal.
     let mut particles = scene.settings.clone();
     particles.render.mode = RenderMode::Particles;
-    let err = live
-        .measure_full_rate(&ctx, &camera, &particles, (96, 64))
-        .unwrap_err();
+    let err = against_full_rate(&mut live, &ctx, &camera, &particles, (96, 64)).unwrap_err();
     assert!(format!("{err}").contains("ray-cast"), "{err}");
 }
 

@@ -6,9 +6,6 @@
 
 mod canvas;
 pub mod capture;
-pub mod live;
-pub mod overlay;
-pub mod panel;
 pub mod replay;
 
 use std::path::PathBuf;
@@ -24,13 +21,12 @@ use winit::window::{Window, WindowId};
 use crate::camera::{CameraPath, OrbitController};
 use crate::gpu::{AsyncReadback, GpuContext, GpuOptions};
 use crate::render::OFFSCREEN_FORMAT;
+use crate::runtime::{Runtime, SyncOutcome};
 use crate::scene::LoadedScene;
 use crate::settings::Settings;
+use crate::ui::{Action, PanelInfo, PanelState, UiOverlay};
 use canvas::{BlitRenderer, Canvas};
 use capture::Recorder;
-use live::{LiveScene, SyncOutcome};
-use overlay::UiOverlay;
-use panel::{Action, PanelInfo, PanelState};
 
 /// Opens the platform event loop if a display is reachable; says why not otherwise.
 pub fn display_available() -> Result<EventLoop<()>, String> {
@@ -114,7 +110,7 @@ struct WindowState {
     surface: wgpu::Surface<'static>,
     config: wgpu::SurfaceConfiguration,
     ctx: GpuContext,
-    live: LiveScene,
+    live: Runtime,
     blit: BlitRenderer,
     canvas: Canvas,
     /// The scene at `view.render_scale` of the canvas, when below 1.
@@ -210,7 +206,7 @@ impl App {
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
         surface.configure(&ctx.device, &config);
-        let live = LiveScene::new(&ctx, &self.settings, OFFSCREEN_FORMAT)?;
+        let live = Runtime::new(&ctx, &self.settings, OFFSCREEN_FORMAT)?;
         let blit = BlitRenderer::new(&ctx, view_format);
         let canvas = blit.canvas(&ctx, (config.width, config.height));
         let grab = AsyncReadback::for_texture(&ctx, config.width, config.height);
@@ -484,7 +480,7 @@ fn redraw(
     let raw = st.egui_state.take_egui_input(&st.window);
     let info = PanelInfo {
         status: &st.live.status,
-        simulated: st.live.solver.is_some(),
+        simulated: st.live.solver().is_some(),
         particles: st.live.particle_count(),
         frame_ms: st.frame_ms,
         adapter: &st.ctx.summary.name,
@@ -502,7 +498,7 @@ fn redraw(
     };
     let mut actions = Vec::new();
     let full = st.egui_ctx.run_ui(raw, |ui| {
-        actions = panel::ui(ui, settings, &mut st.panel, &info);
+        actions = crate::ui::panel::ui(ui, settings, &mut st.panel, &info);
     });
     st.egui_state
         .handle_platform_output(&st.window, full.platform_output.clone());
@@ -543,7 +539,7 @@ fn redraw(
         st.scaled = Some(st.blit.canvas(&st.ctx, scene_size));
     }
     let scene_view = st.scaled.as_ref().map_or(&st.canvas.view, |c| &c.view);
-    let rendered = st.live.render(
+    let rendered = st.live.record_frame(
         &st.ctx,
         &mut encoder,
         scene_view,
@@ -551,6 +547,7 @@ fn redraw(
         &camera,
         settings,
     );
+    st.live.encode_readbacks(&mut encoder, settings);
     if let Some(scaled) = &st.scaled {
         st.blit.upscale(&mut encoder, scaled, &st.canvas.view);
     }
@@ -761,9 +758,14 @@ fn handle_action(
         Action::Measure => {
             let size = st.canvas.size;
             st.panel.measurement = Some(
-                st.live
-                    .measure_full_rate(&st.ctx, camera, settings, size)
-                    .map_err(|e| format!("{e:#}")),
+                crate::runtime::measure::against_full_rate(
+                    &mut st.live,
+                    &st.ctx,
+                    camera,
+                    settings,
+                    size,
+                )
+                .map_err(|e| format!("{e:#}")),
             );
         }
     }

@@ -14,7 +14,6 @@
 //!   `render::feathers` (shaders/feathers_draw.wgsl).
 
 pub mod barbs;
-pub mod bench;
 pub mod decompose;
 pub mod flux;
 pub mod gpu;

@@ -210,10 +210,12 @@ impl Shader {
                         b.name
                     )))
                 }
-                Some(r) if r.kind != b.kind => return Err(err(format!(
+                Some(r) if r.kind != b.kind => {
+                    return Err(err(format!(
                     "binding `{}` (group {}, binding {}) is {:?} in the shader but declared {:?}",
                     b.name, r.group, r.binding, r.kind, b.kind
-                ))),
+                )))
+                }
                 Some(_) => {}
             }
         }

@@ -1,5 +1,5 @@
-//! The render seam: window and headless output both call [`FrameRenderer::render`] with their
-//! own target view; they differ only in the target and in where camera and settings come from.
+//! The render seam: window and headless output both call [`FrameRenderer::render`] (through
+//! `runtime::Runtime`) with their own target view; they differ only in the target.
 
 use super::bounds::BoundsRenderer;
 use super::feathers::{FeatherLines, FeatherRenderer};
@@ -70,21 +70,11 @@ impl FrameRenderer {
         self.volume.grow_if_needed(ctx)
     }
 
-    /// Renders one frame into `target` with timestamps, submits it and reads the image back.
-    /// A frame whose buffers were too small (the volume renderer's pair list) is rendered
-    /// again once they have grown.
-    pub fn render_offscreen(
-        &mut self,
-        ctx: &GpuContext,
-        target: &super::OffscreenTarget,
-        frame: &FrameInputs<'_>,
-        timer: &mut GpuTimer,
-    ) -> Result<image::RgbaImage, crate::gpu::GpuError> {
-        self.render_offscreen_unread(ctx, target, frame, timer)?;
-        Ok(target.read(ctx)?)
-    }
-
-    /// [`Self::render_offscreen`] without the readback (something more is drawn over it).
+    /// Renders one frame into `target` with timestamps and submits it; a frame whose buffers
+    /// were too small (the volume renderer's pair list) is rendered again once they have grown.
+    /// The one grow-and-retry path: `runtime::Runtime::render_offscreen` and the benches use
+    /// it; the window grows from counters read back asynchronously instead (`grow_for`). Nothing
+    /// is read back: the caller reads `target` (or draws more over it first).
     pub fn render_offscreen_unread(
         &mut self,
         ctx: &GpuContext,

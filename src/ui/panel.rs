@@ -6,7 +6,7 @@ use std::collections::VecDeque;
 
 use glam::{Vec2, Vec3};
 
-use super::live::{Measurement, SimStatus};
+use super::status::{Measurement, SimStatus};
 use crate::camera::Camera;
 use crate::feathers::decompose::FluxKind;
 use crate::gpu::PassTiming;

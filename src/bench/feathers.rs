@@ -7,14 +7,13 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::flux::ParticleFluid;
-use super::gpu::{FeatherTracer, TraceShape};
-use super::trace::{seed_points, trace, TraceSettings};
+use crate::feathers::flux::ParticleFluid;
+use crate::feathers::gpu::{FeatherTracer, TraceShape};
+use crate::feathers::trace::{seed_points, trace, TraceSettings};
 use crate::gpu::{GpuContext, GpuOptions, GpuTimer};
 use crate::render::{FrameInputs, FrameRenderer, OffscreenTarget, OFFSCREEN_FORMAT};
+use crate::runtime::ParticleSource;
 use crate::settings::apply_overrides;
-use crate::sim::gpu::GpuSolver;
-use crate::sim::setup::SolverSetup;
 
 /// The configurations of Table 6.1: (scene, seeds per side, duration s, step s).
 pub const TABLE_6_1: &[(&str, u32, f32, f32)] = &[
@@ -135,8 +134,12 @@ pub fn run(
         if progress {
             eprintln!("{name}: simulating to t = {} s …", opts.time);
         }
-        let mut solver = GpuSolver::new(&ctx, &SolverSetup::from_settings(&settings))?;
+        let mut source = ParticleSource::new(&ctx, &settings)?;
+        let Some(solver) = source.solver_mut() else {
+            anyhow::bail!("bench feathers: scene \"{name}\" is not simulated (simulation.enabled)");
+        };
         solver.advance_to(&ctx, opts.time.max(crate::feathers::gpu::FIRST_FLUX_TIME))?;
+        let solver = &*solver;
         let snap = solver.flux_snapshot(&ctx)?;
         let fluid = ParticleFluid::from_snapshot(&snap);
         let camera = path.camera_at(opts.time);
@@ -207,7 +210,8 @@ pub fn run(
                         },
                     };
                     let started = Instant::now();
-                    renderer.render_offscreen(&ctx, &target, &inputs, &mut timer)?;
+                    renderer.render_offscreen_unread(&ctx, &target, &inputs, &mut timer)?;
+                    ctx.wait_idle()?;
                     best = best.min(started.elapsed().as_secs_f64() * 1e3);
                 }
                 Ok(best)
