@@ -8,6 +8,8 @@ use crate::sim::gpu::{GpuSolver, SimError};
 use crate::sim::setup::SolverSetup;
 use crate::sim::ParticleBuffers;
 
+// One per runtime: the size of the variants does not matter.
+#[allow(clippy::large_enum_variant)]
 pub enum ParticleSource {
     /// `simulation.enabled`: the solver steps the particles on the GPU.
     Simulated(GpuSolver),
