@@ -253,10 +253,11 @@ pub fn run_with(
     }
     let target = OffscreenTarget::new(&ctx, width, height);
     let mut video = match &extras.video {
-        Some(p) => Some(
-            crate::video::VideoEncoder::start(p, (width, height), settings.output.fps)
-                .map_err(anyhow::Error::msg)?,
-        ),
+        Some(p) => Some(crate::video::VideoEncoder::start(
+            p,
+            (width, height),
+            settings.output.fps,
+        )?),
         None => None,
     };
     let mut ui = extras.ui.then(|| HeadlessUi {
@@ -315,7 +316,7 @@ pub fn run_with(
         }
         let image = target.read(&ctx)?;
         if let Some(v) = video.as_mut() {
-            v.push(image.as_raw()).map_err(anyhow::Error::msg)?;
+            v.push(image.as_raw())?;
         }
         let gpu_times = runtime.timer.read(&ctx);
         ctx.check_errors()?;
@@ -334,7 +335,7 @@ pub fn run_with(
     }
     progress.finish();
     if let Some(v) = video.take() {
-        let (file, n) = v.finish().map_err(anyhow::Error::msg)?;
+        let (file, n) = v.finish()?;
         log::info!("encoded {n} frames to {}", file.display());
     }
 

@@ -2,7 +2,43 @@
 //! so that a reader never sees a half-written frame or report.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// Why an output file could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error("creating {}: {source}", dir.display())]
+    CreateDir {
+        dir: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("encoding {}: {source}", path.display())]
+    Encode {
+        path: PathBuf,
+        source: image::ImageError,
+    },
+    #[error("writing {}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// Creates `dir` and its parents.
+pub fn create_dir(dir: &Path) -> Result<(), OutputError> {
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::CreateDir {
+        dir: dir.to_path_buf(),
+        source,
+    })
+}
+
+/// [`write_atomic`], the error naming the file.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    write_atomic(path, bytes).map_err(|source| OutputError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
+}
 
 /// Writes `bytes` to `path` atomically.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
@@ -28,7 +64,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 }
 
 /// Encodes `image` as PNG and writes it atomically.
-pub fn write_png_atomic(path: &Path, image: &image::RgbaImage) -> anyhow::Result<()> {
+pub fn write_png_atomic(path: &Path, image: &image::RgbaImage) -> Result<(), OutputError> {
     let mut bytes = Vec::new();
     image::codecs::png::PngEncoder::new_with_quality(
         &mut bytes,
@@ -41,8 +77,11 @@ pub fn write_png_atomic(path: &Path, image: &image::RgbaImage) -> anyhow::Result
         image.height(),
         image::ExtendedColorType::Rgba8,
     )
-    .map_err(|e| anyhow::anyhow!("encoding {}: {e}", path.display()))?;
-    write_atomic(path, &bytes).map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))
+    .map_err(|source| OutputError::Encode {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    write_file(path, &bytes)
 }
 
 use image::ImageEncoder;

@@ -20,6 +20,39 @@ pub fn ffmpeg_available() -> bool {
 pub const NO_FFMPEG: &str = "ffmpeg is not on PATH, so no MP4 can be written: install it \
      (e.g. `apt-get install ffmpeg`) or record a PNG sequence instead";
 
+/// Why a video could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum VideoError {
+    #[error("{}", NO_FFMPEG)]
+    NoFfmpeg,
+    #[error("creating {}: {source}", dir.display())]
+    CreateDir {
+        dir: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("starting ffmpeg: {0}")]
+    Start(std::io::Error),
+    #[error("a frame of {bytes} bytes does not match the video size {}x{}", size.0, size.1)]
+    FrameSize { bytes: usize, size: (u32, u32) },
+    #[error("the video is already finished")]
+    Finished,
+    #[error("ffmpeg stopped taking frames ({0}); see its message below")]
+    Pipe(std::io::Error),
+    #[error("waiting for ffmpeg: {0}")]
+    Wait(std::io::Error),
+    #[error("ffmpeg failed ({status}) writing {}: {message}", path.display())]
+    Failed {
+        status: std::process::ExitStatus,
+        path: PathBuf,
+        message: String,
+    },
+    #[error("moving the video to {}: {source}", path.display())]
+    Move {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
 pub struct VideoEncoder {
     child: Child,
     stdin: Option<ChildStdin>,
@@ -31,12 +64,15 @@ pub struct VideoEncoder {
 
 impl VideoEncoder {
     /// Starts ffmpeg for frames of `size` at `fps`, writing `path` when finished.
-    pub fn start(path: &Path, size: (u32, u32), fps: f32) -> Result<Self, String> {
+    pub fn start(path: &Path, size: (u32, u32), fps: f32) -> Result<Self, VideoError> {
         if !ffmpeg_available() {
-            return Err(NO_FFMPEG.into());
+            return Err(VideoError::NoFfmpeg);
         }
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+            std::fs::create_dir_all(dir).map_err(|source| VideoError::CreateDir {
+                dir: dir.to_path_buf(),
+                source,
+            })?;
         }
         let name = path
             .file_name()
@@ -71,7 +107,7 @@ impl VideoEncoder {
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
-            .map_err(|e| format!("starting ffmpeg: {e}"))?;
+            .map_err(VideoError::Start)?;
         let mut enc = Self {
             child,
             stdin: None,
@@ -85,45 +121,40 @@ impl VideoEncoder {
     }
 
     /// Appends one frame of tightly packed RGBA rows.
-    pub fn push(&mut self, rgba: &[u8]) -> Result<(), String> {
+    pub fn push(&mut self, rgba: &[u8]) -> Result<(), VideoError> {
         if rgba.len() != self.size.0 as usize * self.size.1 as usize * 4 {
-            return Err(format!(
-                "a frame of {} bytes does not match the video size {}x{}",
-                rgba.len(),
-                self.size.0,
-                self.size.1
-            ));
+            return Err(VideoError::FrameSize {
+                bytes: rgba.len(),
+                size: self.size,
+            });
         }
-        let stdin = self.stdin.as_mut().ok_or("the video is already finished")?;
-        stdin
-            .write_all(rgba)
-            .map_err(|e| format!("ffmpeg stopped taking frames ({e}); see its message below"))?;
+        let stdin = self.stdin.as_mut().ok_or(VideoError::Finished)?;
+        stdin.write_all(rgba).map_err(VideoError::Pipe)?;
         self.frames += 1;
         Ok(())
     }
 
     /// Closes the stream, waits for ffmpeg and moves the file into place.
-    pub fn finish(mut self) -> Result<(PathBuf, u32), String> {
+    pub fn finish(mut self) -> Result<(PathBuf, u32), VideoError> {
         drop(self.stdin.take());
         let mut message = String::new();
         if let Some(mut e) = self.child.stderr.take() {
             use std::io::Read;
             let _ = e.read_to_string(&mut message);
         }
-        let status = self
-            .child
-            .wait()
-            .map_err(|e| format!("waiting for ffmpeg: {e}"))?;
+        let status = self.child.wait().map_err(VideoError::Wait)?;
         if !status.success() {
             let _ = std::fs::remove_file(&self.tmp);
-            return Err(format!(
-                "ffmpeg failed ({status}) writing {}: {}",
-                self.path.display(),
-                message.trim()
-            ));
+            return Err(VideoError::Failed {
+                status,
+                path: self.path.clone(),
+                message: message.trim().to_string(),
+            });
         }
-        std::fs::rename(&self.tmp, &self.path)
-            .map_err(|e| format!("moving the video to {}: {e}", self.path.display()))?;
+        std::fs::rename(&self.tmp, &self.path).map_err(|source| VideoError::Move {
+            path: self.path.clone(),
+            source,
+        })?;
         Ok((self.path.clone(), self.frames))
     }
 }

@@ -5,8 +5,25 @@
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 
+use crate::output::{create_dir, OutputError};
 use crate::settings::RecordFormat;
-use crate::video::VideoEncoder;
+use crate::video::{VideoEncoder, VideoError};
+
+/// Why a screenshot or recording failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CaptureError {
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error(transparent)]
+    Video(#[from] VideoError),
+    #[error("the recording writer crashed")]
+    WriterCrashed,
+    #[error("the recording was already finished")]
+    AlreadyFinished,
+}
+
+/// What a background writer reports: a message for the user, or why it failed.
+pub type Written = Result<String, CaptureError>;
 
 /// `DIR/PREFIX_NNNN.EXT` with the first number not taken.
 pub fn next_free(dir: &Path, prefix: &str, ext: &str) -> PathBuf {
@@ -28,18 +45,13 @@ pub fn next_free_except(dir: &Path, prefix: &str, ext: &str, reserved: &[PathBuf
 }
 
 /// Writes one screenshot on a background thread; the result arrives on `done`.
-pub fn save_screenshot(
-    path: PathBuf,
-    image: image::RgbaImage,
-    done: mpsc::Sender<Result<String, String>>,
-) {
+pub fn save_screenshot(path: PathBuf, image: image::RgbaImage, done: mpsc::Sender<Written>) {
     std::thread::spawn(move || {
         let r = (|| {
             if let Some(dir) = path.parent() {
-                std::fs::create_dir_all(dir)
-                    .map_err(|e| format!("creating {}: {e}", dir.display()))?;
+                create_dir(dir)?;
             }
-            crate::output::write_png_atomic(&path, &image).map_err(|e| format!("{e:#}"))?;
+            crate::output::write_png_atomic(&path, &image)?;
             Ok(format!("screenshot saved: {}", path.display()))
         })();
         let _ = done.send(r);
@@ -54,7 +66,7 @@ enum Sink {
 /// A recording in progress: a PNG sequence in a directory, or an MP4 through ffmpeg.
 pub struct Recorder {
     tx: Option<mpsc::SyncSender<image::RgbaImage>>,
-    worker: Option<std::thread::JoinHandle<Result<String, String>>>,
+    worker: Option<std::thread::JoinHandle<Written>>,
     pub target: PathBuf,
     pub frames: u32,
     pub size: (u32, u32),
@@ -67,13 +79,12 @@ impl Recorder {
         format: RecordFormat,
         size: (u32, u32),
         fps: f32,
-    ) -> Result<Self, String> {
-        std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+    ) -> Result<Self, CaptureError> {
+        create_dir(dir)?;
         let (target, sink) = match format {
             RecordFormat::Png => {
                 let d = next_free(dir, "recording", "");
-                std::fs::create_dir_all(&d)
-                    .map_err(|e| format!("creating {}: {e}", d.display()))?;
+                create_dir(&d)?;
                 (d.clone(), Sink::Png(d))
             }
             RecordFormat::Mp4 => {
@@ -94,8 +105,7 @@ impl Recorder {
                         crate::output::write_png_atomic(
                             &d.join(format!("frame_{n:05}.png")),
                             &frame,
-                        )
-                        .map_err(|e| format!("{e:#}"))?;
+                        )?;
                     }
                     Sink::Video(v) => v.push(frame.as_raw())?,
                 }
@@ -130,12 +140,12 @@ impl Recorder {
     }
 
     /// Ends the recording and waits for the writer (what it wrote, or what went wrong).
-    pub fn finish(mut self) -> Result<String, String> {
+    pub fn finish(mut self) -> Written {
         drop(self.tx.take());
         match self.worker.take().map(|w| w.join()) {
             Some(Ok(r)) => r,
-            Some(Err(_)) => Err("the recording writer crashed".into()),
-            None => Err("the recording was already finished".into()),
+            Some(Err(_)) => Err(CaptureError::WriterCrashed),
+            None => Err(CaptureError::AlreadyFinished),
         }
     }
 }

@@ -28,16 +28,25 @@ use crate::ui::{Action, PanelInfo, PanelState, UiOverlay};
 use canvas::{BlitRenderer, Canvas};
 use capture::Recorder;
 
+/// Why no window can open.
+#[derive(Debug, thiserror::Error)]
+pub enum NoDisplay {
+    #[error("neither DISPLAY nor WAYLAND_DISPLAY is set")]
+    Unset,
+    #[error("cannot open the event loop: {0}")]
+    EventLoop(#[from] winit::error::EventLoopError),
+}
+
 /// Opens the platform event loop if a display is reachable; says why not otherwise.
-pub fn display_available() -> Result<EventLoop<()>, String> {
+pub fn display_available() -> Result<EventLoop<()>, NoDisplay> {
     #[cfg(all(unix, not(target_os = "macos")))]
     {
         let set = |v: &str| std::env::var_os(v).is_some_and(|s| !s.is_empty());
         if !set("DISPLAY") && !set("WAYLAND_DISPLAY") {
-            return Err("neither DISPLAY nor WAYLAND_DISPLAY is set".into());
+            return Err(NoDisplay::Unset);
         }
     }
-    EventLoop::new().map_err(|e| format!("cannot open the event loop: {e}"))
+    Ok(EventLoop::new()?)
 }
 
 /// Command-line extras of the window.
@@ -136,8 +145,8 @@ struct WindowState {
     frame_ms: f32,
     frames: u32,
     vsync: bool,
-    done_tx: mpsc::Sender<Result<String, String>>,
-    done_rx: mpsc::Receiver<Result<String, String>>,
+    done_tx: mpsc::Sender<capture::Written>,
+    done_rx: mpsc::Receiver<capture::Written>,
     /// Exit when the screenshot written by the next message is done.
     exit_on_saved: bool,
     last_sync_error: Option<String>,

@@ -55,27 +55,44 @@ pub fn replay_settings(
     s
 }
 
+/// Why a scene or camera path file could not be saved.
+#[derive(Debug, thiserror::Error)]
+pub enum SaveError {
+    #[error("cannot write the {what} as TOML: {source}")]
+    Toml {
+        what: &'static str,
+        source: toml::ser::Error,
+    },
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
+}
+
 /// The settings tree as TOML (the scene file format).
-pub fn to_toml(settings: &Settings) -> Result<String, String> {
-    let body = toml::to_string_pretty(settings)
-        .map_err(|e| format!("cannot write the settings as TOML: {e}"))?;
+pub fn to_toml(settings: &Settings) -> Result<String, SaveError> {
+    let body = toml::to_string_pretty(settings).map_err(|source| SaveError::Toml {
+        what: "settings",
+        source,
+    })?;
     Ok(format!(
         "# Saved by the sphlux window. Replay: sphlux --headless --scene <this file>\n{body}"
     ))
 }
 
 /// Writes `settings` as a scene file at `path`, atomically.
-pub fn save_scene(path: &Path, settings: &Settings) -> Result<(), String> {
+pub fn save_scene(path: &Path, settings: &Settings) -> Result<(), SaveError> {
     let text = to_toml(settings)?;
+    write_text(path, &text)
+}
+
+fn write_text(path: &Path, text: &str) -> Result<(), SaveError> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+        crate::output::create_dir(dir)?;
     }
-    crate::output::write_atomic(path, text.as_bytes())
-        .map_err(|e| format!("writing {}: {e}", path.display()))
+    Ok(crate::output::write_file(path, text.as_bytes())?)
 }
 
 /// Writes a camera path file (`[orbit]` or `[[keyframes]]`).
-pub fn save_camera_path(path: &Path, camera: &CameraPath) -> Result<(), String> {
+pub fn save_camera_path(path: &Path, camera: &CameraPath) -> Result<(), SaveError> {
     let file = match camera {
         CameraPath::Orbit(o) => CameraPathFile {
             orbit: Some(o.clone()),
@@ -86,11 +103,9 @@ pub fn save_camera_path(path: &Path, camera: &CameraPath) -> Result<(), String> 
             keyframes: k.clone(),
         },
     };
-    let text = toml::to_string_pretty(&file)
-        .map_err(|e| format!("cannot write the camera path as TOML: {e}"))?;
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
-    }
-    crate::output::write_atomic(path, text.as_bytes())
-        .map_err(|e| format!("writing {}: {e}", path.display()))
+    let text = toml::to_string_pretty(&file).map_err(|source| SaveError::Toml {
+        what: "camera path",
+        source,
+    })?;
+    write_text(path, &text)
 }
