@@ -149,3 +149,131 @@ impl Recorder {
         }
     }
 }
+
+/// Why the canvas is being read back.
+#[derive(Default)]
+pub struct GrabRequest {
+    pub screenshot: Option<PathBuf>,
+    /// Exit once the screenshot is written (`--exit`).
+    pub then_exit: bool,
+}
+
+/// The window's screenshots and recording: the canvas read back asynchronously and handed to
+/// background writers, whose results come back as messages.
+pub struct CaptureState {
+    grab: crate::gpu::AsyncReadback,
+    /// What the grab in flight is for.
+    grab_for: Option<GrabRequest>,
+    /// Asked for and not yet started (a grab was in flight).
+    pub pending: GrabRequest,
+    pub recorder: Option<Recorder>,
+    pub done_tx: mpsc::Sender<Written>,
+    done_rx: mpsc::Receiver<Written>,
+    /// Exit when the screenshot written by the next message is done.
+    exit_on_saved: bool,
+    /// Screenshot files asked for in this session (not yet written, or written).
+    pub reserved: Vec<PathBuf>,
+}
+
+/// What a writer's message means for the window.
+pub enum WriterNews {
+    /// Show this to the user.
+    Say(String),
+    /// The `--exit` screenshot is written: close the window.
+    Close,
+    /// The `--exit` screenshot failed.
+    Failed(CaptureError),
+}
+
+impl CaptureState {
+    pub fn new(ctx: &crate::gpu::GpuContext, size: (u32, u32)) -> Self {
+        let (done_tx, done_rx) = mpsc::channel();
+        Self {
+            grab: crate::gpu::AsyncReadback::for_texture(ctx, size.0, size.1),
+            grab_for: None,
+            pending: GrabRequest::default(),
+            recorder: None,
+            done_tx,
+            done_rx,
+            exit_on_saved: false,
+            reserved: Vec::new(),
+        }
+    }
+
+    /// A readback of the new canvas size (when none is in flight).
+    pub fn resized(&mut self, ctx: &crate::gpu::GpuContext, size: (u32, u32)) {
+        if self.grab.is_idle() {
+            self.grab = crate::gpu::AsyncReadback::for_texture(ctx, size.0, size.1);
+        }
+    }
+
+    /// Results of the background writers since the last frame.
+    pub fn news(&mut self) -> Vec<WriterNews> {
+        let mut out = Vec::new();
+        while let Ok(r) = self.done_rx.try_recv() {
+            match r {
+                Ok(m) => {
+                    out.push(WriterNews::Say(m));
+                    if std::mem::take(&mut self.exit_on_saved) {
+                        out.push(WriterNews::Close);
+                        break;
+                    }
+                }
+                Err(e) if self.exit_on_saved => {
+                    out.push(WriterNews::Failed(e));
+                    break;
+                }
+                Err(e) => out.push(WriterNews::Say(format!("error: {e}"))),
+            }
+        }
+        out
+    }
+
+    /// Records the canvas readback when a screenshot or the recording wants this frame.
+    pub fn encode(&mut self, encoder: &mut wgpu::CommandEncoder, canvas: &wgpu::Texture) {
+        let wants = self.pending.screenshot.is_some() || self.recorder.is_some();
+        if wants && self.grab.encode_texture(encoder, canvas) {
+            self.grab_for = Some(std::mem::take(&mut self.pending));
+        }
+    }
+
+    /// After the frame's submission: hands a canvas read back (of `size`) to the screenshot
+    /// writer or the recorder.
+    pub fn after_submit(
+        &mut self,
+        ctx: &crate::gpu::GpuContext,
+        size: (u32, u32),
+    ) -> Result<(), crate::gpu::ReadbackError> {
+        self.grab.submitted();
+        let bytes = if self.grab_for.as_ref().is_some_and(|g| g.then_exit) {
+            // `--exit` wants this very frame: wait for it.
+            self.grab.wait(ctx)
+        } else {
+            self.grab.try_take(ctx)
+        };
+        let Some(bytes) = bytes else { return Ok(()) };
+        let request = self.grab_for.take().unwrap_or_default();
+        let Some(image) = image::RgbaImage::from_raw(size.0, size.1, bytes?) else {
+            // The window was resized while the grab was in flight.
+            return Ok(());
+        };
+        if let Some(r) = self.recorder.as_mut() {
+            r.push(image.clone());
+        }
+        if let Some(file) = request.screenshot {
+            self.exit_on_saved = request.then_exit;
+            save_screenshot(file, image, self.done_tx.clone());
+        }
+        Ok(())
+    }
+
+    /// Ends a recording in progress and waits for its writer (closing the window).
+    pub fn finish_recording(&mut self) {
+        if let Some(r) = self.recorder.take() {
+            match r.finish() {
+                Ok(m) => log::info!("{m}"),
+                Err(e) => log::error!("{e}"),
+            }
+        }
+    }
+}

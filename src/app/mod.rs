@@ -6,27 +6,31 @@
 
 mod canvas;
 pub mod capture;
+mod input;
+mod pacing;
 pub mod replay;
+mod surface;
 
 use std::path::PathBuf;
-use std::sync::{mpsc, Arc};
-use std::time::Instant;
+use std::sync::Arc;
 
 use winit::application::ApplicationHandler;
-use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, EventLoop};
-use winit::keyboard::ModifiersState;
 use winit::window::{Window, WindowId};
 
 use crate::camera::{CameraPath, OrbitController};
-use crate::gpu::{AsyncReadback, GpuContext, GpuOptions};
+use crate::gpu::{GpuContext, GpuOptions};
 use crate::render::OFFSCREEN_FORMAT;
 use crate::runtime::{Runtime, SyncOutcome};
 use crate::scene::LoadedScene;
 use crate::settings::Settings;
 use crate::ui::{Action, PanelInfo, PanelState, UiOverlay};
-use canvas::{BlitRenderer, Canvas};
-use capture::Recorder;
+use canvas::BlitRenderer;
+use capture::{CaptureState, Recorder, WriterNews};
+use input::CameraInput;
+use pacing::FramePacing;
+use surface::{present_mode, SurfaceState};
 
 /// Why no window can open.
 #[derive(Debug, thiserror::Error)]
@@ -106,68 +110,26 @@ struct App {
     error: Option<anyhow::Error>,
 }
 
-/// Why the canvas is being read back.
-#[derive(Default)]
-struct GrabRequest {
-    screenshot: Option<PathBuf>,
-    /// Exit once the screenshot is written (`--exit`).
-    then_exit: bool,
-}
-
-struct WindowState {
-    window: Arc<Window>,
-    surface: wgpu::Surface<'static>,
-    config: wgpu::SurfaceConfiguration,
-    ctx: GpuContext,
-    live: Runtime,
-    blit: BlitRenderer,
-    canvas: Canvas,
-    /// The scene at `view.render_scale` of the canvas, when below 1.
-    scaled: Option<Canvas>,
-    grab: AsyncReadback,
-    /// What the grab in flight is for.
-    grab_for: Option<GrabRequest>,
-    /// Asked for and not yet started (a grab was in flight).
-    pending: GrabRequest,
-    recorder: Option<Recorder>,
-    overlay: UiOverlay,
-    egui_ctx: egui::Context,
-    egui_state: egui_winit::State,
+/// The panels: egui's context and its winit state, what the panels keep, and the overlay
+/// that paints them over the canvas.
+struct Gui {
+    ctx: egui::Context,
+    state: egui_winit::State,
     panel: PanelState,
-    orbit: OrbitController,
-    home: OrbitController,
-    /// The mouse button dragging the camera, if any.
-    drag: Option<MouseButton>,
-    modifiers: ModifiersState,
-    cursor: Option<(f64, f64)>,
-    last_frame: Instant,
-    started: Instant,
-    frame_ms: f32,
-    frames: u32,
-    vsync: bool,
-    done_tx: mpsc::Sender<capture::Written>,
-    done_rx: mpsc::Receiver<capture::Written>,
-    /// Exit when the screenshot written by the next message is done.
-    exit_on_saved: bool,
-    last_sync_error: Option<String>,
-    /// Screenshot files asked for in this session (not yet written, or written).
-    reserved: Vec<PathBuf>,
-    /// Frames submitted and not yet finished by the GPU: at most `MAX_FRAMES_IN_FLIGHT`, so a
-    /// slow GPU shows fewer frames instead of queueing seconds of them.
-    in_flight: Arc<std::sync::atomic::AtomicU32>,
+    overlay: UiOverlay,
 }
 
-/// Frames the window lets the GPU fall behind by.
-const MAX_FRAMES_IN_FLIGHT: u32 = 2;
-
-fn present_mode(vsync: bool, caps: &wgpu::SurfaceCapabilities) -> wgpu::PresentMode {
-    if vsync {
-        wgpu::PresentMode::AutoVsync
-    } else if caps.present_modes.contains(&wgpu::PresentMode::Immediate) {
-        wgpu::PresentMode::Immediate
-    } else {
-        wgpu::PresentMode::AutoNoVsync
-    }
+/// Everything the open window holds, by part.
+struct WindowState {
+    ctx: GpuContext,
+    surface: SurfaceState,
+    live: Runtime,
+    gui: Gui,
+    input: CameraInput,
+    capture: CaptureState,
+    pacing: FramePacing,
+    /// The last settings edit the runtime refused (said once).
+    last_sync_error: Option<String>,
 }
 
 impl App {
@@ -218,7 +180,7 @@ impl App {
         let live = Runtime::new(&ctx, &self.settings, OFFSCREEN_FORMAT)?;
         let blit = BlitRenderer::new(&ctx, view_format);
         let canvas = blit.canvas(&ctx, (config.width, config.height));
-        let grab = AsyncReadback::for_texture(&ctx, config.width, config.height);
+        let capture = CaptureState::new(&ctx, (config.width, config.height));
         let egui_ctx = egui::Context::default();
         let egui_state = egui_winit::State::new(
             egui_ctx.clone(),
@@ -230,7 +192,6 @@ impl App {
         );
         let overlay = UiOverlay::new(&ctx, OFFSCREEN_FORMAT);
         let home = OrbitController::from_camera(&self.path.camera_at(0.0));
-        let (done_tx, done_rx) = mpsc::channel();
         let builtin = crate::scene::list_builtin()
             .iter()
             .any(|(n, _)| *n == self.settings.name);
@@ -240,38 +201,27 @@ impl App {
             self.scene.source.clone()
         };
         Ok(WindowState {
-            window,
-            surface,
-            config,
-            ctx,
+            surface: SurfaceState {
+                window,
+                surface,
+                config,
+                vsync,
+                blit,
+                canvas,
+                scaled: None,
+            },
             live,
-            blit,
-            canvas,
-            scaled: None,
-            grab,
-            grab_for: None,
-            pending: GrabRequest::default(),
-            recorder: None,
-            overlay,
-            egui_ctx,
-            egui_state,
-            panel: PanelState::new(&scene_name, &self.settings.view.capture_dir),
-            orbit: home.clone(),
-            home,
-            drag: None,
-            modifiers: ModifiersState::empty(),
-            cursor: None,
-            last_frame: Instant::now(),
-            started: Instant::now(),
-            frame_ms: 0.0,
-            frames: 0,
-            vsync,
-            done_tx,
-            done_rx,
-            exit_on_saved: false,
+            gui: Gui {
+                ctx: egui_ctx,
+                state: egui_state,
+                panel: PanelState::new(&scene_name, &self.settings.view.capture_dir),
+                overlay,
+            },
+            input: CameraInput::new(home),
+            capture,
+            pacing: FramePacing::new(),
             last_sync_error: None,
-            reserved: Vec::new(),
-            in_flight: Default::default(),
+            ctx,
         })
     }
 }
@@ -294,47 +244,17 @@ impl ApplicationHandler for App {
         let Some(st) = self.state.as_mut() else {
             return;
         };
-        let consumed = st.egui_state.on_window_event(&st.window, &event).consumed;
+        let consumed = st
+            .gui
+            .state
+            .on_window_event(&st.surface.window, &event)
+            .consumed;
         match event {
             WindowEvent::CloseRequested => {
                 finish_recording(st);
                 event_loop.exit();
             }
-            WindowEvent::Resized(size) => {
-                st.config.width = size.width.max(1);
-                st.config.height = size.height.max(1);
-                st.surface.configure(&st.ctx.device, &st.config);
-            }
-            WindowEvent::ModifiersChanged(m) => st.modifiers = m.state(),
-            WindowEvent::MouseInput { state, button, .. } => {
-                if state == ElementState::Pressed {
-                    if !consumed && !pointer_on_ui(st) {
-                        st.drag = Some(button);
-                    }
-                } else if st.drag == Some(button) {
-                    st.drag = None;
-                }
-            }
-            WindowEvent::CursorMoved { position, .. } => {
-                if let (Some(button), Some((x, y))) = (st.drag, st.cursor) {
-                    let (dx, dy) = ((position.x - x) as f32, (position.y - y) as f32);
-                    let pan = matches!(button, MouseButton::Right | MouseButton::Middle)
-                        || st.modifiers.shift_key();
-                    if pan {
-                        st.orbit.pan(dx, dy, st.config.height as f32);
-                    } else if button == MouseButton::Left {
-                        st.orbit.drag(dx, dy);
-                    }
-                }
-                st.cursor = Some((position.x, position.y));
-            }
-            WindowEvent::MouseWheel { delta, .. } if !consumed && !pointer_on_ui(st) => {
-                let lines = match delta {
-                    MouseScrollDelta::LineDelta(_, y) => y,
-                    MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
-                };
-                st.orbit.zoom(lines);
-            }
+            WindowEvent::Resized(size) => st.surface.resize(&st.ctx, size.width, size.height),
             WindowEvent::RedrawRequested => {
                 match redraw(
                     st,
@@ -355,7 +275,11 @@ impl ApplicationHandler for App {
                     }
                 }
             }
-            _ => {}
+            event => {
+                let on_ui = consumed || pointer_on_ui(&st.gui, &st.surface, st.input.cursor);
+                let height = st.surface.config.height as f32;
+                st.input.handle(&event, on_ui, height);
+            }
         }
     }
 
@@ -368,29 +292,29 @@ impl ApplicationHandler for App {
             return;
         }
         if let Some(st) = &self.state {
-            st.window.request_redraw();
+            st.surface.window.request_redraw();
         }
     }
 }
 
 /// Whether the cursor is over the panels, a popup or the seed handle (input goes to egui).
-fn pointer_on_ui(st: &WindowState) -> bool {
-    let over_panel = st.cursor.is_some_and(|(x, y)| {
-        let scale = st.window.scale_factor() as f32;
-        st.panel
+fn pointer_on_ui(gui: &Gui, surface: &SurfaceState, cursor: Option<(f64, f64)>) -> bool {
+    let over_panel = cursor.is_some_and(|(x, y)| {
+        let scale = surface.window.scale_factor() as f32;
+        gui.panel
             .covers(egui::pos2(x as f32 / scale, y as f32 / scale))
     });
-    over_panel || st.egui_ctx.is_pointer_over_egui() || st.egui_ctx.egui_is_using_pointer()
+    over_panel || gui.ctx.is_pointer_over_egui() || gui.ctx.egui_is_using_pointer()
 }
 
 /// What the session did, for the log (frames drawn, solver steps, both per second).
 fn summary(st: &WindowState) {
-    let wall = st.started.elapsed().as_secs_f32().max(1e-3);
+    let wall = st.pacing.started.elapsed().as_secs_f32().max(1e-3);
     let steps = st.live.status.steps;
+    let frames = st.pacing.frames;
     log::info!(
-        "window: {} frames in {wall:.1} s ({:.1} fps); solver at t = {:.3} s after {steps} steps ({:.0} steps/s)",
-        st.frames,
-        st.frames as f32 / wall,
+        "window: {frames} frames in {wall:.1} s ({:.1} fps); solver at t = {:.3} s after {steps} steps ({:.0} steps/s)",
+        frames as f32 / wall,
         st.live.time(),
         steps as f32 / wall
     );
@@ -398,15 +322,11 @@ fn summary(st: &WindowState) {
 
 fn finish_recording(st: &mut WindowState) {
     summary(st);
-    if let Some(r) = st.recorder.take() {
-        match r.finish() {
-            Ok(m) => log::info!("{m}"),
-            Err(e) => log::error!("{e}"),
-        }
-    }
+    st.capture.finish_recording();
 }
 
-/// One frame. Returns false when the window should close.
+/// One frame: writer results, settings edits to the runtime, panels, solver steps, scene,
+/// panels over it, readbacks, present. Returns false when the window should close.
 fn redraw(
     st: &mut WindowState,
     settings: &mut Settings,
@@ -414,118 +334,50 @@ fn redraw(
     path: &mut CameraPath,
     options: &WindowOptions,
 ) -> anyhow::Result<bool> {
-    use std::sync::atomic::Ordering;
-    // Frame pacing: while the GPU is `MAX_FRAMES_IN_FLIGHT` frames behind there is nothing new
-    // to show; come back shortly (the event loop keeps handling the window meanwhile).
-    let _ = st.ctx.device.poll(wgpu::PollType::Poll);
-    if st.in_flight.load(Ordering::Acquire) >= MAX_FRAMES_IN_FLIGHT {
+    // While the GPU is behind there is nothing new to show; come back shortly (the event loop
+    // keeps handling the window meanwhile).
+    let Some(wall_dt) = st.pacing.begin(&st.ctx.device) else {
         std::thread::sleep(std::time::Duration::from_millis(2));
         return Ok(true);
-    }
-    let now = Instant::now();
-    let wall_dt = (now - st.last_frame).as_secs_f32().min(0.25);
-    st.frame_ms = if st.frame_ms == 0.0 {
-        wall_dt * 1e3
-    } else {
-        0.9 * st.frame_ms + 0.1 * wall_dt * 1e3
     };
-    st.last_frame = now;
-
-    // Results of background writers.
-    while let Ok(r) = st.done_rx.try_recv() {
-        match r {
-            Ok(m) => {
-                st.panel.say(m);
-                if std::mem::take(&mut st.exit_on_saved) {
-                    return Ok(false);
-                }
-            }
-            Err(e) => {
-                st.panel.say(format!("error: {e}"));
-                if st.exit_on_saved {
-                    anyhow::bail!("{e}");
-                }
+    for news in st.capture.news() {
+        match news {
+            WriterNews::Say(m) => st.gui.panel.say(m),
+            WriterNews::Close => return Ok(false),
+            WriterNews::Failed(e) => {
+                st.gui.panel.say(format!("error: {e}"));
+                anyhow::bail!("{e}");
             }
         }
     }
-
-    // The settings edited last frame reach the solver and renderer.
-    match st.live.sync(&st.ctx, settings) {
-        Ok(SyncOutcome::Rebuilt) => {
-            st.panel
-                .say("the particles changed: the scene starts again");
-            st.last_sync_error = None;
-        }
-        Ok(_) => st.last_sync_error = None,
-        Err(e) => {
-            let e = format!("not applied: {e:#}");
-            if st.last_sync_error.as_deref() != Some(&e) {
-                st.panel.say(e.clone());
-                st.last_sync_error = Some(e);
-            }
-        }
+    sync_settings(st, settings);
+    if st.surface.follow(&st.ctx, settings.view.vsync) {
+        st.capture.resized(&st.ctx, st.surface.size());
     }
-    if st.vsync != settings.view.vsync {
-        st.vsync = settings.view.vsync;
-        let caps = st.surface.get_capabilities(&st.ctx.adapter);
-        st.config.present_mode = present_mode(st.vsync, &caps);
-        st.surface.configure(&st.ctx.device, &st.config);
-    }
-    let size = (st.config.width, st.config.height);
-    if st.canvas.size != size {
-        st.canvas = st.blit.canvas(&st.ctx, size);
-        if st.grab.is_idle() {
-            st.grab = AsyncReadback::for_texture(&st.ctx, size.0, size.1);
-        }
-    }
-
     let camera = if settings.view.follow_path {
         path.camera_at(st.live.time())
     } else {
-        st.orbit.camera()
+        st.input.orbit.camera()
     };
 
     // Panels first, so this frame already shows their edits.
-    let raw = st.egui_state.take_egui_input(&st.window);
-    let info = PanelInfo {
-        status: &st.live.status,
-        simulated: st.live.solver().is_some(),
-        particles: st.live.particle_count(),
-        frame_ms: st.frame_ms,
-        adapter: &st.ctx.summary.name,
-        scene: &scene.settings.name,
-        pass_times: &st.live.pass_times,
-        timestamps: st.live.timer.supported(),
-        counters: st.live.counters,
-        recording: st
-            .recorder
-            .as_ref()
-            .map(|r| (r.target.display().to_string(), r.frames)),
-        camera,
-        size,
-        pixels_per_point: st.window.scale_factor() as f32,
-    };
-    let mut actions = Vec::new();
-    let full = st.egui_ctx.run_ui(raw, |ui| {
-        actions = crate::ui::panel::ui(ui, settings, &mut st.panel, &info);
-    });
-    st.egui_state
-        .handle_platform_output(&st.window, full.platform_output.clone());
+    let (panels, actions) = run_panels(st, settings, scene, &camera);
     for action in actions {
         handle_action(st, settings, scene, path, action, &camera)?;
     }
     if let Some(n) = options.screenshot_after {
-        if st.frames == n {
+        if st.pacing.frames == n {
             // A settled frame: the solver has reached its target time.
             st.live.settle(&st.ctx, settings)?;
-            st.pending.screenshot = Some(options.screenshot_file.clone().unwrap_or_else(|| {
-                capture::next_free(
-                    std::path::Path::new(&settings.view.capture_dir),
-                    "screenshot",
-                    "png",
-                )
-            }));
-            st.pending.then_exit = options.exit_after_screenshot;
+            st.capture.pending.screenshot =
+                Some(options.screenshot_file.clone().unwrap_or_else(|| {
+                    capture::next_free(
+                        std::path::Path::new(&settings.view.capture_dir),
+                        "screenshot",
+                        "png",
+                    )
+                }));
+            st.capture.pending.then_exit = options.exit_after_screenshot;
         }
     }
 
@@ -537,110 +389,107 @@ fn redraw(
         wall_dt,
         settings.view.playing,
     );
-    let scale = settings.view.render_scale.clamp(0.1, 1.0);
-    let scene_size = (
-        ((size.0 as f32 * scale).round() as u32).max(1),
-        ((size.1 as f32 * scale).round() as u32).max(1),
-    );
-    if scene_size == size {
-        st.scaled = None;
-    } else if st.scaled.as_ref().is_none_or(|c| c.size != scene_size) {
-        st.scaled = Some(st.blit.canvas(&st.ctx, scene_size));
-    }
-    let scene_view = st.scaled.as_ref().map_or(&st.canvas.view, |c| &c.view);
+    let (scene_view, scene_size) = st.surface.scene_target(&st.ctx, settings.view.render_scale);
     let rendered = st.live.record_frame(
         &st.ctx,
         &mut encoder,
-        scene_view,
+        &scene_view,
         scene_size,
         &camera,
         settings,
     );
     st.live.encode_readbacks(&mut encoder, settings);
-    if let Some(scaled) = &st.scaled {
-        st.blit.upscale(&mut encoder, scaled, &st.canvas.view);
-    }
+    st.surface.upscale(&mut encoder);
     if let Err(e) = rendered {
         // E.g. too many feather seeds for this GPU: say so and go on without them (this
         // frame shows the last one under the panels).
-        st.panel.say(format!("error: {e:#}"));
+        st.gui.panel.say(format!("error: {e:#}"));
         settings.feathers.enabled = false;
     }
-    let extra = st.overlay.draw(
+    let size = st.surface.size();
+    let extra = st.gui.overlay.draw(
         &st.ctx,
-        &st.egui_ctx,
+        &st.gui.ctx,
         &mut encoder,
-        &st.canvas.view,
+        &st.surface.canvas.view,
         size,
-        full,
+        panels,
     );
     // Read the canvas back for a screenshot or the recording.
-    let wants_grab = st.pending.screenshot.is_some() || st.recorder.is_some();
-    if wants_grab && st.grab.encode_texture(&mut encoder, &st.canvas.texture) {
-        st.grab_for = Some(std::mem::take(&mut st.pending));
-    }
-
-    let frame = match st.surface.get_current_texture() {
-        wgpu::CurrentSurfaceTexture::Success(f) | wgpu::CurrentSurfaceTexture::Suboptimal(f) => {
-            Some(f)
-        }
-        wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-            st.surface.configure(&st.ctx.device, &st.config);
-            None
-        }
-        wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => None,
-        other => anyhow::bail!(
-            "cannot draw to the window: {other:?}. Update the GPU driver or run with --headless."
-        ),
-    };
+    st.capture.encode(&mut encoder, &st.surface.canvas.texture);
+    let frame = st.surface.acquire(&st.ctx)?;
     if let Some(f) = &frame {
-        let view = f.texture.create_view(&wgpu::TextureViewDescriptor {
-            format: Some(f.texture.format().add_srgb_suffix()),
-            ..Default::default()
-        });
-        st.blit.draw(&mut encoder, &st.canvas, &view);
+        st.surface.blit_to(&mut encoder, f);
     }
     st.ctx
         .queue
         .submit(extra.into_iter().chain([encoder.finish()]));
-    st.in_flight.fetch_add(1, Ordering::AcqRel);
-    let in_flight = st.in_flight.clone();
-    st.ctx.queue.on_submitted_work_done(move || {
-        in_flight.fetch_sub(1, Ordering::AcqRel);
-    });
+    st.pacing.submitted(&st.ctx.queue);
     if let Some(f) = frame {
         st.ctx.queue.present(f);
     }
     st.live.after_submit(&st.ctx)?;
-    st.grab.submitted();
-    take_grab(st)?;
-    st.frames += 1;
+    st.capture.after_submit(&st.ctx, st.surface.canvas.size)?;
+    st.pacing.frames += 1;
     Ok(true)
 }
 
-/// Hands a canvas read back to the screenshot writer or the recorder.
-fn take_grab(st: &mut WindowState) -> anyhow::Result<()> {
-    let bytes = if st.grab_for.as_ref().is_some_and(|g| g.then_exit) {
-        // `--exit` wants this very frame: wait for it.
-        st.grab.wait(&st.ctx)
-    } else {
-        st.grab.try_take(&st.ctx)
-    };
-    let Some(bytes) = bytes else { return Ok(()) };
-    let request = st.grab_for.take().unwrap_or_default();
-    let image = image::RgbaImage::from_raw(st.canvas.size.0, st.canvas.size.1, bytes?);
-    let Some(image) = image else {
-        // The window was resized while the grab was in flight.
-        return Ok(());
-    };
-    if let Some(r) = st.recorder.as_mut() {
-        r.push(image.clone());
+/// The settings edited last frame reach the solver and renderer (a refusal is said once).
+fn sync_settings(st: &mut WindowState, settings: &Settings) {
+    match st.live.sync(&st.ctx, settings) {
+        Ok(SyncOutcome::Rebuilt) => {
+            st.gui
+                .panel
+                .say("the particles changed: the scene starts again");
+            st.last_sync_error = None;
+        }
+        Ok(_) => st.last_sync_error = None,
+        Err(e) => {
+            let e = format!("not applied: {e:#}");
+            if st.last_sync_error.as_deref() != Some(&e) {
+                st.gui.panel.say(e.clone());
+                st.last_sync_error = Some(e);
+            }
+        }
     }
-    if let Some(file) = request.screenshot {
-        st.exit_on_saved = request.then_exit;
-        capture::save_screenshot(file, image, st.done_tx.clone());
-    }
-    Ok(())
+}
+
+/// Runs the panels on this frame's input: what egui draws and the actions the user took.
+fn run_panels(
+    st: &mut WindowState,
+    settings: &mut Settings,
+    scene: &LoadedScene,
+    camera: &crate::camera::Camera,
+) -> (egui::FullOutput, Vec<Action>) {
+    let raw = st.gui.state.take_egui_input(&st.surface.window);
+    let info = PanelInfo {
+        status: &st.live.status,
+        simulated: st.live.solver().is_some(),
+        particles: st.live.particle_count(),
+        frame_ms: st.pacing.frame_ms,
+        adapter: &st.ctx.summary.name,
+        scene: &scene.settings.name,
+        pass_times: &st.live.pass_times,
+        timestamps: st.live.timer.supported(),
+        counters: st.live.counters,
+        recording: st
+            .capture
+            .recorder
+            .as_ref()
+            .map(|r| (r.target.display().to_string(), r.frames)),
+        camera: *camera,
+        size: st.surface.size(),
+        pixels_per_point: st.surface.window.scale_factor() as f32,
+    };
+    let mut actions = Vec::new();
+    let panel = &mut st.gui.panel;
+    let full = st.gui.ctx.run_ui(raw, |ui| {
+        actions = crate::ui::panel::ui(ui, settings, panel, &info);
+    });
+    st.gui
+        .state
+        .handle_platform_output(&st.surface.window, full.platform_output.clone());
+    (full, actions)
 }
 
 fn handle_action(
@@ -656,7 +505,7 @@ fn handle_action(
         Action::Step => st.live.step_frame(),
         Action::Reset => {
             if let Err(e) = st.live.reset(&st.ctx, settings) {
-                st.panel.say(format!("error: {e:#}"));
+                st.gui.panel.say(format!("error: {e:#}"));
             }
         }
         Action::LoadScene(name) => match crate::scene::load(&name) {
@@ -667,25 +516,28 @@ fn handle_action(
                     settings.view = view;
                     *scene = loaded;
                     *path = p;
-                    st.home = OrbitController::from_camera(&path.camera_at(0.0));
-                    st.orbit = st.home.clone();
+                    st.input
+                        .set_home(OrbitController::from_camera(&path.camera_at(0.0)));
                     st.live.reset(&st.ctx, settings)?;
-                    st.window.set_title(&format!("sphlux — {}", settings.name));
-                    st.panel.say(format!("loaded {}", scene.source));
+                    st.surface
+                        .window
+                        .set_title(&format!("sphlux — {}", settings.name));
+                    st.gui.panel.say(format!("loaded {}", scene.source));
                 }
-                Err(e) => st.panel.say(format!("error: {e}")),
+                Err(e) => st.gui.panel.say(format!("error: {e}")),
             },
-            Err(e) => st.panel.say(format!("error: {e}")),
+            Err(e) => st.gui.panel.say(format!("error: {e}")),
         },
         Action::Screenshot => {
-            let file = capture::next_free_except(&capture_dir, "screenshot", "png", &st.reserved);
-            st.reserved.push(file.clone());
-            st.pending.screenshot = Some(file);
+            let file =
+                capture::next_free_except(&capture_dir, "screenshot", "png", &st.capture.reserved);
+            st.capture.reserved.push(file.clone());
+            st.capture.pending.screenshot = Some(file);
         }
-        Action::ToggleRecording => match st.recorder.take() {
+        Action::ToggleRecording => match st.capture.recorder.take() {
             Some(r) => {
-                st.panel.say("finishing the recording…");
-                let tx = st.done_tx.clone();
+                st.gui.panel.say("finishing the recording…");
+                let tx = st.capture.done_tx.clone();
                 std::thread::spawn(move || {
                     let _ = tx.send(r.finish());
                 });
@@ -694,36 +546,38 @@ fn handle_action(
                 match Recorder::start(
                     &capture_dir,
                     settings.view.record,
-                    st.canvas.size,
+                    st.surface.canvas.size,
                     settings.output.fps,
                 ) {
                     Ok(r) => {
-                        st.panel.say(format!("recording to {}", r.target.display()));
-                        st.recorder = Some(r);
+                        st.gui
+                            .panel
+                            .say(format!("recording to {}", r.target.display()));
+                        st.capture.recorder = Some(r);
                     }
-                    Err(e) => st.panel.say(format!("error: {e}")),
+                    Err(e) => st.gui.panel.say(format!("error: {e}")),
                 }
             }
         },
         Action::SaveScene => {
-            let file = PathBuf::from(&st.panel.scene_file);
+            let file = PathBuf::from(&st.gui.panel.scene_file);
             let fps = settings.output.fps;
             let frame = (st.live.time() * fps + 1e-3).floor() as u32;
             let held = (!settings.view.follow_path).then_some(camera);
             let mut s = replay::replay_settings(settings, path, held, frame);
-            s.output.width = st.canvas.size.0;
-            s.output.height = st.canvas.size.1;
+            s.output.width = st.surface.canvas.size.0;
+            s.output.height = st.surface.canvas.size.1;
             match replay::save_scene(&file, &s) {
-                Ok(()) => st.panel.say(format!(
+                Ok(()) => st.gui.panel.say(format!(
                     "saved {}: `sphlux --headless --scene {}` renders this view as its frame {frame}",
                     file.display(),
                     file.display()
                 )),
-                Err(e) => st.panel.say(format!("error: {e}")),
+                Err(e) => st.gui.panel.say(format!("error: {e}")),
             }
         }
         Action::ResetCamera => {
-            st.orbit = st.home.clone();
+            st.input.orbit = st.input.home.clone();
         }
         Action::AddKeyframe => {
             let keys = &mut settings.camera.keyframes;
@@ -739,7 +593,8 @@ fn handle_action(
                 _ => t,
             };
             keys.push(replay::keyframe(camera, t));
-            st.panel
+            st.gui
+                .panel
                 .say(format!("keyframe {} at t = {t:.2} s", keys.len()));
             refresh_path(st, settings, scene, path);
         }
@@ -748,25 +603,27 @@ fn handle_action(
             refresh_path(st, settings, scene, path);
         }
         Action::SaveCameraPath => {
-            let file = PathBuf::from(&st.panel.camera_file);
+            let file = PathBuf::from(&st.gui.panel.camera_file);
             match replay::save_camera_path(&file, path) {
-                Ok(()) => st.panel.say(format!("saved {}", file.display())),
-                Err(e) => st.panel.say(format!("error: {e}")),
+                Ok(()) => st.gui.panel.say(format!("saved {}", file.display())),
+                Err(e) => st.gui.panel.say(format!("error: {e}")),
             }
         }
-        Action::LoadCameraPath => match crate::scene::load_camera_path(&st.panel.camera_file, None)
-        {
-            Ok(p) => {
-                replay::inline_camera(settings, &p);
-                *path = p;
-                st.panel
-                    .say(format!("loaded camera path {}", st.panel.camera_file));
+        Action::LoadCameraPath => {
+            match crate::scene::load_camera_path(&st.gui.panel.camera_file, None) {
+                Ok(p) => {
+                    replay::inline_camera(settings, &p);
+                    *path = p;
+                    st.gui
+                        .panel
+                        .say(format!("loaded camera path {}", st.gui.panel.camera_file));
+                }
+                Err(e) => st.gui.panel.say(format!("error: {e}")),
             }
-            Err(e) => st.panel.say(format!("error: {e}")),
-        },
+        }
         Action::Measure => {
-            let size = st.canvas.size;
-            st.panel.measurement = Some(
+            let size = st.surface.canvas.size;
+            st.gui.panel.measurement = Some(
                 crate::runtime::measure::against_full_rate(
                     &mut st.live,
                     &st.ctx,
@@ -791,6 +648,6 @@ fn refresh_path(
     scene.settings.camera = settings.camera.clone();
     match scene.camera_path() {
         Ok(p) => *path = p,
-        Err(e) => st.panel.say(format!("error: {e}")),
+        Err(e) => st.gui.panel.say(format!("error: {e}")),
     }
 }
