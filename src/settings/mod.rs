@@ -7,6 +7,8 @@
 mod error;
 mod overrides;
 mod source;
+#[cfg(test)]
+mod tests;
 
 pub use error::{SettingsError, SourcePos};
 pub use overrides::{apply_override, apply_overrides, parse_override};
