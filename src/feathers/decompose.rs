@@ -2,37 +2,11 @@
 //! velocity v with j = c · v (dissertation Sec. 6.3), the fields that streamlines follow.
 
 use glam::DVec3;
-use serde::{Deserialize, Serialize};
 
 use super::flux::FluxSample;
 
-/// Which flux a stream line follows.
-#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum FluxKind {
-    /// j_a = c v: the fluid's own motion.
-    Advective,
-    /// j_d with Einstein's mean diffusive velocity v_d = j_d / c, bounded by v_d^max (Eq. 6.6).
-    DiffusiveMean,
-    /// j_d with the maximum velocity decomposition: speed v_d^max, c_d = |j_d| / v_d^max
-    /// (Eq. 6.7).
-    DiffusiveMax,
-    /// The total flux j_t = c (v_a + v_d^mean) (Eq. 6.8): the direction of maximum transport.
-    UnifiedMean,
-    /// The maximum-velocity flux j_m = c_m (v_a + v_d^max) (Eq. 6.9–6.11): the fastest
-    /// advancing concentration front.
-    UnifiedMax,
-}
-
-impl FluxKind {
-    pub const ALL: [FluxKind; 5] = [
-        FluxKind::Advective,
-        FluxKind::DiffusiveMean,
-        FluxKind::DiffusiveMax,
-        FluxKind::UnifiedMean,
-        FluxKind::UnifiedMax,
-    ];
-}
+// Which flux a stream line follows: a setting (`feathers.flux`), so it lives in the settings.
+pub use crate::settings::FluxKind;
 
 /// A flux as concentration × velocity.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -4,7 +4,7 @@
 
 use serde::Deserialize;
 
-use crate::settings::{parse_with_spans, SettingsError};
+use crate::settings::{parse_with_spans, SettingsError, VolumeSettings, DEFAULT_OPACITY};
 
 /// Entries in the lookup table.
 pub const LUT_SIZE: usize = 256;
@@ -127,5 +127,45 @@ impl ColorMap {
         let i = (x.floor() as usize).min(LUT_SIZE - 2);
         let f = x - i as f32;
         std::array::from_fn(|j| self.lut[i][j] + f * (self.lut[i + 1][j] - self.lut[i][j]))
+    }
+}
+
+// The opacity half of the transfer function (the colour map gives the radiance): the scene's
+// curve, else the colour map file's, else the default, interpolated linearly.
+
+/// Opacity at `q` in [0, 1] on the curve `pts` (sorted by value; constant beyond the ends).
+pub fn opacity_at(pts: &[[f32; 2]], q: f32) -> f32 {
+    let Some(first) = pts.first() else {
+        return 1.0;
+    };
+    if q <= first[0] {
+        return first[1];
+    }
+    for w in pts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if q <= b[0] {
+            let f = if b[0] > a[0] {
+                (q - a[0]) / (b[0] - a[0])
+            } else {
+                1.0
+            };
+            return a[1] + f * (b[1] - a[1]);
+        }
+    }
+    pts[pts.len() - 1][1]
+}
+
+// Defined here rather than in `settings`, which knows nothing of colour maps (an inherent impl
+// may sit anywhere in the crate, so callers keep writing `volume.opacity_curve(&map)`).
+impl VolumeSettings {
+    /// The opacity curve in effect with colour map `map` (see `opacity`).
+    pub fn opacity_curve<'a>(&'a self, map: &'a ColorMap) -> &'a [[f32; 2]] {
+        if !self.opacity.is_empty() {
+            &self.opacity
+        } else if !map.opacity.is_empty() {
+            &map.opacity
+        } else {
+            &DEFAULT_OPACITY
+        }
     }
 }

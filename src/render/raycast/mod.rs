@@ -17,8 +17,8 @@ pub mod reference;
 use self::gpu_types::{FrameCounters, FrameInfo, RaycastParams};
 use crate::camera::Camera;
 use crate::gpu::{read_buffer, shaders, ComputeStage, GpuContext, GpuError, GpuTimer};
-use crate::render::colormap::ColorMap;
-use crate::settings::{opacity_at, RenderSettings, VolumeDiagnostic, VolumeSettings};
+use crate::render::colormap::{opacity_at, ColorMap};
+use crate::settings::{RenderSettings, VolumeDiagnostic, VolumeSettings};
 use crate::sim::ParticleBuffers;
 
 /// Kernel sum Σ V_j (1 − r²/h²)³ below which a sample counts as outside the fluid
