@@ -12,6 +12,7 @@ pub enum Boundary {
     Container {
         min: [f32; 3],
         max: [f32; 3],
+        /// Leave the +y face open. Default false.
         #[serde(default)]
         open_top: bool,
         /// Fixed wall temperature in °C (a thermostat); absent = adiabatic. Default absent.
@@ -71,9 +72,7 @@ impl Boundary {
             } => (*temperature, *heat_conductivity),
         }
     }
-}
 
-impl Boundary {
     /// Checks the boundary at `path` (`boundaries.0`).
     pub fn validate(&self, path: &str) -> Result<(), Invalid> {
         match self {

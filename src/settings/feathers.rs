@@ -56,8 +56,9 @@ pub struct FeatherSettings {
     pub epsilon: f32,
     /// Tube radius in metres at concentration 1. Default 0.004.
     pub tube_radius: f32,
-    /// Scale of the arrows along the tubes and of the barbs. Default 1.
+    /// Scale of the arrows along the tubes. Default 1.
     pub arrow_scale: f32,
+    /// Scale of the feather barbs. Default 1.
     pub barb_scale: f32,
     /// Colour the tubes by the dominant flux (red advection, blue diffusion). Default true.
     pub color_by_flux: bool,

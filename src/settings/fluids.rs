@@ -11,13 +11,14 @@ use super::{check_box, finite3, positive, Invalid};
 pub struct FluidBlock {
     /// Material name. Default "water".
     pub material: String,
-    /// Region filled with particles. Default: unit box.
+    /// Region filled with particles. Default { kind = "box", min = [0, 0, 0], max = [1, 1, 1] }
+    /// (the unit box).
     pub shape: Shape,
     /// Initial velocity in m/s. Default [0, 0, 0].
     pub velocity: [f32; 3],
-    /// Initial concentration field. Default constant 0.
+    /// Initial concentration field. Default { kind = "constant", value = 0 }.
     pub concentration: FieldInit,
-    /// Initial temperature field in °C. Default constant 20.
+    /// Initial temperature field in °C. Default { kind = "constant", value = 20 }.
     pub temperature: FieldInit,
 }
 
@@ -69,6 +70,7 @@ pub enum FieldInit {
         cell: f32,
         low: f32,
         high: f32,
+        /// A corner of one of the cubes. Default [0, 0, 0].
         #[serde(default)]
         origin: [f32; 3],
     },
@@ -124,6 +126,21 @@ impl FieldInit {
             }
         }
     }
+
+    pub fn validate(&self, path: &str) -> Result<(), Invalid> {
+        match self {
+            FieldInit::Checker { cell, .. } if !positive(*cell) => {
+                Err(Invalid::at(path, "cell", "must be positive"))
+            }
+            FieldInit::Radial { radius, .. } if !positive(*radius) => {
+                Err(Invalid::at(path, "radius", "must be positive"))
+            }
+            FieldInit::Linear { start, end, .. } if start == end => {
+                Err(Invalid::at(path, "end", "must differ from start"))
+            }
+            _ => Ok(()),
+        }
+    }
 }
 
 impl FluidBlock {
@@ -161,23 +178,6 @@ impl Shape {
                 }
                 Ok(())
             }
-        }
-    }
-}
-
-impl FieldInit {
-    pub fn validate(&self, path: &str) -> Result<(), Invalid> {
-        match self {
-            FieldInit::Checker { cell, .. } if !positive(*cell) => {
-                Err(Invalid::at(path, "cell", "must be positive"))
-            }
-            FieldInit::Radial { radius, .. } if !positive(*radius) => {
-                Err(Invalid::at(path, "radius", "must be positive"))
-            }
-            FieldInit::Linear { start, end, .. } if start == end => {
-                Err(Invalid::at(path, "end", "must differ from start"))
-            }
-            _ => Ok(()),
         }
     }
 }

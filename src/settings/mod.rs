@@ -1,8 +1,9 @@
 //! The one settings tree. A scene file is this tree written as TOML; `--set key.path=value`
 //! and the egui panels edit the same tree, so every interactive session can be replayed headless.
 //!
-//! Every field has a default (documented on the field and in `README.md`); unknown keys are
-//! errors that name the key and its position.
+//! Every field has a default, written once in the `Default` impls and named in the field's doc
+//! comment (`documented_defaults.rs` checks that the two agree); unknown keys are errors that
+//! name the key and its position.
 
 //!
 //! One file per branch of the tree, each with the branch's types, defaults and checks:
@@ -13,6 +14,8 @@
 
 mod boundaries;
 mod camera;
+#[cfg(test)]
+mod documented_defaults;
 mod error;
 mod feathers;
 mod fluids;
@@ -49,16 +52,18 @@ use serde::{Deserialize, Serialize};
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Settings {
-    /// Scene name shown in lists and written to `run.json`. Default: file stem.
+    /// Scene name shown in lists and written to `run.json`; left empty, the scene file's stem.
+    /// Default "".
     pub name: String,
-    /// One-line description for `--list-scenes`.
+    /// One-line description for `--list-scenes`. Default "".
     pub description: String,
     pub simulation: SimulationSettings,
-    /// Fluid and solid materials, referenced by name from fluid blocks.
+    /// Fluid and solid materials, referenced by name from fluid blocks. Default
+    /// [{ name = "water" }]: one material, water, with the defaults of every field.
     pub materials: Vec<Material>,
-    /// Blocks of fluid sampled into particles at `simulation.particle_spacing`.
+    /// Blocks of fluid sampled into particles at `simulation.particle_spacing`. Default [].
     pub fluids: Vec<FluidBlock>,
-    /// Static boundaries (sampled into boundary particles by the solver).
+    /// Static boundaries (sampled into boundary particles by the solver). Default [].
     pub boundaries: Vec<Boundary>,
     pub render: RenderSettings,
     /// Stream feathers (dissertation ch. 6).

@@ -133,8 +133,9 @@ pub struct VolumeSettings {
     /// Absorption per metre where the opacity curve is 1. Default 40.
     pub absorption: f32,
     /// Opacity curve: [value, opacity] points over the colour-map range mapped to [0, 1],
-    /// opacities in [0, 1], linearly interpolated. Empty (the default): the colour map's own
-    /// curve where its file has one (e.g. the `bands` preset), else [[0, 0.15], [1, 1]].
+    /// opacities in [0, 1], linearly interpolated. Default [] (empty): the colour map's own
+    /// curve where its file has one (e.g. the `bands` preset), else [[0, 0.15], [1, 1]]
+    /// (`DEFAULT_OPACITY`).
     pub opacity: Vec<[f32; 2]>,
     /// Ray bundle size D_xy in pixels (one GPU workgroup per bundle): 4, 8 or 16. Default 8.
     pub bundle: u32,
