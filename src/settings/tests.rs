@@ -482,3 +482,20 @@ fn validation_reports_each_problem_at_its_field_in_a_fixed_order() {
         );
     }
 }
+
+#[test]
+fn a_colour_map_is_a_built_in_name_or_an_existing_file() {
+    let mut s = Settings::default();
+    s.render.colormap = "assets/transfer_functions/bands.toml".into();
+    assert_eq!(s.validate(), Ok(()));
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("mine.toml");
+    s.render.colormap = file.to_string_lossy().into_owned();
+    assert_eq!(
+        s.validate().map_err(|e| e.path),
+        Err("render.colormap".to_string())
+    );
+    // Whether its contents are a colour map is the renderer's to check.
+    std::fs::write(&file, "colors = [\"#000000\", \"#ffffff\"]\n").unwrap();
+    assert_eq!(s.validate(), Ok(()));
+}
