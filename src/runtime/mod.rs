@@ -33,6 +33,10 @@ pub enum RuntimeError {
     Feathers(String),
     #[error("{path}: {message}")]
     InvalidSettings { path: String, message: String },
+    /// The colour map file exists but does not parse (settings validation checks only that
+    /// it exists: reading transfer functions is the renderer's).
+    #[error(transparent)]
+    ColorMap(#[from] crate::settings::SettingsError),
 }
 
 impl From<crate::gpu::ReadbackError> for RuntimeError {
@@ -136,6 +140,7 @@ impl Runtime {
         settings: &Settings,
         color_format: wgpu::TextureFormat,
     ) -> Result<Self, RuntimeError> {
+        crate::render::colormap::ColorMap::resolve(&settings.render.colormap)?;
         let source = ParticleSource::new(ctx, settings)?;
         Ok(Self {
             applied: settings.clone(),
