@@ -67,6 +67,15 @@ fn check_fov(fov: f32) -> Result<(), String> {
     }
 }
 
+/// A camera path that is neither an orbit nor keyframes, or both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum PathShapeError {
+    #[error("give either an orbit or keyframes, not both")]
+    Both,
+    #[error("a camera path needs an [orbit] or at least one [[keyframes]]")]
+    Neither,
+}
+
 impl Orbit {
     /// Returns the offending field and why.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
@@ -155,14 +164,15 @@ pub enum CameraPath {
 
 impl CameraPath {
     /// Exactly one of an orbit or a non-empty keyframe list.
-    pub fn from_parts(orbit: Option<Orbit>, keyframes: Vec<Keyframe>) -> Result<Self, String> {
+    pub fn from_parts(
+        orbit: Option<Orbit>,
+        keyframes: Vec<Keyframe>,
+    ) -> Result<Self, PathShapeError> {
         match (orbit, keyframes.is_empty()) {
-            (Some(_), false) => Err("give either an orbit or keyframes, not both".into()),
+            (Some(_), false) => Err(PathShapeError::Both),
             (Some(o), true) => Ok(CameraPath::Orbit(o)),
             (None, false) => Ok(CameraPath::Keyframes(keyframes)),
-            (None, true) => {
-                Err("a camera path needs an [orbit] or at least one [[keyframes]]".into())
-            }
+            (None, true) => Err(PathShapeError::Neither),
         }
     }
 

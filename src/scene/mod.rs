@@ -118,12 +118,12 @@ impl LoadedScene {
             let (min, max) = scene_bounds(&self.settings);
             return Ok(CameraPath::default_for_bounds(min, max));
         }
-        CameraPath::from_parts(cam.orbit.clone(), cam.keyframes.clone()).map_err(|message| {
+        CameraPath::from_parts(cam.orbit.clone(), cam.keyframes.clone()).map_err(|e| {
             SettingsError::Invalid {
                 file: self.source.clone(),
                 pos: None,
                 field: Some("camera".into()),
-                message,
+                message: e.to_string(),
             }
         })
     }

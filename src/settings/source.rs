@@ -69,12 +69,12 @@ pub fn load_camera_path_file(
             },
         )
     })?;
-    crate::camera::CameraPath::from_parts(spec.orbit, spec.keyframes).map_err(|m| {
+    crate::camera::CameraPath::from_parts(spec.orbit, spec.keyframes).map_err(|e| {
         SettingsError::Invalid {
             file: file.into(),
             pos: None,
             field: None,
-            message: m,
+            message: e.to_string(),
         }
     })
 }
