@@ -13,6 +13,7 @@
 // the nearest wins, 0 = none), where the volume ray casting stops (raycast_march.wgsl).
 //!include common/feathers.wgsl
 
+// Keep in sync with `DrawParams` in src/render/feathers.rs.
 struct DrawParams {
     // World to view space, and view to clip space.
     view: mat4x4<f32>,

@@ -61,6 +61,9 @@ struct FluxParticle {
     diffusive: vec4<f32>,
 }
 @group(0) @binding(13) var<storage, read_write> flux_particles: array<FluxParticle>;
+// The live particle count in the first word (ParticleBuffers::live), not the solver's
+// `params.particle_count`: a GPU pass may change it.
+@group(0) @binding(14) var<storage, read> live: array<u32>;
 
 //!include common/sph_grid.wgsl
 //!include common/sph_volume.wgsl
@@ -225,7 +228,7 @@ fn seed_position(s: u32) -> vec3<f32> {
 @compute @workgroup_size(FEATHER_WG)
 fn prepare(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let j = gid.x + gid.y * groups.x * FEATHER_WG;
-    if j >= params.particle_count {
+    if j >= live[0] {
         return;
     }
     var p: FluxParticle;

@@ -1,5 +1,6 @@
-// Particles as lit sphere impostors: one view-aligned quad per particle (instanced, 6 vertices),
-// shaded as a sphere with depth written per fragment. CPU twin: src/render/reference.rs.
+// Particles as lit sphere impostors: one view-aligned quad per particle (instanced, 6 vertices,
+// one instance per live particle from an indirect draw), shaded as a sphere with depth written
+// per fragment. CPU twin: src/render/reference.rs.
 
 //!include common/camera.wgsl
 
@@ -13,7 +14,7 @@ struct ParticleParams {
     range_max: f32,
     // xyz: direction towards the light in view space (normalised); w: ambient fraction.
     light: vec4<f32>,
-    // x: specular strength, y: shininess exponent, z: live particle count, w: unused.
+    // x: specular strength, y: shininess exponent; z, w unused.
     shading: vec4<f32>,
 }
 

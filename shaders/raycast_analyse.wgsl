@@ -7,8 +7,8 @@
 // provably above the march's threshold over the bundle's whole footprint at that depth) gets
 // the bounds [0, ·] for radiance and [·, 1] for transparency, so the bound also holds where rays
 // cross empty space. Cells with surface particles stay at level 0 (the thesis) unless
-// RC_ADAPT_SURFACE lets them adapt under those bounds. CPU twin:
-// src/render/raycast/adaptive.rs.
+// RC_ADAPT_SURFACE lets them adapt under those bounds. CPU twin: `analyse_cell` in
+// src/render/raycast/analysis.rs.
 //!include common/raycast.wgsl
 
 @group(0) @binding(0) var<uniform> params: RaycastParams;

@@ -24,6 +24,6 @@ fn frame_info() {
     f.samples = f.depth_cells * SAMPLES;
     f.cell_count = params.bundles.x * params.bundles.y * f.depth_cells;
     // One more entry than cells: the scans end with the total.
-    f.scan_blocks = (f.cell_count + 1u + 511u) / 512u;
+    f.scan_blocks = (f.cell_count + 1u + SCAN_BLOCK - 1u) / SCAN_BLOCK;
     frame = f;
 }

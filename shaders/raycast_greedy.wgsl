@@ -4,8 +4,8 @@
 // pixel by at most T⊤(front) · (w(I_c) + w(T_c) · I⊤(behind)), with T⊤ of the cells in front at
 // level 0 (front cells are checked again when their turn comes, with what is behind them) and
 // I⊤ behind at the chosen levels, background included; the relaxed estimate leaves out E_relax
-// of the level-0 width. Without greedy, every cell takes its l_max. CPU twin:
-// src/render/raycast/adaptive.rs.
+// of the level-0 width. Without greedy, every cell takes its l_max. CPU twin: `choose_levels`
+// in src/render/raycast/greedy.rs.
 //!include common/raycast.wgsl
 
 @group(0) @binding(0) var<uniform> params: RaycastParams;

@@ -11,6 +11,8 @@
 @group(0) @binding(3) var<storage, read_write> cells: array<atomic<u32>>;
 @group(0) @binding(4) var<storage, read> view_particles: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> pairs: array<u32>;
+// The live particle count in the first word (ParticleBuffers::live).
+@group(0) @binding(6) var<storage, read> live: array<u32>;
 
 // BUNDLE (ray bundle size D_xy in pixels, per pipeline variant) comes from the prelude.
 
@@ -73,7 +75,7 @@ fn cell_box(i: u32) -> CellBox {
 @compute @workgroup_size(RC_WG)
 fn count(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = gid.x + gid.y * groups.x * RC_WG;
-    if i >= params.particle_count {
+    if i >= live[0] {
         return;
     }
     let b = cell_box(i);
@@ -94,7 +96,7 @@ fn count(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
 @compute @workgroup_size(RC_WG)
 fn scatter(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = gid.x + gid.y * groups.x * RC_WG;
-    if i >= params.particle_count {
+    if i >= live[0] {
         return;
     }
     let b = cell_box(i);

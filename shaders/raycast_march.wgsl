@@ -381,7 +381,7 @@ fn cast_bundle(wid: vec3<u32>, lid: vec3<u32>, t: u32, use_choices: bool, stats:
 }
 
 // The diagnostic heat map of an error e / E_I: black → red → yellow → white at 1, magenta
-// above (the CPU twin is `error_heat` in src/render/raycast/mod.rs).
+// above (the CPU twin is `error_heat` in src/render/raycast/march.rs).
 fn error_heat(x: f32) -> vec3<f32> {
     if x > 1.0 {
         return vec3<f32>(1.0, 0.0, 1.0);

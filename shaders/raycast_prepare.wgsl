@@ -15,6 +15,8 @@
 @group(0) @binding(8) var<storage, read_write> view_volume: array<f32>;
 // The solver's fields (ρ, p, q, A): the density quantity.
 @group(0) @binding(9) var<storage, read> fields: array<vec4<f32>>;
+// The live particle count in the first word (ParticleBuffers::live): a GPU pass may change it.
+@group(0) @binding(10) var<storage, read> live: array<u32>;
 
 @compute @workgroup_size(RC_WG)
 fn clear(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -46,7 +48,7 @@ fn quantity(i: u32) -> f32 {
 @compute @workgroup_size(RC_WG)
 fn prepare(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = gid.x + gid.y * groups.x * RC_WG;
-    if i >= params.particle_count {
+    if i >= live[0] {
         return;
     }
     let p = positions[i];

@@ -12,6 +12,7 @@ use crate::camera::CameraPath;
 use crate::feathers::gpu::{concentration_ref, FeatherTracer, FIRST_FLUX_TIME};
 use crate::gpu::{GpuContext, GpuOptions, GpuTimer, PassTiming};
 use crate::output::{write_atomic, write_png_atomic};
+use crate::render::feathers::FeatherDraw;
 use crate::render::{FrameInputs, FrameRenderer, OffscreenTarget, OFFSCREEN_FORMAT};
 use crate::scene::{sample_particles, LoadedScene};
 use crate::sim::gpu::{AdvanceStats, GpuSolver};
@@ -317,12 +318,13 @@ pub fn run_with(
                     &ctx,
                     &mut encoder,
                     &s.flux_sources(),
+                    &s.particles,
                     &settings.feathers,
                     None,
                 )
                 .map_err(anyhow::Error::msg)?;
                 ctx.queue.submit([encoder.finish()]);
-                t.lines(&settings.feathers, concentration_ref(&s.particles))
+                FeatherDraw::traced(t, &settings.feathers, concentration_ref(&s.particles))
             }
             _ => None,
         };

@@ -71,7 +71,14 @@ fn gpu_tracer_matches_the_cpu_reference_on_sph_data() {
         let f = &s.feathers;
         let mut encoder = ctx.device.create_command_encoder(&Default::default());
         tracer
-            .trace(&ctx, &mut encoder, &solver.flux_sources(), f, None)
+            .trace(
+                &ctx,
+                &mut encoder,
+                &solver.flux_sources(),
+                &solver.particles,
+                f,
+                None,
+            )
             .unwrap();
         ctx.queue.submit([encoder.finish()]);
         let lines = tracer.read(&ctx).unwrap();
@@ -135,6 +142,7 @@ fn no_lines_before_the_first_step() {
             &ctx,
             &mut encoder,
             &solver.flux_sources(),
+            &solver.particles,
             &s.feathers,
             None,
         )
@@ -143,4 +151,41 @@ fn no_lines_before_the_first_step() {
     let lines = tracer.read(&ctx).unwrap();
     assert_eq!(lines.len(), 12);
     assert!(lines.iter().all(|l| l.is_empty()));
+}
+
+#[test]
+fn the_lookups_gather_the_live_particles_on_the_gpu() {
+    // The trace gathers the particles up to the live count on the GPU, not a count the CPU
+    // holds: with the count lowered to 0 no seed lies in the fluid.
+    let ctx = gpu();
+    let s = settings("advective");
+    let mut solver = GpuSolver::new(&ctx, &SolverSetup::from_settings(&s)).unwrap();
+    solver.advance_to(&ctx, 0.02).unwrap();
+    let points = |ctx: &GpuContext, solver: &GpuSolver| -> usize {
+        let mut tracer = FeatherTracer::new(ctx);
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        tracer
+            .trace(
+                ctx,
+                &mut encoder,
+                &solver.flux_sources(),
+                &solver.particles,
+                &s.feathers,
+                None,
+            )
+            .unwrap();
+        ctx.queue.submit([encoder.finish()]);
+        tracer.read(ctx).unwrap().iter().map(|l| l.len()).sum()
+    };
+    // The comparison can fail: at the full count the lines run through the block.
+    assert!(points(&ctx, &solver) > 12);
+    let live: Vec<u32> =
+        bytemuck::pod_collect_to_vec(&sphlux::gpu::read_buffer(&ctx, &solver.particles.live, 16).unwrap());
+    assert_eq!(live[0], solver.particles.count);
+    ctx.queue.write_buffer(
+        &solver.particles.live,
+        0,
+        bytemuck::cast_slice(&[0, live[1], 0, 0]),
+    );
+    assert_eq!(points(&ctx, &solver), 0);
 }

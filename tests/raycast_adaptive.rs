@@ -10,12 +10,12 @@ use sphlux::gpu::{GpuContext, GpuTimer};
 use sphlux::render::colormap::ColorMap;
 use sphlux::render::raycast::adaptive::{
     merged_cells, over_background, render_adaptive, AdaptiveSettings, Bounds, CellChoice,
-    TransferBounds,
 };
 use sphlux::render::raycast::gpu_types::{RaycastParams, RC_SUPER_PIXEL};
 use sphlux::render::raycast::{
-    error_heat, raycast_params, reference, support_radius, transfer_table, VolumeRenderer,
+    error_heat, raycast_params, reference, support_radius, VolumeRenderer,
 };
+use sphlux::render::transfer::{transfer_table, TransferBounds};
 use sphlux::render::{srgb_to_linear, DEPTH_FORMAT, OFFSCREEN_FORMAT};
 use sphlux::scene::ParticleSet;
 use sphlux::settings::{RenderMode, RenderSettings, VolumeDiagnostic};
@@ -168,15 +168,7 @@ fn cameras() -> Vec<Camera> {
 /// The frame parameters and colour map of `scene` seen from `camera`.
 fn params_for(scene: &Scene, camera: &Camera) -> (RaycastParams, ColorMap) {
     let s = &scene.settings;
-    let params = raycast_params(
-        camera,
-        SIZE,
-        s,
-        support_radius(S),
-        scene.positions.len() as u32,
-        s.range,
-        1 << 20,
-    );
+    let params = raycast_params(camera, SIZE, s, support_radius(S), s.range, 1 << 20);
     (params, ColorMap::resolve(&s.colormap).unwrap())
 }
 

@@ -8,7 +8,8 @@ use sphlux::render::colormap::ColorMap;
 use sphlux::render::raycast::adaptive::{
     merged_cells, render_adaptive, AdaptiveSettings, CellChoice,
 };
-use sphlux::render::raycast::{reference, support_radius, transfer_table, VolumeRenderer};
+use sphlux::render::raycast::{reference, support_radius, VolumeRenderer};
+use sphlux::render::transfer::transfer_table;
 use sphlux::render::{DEPTH_FORMAT, OFFSCREEN_FORMAT};
 use sphlux::scene::ParticleSet;
 use sphlux::settings::{RenderMode, RenderSettings};

@@ -7,7 +7,7 @@ use sphlux::render::colormap::ColorMap;
 use sphlux::render::particles::{CameraUniform, ParticleParams};
 use sphlux::render::{reference, FrameInputs, FrameRenderer, OffscreenTarget, OFFSCREEN_FORMAT};
 use sphlux::scene::ParticleSet;
-use sphlux::settings::{Quantity, RenderSettings};
+use sphlux::settings::{Quantity, RenderMode, RenderSettings};
 use sphlux::sim::ParticleBuffers;
 
 fn gpu() -> GpuContext {
@@ -78,7 +78,7 @@ fn render_both(quantity: Quantity, width: u32, height: u32) -> (Vec<u8>, Vec<u8>
     ctx.check_errors().unwrap();
 
     let range = buffers.range(quantity);
-    let params = ParticleParams::new(&settings, spacing, [range.min, range.max], buffers.count);
+    let params = ParticleParams::new(&settings, spacing, [range.min, range.max]);
     let cpu_image = reference::render_particles(
         &set,
         &CameraUniform::new(&camera, width, height),
@@ -160,7 +160,7 @@ fn cpu_reference_detects_a_wrong_colour_map() {
         fov_deg: 45.0,
     };
     let settings = RenderSettings::default();
-    let params = ParticleParams::new(&settings, 0.2, [0.0, 1.0], set.len() as u32);
+    let params = ParticleParams::new(&settings, 0.2, [0.0, 1.0]);
     let other = reference::render_particles(
         &set,
         &CameraUniform::new(&camera, 64, 48),
@@ -277,4 +277,72 @@ fn boundary_outlines_land_where_the_edges_project() {
         lit_count > 150 && lit_count < (w * h / 5) as usize,
         "{lit_count} lit pixels"
     );
+}
+
+/// Renders `buffers` with `settings` into a 64 × 48 image.
+fn frame_of(ctx: &GpuContext, buffers: &ParticleBuffers, settings: &RenderSettings) -> Vec<u8> {
+    let camera = Camera {
+        eye: Vec3::new(0.3, 0.5, 2.2),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_deg: 45.0,
+    };
+    let mut renderer = FrameRenderer::new(ctx, OFFSCREEN_FORMAT);
+    let target = OffscreenTarget::new(ctx, 64, 48);
+    let mut timer = GpuTimer::new(ctx, 8);
+    let inputs = FrameInputs {
+        camera: &camera,
+        settings,
+        boundaries: &[],
+        particle_spacing: 0.2,
+        particles: buffers,
+        fields: None,
+        feathers: None,
+    };
+    let image = renderer
+        .render_offscreen(ctx, &target, &inputs, &mut timer)
+        .unwrap();
+    ctx.check_errors().unwrap();
+    image.into_raw()
+}
+
+#[test]
+fn the_renderers_draw_the_live_particle_count_on_the_gpu() {
+    // A count lowered on the GPU (as a later pass that removes particles will) hides the
+    // particles beyond it: the frame equals that of only the first particles, in every mode.
+    let ctx = gpu();
+    let set = particles();
+    let live = 25;
+    let mut first = ParticleSet::default();
+    first.position = set.position[..live].to_vec();
+    first.velocity = set.velocity[..live].to_vec();
+    first.concentration = set.concentration[..live].to_vec();
+    first.temperature = set.temperature[..live].to_vec();
+    first.material = set.material[..live].to_vec();
+    let capacity = set.len() + 10;
+    let all = ParticleBuffers::upload(&ctx, &set, capacity).unwrap();
+    let lowered = ParticleBuffers::upload(&ctx, &set, capacity).unwrap();
+    ctx.queue.write_buffer(
+        &lowered.live,
+        0,
+        bytemuck::cast_slice(&[live as u32, capacity as u32, 0, 0]),
+    );
+    let prefix = ParticleBuffers::upload(&ctx, &first, capacity).unwrap();
+    for mode in [RenderMode::Particles, RenderMode::Volume] {
+        let settings = RenderSettings {
+            mode,
+            // The automatic range follows the uploaded data; fix it.
+            range: [0.0, 1.0],
+            ..Default::default()
+        };
+        let want = frame_of(&ctx, &prefix, &settings);
+        let differing = |image: Vec<u8>| image.iter().zip(&want).filter(|(a, b)| a != b).count();
+        assert_eq!(
+            differing(frame_of(&ctx, &lowered, &settings)),
+            0,
+            "{mode:?}: the frame follows the live count on the GPU"
+        );
+        // The comparison can fail: all 40 particles draw another frame.
+        assert!(differing(frame_of(&ctx, &all, &settings)) > 100, "{mode:?}");
+    }
 }

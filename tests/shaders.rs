@@ -9,7 +9,8 @@ use sphlux::render::raycast::gpu_types::{
     wgsl_constants as raycast_constants, DEFAULT_BUNDLE, DEFAULT_SAMPLES,
 };
 
-use sphlux::feathers::gpu_types::{DrawParams, StreamVertex, TraceParams};
+use sphlux::feathers::gpu_types::{StreamVertex, TraceParams};
+use sphlux::render::feathers::DrawParams;
 use sphlux::render::bounds::BoundsParams;
 use sphlux::render::particles::{CameraUniform, ParticleParams};
 use sphlux::render::raycast::gpu_types::{FrameCounters, FrameInfo, RaycastParams};
@@ -22,6 +23,8 @@ fn constants_for(file: &str) -> Vec<Constant> {
         sphlux::sim::gpu_types::WGSL_CONSTANTS.to_vec()
     } else if name.starts_with("raycast_") {
         raycast_constants(DEFAULT_BUNDLE, DEFAULT_SAMPLES)
+    } else if name == "feathers_draw.wgsl" {
+        sphlux::render::feathers::wgsl_constants()
     } else if name.starts_with("feathers_") {
         sphlux::feathers::gpu::wgsl_constants()
     } else if name == "live_args.wgsl" {
@@ -35,7 +38,7 @@ fn constants_for(file: &str) -> Vec<Constant> {
 fn all_constants() -> Vec<Constant> {
     let mut all = sphlux::sim::gpu_types::WGSL_CONSTANTS.to_vec();
     all.extend(raycast_constants(DEFAULT_BUNDLE, DEFAULT_SAMPLES));
-    all.extend(sphlux::feathers::gpu::wgsl_constants());
+    all.extend(sphlux::render::feathers::wgsl_constants());
     all.extend(sphlux::gpu::live::WGSL_CONSTANTS.iter().copied());
     all
 }
@@ -388,7 +391,7 @@ fn raycast_structs_match_wgsl() {
             tan_half,
             h,
             inv_h2,
-            particle_count,
+            grid_h,
             max_depth_cells,
             pair_capacity,
             near_clip,
@@ -408,12 +411,8 @@ fn raycast_structs_match_wgsl() {
             surface_inv_h2,
             surface_iso,
             surface_opacity,
-            grid_h,
             ambient,
-            specular,
-            _pad1,
-            _pad2,
-            _pad3
+            specular
         ]
     );
     assert_layout!(

@@ -17,7 +17,8 @@ struct RaycastParams {
     // Kernel support radius h of the rendered particles, and 1 / h².
     h: f32,
     inv_h2: f32,
-    particle_count: u32,
+    // Radius the grid assigns particles with: h, or max(h, h_s) with the surface.
+    grid_h: f32,
     // Depth cells (M_z) the grid buffers hold at most.
     max_depth_cells: u32,
     // Particle–cell pairs the pair buffer holds.
@@ -48,13 +49,8 @@ struct RaycastParams {
     surface_inv_h2: f32,
     surface_iso: f32,
     surface_opacity: f32,
-    // Radius the grid assigns particles with: h, or max(h, h_s) with the surface.
-    grid_h: f32,
     ambient: f32,
     specular: f32,
-    _pad1: f32,
-    _pad2: f32,
-    _pad3: f32,
 }
 
 // The RC_* flag bits of RaycastParams.flags, RC_SUPER_PIXEL, RC_WG, RC_PAIR_NEXT/INDEX,

@@ -264,13 +264,16 @@ impl LiveScene {
                     ctx,
                     encoder,
                     &solver.flux_sources(),
+                    &solver.particles,
                     &settings.feathers,
                     Some(&mut self.timer),
                 )
                 .map_err(anyhow::Error::msg)?;
-            feathers = self
-                .tracer
-                .lines(&settings.feathers, concentration_ref(&solver.particles));
+            feathers = crate::render::feathers::FeatherDraw::traced(
+                &self.tracer,
+                &settings.feathers,
+                concentration_ref(&solver.particles),
+            );
         }
         let (particles, fields) = match (&self.solver, &self.still) {
             (Some(s), _) => (&s.particles, Some(s.fields())),

@@ -157,6 +157,7 @@ pub fn run(
                         &ctx,
                         &mut encoder,
                         &solver.flux_sources(),
+                        &solver.particles,
                         &f,
                         Some(&mut timer),
                     )
@@ -201,7 +202,11 @@ pub fn run(
                         },
                         fields: Some(solver.fields()),
                         feathers: if with {
-                            tracer.lines(&f, concentration_ref)
+                            crate::render::feathers::FeatherDraw::traced(
+                                &tracer,
+                                &f,
+                                concentration_ref,
+                            )
                         } else {
                             None
                         },

@@ -4,10 +4,12 @@
 use glam::Vec3;
 
 use super::decompose::FluxKind;
-use super::gpu_types::{StreamVertex, TraceParams};
-use crate::gpu::{shaders, GpuContext, GpuTimer};
+use super::gpu_types::{StreamVertex, TraceParams, FEATHER_WG};
+use crate::gpu::pass::{storage_read, storage_rw, uniform, ComputeKernel, Shader};
+use crate::gpu::{GpuContext, GpuTimer, LiveArgs, ShaderError};
 use crate::settings::FeatherSettings;
 use crate::sim::gpu::FluxSources;
+use crate::sim::ParticleBuffers;
 
 use super::trace::STAGNATION_SPEED;
 
@@ -72,12 +74,78 @@ pub fn kind_index(kind: FluxKind) -> u32 {
 /// RK4 steps one `advance` dispatch takes (STEPS_PER_DISPATCH in feathers_trace.wgsl).
 pub const STEPS_PER_DISPATCH: u32 = 4;
 
-/// Owns the trace pipelines (seed, advance, finish) and the line buffers.
+/// The traced lines of the last trace, as a renderer draws them: the line buffers, the draw
+/// lists the trace appended and their indirect draws.
+pub struct FeatherLines<'a> {
+    /// `shape.seeds × shape.max_points` [`StreamVertex`] slots, line s from s · max_points.
+    pub points: &'a wgpu::Buffer,
+    /// Points written per line.
+    pub lengths: &'a wgpu::Buffer,
+    /// The point slot of every tube segment's first point, and of every barb point.
+    pub segments: &'a wgpu::Buffer,
+    pub barb_points: &'a wgpu::Buffer,
+    /// Two indirect draws: tubes at byte 0 ([`TUBE_VERTICES`] per segment), barbs at 16
+    /// ([`BARB_VERTICES`] per barb point).
+    pub draw_args: &'a wgpu::Buffer,
+    pub shape: TraceShape,
+}
+
+/// The trace kernels (shaders/feathers_trace.wgsl) with their checked layouts; bound to the
+/// solver's buffers at each trace.
+struct TraceKernels {
+    prepare: ComputeKernel,
+    seed: ComputeKernel,
+    advance: ComputeKernel,
+    finish: ComputeKernel,
+}
+
+impl TraceKernels {
+    fn new(ctx: &GpuContext) -> Result<Self, ShaderError> {
+        let shader = Shader::new(ctx, "feathers_trace.wgsl", &wgsl_constants())?;
+        // seed and advance trace lines through the flux lookups.
+        let tracing = [
+            uniform("params"),
+            uniform("feather"),
+            storage_read("cells"),
+            storage_rw("points"),
+            storage_rw("lengths"),
+            storage_rw("flux_particles"),
+        ];
+        Ok(Self {
+            prepare: shader.compute(
+                ctx,
+                "prepare",
+                &[
+                    uniform("params"),
+                    storage_read("position"),
+                    storage_read("velocity"),
+                    storage_read("concentration"),
+                    storage_read("fields"),
+                    storage_read("jd"),
+                    storage_rw("flux_particles"),
+                    storage_read("live"),
+                ],
+            )?,
+            seed: shader.compute(ctx, "seed", &tracing)?,
+            advance: shader.compute(ctx, "advance", &tracing)?,
+            finish: shader.compute(
+                ctx,
+                "finish",
+                &[
+                    uniform("feather"),
+                    storage_rw("lengths"),
+                    storage_rw("segments"),
+                    storage_rw("barb_points"),
+                    storage_rw("draw_args"),
+                ],
+            )?,
+        })
+    }
+}
+
+/// Owns the trace pipelines (prepare, seed, advance, finish) and the line buffers.
 pub struct FeatherTracer {
-    layout: wgpu::BindGroupLayout,
-    seed: wgpu::ComputePipeline,
-    advance: wgpu::ComputePipeline,
-    finish: wgpu::ComputePipeline,
+    kernels: TraceKernels,
     params: wgpu::Buffer,
     points: wgpu::Buffer,
     lengths: wgpu::Buffer,
@@ -86,12 +154,18 @@ pub struct FeatherTracer {
     segments: wgpu::Buffer,
     barb_points: wgpu::Buffer,
     draw_args: wgpu::Buffer,
-    /// Each particle's lookup data, gathered by `prepare` (48 bytes per particle).
+    /// Each particle's lookup data, gathered by `prepare` (48 bytes per particle, for the
+    /// capacity of the particle buffers).
     flux_particles: wgpu::Buffer,
-    prepare: wgpu::ComputePipeline,
+    /// The indirect dispatch of `prepare` over the live particles, and the count buffer it
+    /// follows.
+    live: Option<(wgpu::Buffer, LiveArgs)>,
     /// Shape of the last trace (None before any, or when the last had no sources).
     traced: Option<TraceShape>,
 }
+
+/// Bytes of one particle's lookup data (`FluxParticle` in feathers_trace.wgsl).
+const FLUX_PARTICLE_BYTES: u64 = 48;
 
 fn storage(ctx: &GpuContext, label: &str, bytes: u64) -> wgpu::Buffer {
     ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -106,58 +180,8 @@ fn storage(ctx: &GpuContext, label: &str, bytes: u64) -> wgpu::Buffer {
 
 impl FeatherTracer {
     pub fn new(ctx: &GpuContext) -> Self {
-        let source = shaders::source("feathers_trace.wgsl", &wgsl_constants())
-            .expect("compiled-in shaders compose");
-        let module = crate::gpu::shader_module(&ctx.device, "feathers_trace.wgsl", &source);
-        // One explicit layout for the three entry points (each uses a subset).
-        let entry = |binding: u32, ty: wgpu::BufferBindingType| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let entries: Vec<_> = (0..14)
-            .map(|b| {
-                entry(
-                    b,
-                    match b {
-                        0 | 1 => wgpu::BufferBindingType::Uniform,
-                        2..=7 => wgpu::BufferBindingType::Storage { read_only: true },
-                        _ => wgpu::BufferBindingType::Storage { read_only: false },
-                    },
-                )
-            })
-            .collect();
-        let layout = ctx
-            .device
-            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("feathers trace"),
-                entries: &entries,
-            });
-        let pipeline_layout = ctx
-            .device
-            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("feathers trace"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            });
-        let pipeline = |entry: &str| {
-            ctx.device
-                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(entry),
-                    layout: Some(&pipeline_layout),
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    cache: None,
-                })
-        };
-        let (seed, advance, finish) = (pipeline("seed"), pipeline("advance"), pipeline("finish"));
-        let prepare = pipeline("prepare");
+        let kernels = TraceKernels::new(ctx)
+            .unwrap_or_else(|e| panic!("stream feather trace passes: {e}"));
         let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("feathers trace params"),
             size: std::mem::size_of::<TraceParams>() as u64,
@@ -165,12 +189,8 @@ impl FeatherTracer {
             mapped_at_creation: false,
         });
         Self {
-            layout,
-            seed,
-            advance,
-            finish,
-            prepare,
-            flux_particles: storage(ctx, "feathers flux particles", 48),
+            kernels,
+            flux_particles: storage(ctx, "feathers flux particles", FLUX_PARTICLE_BYTES),
             params,
             points: storage(ctx, "feathers points", 64 * 2),
             lengths: storage(ctx, "feathers lengths", 4),
@@ -185,6 +205,7 @@ impl FeatherTracer {
                     | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             }),
+            live: None,
             traced: None,
         }
     }
@@ -194,13 +215,16 @@ impl FeatherTracer {
         shape.seeds as u64 * shape.max_points as u64 * std::mem::size_of::<StreamVertex>() as u64
     }
 
-    /// Records the trace of every seed into `encoder`. Grows the line buffers as needed; a
-    /// shape beyond the device's binding size is an error naming the settings to lower.
+    /// Records the trace of every seed into `encoder`, through the fluxes of `sources` for
+    /// the live particles of `particles` (the solver's: `particles.live` holds the count the
+    /// lookups gather). Grows the line buffers as needed; a shape beyond the device's binding
+    /// size is an error naming the settings to lower.
     pub fn trace(
         &mut self,
         ctx: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
         sources: &FluxSources<'_>,
+        particles: &ParticleBuffers,
         settings: &FeatherSettings,
         timer: Option<&mut GpuTimer>,
     ) -> Result<TraceShape, String> {
@@ -255,71 +279,88 @@ impl FeatherTracer {
         };
         ctx.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
-        if !sources.steps_taken || sources.particle_count == 0 {
+        if !sources.steps_taken {
             // No fluxes yet: no lines.
             encoder.clear_buffer(&self.lengths, 0, None);
             self.traced = Some(shape);
             return Ok(shape);
         }
-        let particle_bytes = sources.particle_count as u64 * 48;
+        // Room for every particle the buffers can hold, allocated once per capacity.
+        let particle_bytes = particles.capacity as u64 * FLUX_PARTICLE_BYTES;
         if particle_bytes > self.flux_particles.size() {
             if particle_bytes > limit {
                 return Err(format!(
                     "stream feathers: {} particles need {} MiB of lookup data, more than a GPU \
                      binding holds ({} MiB)",
-                    sources.particle_count,
+                    particles.capacity,
                     particle_bytes >> 20,
                     limit >> 20
                 ));
             }
             self.flux_particles = storage(ctx, "feathers flux particles", particle_bytes);
         }
-        let entries = [
-            sources.params,
-            &self.params,
-            sources.cells,
-            sources.position,
-            sources.velocity,
-            sources.concentration,
-            sources.fields,
-            sources.jd,
-            &self.points,
-            &self.lengths,
-            &self.segments,
-            &self.barb_points,
-            &self.draw_args,
-            &self.flux_particles,
+        if self.live.as_ref().is_none_or(|(b, _)| *b != particles.live) {
+            let args = LiveArgs::new(
+                ctx,
+                "feathers live particles",
+                &particles.live,
+                FEATHER_WG,
+                0,
+            )
+            .map_err(|e| e.to_string())?;
+            self.live = Some((particles.live.clone(), args));
+        }
+        let (_, live) = self.live.as_ref().expect("made above");
+        let k = &self.kernels;
+        let bind = |kernel: &ComputeKernel, buffers: &[(&str, &wgpu::Buffer)]| {
+            kernel.bind(ctx, buffers).map_err(|e| e.to_string())
+        };
+        let prepare = bind(
+            &k.prepare,
+            &[
+                ("params", sources.params),
+                ("position", sources.position),
+                ("velocity", sources.velocity),
+                ("concentration", sources.concentration),
+                ("fields", sources.fields),
+                ("jd", sources.jd),
+                ("flux_particles", &self.flux_particles),
+                ("live", &particles.live),
+            ],
+        )?;
+        let tracing = [
+            ("params", sources.params),
+            ("feather", &self.params),
+            ("cells", sources.cells),
+            ("points", &self.points),
+            ("lengths", &self.lengths),
+            ("flux_particles", &self.flux_particles),
         ];
-        let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("feathers trace"),
-            layout: &self.layout,
-            entries: &entries
-                .iter()
-                .enumerate()
-                .map(|(i, b)| wgpu::BindGroupEntry {
-                    binding: i as u32,
-                    resource: b.as_entire_binding(),
-                })
-                .collect::<Vec<_>>(),
-        });
+        let seed = bind(&k.seed, &tracing)?;
+        let advance = bind(&k.advance, &tracing)?;
+        let finish = bind(
+            &k.finish,
+            &[
+                ("feather", &self.params),
+                ("lengths", &self.lengths),
+                ("segments", &self.segments),
+                ("barb_points", &self.barb_points),
+                ("draw_args", &self.draw_args),
+            ],
+        )?;
         let timestamp_writes = timer.and_then(|t| t.compute_pass_writes("feathers trace"));
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("feathers trace"),
             timestamp_writes,
         });
-        pass.set_bind_group(0, &group, &[]);
-        let (px, py) = crate::sim::gpu_types::dispatch_2d(sources.particle_count.div_ceil(64));
-        pass.set_pipeline(&self.prepare);
-        pass.dispatch_workgroups(px, py, 1);
-        let groups = shape.seeds.div_ceil(64);
-        pass.set_pipeline(&self.seed);
-        pass.dispatch_workgroups(groups, 1, 1);
-        pass.set_pipeline(&self.advance);
+        live.encode(&mut pass);
+        live.dispatch(&mut pass, &prepare);
+        let groups = shape.seeds.div_ceil(FEATHER_WG);
+        seed.dispatch(&mut pass, groups, 1, 1);
         for _ in 0..(shape.max_points - 1).div_ceil(STEPS_PER_DISPATCH) {
-            pass.dispatch_workgroups(groups, 1, 1);
+            advance.dispatch(&mut pass, groups, 1, 1);
         }
-        pass.set_pipeline(&self.finish);
-        pass.dispatch_workgroups(groups, 1, 1);
+        finish.dispatch(&mut pass, groups, 1, 1);
         drop(pass);
         self.traced = Some(shape);
         Ok(shape)
@@ -330,21 +371,15 @@ impl FeatherTracer {
         self.traced
     }
 
-    /// What the renderer draws from this tracer's last trace.
-    pub fn lines<'a>(
-        &'a self,
-        settings: &'a FeatherSettings,
-        concentration_ref: f32,
-    ) -> Option<crate::render::feathers::FeatherLines<'a>> {
-        Some(crate::render::feathers::FeatherLines {
+    /// The lines of the last trace, for a renderer to draw (none before the first trace).
+    pub fn lines(&self) -> Option<FeatherLines<'_>> {
+        Some(FeatherLines {
             points: &self.points,
             lengths: &self.lengths,
             segments: &self.segments,
             barb_points: &self.barb_points,
             draw_args: &self.draw_args,
             shape: self.traced?,
-            settings,
-            concentration_ref,
         })
     }
 
@@ -382,10 +417,9 @@ impl FeatherTracer {
 }
 
 /// The WGSL prelude of the feather passes: the solver's constants (the trace reads its
-/// buffers) and the feathers' own. The shaders declare none of these.
+/// buffers) and the feathers' own; the draw adds its flags (`render::feathers`). The shaders
+/// declare none of these.
 pub fn wgsl_constants() -> Vec<crate::gpu::Constant> {
-    use super::decompose::FluxKind;
-    use super::gpu_types::{DRAW_COLOR_BY_FLUX, FEATHER_WG};
     use crate::gpu::Constant;
     crate::sim::gpu_types::WGSL_CONSTANTS
         .iter()
@@ -400,7 +434,6 @@ pub fn wgsl_constants() -> Vec<crate::gpu::Constant> {
             Constant::u32("BARB_EVERY", BARB_EVERY),
             Constant::u32("STEPS_PER_DISPATCH", STEPS_PER_DISPATCH),
             Constant::u32("SIDES", TUBE_SIDES),
-            Constant::u32("DRAW_COLOR_BY_FLUX", DRAW_COLOR_BY_FLUX),
             Constant::f32("BARB_LENGTH", super::barbs::BARB_LENGTH as f32),
             Constant::f32(
                 "MAX_RELATIVE_LENGTH",

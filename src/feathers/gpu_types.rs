@@ -1,6 +1,6 @@
-//! `#[repr(C)]` twins of the stream feather structs in shaders/common/feathers.wgsl,
-//! shaders/feathers_trace.wgsl and shaders/feathers_draw.wgsl (keep in sync; tests/shaders.rs
-//! checks sizes and offsets).
+//! `#[repr(C)]` twins of the stream feather structs in shaders/common/feathers.wgsl and
+//! shaders/feathers_trace.wgsl (keep in sync; tests/shaders.rs checks sizes and offsets). The
+//! draw's parameters are the renderer's (`render::feathers::DrawParams`).
 
 use bytemuck::{Pod, Zeroable};
 
@@ -43,32 +43,6 @@ pub struct TraceParams {
     pub _pad0: f32,
     pub _pad1: f32,
 }
-
-/// `DrawParams` in feathers_draw.wgsl.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct DrawParams {
-    pub view: [[f32; 4]; 4],
-    pub proj: [[f32; 4]; 4],
-    pub light: [f32; 3],
-    pub ambient: f32,
-    pub base_color: [f32; 3],
-    pub specular: f32,
-    pub tube_radius: f32,
-    pub concentration_ref: f32,
-    pub arrow_period: f32,
-    pub barb_scale: f32,
-    pub epsilon: f32,
-    pub max_diffusive_speed: f32,
-    pub kind: u32,
-    pub flags: u32,
-    pub size: [u32; 2],
-    pub max_points: u32,
-    pub seed_count: u32,
-}
-
-/// `DRAW_COLOR_BY_FLUX` in feathers_draw.wgsl.
-pub const DRAW_COLOR_BY_FLUX: u32 = 1;
 
 /// Threads per workgroup of the trace passes.
 pub const FEATHER_WG: u32 = 64;

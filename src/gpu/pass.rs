@@ -82,12 +82,23 @@ pub struct Shader {
     pub file: String,
     pub source: String,
     pub module: wgpu::ShaderModule,
-    /// Per entry point: its name and the resource globals it uses.
-    entries: Vec<(String, Vec<Reflected>)>,
+    /// Per entry point: its name, its stage and the resource globals it uses.
+    entries: Vec<EntryUses>,
 }
 
 /// The resource globals each entry point of `source` uses (naga's analysis of the module).
 pub fn reflect(file: &str, source: &str) -> Result<Vec<(String, Vec<Reflected>)>, ShaderError> {
+    Ok(reflect_with_stages(file, source)?
+        .into_iter()
+        .map(|(name, _, globals)| (name, globals))
+        .collect())
+}
+
+/// An entry point's name, its stage and the resource globals it uses.
+type EntryUses = (String, wgpu::ShaderStages, Vec<Reflected>);
+
+/// [`reflect`] with the stage of each entry point.
+fn reflect_with_stages(file: &str, source: &str) -> Result<Vec<EntryUses>, ShaderError> {
     let invalid = |message: String| ShaderError::Invalid {
         file: file.to_string(),
         message,
@@ -131,7 +142,12 @@ pub fn reflect(file: &str, source: &str) -> Result<Vec<(String, Vec<Reflected>)>
                 kind,
             });
         }
-        out.push((entry.name.clone(), globals));
+        let stage = match entry.stage {
+            naga::ShaderStage::Vertex => wgpu::ShaderStages::VERTEX,
+            naga::ShaderStage::Fragment => wgpu::ShaderStages::FRAGMENT,
+            _ => wgpu::ShaderStages::COMPUTE,
+        };
+        out.push((entry.name.clone(), stage, globals));
     }
     Ok(out)
 }
@@ -145,7 +161,7 @@ impl Shader {
 
     /// A shader from composed WGSL text (tests provoke binding errors with this).
     pub fn from_source(ctx: &GpuContext, file: &str, source: String) -> Result<Self, ShaderError> {
-        let entries = reflect(file, &source)?;
+        let entries = reflect_with_stages(file, &source)?;
         let module = super::shader_module(&ctx.device, file, &source);
         Ok(Self {
             file: file.to_string(),
@@ -159,8 +175,8 @@ impl Shader {
     pub fn uses(&self, entry: &str) -> Result<&[Reflected], ShaderError> {
         self.entries
             .iter()
-            .find(|(n, _)| n == entry)
-            .map(|(_, g)| g.as_slice())
+            .find(|(n, _, _)| n == entry)
+            .map(|(_, _, g)| g.as_slice())
             .ok_or_else(|| ShaderError::Binding {
                 file: self.file.clone(),
                 entry: entry.to_string(),
@@ -168,7 +184,7 @@ impl Shader {
                     "no such entry point (it has: {})",
                     self.entries
                         .iter()
-                        .map(|(n, _)| n.as_str())
+                        .map(|(n, _, _)| n.as_str())
                         .collect::<Vec<_>>()
                         .join(", ")
                 ),
@@ -237,7 +253,9 @@ impl Shader {
                 .iter()
                 .map(|r| wgpu::BindGroupLayoutEntry {
                     binding: r.binding,
-                    visibility,
+                    // Visible to the stages whose entry points use it (a writable storage
+                    // buffer of a fragment shader must not be visible to the vertex stage).
+                    visibility: visibility & self.stages_using(entries, r),
                     ty: binding_type(r.kind),
                     count: None,
                 })
@@ -271,6 +289,14 @@ impl Shader {
             names,
             pipeline_layout,
         })
+    }
+
+    /// The stages of those of `entries` that use `global`.
+    fn stages_using(&self, entries: &[&str], global: &Reflected) -> wgpu::ShaderStages {
+        self.entries
+            .iter()
+            .filter(|(n, _, g)| entries.contains(&n.as_str()) && g.contains(global))
+            .fold(wgpu::ShaderStages::NONE, |all, (_, stage, _)| all | *stage)
     }
 
     /// A compute pass for `entry` with exactly `bindings`.

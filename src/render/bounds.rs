@@ -5,7 +5,8 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
 use super::particles::CameraUniform;
-use crate::gpu::{shader_module, shaders, GpuContext};
+use crate::gpu::pass::{uniform, BindGroups, Shader};
+use crate::gpu::GpuContext;
 use crate::settings::Boundary;
 
 /// Keep in sync with `BoundsParams` in shaders/bounds.wgsl.
@@ -61,7 +62,7 @@ pub fn boundary_lines(boundaries: &[Boundary]) -> Vec<[Vec3; 2]> {
 /// Owns the line pipeline and the vertex buffer of the current boundaries.
 pub struct BoundsRenderer {
     pipeline: wgpu::RenderPipeline,
-    bind_group: wgpu::BindGroup,
+    groups: BindGroups,
     camera: wgpu::Buffer,
     params: wgpu::Buffer,
     vertices: Option<wgpu::Buffer>,
@@ -77,21 +78,18 @@ impl BoundsRenderer {
         depth_format: wgpu::TextureFormat,
     ) -> Self {
         let device = &ctx.device;
-        let uniform_entry = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("bounds"),
-            entries: &[uniform_entry(0), uniform_entry(1)],
-        });
-        let uniform = |label, size: usize| {
+        let (shader, layout) = Shader::new(ctx, "bounds.wgsl", &[])
+            .and_then(|shader| {
+                let layout = shader.layout(
+                    ctx,
+                    &["vs_main", "fs_main"],
+                    wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    &[uniform("camera"), uniform("params")],
+                )?;
+                Ok((shader, layout))
+            })
+            .unwrap_or_else(|e| panic!("boundary outline pass: {e}"));
+        let buffer = |label, size: usize| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size: size as u64,
@@ -99,37 +97,16 @@ impl BoundsRenderer {
                 mapped_at_creation: false,
             })
         };
-        let camera = uniform("bounds camera", std::mem::size_of::<CameraUniform>());
-        let params = uniform("bounds params", std::mem::size_of::<BoundsParams>());
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("bounds"),
-            layout: &layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: camera.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: params.as_entire_binding(),
-                },
-            ],
-        });
-        let module = shader_module(
-            device,
-            "bounds.wgsl",
-            &shaders::source("bounds.wgsl", &[]).expect("compiled-in shaders compose"),
-        );
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("bounds"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
+        let camera = buffer("bounds camera", std::mem::size_of::<CameraUniform>());
+        let params = buffer("bounds params", std::mem::size_of::<BoundsParams>());
+        let groups = layout
+            .bind_buffers(ctx, &[("camera", &camera), ("params", &params)])
+            .unwrap_or_else(|e| panic!("boundary outline pass: {e}"));
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("bounds"),
-            layout: Some(&pipeline_layout),
+            layout: Some(&layout.pipeline_layout),
             vertex: wgpu::VertexState {
-                module: &module,
+                module: &shader.module,
                 entry_point: Some("vs_main"),
                 compilation_options: Default::default(),
                 buffers: &[Some(wgpu::VertexBufferLayout {
@@ -151,7 +128,7 @@ impl BoundsRenderer {
             }),
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
-                module: &module,
+                module: &shader.module,
                 entry_point: Some("fs_main"),
                 compilation_options: Default::default(),
                 targets: &[Some(color_format.into())],
@@ -161,7 +138,7 @@ impl BoundsRenderer {
         });
         Self {
             pipeline,
-            bind_group,
+            groups,
             camera,
             params,
             vertices: None,
@@ -207,7 +184,7 @@ impl BoundsRenderer {
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
         if let Some(v) = &self.vertices {
             pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &self.bind_group, &[]);
+            self.groups.set_render(pass);
             pass.set_vertex_buffer(0, v.slice(..));
             pass.draw(0..self.vertex_count, 0..1);
         }

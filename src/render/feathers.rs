@@ -1,14 +1,16 @@
 //! Stream feathers drawn (dissertation Sec. 6.4, shaders/feathers_draw.wgsl): tubes with arrows
 //! and barbs expanded in the vertex shader from the traced lines of
-//! [`crate::feathers::gpu::FeatherTracer`], depth-tested with the rest of the scene. Each
-//! fragment also records its view depth in the clip buffer, where the volume ray casting stops.
+//! [`crate::feathers::gpu::FeatherTracer`] ([`FeatherLines`]), depth-tested with the rest of the
+//! scene. Each fragment also records its view depth in the clip buffer, where the volume ray
+//! casting stops.
 
+use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
 use super::particles::CameraUniform;
-use crate::feathers::gpu::{kind_index, TraceShape};
-use crate::feathers::gpu_types::{DrawParams, DRAW_COLOR_BY_FLUX};
-use crate::gpu::{shader_module, shaders, GpuContext};
+use crate::feathers::gpu::{kind_index, FeatherLines, FeatherTracer, TraceShape};
+use crate::gpu::pass::{storage_read, storage_rw, uniform, BindGroups, PassLayout, Shader};
+use crate::gpu::{Constant, GpuContext};
 use crate::settings::{FeatherSettings, RenderSettings};
 
 /// Integration time per arrow at arrow_scale 1 (s).
@@ -16,26 +18,70 @@ pub const ARROW_PERIOD: f32 = 0.1;
 /// Tube colour when not coloured by flux (sRGB).
 const BASE_COLOR: [f32; 3] = [0.85, 0.85, 0.8];
 
-/// The traced lines a frame draws.
-pub struct FeatherLines<'a> {
-    pub points: &'a wgpu::Buffer,
-    pub lengths: &'a wgpu::Buffer,
-    /// The tracer's draw lists and indirect draws (tubes at byte 0, barbs at 16).
-    pub segments: &'a wgpu::Buffer,
-    pub barb_points: &'a wgpu::Buffer,
-    pub draw_args: &'a wgpu::Buffer,
-    pub shape: TraceShape,
+/// `DrawParams` in feathers_draw.wgsl (keep in sync; tests/shaders.rs checks the layout).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct DrawParams {
+    pub view: [[f32; 4]; 4],
+    pub proj: [[f32; 4]; 4],
+    pub light: [f32; 3],
+    pub ambient: f32,
+    pub base_color: [f32; 3],
+    pub specular: f32,
+    pub tube_radius: f32,
+    pub concentration_ref: f32,
+    pub arrow_period: f32,
+    pub barb_scale: f32,
+    pub epsilon: f32,
+    pub max_diffusive_speed: f32,
+    pub kind: u32,
+    pub flags: u32,
+    pub size: [u32; 2],
+    pub max_points: u32,
+    pub seed_count: u32,
+}
+
+/// `DrawParams::flags`: colour the tubes by flux instead of [`BASE_COLOR`].
+pub const DRAW_COLOR_BY_FLUX: u32 = 1;
+
+/// The prelude of feathers_draw.wgsl: the feathers' constants (tube sides, barbs) and the
+/// draw's flags.
+pub fn wgsl_constants() -> Vec<Constant> {
+    let mut constants = crate::feathers::gpu::wgsl_constants();
+    constants.push(Constant::u32("DRAW_COLOR_BY_FLUX", DRAW_COLOR_BY_FLUX));
+    constants
+}
+
+/// What a frame draws of the stream feathers: the traced lines and how to draw them.
+pub struct FeatherDraw<'a> {
+    pub lines: FeatherLines<'a>,
     pub settings: &'a FeatherSettings,
     /// Concentration at which a tube has `tube_radius` (the data's largest).
     pub concentration_ref: f32,
 }
 
+impl<'a> FeatherDraw<'a> {
+    /// The last trace of `tracer` drawn with `settings` (none before the first trace).
+    pub fn traced(
+        tracer: &'a FeatherTracer,
+        settings: &'a FeatherSettings,
+        concentration_ref: f32,
+    ) -> Option<Self> {
+        Some(Self {
+            lines: tracer.lines()?,
+            settings,
+            concentration_ref,
+        })
+    }
+}
+
 pub struct FeatherRenderer {
-    layout: wgpu::BindGroupLayout,
+    layout: PassLayout,
     tube: wgpu::RenderPipeline,
     barb: wgpu::RenderPipeline,
     params: wgpu::Buffer,
-    group: Option<(wgpu::BindGroup, [wgpu::Buffer; 5])>,
+    /// The bind groups and the buffers they point at (lines and clip buffer).
+    group: Option<(BindGroups, [wgpu::Buffer; 5])>,
     draw_args: Option<wgpu::Buffer>,
     shape: TraceShape,
 }
@@ -47,52 +93,32 @@ impl FeatherRenderer {
         depth_format: wgpu::TextureFormat,
     ) -> Self {
         let device = &ctx.device;
-        let entry = |binding: u32, visibility: wgpu::ShaderStages, ty: wgpu::BufferBindingType| {
-            wgpu::BindGroupLayoutEntry {
-                binding,
-                visibility,
-                ty: wgpu::BindingType::Buffer {
-                    ty,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }
-        };
-        let vf = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
-        let read = wgpu::BufferBindingType::Storage { read_only: true };
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("feathers draw"),
-            entries: &[
-                entry(0, vf, wgpu::BufferBindingType::Uniform),
-                entry(1, wgpu::ShaderStages::VERTEX, read),
-                entry(2, wgpu::ShaderStages::VERTEX, read),
-                entry(
-                    3,
-                    wgpu::ShaderStages::FRAGMENT,
-                    wgpu::BufferBindingType::Storage { read_only: false },
-                ),
-                entry(4, wgpu::ShaderStages::VERTEX, read),
-                entry(5, wgpu::ShaderStages::VERTEX, read),
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("feathers draw"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let source = shaders::source(
-            "feathers_draw.wgsl",
-            &crate::feathers::gpu::wgsl_constants(),
-        )
-        .expect("compiled-in shaders compose");
-        let module = shader_module(device, "feathers_draw.wgsl", &source);
+        let shader = Shader::new(ctx, "feathers_draw.wgsl", &wgsl_constants())
+            .and_then(|shader| {
+                // One layout for both pipelines (each vertex entry reads its own draw list).
+                let layout = shader.layout(
+                    ctx,
+                    &["tube_vs", "barb_vs", "feathers_fs"],
+                    wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    &[
+                        uniform("draw"),
+                        storage_read("points"),
+                        storage_read("lengths"),
+                        storage_rw("tube_depth"),
+                        storage_read("segments"),
+                        storage_read("barb_points"),
+                    ],
+                )?;
+                Ok((shader, layout))
+            });
+        let (shader, layout) =
+            shader.unwrap_or_else(|e| panic!("stream feather draw pass: {e}"));
         let pipeline = |label: &str, vs: &str| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
-                layout: Some(&pipeline_layout),
+                layout: Some(&layout.pipeline_layout),
                 vertex: wgpu::VertexState {
-                    module: &module,
+                    module: &shader.module,
                     entry_point: Some(vs),
                     compilation_options: Default::default(),
                     buffers: &[],
@@ -112,7 +138,7 @@ impl FeatherRenderer {
                 }),
                 multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
-                    module: &module,
+                    module: &shader.module,
                     entry_point: Some("feathers_fs"),
                     compilation_options: Default::default(),
                     targets: &[Some(color_format.into())],
@@ -143,18 +169,19 @@ impl FeatherRenderer {
         }
     }
 
-    /// Uploads the frame's parameters and binds `lines` and the clip buffer `tube_depth`
-    /// (`size.0 × size.1` u32, cleared by the caller).
+    /// Uploads the frame's parameters and binds the lines of `feathers` and the clip buffer
+    /// `tube_depth` (`size.0 × size.1` u32, cleared by the caller).
     pub fn prepare(
         &mut self,
         ctx: &GpuContext,
         camera: &CameraUniform,
         size: (u32, u32),
         render: &RenderSettings,
-        lines: &FeatherLines<'_>,
+        feathers: &FeatherDraw<'_>,
         tube_depth: &wgpu::Buffer,
     ) {
-        let f = lines.settings;
+        let f = feathers.settings;
+        let lines = &feathers.lines;
         let l = Vec3::from(render.light_direction).normalize_or(Vec3::Z);
         let params = DrawParams {
             view: camera.view,
@@ -164,7 +191,7 @@ impl FeatherRenderer {
             base_color: BASE_COLOR.map(super::srgb_to_linear),
             specular: render.specular,
             tube_radius: f.tube_radius,
-            concentration_ref: lines.concentration_ref,
+            concentration_ref: feathers.concentration_ref,
             arrow_period: ARROW_PERIOD * f.arrow_scale,
             barb_scale: f.barb_scale,
             epsilon: f.epsilon,
@@ -189,37 +216,21 @@ impl FeatherRenderer {
             lines.barb_points.clone(),
         ];
         if self.group.as_ref().is_none_or(|(_, k)| *k != key) {
-            let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("feathers draw"),
-                layout: &self.layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: self.params.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: lines.points.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: lines.lengths.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: tube_depth.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 4,
-                        resource: lines.segments.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 5,
-                        resource: lines.barb_points.as_entire_binding(),
-                    },
-                ],
-            });
-            self.group = Some((group, key));
+            let groups = self
+                .layout
+                .bind_buffers(
+                    ctx,
+                    &[
+                        ("draw", &self.params),
+                        ("points", lines.points),
+                        ("lengths", lines.lengths),
+                        ("tube_depth", tube_depth),
+                        ("segments", lines.segments),
+                        ("barb_points", lines.barb_points),
+                    ],
+                )
+                .unwrap_or_else(|e| panic!("stream feather draw pass: {e}"));
+            self.group = Some((groups, key));
         }
         self.shape = lines.shape;
         self.draw_args = Some(lines.draw_args.clone());
@@ -227,7 +238,7 @@ impl FeatherRenderer {
 
     /// Draws the tubes and barbs of the last prepared lines.
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
-        let (Some((group, _)), Some(args)) = (&self.group, &self.draw_args) else {
+        let (Some((groups, _)), Some(args)) = (&self.group, &self.draw_args) else {
             return;
         };
         let TraceShape { seeds, max_points } = self.shape;
@@ -235,7 +246,7 @@ impl FeatherRenderer {
             return;
         }
         // Instance counts from the trace: only traced segments and barb points are drawn.
-        pass.set_bind_group(0, group, &[]);
+        groups.set_render(pass);
         pass.set_pipeline(&self.tube);
         pass.draw_indirect(args, 0);
         pass.set_pipeline(&self.barb);

@@ -2,7 +2,7 @@
 //! own target view; they differ only in the target and in where camera and settings come from.
 
 use super::bounds::BoundsRenderer;
-use super::feathers::{FeatherLines, FeatherRenderer};
+use super::feathers::{FeatherDraw, FeatherRenderer};
 use super::particles::{CameraUniform, ParticleParams, ParticleRenderer};
 use super::raycast::VolumeRenderer;
 use crate::camera::Camera;
@@ -26,7 +26,7 @@ pub struct FrameInputs<'a> {
     /// renderer's surface detection reads q. `None`: no particle counts as surface.
     pub fields: Option<&'a wgpu::Buffer>,
     /// Stream feathers traced for this frame (drawn first; the volume stops at them).
-    pub feathers: Option<FeatherLines<'a>>,
+    pub feathers: Option<FeatherDraw<'a>>,
 }
 
 /// Owns every pass and the depth buffer; composes them in a fixed order.
@@ -158,12 +158,7 @@ impl FrameRenderer {
         let s = frame.settings;
         let camera = CameraUniform::new(frame.camera, size.0, size.1);
         let range = frame.particles.range(s.color_by);
-        let params = ParticleParams::new(
-            s,
-            frame.particle_spacing,
-            [range.min, range.max],
-            frame.particles.count,
-        );
+        let params = ParticleParams::new(s, frame.particle_spacing, [range.min, range.max]);
         let bg = s.background.map(|c| srgb_to_linear(c) as f64);
         let clear = wgpu::Color {
             r: bg[0],
@@ -172,7 +167,7 @@ impl FrameRenderer {
             a: 1.0,
         };
         // Stream feathers first, into colour and depth, recording their depth for the volume.
-        let feathers = frame.feathers.as_ref().filter(|l| l.shape.seeds > 0);
+        let feathers = frame.feathers.as_ref().filter(|f| f.lines.shape.seeds > 0);
         let clip = feathers.map(|lines| {
             let tube_depth = self.tube_depth(ctx, size);
             encoder.clear_buffer(&tube_depth, 0, None);
@@ -207,6 +202,7 @@ impl FrameRenderer {
         match s.mode {
             RenderMode::Particles => self.particles.prepare(
                 ctx,
+                encoder,
                 &camera,
                 &params,
                 &s.colormap,
@@ -267,7 +263,7 @@ impl FrameRenderer {
             multiview_mask: None,
         });
         match s.mode {
-            RenderMode::Particles => self.particles.draw(&mut pass, frame.particles.count),
+            RenderMode::Particles => self.particles.draw(&mut pass),
             RenderMode::Volume | RenderMode::Surface | RenderMode::VolumeSurface => {}
         }
         if show_bounds {

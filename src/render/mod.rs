@@ -9,6 +9,7 @@ pub mod particles;
 pub mod raycast;
 pub mod reference;
 mod target;
+pub mod transfer;
 
 pub use frame::{FrameInputs, FrameRenderer, DEPTH_FORMAT};
 pub use target::{OffscreenTarget, OFFSCREEN_FORMAT};

@@ -6,7 +6,8 @@ use glam::{Mat4, Vec3};
 
 use super::colormap::ColorMap;
 use crate::camera::Camera;
-use crate::gpu::{shader_module, shaders, GpuContext};
+use crate::gpu::pass::{storage_read, uniform, BindGroups, PassLayout, Shader};
+use crate::gpu::{GpuContext, LiveArgs};
 use crate::settings::RenderSettings;
 use crate::sim::ParticleBuffers;
 
@@ -46,7 +47,8 @@ pub struct ParticleParams {
     pub range_max: f32,
     /// xyz: normalised direction towards the light (view space); w: ambient fraction.
     pub light: [f32; 4],
-    /// x: specular strength, y: shininess, z: live particle count.
+    /// x: specular strength, y: shininess; z, w unused (the draw follows the live count on
+    /// the GPU).
     pub shading: [f32; 4],
 }
 
@@ -59,7 +61,6 @@ impl ParticleParams {
         settings: &RenderSettings,
         particle_spacing: f32,
         auto_range: [f32; 2],
-        count: u32,
     ) -> Self {
         let range = if settings.range == [0.0, 0.0] {
             auto_range
@@ -75,42 +76,36 @@ impl ParticleParams {
             range_min: range[0],
             range_max: range[1],
             light: [l.x, l.y, l.z, settings.ambient.clamp(0.0, 1.0)],
-            shading: [settings.specular.max(0.0), SHININESS, count as f32, 0.0],
+            shading: [settings.specular.max(0.0), SHININESS, 0.0, 0.0],
         }
     }
 }
 
-/// Owns the impostor pipeline, its bind group layout and uniforms.
+/// Owns the impostor pipeline, its checked layout and uniforms.
 pub struct ParticleRenderer {
     pipeline: wgpu::RenderPipeline,
-    layout: wgpu::BindGroupLayout,
+    layout: PassLayout,
     camera: wgpu::Buffer,
     params: wgpu::Buffer,
     colormap: wgpu::Buffer,
     colormap_name: String,
-    /// Bind group for the particle buffers it was made with (rebuilt when they change).
-    /// The bind group and the particle and fields buffers it points at.
-    bind_group: Option<(wgpu::Buffer, wgpu::Buffer, wgpu::BindGroup)>,
+    /// What the last prepared particles are drawn with (rebuilt when their buffers change).
+    bound: Option<Bound>,
     /// Fields of particles without a solver (density 1000 kg/m³).
     no_fields: wgpu::Buffer,
 }
 
-fn entry(
-    binding: u32,
-    visibility: wgpu::ShaderStages,
-    ty: wgpu::BufferBindingType,
-) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Buffer {
-            ty,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
+/// The bind groups and the live-count draw of one set of particle buffers.
+struct Bound {
+    /// The particle position, live count and fields buffers the groups point at.
+    key: [wgpu::Buffer; 3],
+    groups: BindGroups,
+    /// One instance per live particle (`ParticleBuffers::live`), written on the GPU.
+    live: LiveArgs,
 }
+
+/// Vertices of one impostor quad (two triangles).
+const QUAD_VERTICES: u32 = 6;
 
 impl ParticleRenderer {
     pub fn new(
@@ -119,37 +114,31 @@ impl ParticleRenderer {
         depth_format: wgpu::TextureFormat,
     ) -> Self {
         let device = &ctx.device;
-        let vs = wgpu::ShaderStages::VERTEX;
-        let vf = wgpu::ShaderStages::VERTEX_FRAGMENT;
-        let ro = wgpu::BufferBindingType::Storage { read_only: true };
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("particles"),
-            entries: &[
-                entry(0, vf, wgpu::BufferBindingType::Uniform),
-                entry(1, vf, wgpu::BufferBindingType::Uniform),
-                entry(2, vs, ro),
-                entry(3, vs, ro),
-                entry(4, vs, ro),
-                entry(5, vs, ro),
-                entry(7, wgpu::ShaderStages::FRAGMENT, ro),
-                entry(8, vs, ro),
-            ],
-        });
-        let module = shader_module(
-            device,
-            "particles.wgsl",
-            &shaders::source("particles.wgsl", &[]).expect("compiled-in shaders compose"),
-        );
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("particles"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
+        let (shader, layout) = Shader::new(ctx, "particles.wgsl", &[])
+            .and_then(|shader| {
+                let layout = shader.layout(
+                    ctx,
+                    &["vs_main", "fs_main"],
+                    wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    &[
+                        uniform("camera"),
+                        uniform("params"),
+                        storage_read("positions"),
+                        storage_read("velocities"),
+                        storage_read("concentration"),
+                        storage_read("temperature"),
+                        storage_read("colormap"),
+                        storage_read("fields"),
+                    ],
+                )?;
+                Ok((shader, layout))
+            })
+            .unwrap_or_else(|e| panic!("particle impostor pass: {e}"));
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("particles"),
-            layout: Some(&pipeline_layout),
+            layout: Some(&layout.pipeline_layout),
             vertex: wgpu::VertexState {
-                module: &module,
+                module: &shader.module,
                 entry_point: Some("vs_main"),
                 compilation_options: Default::default(),
                 buffers: &[],
@@ -164,7 +153,7 @@ impl ParticleRenderer {
             }),
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
-                module: &module,
+                module: &shader.module,
                 entry_point: Some("fs_main"),
                 compilation_options: Default::default(),
                 targets: &[Some(color_format.into())],
@@ -205,7 +194,7 @@ impl ParticleRenderer {
             params: uniform("particle params", std::mem::size_of::<ParticleParams>()),
             colormap,
             colormap_name: String::new(),
-            bind_group: None,
+            bound: None,
         }
     }
 
@@ -224,10 +213,13 @@ impl ParticleRenderer {
         self.colormap_name = name.to_string();
     }
 
-    /// Draws every live particle into the current pass.
+    /// Uploads the frame's uniforms and records, into `encoder`, the draw arguments of every
+    /// live particle (from the count on the GPU) for [`Self::draw`].
+    #[allow(clippy::too_many_arguments)]
     pub fn prepare(
         &mut self,
         ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
         camera: &CameraUniform,
         params: &ParticleParams,
         colormap: &str,
@@ -240,44 +232,55 @@ impl ParticleRenderer {
             .write_buffer(&self.camera, 0, bytemuck::bytes_of(camera));
         ctx.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(params));
-        if self
-            .bind_group
-            .as_ref()
-            .is_none_or(|(b, f, _)| *b != particles.position || *f != fields)
-        {
-            fn e(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-                wgpu::BindGroupEntry {
-                    binding,
-                    resource: buffer.as_entire_binding(),
-                }
-            }
-            let bg = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("particles"),
-                layout: &self.layout,
-                entries: &[
-                    e(0, &self.camera),
-                    e(1, &self.params),
-                    e(2, &particles.position),
-                    e(3, &particles.velocity),
-                    e(4, &particles.concentration),
-                    e(5, &particles.temperature),
-                    e(7, &self.colormap),
-                    e(8, &fields),
-                ],
-            });
-            self.bind_group = Some((particles.position.clone(), fields, bg));
+        let key = [particles.position.clone(), particles.live.clone(), fields];
+        if self.bound.as_ref().is_none_or(|b| b.key != key) {
+            let bound = self
+                .layout
+                .bind_buffers(
+                    ctx,
+                    &[
+                        ("camera", &self.camera),
+                        ("params", &self.params),
+                        ("positions", &particles.position),
+                        ("velocities", &particles.velocity),
+                        ("concentration", &particles.concentration),
+                        ("temperature", &particles.temperature),
+                        ("colormap", &self.colormap),
+                        ("fields", &key[2]),
+                    ],
+                )
+                .and_then(|groups| {
+                    let live = LiveArgs::new(
+                        ctx,
+                        "particle impostors",
+                        &particles.live,
+                        1,
+                        QUAD_VERTICES,
+                    )?;
+                    Ok(Bound {
+                        key,
+                        groups,
+                        live,
+                    })
+                })
+                .unwrap_or_else(|e| panic!("particle impostor pass: {e}"));
+            self.bound = Some(bound);
         }
+        let bound = self.bound.as_ref().expect("bound above");
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("particle draw arguments"),
+            timestamp_writes: None,
+        });
+        bound.live.encode(&mut pass);
     }
 
-    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, count: u32) {
-        let Some((_, _, bg)) = &self.bind_group else {
+    /// Draws every live particle of the last [`Self::prepare`] into `pass`.
+    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
+        let Some(bound) = &self.bound else {
             return;
         };
-        if count == 0 {
-            return;
-        }
         pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, bg, &[]);
-        pass.draw(0..6, 0..count);
+        bound.groups.set_render(pass);
+        bound.live.draw(pass);
     }
 }

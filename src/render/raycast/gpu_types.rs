@@ -14,7 +14,8 @@ pub struct RaycastParams {
     pub tan_half: [f32; 2],
     pub h: f32,
     pub inv_h2: f32,
-    pub particle_count: u32,
+    /// Radius the grid assigns particles with: h, or max(h, h_s) with the surface.
+    pub grid_h: f32,
     pub max_depth_cells: u32,
     pub pair_capacity: u32,
     pub near_clip: f32,
@@ -36,13 +37,8 @@ pub struct RaycastParams {
     pub surface_inv_h2: f32,
     pub surface_iso: f32,
     pub surface_opacity: f32,
-    /// Radius the grid assigns particles with: h, or max(h, h_s) with the surface.
-    pub grid_h: f32,
     pub ambient: f32,
     pub specular: f32,
-    pub _pad1: f32,
-    pub _pad2: f32,
-    pub _pad3: f32,
 }
 
 /// `RaycastParams::flags` bits (RC_* in common/raycast.wgsl).
@@ -93,7 +89,7 @@ pub fn wgsl_constants(bundle: u32, samples: u32) -> Vec<Constant> {
             Constant::u32("RC_SUPER_PIXEL", RC_SUPER_PIXEL),
             Constant::u32("RC_WG", RC_WG),
             Constant::f32("RC_MIN_COVERAGE", super::MIN_COVERAGE as f32),
-            Constant::u32("TF_SIZE", super::TF_SIZE as u32),
+            Constant::u32("TF_SIZE", crate::render::transfer::TF_SIZE as u32),
             Constant::u32("BUNDLE", bundle),
             Constant::u32("SAMPLES", samples),
         ])

@@ -6,7 +6,7 @@
 use glam::{DMat4, DVec3, Mat4, Vec4};
 
 use super::gpu_types::{FrameInfo, RaycastParams};
-use super::TF_SIZE;
+use crate::render::transfer::transfer_at;
 
 /// The frame's depth range and resolution as shaders/raycast_frame.wgsl finds them (f32).
 pub fn frame_info(params: &RaycastParams, samples_per_cell: u32, particles: &[Vec4]) -> FrameInfo {
@@ -36,19 +36,8 @@ pub fn frame_info(params: &RaycastParams, samples_per_cell: u32, particles: &[Ve
     }
     f.samples = f.depth_cells * samples_per_cell;
     f.cell_count = params.bundles[0] * params.bundles[1] * f.depth_cells;
-    f.scan_blocks = (f.cell_count + 1).div_ceil(512);
+    f.scan_blocks = (f.cell_count + 1).div_ceil(crate::sim::gpu_types::SCAN_BLOCK);
     f
-}
-
-/// The transfer function at `q` (colour, κ), interpolated as `transfer_at` in
-/// shaders/raycast_march.wgsl.
-pub(super) fn transfer_at(transfer: &[[f32; 4]], absorption: f64, q: f64) -> ([f64; 3], f64) {
-    let x = q.clamp(0.0, 1.0) * (TF_SIZE - 1) as f64;
-    let i = (x.floor() as usize).min(TF_SIZE - 2);
-    let f = x - i as f64;
-    let v: [f64; 4] =
-        std::array::from_fn(|k| transfer[i][k] as f64 * (1.0 - f) + transfer[i + 1][k] as f64 * f);
-    ([v[0], v[1], v[2]], v[3] * absorption)
 }
 
 /// Renders (I.rgb, T) per pixel, row-major from the top. `particles`: world position and mass

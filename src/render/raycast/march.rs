@@ -1,0 +1,130 @@
+//! Thread-coherent ray casting of ray bundles through the grid (Alg. 5.2), at full rate or at
+//! the greedy pass's levels with merged cells (Sec. 5.5.2) and super-pixels, with the
+//! iso-surface (Sec. 5.6) and the stream feathers' clip depth. GPU pass:
+//! shaders/raycast_march.wgsl ([`MarchPass`]); CPU twins: [`super::reference::render`] (full
+//! rate), [`super::adaptive::render_adaptive`] with [`merged_cells`] (adaptive).
+
+use super::analysis::AnalysisPass;
+use super::gpu_types::RaycastParams;
+use super::greedy::{CellChoice, GreedyPass};
+use super::grid::{storage, GridBuffers};
+use crate::gpu::pass::{storage_read, storage_rw, uniform, BoundKernel, Shader};
+use crate::gpu::{Constant, GpuContext, ShaderError};
+
+/// The march pass and the image it writes: (I.rgb, T) per pixel.
+pub(super) struct MarchPass {
+    march: BoundKernel,
+    pub image: wgpu::Buffer,
+}
+
+/// What the march reads besides the grid and the error analysis.
+pub(super) struct MarchInputs<'a> {
+    pub params: &'a wgpu::Buffer,
+    /// The transfer-function table (`transfer_table`).
+    pub transfer: &'a wgpu::Buffer,
+    /// Per pixel the nearest feather's depth (read where RC_CLIP is set).
+    pub clip: &'a wgpu::Buffer,
+}
+
+impl MarchPass {
+    pub fn new(
+        ctx: &GpuContext,
+        constants: &[Constant],
+        size: (u32, u32),
+        inputs: &MarchInputs<'_>,
+        grid: &GridBuffers,
+        analysis: &AnalysisPass,
+        greedy: &GreedyPass,
+    ) -> Result<Self, ShaderError> {
+        let image = storage(ctx, "raycast image", size.0 as u64 * size.1 as u64 * 16);
+        let shader = Shader::new(ctx, "raycast_march.wgsl", constants)?;
+        let march = shader
+            .compute(
+                ctx,
+                "march",
+                &[
+                    uniform("params"),
+                    storage_read("frame"),
+                    storage_read("cells"),
+                    storage_read("pairs"),
+                    storage_read("view_particles"),
+                    storage_read("view_volume"),
+                    storage_read("transfer"),
+                    storage_rw("image"),
+                    storage_rw("counters"),
+                    storage_read("compact"),
+                    storage_read("cell_list"),
+                    storage_read("cell_choice"),
+                    storage_read("cell_bounds"),
+                    storage_read("tube_depth"),
+                ],
+            )?
+            .bind(
+                ctx,
+                &[
+                    ("params", inputs.params),
+                    ("frame", &grid.frame),
+                    ("cells", &grid.cells),
+                    ("pairs", &grid.pairs),
+                    ("view_particles", &grid.view_particles),
+                    ("view_volume", &grid.view_volume),
+                    ("transfer", inputs.transfer),
+                    ("image", &image),
+                    ("counters", &grid.counters),
+                    ("compact", &grid.compact),
+                    ("cell_list", &grid.cell_list),
+                    ("cell_choice", &greedy.cell_choice),
+                    ("cell_bounds", &analysis.cell_bounds),
+                    ("tube_depth", inputs.clip),
+                ],
+            )?;
+        Ok(Self { march, image })
+    }
+
+    /// One workgroup per ray bundle.
+    pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>, params: &RaycastParams) {
+        self.march
+            .dispatch(pass, params.bundles[0], params.bundles[1], 1);
+    }
+}
+
+/// The diagnostic heat map's colour (linear RGB) of an error relative to E_I, as `error_heat`
+/// in shaders/raycast_march.wgsl: black → red → yellow → white at 1, magenta above.
+pub fn error_heat(x: f32) -> [f32; 3] {
+    if x > 1.0 {
+        return [1.0, 0.0, 1.0];
+    }
+    [3.0 * x, 3.0 * x - 1.0, 3.0 * x - 2.0].map(|c| c.clamp(0.0, 1.0))
+}
+
+/// Cell merging (Sec. 5.5.2) over a bundle's non-empty cells, front to back: the sampled cells
+/// grouped into merged cells. A cell at level l ≥ 1 starts a group that the following cells at
+/// levels ≥ 1 join while the group's samples (D_z / 2^l per cell) fit in D_z, so a merged cell
+/// keeps D_z samples, each at its own cell's positions; level-0 cells stay alone; super-pixels
+/// are not sampled and belong to no group. (The thesis merges aligned pairs level by level;
+/// this run-length rule merges the same pairs and also unaligned runs.) Same rule as
+/// shaders/raycast_march.wgsl.
+pub fn merged_cells(choices: &[CellChoice], samples_per_cell: u32) -> Vec<std::ops::Range<usize>> {
+    let mut groups = Vec::new();
+    let mut c = 0;
+    while c < choices.len() {
+        let CellChoice::Level(l) = choices[c] else {
+            c += 1;
+            continue;
+        };
+        let mut used = samples_per_cell >> l;
+        let mut end = c + 1;
+        if l > 0 {
+            while let Some(&CellChoice::Level(next)) = choices.get(end) {
+                if next == 0 || used + (samples_per_cell >> next) > samples_per_cell {
+                    break;
+                }
+                used += samples_per_cell >> next;
+                end += 1;
+            }
+        }
+        groups.push(c..end);
+        c = end;
+    }
+    groups
+}
