@@ -179,8 +179,9 @@ fn the_lookups_gather_the_live_particles_on_the_gpu() {
     };
     // The comparison can fail: at the full count the lines run through the block.
     assert!(points(&ctx, &solver) > 12);
-    let live: Vec<u32> =
-        bytemuck::pod_collect_to_vec(&sphlux::gpu::read_buffer(&ctx, &solver.particles.live, 16).unwrap());
+    let live: Vec<u32> = bytemuck::pod_collect_to_vec(
+        &sphlux::gpu::read_buffer(&ctx, &solver.particles.live, 16).unwrap(),
+    );
     assert_eq!(live[0], solver.particles.count);
     ctx.queue.write_buffer(
         &solver.particles.live,

@@ -313,12 +313,13 @@ fn the_renderers_draw_the_live_particle_count_on_the_gpu() {
     let ctx = gpu();
     let set = particles();
     let live = 25;
-    let mut first = ParticleSet::default();
-    first.position = set.position[..live].to_vec();
-    first.velocity = set.velocity[..live].to_vec();
-    first.concentration = set.concentration[..live].to_vec();
-    first.temperature = set.temperature[..live].to_vec();
-    first.material = set.material[..live].to_vec();
+    let first = ParticleSet {
+        position: set.position[..live].to_vec(),
+        velocity: set.velocity[..live].to_vec(),
+        concentration: set.concentration[..live].to_vec(),
+        temperature: set.temperature[..live].to_vec(),
+        material: set.material[..live].to_vec(),
+    };
     let capacity = set.len() + 10;
     let all = ParticleBuffers::upload(&ctx, &set, capacity).unwrap();
     let lowered = ParticleBuffers::upload(&ctx, &set, capacity).unwrap();

@@ -10,8 +10,8 @@ use sphlux::render::raycast::gpu_types::{
 };
 
 use sphlux::feathers::gpu_types::{StreamVertex, TraceParams};
-use sphlux::render::feathers::DrawParams;
 use sphlux::render::bounds::BoundsParams;
+use sphlux::render::feathers::DrawParams;
 use sphlux::render::particles::{CameraUniform, ParticleParams};
 use sphlux::render::raycast::gpu_types::{FrameCounters, FrameInfo, RaycastParams};
 use sphlux::sim::gpu_types::{MaterialGpu, ReduceGpu, SimParams, StepState};

@@ -180,8 +180,8 @@ fn storage(ctx: &GpuContext, label: &str, bytes: u64) -> wgpu::Buffer {
 
 impl FeatherTracer {
     pub fn new(ctx: &GpuContext) -> Self {
-        let kernels = TraceKernels::new(ctx)
-            .unwrap_or_else(|e| panic!("stream feather trace passes: {e}"));
+        let kernels =
+            TraceKernels::new(ctx).unwrap_or_else(|e| panic!("stream feather trace passes: {e}"));
         let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("feathers trace params"),
             size: std::mem::size_of::<TraceParams>() as u64,

@@ -93,26 +93,24 @@ impl FeatherRenderer {
         depth_format: wgpu::TextureFormat,
     ) -> Self {
         let device = &ctx.device;
-        let shader = Shader::new(ctx, "feathers_draw.wgsl", &wgsl_constants())
-            .and_then(|shader| {
-                // One layout for both pipelines (each vertex entry reads its own draw list).
-                let layout = shader.layout(
-                    ctx,
-                    &["tube_vs", "barb_vs", "feathers_fs"],
-                    wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    &[
-                        uniform("draw"),
-                        storage_read("points"),
-                        storage_read("lengths"),
-                        storage_rw("tube_depth"),
-                        storage_read("segments"),
-                        storage_read("barb_points"),
-                    ],
-                )?;
-                Ok((shader, layout))
-            });
-        let (shader, layout) =
-            shader.unwrap_or_else(|e| panic!("stream feather draw pass: {e}"));
+        let shader = Shader::new(ctx, "feathers_draw.wgsl", &wgsl_constants()).and_then(|shader| {
+            // One layout for both pipelines (each vertex entry reads its own draw list).
+            let layout = shader.layout(
+                ctx,
+                &["tube_vs", "barb_vs", "feathers_fs"],
+                wgpu::ShaderStages::VERTEX_FRAGMENT,
+                &[
+                    uniform("draw"),
+                    storage_read("points"),
+                    storage_read("lengths"),
+                    storage_rw("tube_depth"),
+                    storage_read("segments"),
+                    storage_read("barb_points"),
+                ],
+            )?;
+            Ok((shader, layout))
+        });
+        let (shader, layout) = shader.unwrap_or_else(|e| panic!("stream feather draw pass: {e}"));
         let pipeline = |label: &str, vs: &str| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),

@@ -57,11 +57,7 @@ pub const SHININESS: f32 = 48.0;
 
 impl ParticleParams {
     /// Parameters for `settings`; `auto_range` is used when `settings.range` is `[0, 0]`.
-    pub fn new(
-        settings: &RenderSettings,
-        particle_spacing: f32,
-        auto_range: [f32; 2],
-    ) -> Self {
+    pub fn new(settings: &RenderSettings, particle_spacing: f32, auto_range: [f32; 2]) -> Self {
         let range = if settings.range == [0.0, 0.0] {
             auto_range
         } else {
@@ -257,11 +253,7 @@ impl ParticleRenderer {
                         1,
                         QUAD_VERTICES,
                     )?;
-                    Ok(Bound {
-                        key,
-                        groups,
-                        live,
-                    })
+                    Ok(Bound { key, groups, live })
                 })
                 .unwrap_or_else(|e| panic!("particle impostor pass: {e}"));
             self.bound = Some(bound);

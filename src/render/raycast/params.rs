@@ -135,8 +135,8 @@ mod tests {
         assert_eq!(p.size, [100, 50]);
         // ⌈100 / 8⌉ × ⌈50 / 8⌉ bundles.
         assert_eq!(p.bundles, [13, 7]);
-        let tan_y = 30f32.to_radians().tan();
-        assert_eq!(p.tan_half, [tan_y * 2.0, tan_y]);
+        let tan_y = (std::hint::black_box(camera().fov_deg).to_radians() * 0.5).tan();
+        assert_eq!(p.tan_half, [tan_y * 100.0 / 50.0, tan_y]);
         assert_eq!(p.pair_capacity, 1000);
         // The camera is 2 m from its target.
         assert_eq!(p.near_clip, 0.02);
@@ -254,9 +254,11 @@ mod tests {
 
     #[test]
     fn light_and_colours_are_in_the_passes_coordinates() {
-        let mut s = RenderSettings::default();
-        s.light_direction = [0.0, 0.0, 2.0];
-        s.background = [1.0, 0.0, 0.5];
+        let mut s = RenderSettings {
+            light_direction: [0.0, 0.0, 2.0],
+            background: [1.0, 0.0, 0.5],
+            ..Default::default()
+        };
         let p = params(&s);
         // Depth points away from the viewer.
         assert_eq!(p.light, [0.0, 0.0, -1.0]);
