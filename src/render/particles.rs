@@ -246,6 +246,7 @@ impl ParticleRenderer {
                     ],
                 )
                 .and_then(|groups| {
+                    // Only the draw arguments are read: any workgroup size serves.
                     let live = LiveArgs::new(
                         ctx,
                         "particle impostors",
