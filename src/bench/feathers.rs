@@ -160,6 +160,7 @@ pub fn run(
                         &ctx,
                         &mut encoder,
                         &solver.flux_sources(),
+                        &solver.particles,
                         &f,
                         Some(&mut timer),
                     )
@@ -204,7 +205,11 @@ pub fn run(
                         },
                         fields: Some(solver.fields()),
                         feathers: if with {
-                            tracer.lines(&f, concentration_ref)
+                            crate::render::feathers::FeatherDraw::traced(
+                                &tracer,
+                                &f,
+                                concentration_ref,
+                            )
                         } else {
                             None
                         },

@@ -15,6 +15,7 @@ pub use source::ParticleSource;
 use crate::camera::Camera;
 use crate::feathers::gpu::{concentration_ref, FeatherTracer, FIRST_FLUX_TIME};
 use crate::gpu::{AsyncReadback, GpuContext, GpuError, GpuTimer, PassTiming};
+use crate::render::feathers::FeatherDraw;
 use crate::render::raycast::gpu_types::FrameCounters;
 use crate::render::{FrameInputs, FrameRenderer, OffscreenTarget};
 use crate::settings::Settings;
@@ -361,6 +362,7 @@ impl Runtime {
                 ctx,
                 encoder,
                 &solver.flux_sources(),
+                &solver.particles,
                 &settings.feathers,
                 timed.then_some(&mut self.timer),
             )
@@ -477,7 +479,7 @@ fn frame_inputs<'a>(
 ) -> FrameInputs<'a> {
     let particles = source.particles();
     let feathers = match (tracer, traced) {
-        (Some(t), true) => t.lines(&settings.feathers, concentration_ref(particles)),
+        (Some(t), true) => FeatherDraw::traced(t, &settings.feathers, concentration_ref(particles)),
         _ => None,
     };
     FrameInputs {
