@@ -195,7 +195,8 @@ impl ParticleRenderer {
     }
 
     /// Uploads the colour map named in the settings when it changed. A map that fails to load
-    /// keeps the previous one (settings validation reports the name before this point).
+    /// keeps the previous one (`Runtime::new` and settings validation report a bad map before
+    /// this point; a map edited in the window that fails to load is logged).
     fn update_colormap(&mut self, ctx: &GpuContext, name: &str) {
         if self.colormap_name == name {
             return;
