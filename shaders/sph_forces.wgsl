@@ -30,6 +30,8 @@
 @group(0) @binding(15) var<storage, read> boundary_thermal: array<vec2<f32>>;
 // Boundary volumes V_b (Akinci et al. 2012), beside the packed positions.
 @group(0) @binding(16) var<storage, read> boundary_volume: array<f32>;
+// The live particle count (first word of ParticleBuffers::live): the bound of this pass.
+@group(0) @binding(17) var<storage, read> live: array<u32>;
 
 //!include common/sph_grid.wgsl
 //!include common/sph_boundary_grid.wgsl
@@ -39,7 +41,7 @@
 @compute @workgroup_size(WG)
 fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = linear_id(gid, groups);
-    if i >= params.particle_count {
+    if i >= live[0] {
         return;
     }
     let h = params.h;

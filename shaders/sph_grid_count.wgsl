@@ -5,6 +5,8 @@
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> cells: array<atomic<u32>>;
 @group(0) @binding(2) var<storage, read> position: array<vec4<f32>>;
+// The live particle count (first word of ParticleBuffers::live): the bound of this pass.
+@group(0) @binding(3) var<storage, read> live: array<u32>;
 
 @compute @workgroup_size(WG)
 fn clear(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -17,7 +19,7 @@ fn clear(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
 @compute @workgroup_size(WG)
 fn count(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = linear_id(gid, groups);
-    if i >= params.particle_count {
+    if i >= live[0] {
         return;
     }
     let c = cell_index(cell_coord(position[i].xyz, params.grid_origin, params.h, params.grid_dims), params.grid_dims);

@@ -17,11 +17,13 @@
 @group(0) @binding(8) var<storage, read_write> a_concentration: array<f32>;
 @group(0) @binding(9) var<storage, read_write> a_temperature: array<f32>;
 @group(0) @binding(10) var<storage, read_write> reduce: Reduce;
+// The live particle count (first word of ParticleBuffers::live): the bound of this pass.
+@group(0) @binding(11) var<storage, read> live: array<u32>;
 
 @compute @workgroup_size(WG)
 fn integrate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = linear_id(gid, groups);
-    if i >= params.particle_count {
+    if i >= live[0] {
         return;
     }
     let dt = state.dt;

@@ -12,6 +12,8 @@
 @group(0) @binding(3) var<storage, read> velocity: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read_write> fields: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> normals: array<vec4<f32>>;
+// The live particle count (first word of ParticleBuffers::live): the bound of this pass.
+@group(0) @binding(6) var<storage, read> live: array<u32>;
 
 //!include common/sph_grid.wgsl
 
@@ -20,7 +22,7 @@
 @compute @workgroup_size(WG)
 fn normals_and_surface(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = linear_id(gid, groups);
-    if i >= params.particle_count {
+    if i >= live[0] {
         return;
     }
     let h = params.h;

@@ -15,6 +15,8 @@
 @group(0) @binding(7) var<storage, read_write> a_pressure: array<vec4<f32>>;
 // Boundary volumes V_b (Akinci et al. 2012), beside the packed positions.
 @group(0) @binding(8) var<storage, read> boundary_volume: array<f32>;
+// The live particle count (first word of ParticleBuffers::live): the bound of this pass.
+@group(0) @binding(9) var<storage, read> live: array<u32>;
 
 //!include common/sph_grid.wgsl
 //!include common/sph_boundary_grid.wgsl
@@ -22,7 +24,7 @@
 @compute @workgroup_size(WG)
 fn accel(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let i = linear_id(gid, groups);
-    if i >= params.particle_count {
+    if i >= live[0] {
         return;
     }
     let h = params.h;

@@ -11,9 +11,12 @@
 @group(0) @binding(1) var<storage, read_write> state: StepState;
 @group(0) @binding(2) var<storage, read> partials: array<f32>;
 @group(0) @binding(3) var<storage, read_write> reduce: Reduce;
+// The live particle count (first word of ParticleBuffers::live): the partial sums and the
+// average error follow it.
+@group(0) @binding(4) var<storage, read> live: array<u32>;
 @group(1) @binding(0) var<storage, read_write> args: array<u32>;
 
-var<workgroup> sums: array<f32, 256>;
+var<workgroup> sums: array<f32, CONTROL_THREADS>;
 var<workgroup> done_shared: u32;
 
 @compute @workgroup_size(CONTROL_THREADS)
@@ -29,8 +32,11 @@ fn control(@builtin(local_invocation_index) t: u32) {
         }
         return;
     }
+    // One partial sum per workgroup of the predict dispatch, which follows the live count.
+    let groups = particle_groups(live[0]);
+    let partial_count = groups.x * groups.y;
     var s = 0.0;
-    for (var k = t; k < params.partial_count; k += CONTROL_THREADS) {
+    for (var k = t; k < partial_count; k += CONTROL_THREADS) {
         s += partials[k];
     }
     sums[t] = s;
@@ -43,7 +49,7 @@ fn control(@builtin(local_invocation_index) t: u32) {
     }
     if t == 0u {
         let iteration = state.iteration + 1u;
-        let avg = sums[0] / f32(max(params.particle_count, 1u));
+        let avg = sums[0] / f32(max(live[0], 1u));
         state.iteration = iteration;
         state.avg_error = avg;
         state.max_error = bitcast<f32>(atomicExchange(&reduce.err_max, 0u));

@@ -20,6 +20,8 @@
 @group(0) @binding(11) var<storage, read_write> reduce: Reduce;
 // Boundary volumes V_b (Akinci et al. 2012), beside the packed positions.
 @group(0) @binding(12) var<storage, read> boundary_volume: array<f32>;
+// The live particle count (first word of ParticleBuffers::live): the bound of this pass.
+@group(0) @binding(13) var<storage, read> live: array<u32>;
 
 //!include common/sph_grid.wgsl
 //!include common/sph_boundary_grid.wgsl
@@ -45,7 +47,7 @@ fn predict(
 ) {
     let i = linear_id(gid, groups);
     var err = 0.0;
-    if i < params.particle_count {
+    if i < live[0] {
         let h = params.h;
         let xi = predicted(i);
         let c = cell_of(position[i].xyz);

@@ -1,12 +1,16 @@
 // Start of a step (one thread): the CFL time step Δt = min(λv h / v_max, λa √(h / a_max))
 // (Eq. 2.13) within the limits and the time left to the frame's target, and the indirect
 // dispatch arguments of the step's passes: all zero once the target is reached or the run
-// has failed, so extra recorded steps cost nothing.
+// has failed, so extra recorded steps cost nothing. The per-particle arguments follow the live
+// particle count, so a pass that changes it needs no CPU round trip.
 //!include common/sph.wgsl
 
 @group(0) @binding(0) var<uniform> params: SimParams;
 @group(0) @binding(1) var<storage, read_write> state: StepState;
 @group(0) @binding(2) var<storage, read_write> reduce: Reduce;
+// The live particle count (first word of ParticleBuffers::live): the per-particle dispatch
+// arguments follow it.
+@group(0) @binding(3) var<storage, read> live: array<u32>;
 @group(1) @binding(0) var<storage, read_write> args: array<u32>;
 
 fn set_args(slot: u32, x: u32, y: u32) {
@@ -33,7 +37,7 @@ fn time_step() {
     }
     let remaining = state.target_time - state.time;
     if state.failure != 0u || remaining <= 0.0 {
-        for (var k = 0u; k < 18u; k++) {
+        for (var k = 0u; k < ARGS_WORDS; k++) {
             args[k] = 0u;
         }
         state.stepping = 0u;
@@ -75,10 +79,11 @@ fn time_step() {
     atomicStore(&reduce.v_max, 0u);
     atomicStore(&reduce.a_max, 0u);
     atomicStore(&reduce.err_max, 0u);
-    set_args(ARGS_PARTICLES, params.particle_groups_x, params.particle_groups_y);
+    let particles = particle_groups(live[0]);
+    set_args(ARGS_PARTICLES, particles.x, particles.y);
     set_args(ARGS_CELLS, params.cell_groups_x, params.cell_groups_y);
     set_args(ARGS_SCAN, params.scan_blocks, 1u);
     set_args(ARGS_ONE, 1u, 1u);
-    set_args(ARGS_PREDICT, params.particle_groups_x, params.particle_groups_y);
-    set_args(ARGS_ACCEL, params.particle_groups_x, params.particle_groups_y);
+    set_args(ARGS_PREDICT, particles.x, particles.y);
+    set_args(ARGS_ACCEL, particles.x, particles.y);
 }

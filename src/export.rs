@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use crate::sim::gpu::Snapshot;
+use crate::sim::Snapshot;
 
 /// The point-data arrays written, in order: (name, components).
 pub const ARRAYS: [(&str, usize); 9] = [

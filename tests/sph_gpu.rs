@@ -396,3 +396,74 @@ fn two_gpu_runs_are_bit_identical() {
     // And the state did change.
     assert!(a.velocity.iter().any(|v| v.length() > 0.1));
 }
+
+#[test]
+fn empty_and_single_particle_scenes_step_and_read_back() {
+    // Issue 15: a readback of zero elements (or of one, whose bytes need not be aligned for a
+    // vec4) must not panic; the counts come from the live count on the GPU.
+    let ctx = gpu();
+    let mut empty = scene();
+    empty.fluid = Default::default();
+    let lone = {
+        let text = "[simulation]\nparticle_spacing = 0.01\n\n[[fluids]]\n\
+                    shape = { kind = \"box\", min = [0.195, -0.005, -0.005], max = [0.205, 0.005, 0.005] }\n";
+        SolverSetup::from_settings(&parse_settings(text, "lone.toml", "lone").unwrap())
+    };
+    assert_eq!(lone.fluid.len(), 1);
+    for (setup, n) in [(&empty, 0), (&lone, 1)] {
+        let mut s = GpuSolver::new(&ctx, setup).unwrap();
+        assert_eq!(s.particle_count(), n);
+        let stats = s.advance_to(&ctx, 0.01).unwrap();
+        assert!(stats.steps >= 1, "{n} particles: no step taken");
+        assert_eq!(stats.time, 0.01);
+        assert_eq!(s.particle_count(), n);
+        let snap = s.snapshot(&ctx).unwrap();
+        assert_eq!(snap.len(), n as usize);
+        assert_eq!(snap.fields.len(), n as usize);
+        assert_eq!(snap.jd.len(), n as usize);
+        assert_eq!(snap.temperature.len(), n as usize);
+        let flux = s.flux_snapshot(&ctx).unwrap();
+        assert_eq!(flux.position.len(), n as usize);
+        assert_eq!(flux.jd.len(), n as usize);
+        // The window's path: the asynchronous readback's bytes.
+        let bytes: Vec<u8> = sphlux::gpu::read_buffers(&ctx, &s.state_sources())
+            .unwrap()
+            .concat();
+        assert_eq!(s.accept_state(&bytes).unwrap().time, 0.01);
+        assert_eq!(s.particle_count(), n);
+    }
+}
+
+#[test]
+fn every_pass_follows_the_live_count_on_the_gpu() {
+    // A GPU-side change of the count (here written directly, as a later pass would) is
+    // followed without telling the CPU: the first half steps, the rest stays untouched.
+    let ctx = gpu();
+    let setup = scene();
+    let n = setup.fluid.len() as u32;
+    let half = n / 2;
+    let mut s = GpuSolver::with_capacity(&ctx, &setup, 2 * n as usize).unwrap();
+    ctx.queue.write_buffer(
+        &s.particles.live,
+        0,
+        bytemuck::cast_slice(&[half, 2 * n, 0, 0]),
+    );
+    let stats = s.advance_to(&ctx, 0.02).unwrap();
+    assert!(stats.steps >= 2);
+    assert_eq!(s.particle_count(), half, "the count as last read back");
+    let snap = s.snapshot(&ctx).unwrap();
+    assert_eq!(snap.len(), half as usize);
+    assert!(
+        snap.velocity.iter().all(|v| v.length() > 0.05),
+        "the live half moved"
+    );
+    let bytes = sphlux::gpu::read_buffer(&ctx, &s.particles.position, n as u64 * 16).unwrap();
+    let all: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&bytes);
+    for (k, p) in all.iter().enumerate().skip(half as usize) {
+        assert_eq!(
+            [p[0], p[1], p[2]],
+            setup.fluid.position[k].to_array(),
+            "particle {k} beyond the live count was stepped"
+        );
+    }
+}

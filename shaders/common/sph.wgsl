@@ -3,8 +3,9 @@
 // `//!include common/sph.wgsl`.
 
 // MAX_MATERIALS, WG (threads per workgroup of the per-particle and per-cell passes), BODY_*
-// (bits of SimParams.body_flags), ARGS_* (u32 offsets of the indirect dispatch arguments) and
-// FAILURE_* come from the prelude: sim::gpu_types::WGSL_CONSTANTS.
+// (bits of SimParams.body_flags), ARGS_* (u32 offsets of the indirect dispatch arguments,
+// ARGS_WORDS of them in all), MAX_GROUPS_PER_DIMENSION and FAILURE_* come from the prelude:
+// sim::gpu_types::WGSL_CONSTANTS.
 
 struct Material {
     rest_density: f32,
@@ -33,6 +34,8 @@ struct SimParams {
     domain_max: vec3<f32>,
     spacing: f32,
     gravity: vec3<f32>,
+    // The particle count at upload. The solver's passes follow the live count instead (the
+    // `live` buffer, ParticleBuffers::live), which a GPU pass may change.
     particle_count: u32,
     boundary_count: u32,
     // PCISPH: stop when the average compression is below eta, after min and at most max
@@ -49,11 +52,13 @@ struct SimParams {
     // Speeds above this mean the run exploded.
     speed_limit: f32,
     material_count: u32,
-    // Workgroups of the particle dispatch (x·y), i.e. entries in the partial-sum buffer.
+    // Workgroups of the particle dispatch (x·y) at upload; the PCISPH control pass derives
+    // the partial-sum count from the live count (particle_groups).
     partial_count: u32,
     // Blocks of 512 cells in the prefix scan.
     scan_blocks: u32,
-    // Workgroups per row of the 2-D particle and cell dispatches.
+    // Workgroups per row of the 2-D particle (at upload; the time-step pass follows the live
+    // count) and cell dispatches.
     particle_groups_x: u32,
     particle_groups_y: u32,
     cell_groups_x: u32,
@@ -138,6 +143,19 @@ struct Reduce {
 }
 
 
+// Workgroups (x, y) of a 2-D dispatch of WG-thread workgroups over n particles: rows of at
+// most MAX_GROUPS_PER_DIMENSION, nothing for none. CPU twin: gpu::live::dispatch_for.
+fn particle_groups(n: u32) -> vec2<u32> {
+    let groups = (n + WG - 1u) / WG;
+    if groups == 0u {
+        return vec2<u32>(0u, 0u);
+    }
+    if groups > MAX_GROUPS_PER_DIMENSION {
+        return vec2<u32>(MAX_GROUPS_PER_DIMENSION, (groups + MAX_GROUPS_PER_DIMENSION - 1u) / MAX_GROUPS_PER_DIMENSION);
+    }
+    return vec2<u32>(groups, 1u);
+}
+
 // Linear thread index of a 2-D dispatch of WG-thread workgroups.
 fn linear_id(gid: vec3<u32>, groups: vec3<u32>) -> u32 {
     return gid.x + gid.y * groups.x * WG;
@@ -170,7 +188,7 @@ fn is_surface(q: f32) -> bool {
 }
 
 // A vector in 8 bytes: its length as f32 bits and its direction octahedrally encoded in two
-// 16-bit snorms (about 5e-5 rad). Rust twin: sim::gpu::decode_flux.
+// 16-bit snorms (about 5e-5 rad). Rust twin: sim::snapshot::decode_flux.
 fn encode_flux(v: vec3<f32>) -> vec2<u32> {
     let m = length(v);
     if !(m > 0.0) {
@@ -185,7 +203,7 @@ fn encode_flux(v: vec3<f32>) -> vec2<u32> {
     return vec2<u32>(bitcast<u32>(m), pack2x16snorm(e));
 }
 
-// Inverse of encode_flux (Rust twin: sim::gpu::decode_flux).
+// Inverse of encode_flux (Rust twin: sim::snapshot::decode_flux).
 fn decode_flux(w: vec2<u32>) -> vec3<f32> {
     let m = bitcast<f32>(w.x);
     if !(m > 0.0) {

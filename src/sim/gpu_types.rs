@@ -3,6 +3,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
+use crate::gpu::live::MAX_GROUPS_PER_DIMENSION;
 use crate::gpu::Constant;
 
 /// Most fluid materials a scene may define (`MAX_MATERIALS` in WGSL).
@@ -21,6 +22,10 @@ pub mod args {
     pub const PREDICT: u64 = 48;
     pub const ACCEL: u64 = 60;
     pub const BYTES: u64 = 72;
+    /// `u32` words of the arguments (WGSL indexes them as words).
+    pub const WORDS: u32 = (BYTES / WORD) as u32;
+    /// Bytes per argument word.
+    pub const WORD: u64 = 4;
 }
 
 /// Bits of `SimParams::body_flags` (`BODY_*` in WGSL).
@@ -55,12 +60,15 @@ pub const WGSL_CONSTANTS: &[Constant] = &[
     Constant::u32("FAILURE_NON_FINITE", failure::NON_FINITE),
     Constant::u32("FAILURE_TOO_FAST", failure::TOO_FAST),
     // WGSL indexes the arguments as u32 words.
-    Constant::u32("ARGS_PARTICLES", (args::PARTICLES / 4) as u32),
-    Constant::u32("ARGS_CELLS", (args::CELLS / 4) as u32),
-    Constant::u32("ARGS_SCAN", (args::SCAN / 4) as u32),
-    Constant::u32("ARGS_ONE", (args::ONE / 4) as u32),
-    Constant::u32("ARGS_PREDICT", (args::PREDICT / 4) as u32),
-    Constant::u32("ARGS_ACCEL", (args::ACCEL / 4) as u32),
+    Constant::u32("ARGS_PARTICLES", (args::PARTICLES / args::WORD) as u32),
+    Constant::u32("ARGS_CELLS", (args::CELLS / args::WORD) as u32),
+    Constant::u32("ARGS_SCAN", (args::SCAN / args::WORD) as u32),
+    Constant::u32("ARGS_ONE", (args::ONE / args::WORD) as u32),
+    Constant::u32("ARGS_PREDICT", (args::PREDICT / args::WORD) as u32),
+    Constant::u32("ARGS_ACCEL", (args::ACCEL / args::WORD) as u32),
+    Constant::u32("ARGS_WORDS", args::WORDS),
+    // The 2-D split of the per-particle dispatches that follow the live count.
+    Constant::u32("MAX_GROUPS_PER_DIMENSION", MAX_GROUPS_PER_DIMENSION),
 ];
 
 #[repr(C)]
@@ -88,6 +96,8 @@ pub struct SimParams {
     pub domain_max: [f32; 3],
     pub spacing: f32,
     pub gravity: [f32; 3],
+    /// The particle count at upload; the solver's passes follow the live count on the GPU
+    /// (`ParticleBuffers::live`) instead.
     pub particle_count: u32,
     pub boundary_count: u32,
     pub eta: f32,
@@ -100,8 +110,11 @@ pub struct SimParams {
     pub delta_dt2: f32,
     pub speed_limit: f32,
     pub material_count: u32,
+    /// Workgroups of the particle dispatch at upload (the passes derive theirs from the live
+    /// count).
     pub partial_count: u32,
     pub scan_blocks: u32,
+    /// The particle dispatch at upload (the time-step pass follows the live count).
     pub particle_groups_x: u32,
     pub particle_groups_y: u32,
     pub cell_groups_x: u32,
@@ -169,12 +182,16 @@ pub struct ReduceGpu {
     pub _pad2: u32,
 }
 
-/// Splits `groups` workgroups into a 2-D dispatch (at most 65 535 per dimension).
+/// Splits `groups` workgroups (at least one) into a 2-D dispatch (at most
+/// [`MAX_GROUPS_PER_DIMENSION`] per dimension).
 pub fn dispatch_2d(groups: u32) -> (u32, u32) {
     let groups = groups.max(1);
-    if groups <= 65_535 {
+    if groups <= MAX_GROUPS_PER_DIMENSION {
         (groups, 1)
     } else {
-        (65_535, groups.div_ceil(65_535))
+        (
+            MAX_GROUPS_PER_DIMENSION,
+            groups.div_ceil(MAX_GROUPS_PER_DIMENSION),
+        )
     }
 }

@@ -3,6 +3,8 @@
 
 use std::f64::consts::PI;
 
+use glam::DVec3;
+
 /// poly6: 315 / (64 π h⁹) (h² − r²)³ for r ≤ h, taking r².
 pub fn w_poly6(r2: f64, h: f64) -> f64 {
     let h2 = h * h;
@@ -72,4 +74,25 @@ pub fn w_adhesion(r: f64, h: f64) -> f64 {
         return 0.0;
     }
     0.007 / h.powf(3.25) * (-4.0 * r * r / h + 6.0 * r - 2.0 * h).max(0.0).powf(0.25)
+}
+
+/// The PCISPH prototype term (the δ of `setup::SolverParams::pcisph_delta_dt2`) Σ_j ∇W^ρ_ij · ∇W^p_ij + |Σ_j ∇W^ρ_ij|·|Σ_j ∇W^p_ij| over a full
+/// lattice neighbourhood at spacing s, with the density kernel (poly6) on one side and the
+/// pressure kernel (spiky) on the other, as they enter the density change a pressure step causes.
+pub fn prototype_gradient_sum(spacing: f64, h: f64) -> f64 {
+    let n = (h / spacing).ceil() as i64 + 1;
+    let (mut sum_rho, mut sum_p, mut dot) = (DVec3::ZERO, DVec3::ZERO, 0.0);
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let xij = DVec3::new(i as f64, j as f64, k as f64) * spacing;
+                let g_rho = DVec3::from(grad_poly6(xij.to_array(), h));
+                let g_p = DVec3::from(grad_spiky(xij.to_array(), xij.length(), h));
+                sum_rho += g_rho;
+                sum_p += g_p;
+                dot += g_rho.dot(g_p);
+            }
+        }
+    }
+    dot + sum_rho.length() * sum_p.length()
 }

@@ -4,8 +4,11 @@
 pub mod gpu;
 pub mod gpu_types;
 pub mod kernels;
+pub mod neighbours;
 pub mod reference;
 pub mod setup;
+pub mod snapshot;
 mod state;
 
+pub use snapshot::Snapshot;
 pub use state::{still_fields, surface_flags, ParticleBuffers, QuantityRange};

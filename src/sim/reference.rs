@@ -24,84 +24,9 @@
 use glam::{DVec3, Vec3};
 
 use super::kernels::{grad_spiky, grad_spiky_norm, w_adhesion, w_cohesion, w_poly6};
+use super::neighbours::Grid;
 use super::setup::{SolverParams, SolverSetup};
-
-/// A uniform grid of cell size h over a point set, built by counting sort.
-pub struct Grid {
-    cell: f64,
-    origin: DVec3,
-    dims: [i64; 3],
-    /// `start[c]..start[c + 1]` indexes `order` for cell c.
-    start: Vec<u32>,
-    order: Vec<u32>,
-}
-
-impl Grid {
-    pub fn build(points: &[Vec3], cell: f64) -> Self {
-        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        for p in points {
-            lo = lo.min(p.as_dvec3());
-            hi = hi.max(p.as_dvec3());
-        }
-        if points.is_empty() {
-            lo = DVec3::ZERO;
-            hi = DVec3::ZERO;
-        }
-        let dims_v = ((hi - lo) / cell).floor() + 1.0;
-        let dims = [dims_v.x as i64, dims_v.y as i64, dims_v.z as i64];
-        let mut grid = Self {
-            cell,
-            origin: lo,
-            dims,
-            start: vec![0; (dims[0] * dims[1] * dims[2]) as usize + 1],
-            order: vec![0; points.len()],
-        };
-        let keys: Vec<usize> = points
-            .iter()
-            .map(|p| grid.key(grid.coord(*p)).unwrap())
-            .collect();
-        for &k in &keys {
-            grid.start[k + 1] += 1;
-        }
-        for c in 0..grid.start.len() - 1 {
-            grid.start[c + 1] += grid.start[c];
-        }
-        let mut fill = grid.start.clone();
-        for (i, &k) in keys.iter().enumerate() {
-            grid.order[fill[k] as usize] = i as u32;
-            fill[k] += 1;
-        }
-        grid
-    }
-
-    fn coord(&self, p: Vec3) -> [i64; 3] {
-        let q = ((p.as_dvec3() - self.origin) / self.cell).floor();
-        [q.x as i64, q.y as i64, q.z as i64]
-    }
-
-    fn key(&self, c: [i64; 3]) -> Option<usize> {
-        if (0..3).any(|k| c[k] < 0 || c[k] >= self.dims[k]) {
-            return None;
-        }
-        Some((c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])) as usize)
-    }
-
-    /// Calls `f` with every point in the 27 cells around `p` (a superset of its neighbours).
-    pub fn for_neighbours(&self, p: Vec3, mut f: impl FnMut(usize)) {
-        let c = self.coord(p);
-        for dz in -1..=1 {
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    if let Some(k) = self.key([c[0] + dx, c[1] + dy, c[2] + dz]) {
-                        for &j in &self.order[self.start[k] as usize..self.start[k + 1] as usize] {
-                            f(j as usize);
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
+use super::snapshot::Snapshot;
 
 /// Figures of one step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -154,27 +79,6 @@ pub struct CpuSolver {
     delta_dt2: Vec<f64>,
     /// Pressure-gradient correction (see `setup::pressure_gradient_scale`).
     grad_scale: f64,
-}
-
-/// The PCISPH prototype term Σ_j ∇W^ρ_ij · ∇W^p_ij + |Σ_j ∇W^ρ_ij|·|Σ_j ∇W^p_ij| over a full
-/// lattice neighbourhood at spacing s, with the density kernel (poly6) on one side and the
-/// pressure kernel (spiky) on the other, as they enter the density change a pressure step causes.
-pub fn prototype_gradient_sum(spacing: f64, h: f64) -> f64 {
-    let n = (h / spacing).ceil() as i64 + 1;
-    let (mut sum_rho, mut sum_p, mut dot) = (DVec3::ZERO, DVec3::ZERO, 0.0);
-    for i in -n..=n {
-        for j in -n..=n {
-            for k in -n..=n {
-                let xij = DVec3::new(i as f64, j as f64, k as f64) * spacing;
-                let g_rho = DVec3::from(super::kernels::grad_poly6(xij.to_array(), h));
-                let g_p = DVec3::from(grad_spiky(xij.to_array(), xij.length(), h));
-                sum_rho += g_rho;
-                sum_p += g_p;
-                dot += g_rho.dot(g_p);
-            }
-        }
-    }
-    dot + sum_rho.length() * sum_p.length()
 }
 
 impl CpuSolver {
@@ -230,7 +134,7 @@ impl CpuSolver {
 
     /// A CPU solver continuing from a GPU state (e.g. to time the reference on a warmed-up
     /// scene): positions, velocities, mass weights, materials, concentrations, temperatures.
-    pub fn from_snapshot(setup: &SolverSetup, snap: &super::gpu::Snapshot, time: f64) -> Self {
+    pub fn from_snapshot(setup: &SolverSetup, snap: &Snapshot, time: f64) -> Self {
         let mut s = Self::new(setup);
         let st = &mut s.state;
         st.x = snap

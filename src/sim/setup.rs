@@ -181,11 +181,11 @@ impl SolverParams {
 
     /// PCISPH's δ·Δt² (Solenthaler & Pajarola 2009; Δt-independent), in Pa per kg/m³ of density
     /// error times s²: 1 / (2 v² s_g Σ), with Σ the prototype gradient sum of
-    /// [`super::reference::prototype_gradient_sum`] and s_g the pressure gradient's lattice
+    /// [`super::kernels::prototype_gradient_sum`] and s_g the pressure gradient's lattice
     /// correction (the density response to a pressure step is scaled by it too).
     pub fn pcisph_delta_dt2(&self) -> f64 {
         let v = self.rest_volume();
-        let k = super::reference::prototype_gradient_sum(self.spacing, self.h)
+        let k = super::kernels::prototype_gradient_sum(self.spacing, self.h)
             * self.pressure_gradient_scale();
         1.0 / (2.0 * v * v * k)
     }
@@ -368,7 +368,7 @@ pub fn sample_boundaries(boundaries: &[Boundary], spacing: f64, h: f64) -> Vec<V
 /// its uncapped volume of about 2v would count the wall twice (measured: 26 % initial
 /// compression at tank corners without the cap, 1 % with it).
 pub fn boundary_volumes(position: &[Vec3], spacing: f64, h: f64) -> Vec<f32> {
-    let grid = super::reference::Grid::build(position, h);
+    let grid = super::neighbours::Grid::build(position, h);
     position
         .iter()
         .map(|&p| {

@@ -1,0 +1,574 @@
+//! The GPU SPH solver: Alg. 3.1 of the dissertation as WGSL compute passes (one file per pass in
+//! `shaders/sph_*.wgsl`), with the CPU reference in [`super::reference`].
+//!
+//! Data flow of one step (all on the GPU, no readback), one module per stage:
+//!
+//! 1. [`stepping`] (`sph_time_step`): CFL Δt from last step's maxima; indirect dispatch
+//!    arguments from the live particle count (zero once the frame's target time is reached,
+//!    so a batch of recorded steps ends early for free).
+//! 2. [`grid`]: `sph_grid_count` (clear, count), `sph_scan` (exclusive prefix sum),
+//!    `sph_grid_scatter`, `sph_grid_sort_cells` (deterministic in-cell order), `sph_reorder`
+//!    (state A → cell-ordered working copy B).
+//! 3. [`density`] (`sph_density`), [`surface`] (`sph_normals`: normals and surface indicator;
+//!    `sph_surface_area`).
+//! 4. [`forces`] (`sph_forces`): non-pressure accelerations → v*, transport rates, j_d.
+//! 5. [`pcisph`]: `sph_pcisph_predict`, `sph_pcisph_control`, `sph_pcisph_accel` per
+//!    iteration, up to the configured maximum; the control pass zeroes the remaining
+//!    dispatches.
+//! 6. [`integrate`] (`sph_integrate`): B + rates → A, maxima and blow-up flags.
+//!
+//! [`params`] builds the uniform ([`SimParams`]) from the set-up, [`boundary`] packs the
+//! boundary particles, [`buffers`] holds the solver's buffers. Every pass bounds its threads
+//! by the live particle count on the GPU (`ParticleBuffers::live`), so a later pass can change
+//! the count without a CPU round trip; capacity beyond it is allocated once.
+//!
+//! A is [`ParticleBuffers`] (what the renderer reads); during a step its buffers double as
+//! scratch (normals and pressure accelerations in `position`, v* in `velocity`, rates in
+//! `concentration`/`temperature`), which keeps the solver at about 120 bytes per particle.
+
+pub mod boundary;
+pub mod buffers;
+pub mod density;
+pub mod forces;
+pub mod grid;
+pub mod integrate;
+pub mod params;
+pub mod pcisph;
+pub mod stepping;
+pub mod surface;
+
+use glam::{Vec3, Vec4};
+
+use self::buffers::SolverBuffers;
+use self::stepping::{StateReadback, Stepping, LIVE_BYTES, QUEUED_TARGETS};
+use super::gpu_types::{SimParams, StepState, WGSL_CONSTANTS};
+use super::setup::{SolverParams, SolverSetup};
+use super::snapshot::RawParticles;
+use super::ParticleBuffers;
+use crate::gpu::{read_buffers, GpuContext, GpuError, GpuTimer, Shader, ShaderError};
+
+pub use self::boundary::BoundaryPacking;
+pub use self::params::speed_limit;
+pub use super::snapshot::{decode_flux, Snapshot};
+
+/// Why the simulation cannot go on.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error(transparent)]
+    Gpu(#[from] GpuError),
+    #[error(transparent)]
+    Shader(#[from] ShaderError),
+    #[error("{0}")]
+    Setup(String),
+    #[error("reading the solver state back: {0}")]
+    Readback(String),
+    #[error(
+        "the simulation blew up at step {step} (t = {time:.4} s): {what}.\n  Lower \
+         simulation.time_step.max, raise materials[].viscosity or simulation.pressure.max_iterations, \
+         or use a finer simulation.particle_spacing."
+    )]
+    BlewUp { step: u32, time: f32, what: String },
+}
+
+impl From<crate::gpu::ReadbackError> for SimError {
+    fn from(e: crate::gpu::ReadbackError) -> Self {
+        SimError::Gpu(GpuError::Runtime(e.to_string()))
+    }
+}
+
+/// What [`GpuSolver::advance_to`] did.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct AdvanceStats {
+    pub steps: u32,
+    pub iterations: u32,
+    pub last_dt: f32,
+    pub time: f32,
+    pub avg_density_error: f32,
+    pub max_density_error: f32,
+    pub clamped_total: u32,
+    /// Steps whose pressure solve ran out of recorded iterations (the next batch records the
+    /// maximum).
+    pub capped_steps: u32,
+}
+
+impl AdvanceStats {
+    /// The figures from `start` to the readback `now`.
+    fn between(start: &StepState, now: &StateReadback) -> Self {
+        let s = &now.state;
+        Self {
+            steps: s.step - start.step,
+            iterations: s.total_iterations + s.iteration - start.total_iterations - start.iteration,
+            last_dt: s.dt,
+            time: s.time,
+            avg_density_error: s.avg_error,
+            max_density_error: s.max_error,
+            clamped_total: s.clamped_total + now.reduce.clamped,
+            capped_steps: s.capped_steps - start.capped_steps,
+        }
+    }
+}
+
+/// Phases of a step, for per-phase GPU timing.
+pub const PHASES: [&str; 5] = ["grid", "density", "non-pressure", "pcisph", "integrate"];
+
+/// The solver buffers the stream feather lookups bind (see [`GpuSolver::flux_sources`]).
+pub struct FluxSources<'a> {
+    /// `SimParams` uniform (grid origin, dimensions, h, materials).
+    pub params: &'a wgpu::Buffer,
+    /// cells[c] = end of cell c in the sorted order.
+    pub cells: &'a wgpu::Buffer,
+    pub position: &'a wgpu::Buffer,
+    pub velocity: &'a wgpu::Buffer,
+    pub concentration: &'a wgpu::Buffer,
+    /// (ρ, p, q, A) per particle.
+    pub fields: &'a wgpu::Buffer,
+    /// j_d per particle, packed (common/sph.wgsl `encode_flux`).
+    pub jd: &'a wgpu::Buffer,
+    /// The live particle count on the GPU (`u32` in the first word; `ParticleBuffers::live`).
+    pub live: &'a wgpu::Buffer,
+    /// The live count at the last readback (see [`GpuSolver::particle_count`]).
+    pub particle_count: u32,
+    /// False before the first step (no fluxes computed yet).
+    pub steps_taken: bool,
+}
+
+/// The flux sources read back, in the solver's sorted order.
+#[derive(Clone, Debug)]
+pub struct FluxSnapshot {
+    pub position: Vec<Vec3>,
+    pub velocity: Vec<Vec3>,
+    pub concentration: Vec<f32>,
+    pub volume: Vec<f32>,
+    pub jd: Vec<Vec3>,
+    pub h: f32,
+}
+
+/// The passes of one step, in order.
+struct StepPasses {
+    time_step: stepping::TimeStepPass,
+    grid: grid::GridPasses,
+    density: density::DensityPass,
+    surface: surface::SurfacePasses,
+    forces: forces::ForcesPass,
+    pressure: pcisph::PressureSolve,
+    integrate: integrate::IntegratePass,
+}
+
+pub struct GpuSolver {
+    /// The live particle state (state A), in cell order after each step.
+    pub particles: ParticleBuffers,
+    pub params: SimParams,
+    buffers: SolverBuffers,
+    passes: StepPasses,
+    stepping: Stepping,
+}
+
+/// A storage buffer (at least 16 bytes) that can be written and copied from.
+fn storage_buffer(
+    ctx: &GpuContext,
+    label: &str,
+    bytes: u64,
+    extra: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes.max(16),
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC
+            | extra,
+        mapped_at_creation: false,
+    })
+}
+
+/// A solver pass's shader, behind the solver's constants.
+fn shader(ctx: &GpuContext, file: &str) -> Result<Shader, ShaderError> {
+    Shader::new(ctx, file, WGSL_CONSTANTS)
+}
+
+/// The first `n` elements of `T` of each buffer, with one readback; nothing is read for
+/// `n = 0`.
+fn read_elements<T: bytemuck::Pod>(
+    ctx: &GpuContext,
+    buffers: &[&wgpu::Buffer],
+    n: u32,
+) -> Result<Vec<Vec<T>>, SimError> {
+    if n == 0 {
+        return Ok(buffers.iter().map(|_| Vec::new()).collect());
+    }
+    let size = n as u64 * std::mem::size_of::<T>() as u64;
+    let sources: Vec<(&wgpu::Buffer, u64)> = buffers.iter().map(|b| (*b, size)).collect();
+    // The readback bytes need not be aligned for T: copy, never cast in place.
+    Ok(read_buffers(ctx, &sources)?
+        .iter()
+        .map(|bytes| bytemuck::pod_collect_to_vec(bytes))
+        .collect())
+}
+
+impl GpuSolver {
+    pub fn new(ctx: &GpuContext, setup: &SolverSetup) -> Result<Self, SimError> {
+        Self::with_capacity(ctx, setup, setup.fluid.len())
+    }
+
+    /// A solver whose per-particle buffers have room for `capacity` particles (at least the
+    /// scene's), so that later stages (condensation) can add particles without reallocating.
+    pub fn with_capacity(
+        ctx: &GpuContext,
+        setup: &SolverSetup,
+        capacity: usize,
+    ) -> Result<Self, SimError> {
+        params::check_materials(&setup.params)?;
+        let grid = grid::NeighbourGrid::over_domain(&setup.params)?;
+        let boundary =
+            boundary::SortedBoundary::sort(&setup.boundary, grid.cell_count, |q| grid.cell_of(q));
+        let params = params::sim_params(setup, &grid, &boundary);
+        let particles =
+            ParticleBuffers::upload(ctx, &setup.fluid, capacity.max(setup.fluid.len()))?;
+        let initial = stepping::initial_state(&params);
+        let reduce = stepping::initial_reduce(
+            params::max_initial_speed(setup),
+            setup.params.max_body_acceleration() as f32,
+        );
+        let buffers = SolverBuffers::new(
+            ctx,
+            &params,
+            particles.capacity,
+            &boundary,
+            &initial,
+            &reduce,
+        );
+        let (b, a) = (&buffers, &particles);
+        let passes = StepPasses {
+            time_step: stepping::TimeStepPass::new(ctx, b, a)?,
+            grid: grid::GridPasses::new(ctx, b, a)?,
+            density: density::DensityPass::new(ctx, b, a)?,
+            surface: surface::SurfacePasses::new(ctx, b, a)?,
+            forces: forces::ForcesPass::new(ctx, b, a)?,
+            pressure: pcisph::PressureSolve::new(ctx, b, a)?,
+            integrate: integrate::IntegratePass::new(ctx, b, a)?,
+        };
+        ctx.check_errors()?;
+        Ok(Self {
+            stepping: Stepping::new(&params, initial),
+            particles,
+            params,
+            buffers,
+            passes,
+        })
+    }
+
+    /// Per-particle (ρ, p, q = φ/d, A) of the last step, in the order of `particles`.
+    pub fn fields(&self) -> &wgpu::Buffer {
+        &self.buffers.fields
+    }
+
+    /// PCISPH's δ·Δt² as the GPU uses it (see `SolverParams::pcisph_delta_dt2`).
+    pub fn pcisph_delta_dt2(&self) -> f32 {
+        self.params.delta_dt2
+    }
+
+    /// The live particle count as of the last step-state readback (or the upload): the GPU
+    /// holds the current one in `particles.live`, which [`Self::snapshot`] reads.
+    pub fn particle_count(&self) -> u32 {
+        self.stepping.live_count()
+    }
+
+    /// What the stream feathers' flux lookups read (dissertation Sec. 6.5): the neighbour grid
+    /// and the cell-ordered state the last step's transport pass computed j_d from. Valid after
+    /// the first step (before it, `steps_taken` is false and everything is zero).
+    pub fn flux_sources(&self) -> FluxSources<'_> {
+        let b = &self.buffers;
+        FluxSources {
+            params: &b.params,
+            cells: &b.cells,
+            position: &b.sorted.position,
+            velocity: &b.sorted.velocity,
+            concentration: &b.sorted.concentration,
+            fields: &b.fields,
+            jd: &b.jd,
+            live: &self.particles.live,
+            particle_count: self.particle_count(),
+            steps_taken: self.time() > 0.0,
+        }
+    }
+
+    /// The live particle count on the GPU now (one small readback that waits for the GPU).
+    pub fn read_live_count(&self, ctx: &GpuContext) -> Result<u32, SimError> {
+        let bytes = read_buffers(ctx, &[(&self.particles.live, LIVE_BYTES)])?;
+        let count: u32 = bytemuck::pod_read_unaligned(&bytes[0][..4]);
+        if count > self.particles.capacity {
+            return Err(SimError::Readback(format!(
+                "the live particle count {count} exceeds the capacity {}",
+                self.particles.capacity
+            )));
+        }
+        Ok(count)
+    }
+
+    /// The state behind [`Self::flux_sources`] read back (for the CPU reference tracer):
+    /// positions, velocities, concentrations, volumes V = w v ρ0 / ρ (Eq. 3.11) and j_d.
+    pub fn flux_snapshot(&self, ctx: &GpuContext) -> Result<FluxSnapshot, SimError> {
+        let n = self.read_live_count(ctx)?;
+        let b = &self.buffers;
+        let s = &b.sorted;
+        let [position, velocity, fields] = <[Vec<Vec4>; 3]>::try_from(read_elements::<Vec4>(
+            ctx,
+            &[&s.position, &s.velocity, &b.fields],
+            n,
+        )?)
+        .expect("three buffers read");
+        let concentration = read_elements::<f32>(ctx, &[&s.concentration], n)?.remove(0);
+        let packed = read_elements::<[u32; 2]>(ctx, &[&b.jd], n)?.remove(0);
+        let volume = position
+            .iter()
+            .zip(&velocity)
+            .zip(&fields)
+            .map(|((p, v), f)| {
+                let m = self.params.materials[v.w.to_bits() as usize];
+                p.w * self.params.rest_volume * m.rest_density / f.x
+            })
+            .collect();
+        Ok(FluxSnapshot {
+            position: position.iter().map(|p| p.truncate()).collect(),
+            velocity: velocity.iter().map(|v| v.truncate()).collect(),
+            concentration,
+            volume,
+            jd: packed.iter().map(|j| decode_flux(*j)).collect(),
+            h: self.params.h,
+        })
+    }
+
+    pub fn boundary_count(&self) -> u32 {
+        self.params.boundary_count
+    }
+
+    /// All GPU memory the solver holds (state, working copy, grid, boundary), in bytes.
+    pub fn gpu_bytes(&self) -> u64 {
+        let a = &self.particles;
+        a.position.size()
+            + a.velocity.size()
+            + a.concentration.size()
+            + a.temperature.size()
+            + self.buffers.bytes()
+    }
+
+    /// Bytes of the static boundary particles, and of the grid (both included in
+    /// [`Self::gpu_bytes`]).
+    pub fn boundary_and_grid_bytes(&self) -> (u64, u64) {
+        (
+            self.buffers.boundary.particle_bytes(),
+            self.buffers.grid_bytes(),
+        )
+    }
+
+    /// Simulated time reached (as of the last readback).
+    pub fn time(&self) -> f32 {
+        self.stepping.last_state().time
+    }
+
+    /// Applies a live edit of the settings: materials (viscosity, surface tension, adhesion,
+    /// diffusivity, heat), gravity and body forces, PCISPH η and iteration bounds, time-step
+    /// limits. What changes the particles, the grid or the boundaries needs a new solver;
+    /// this returns an error naming it when `params` differs there.
+    pub fn update_params(
+        &mut self,
+        ctx: &GpuContext,
+        params: &SolverParams,
+    ) -> Result<(), SimError> {
+        params::apply_live_edit(&mut self.params, params)?;
+        self.stepping.clamp_recorded_iterations(&self.params);
+        ctx.queue
+            .write_buffer(&self.buffers.params, 0, bytemuck::bytes_of(&self.params));
+        Ok(())
+    }
+
+    /// Records `steps` steps; steps past the target time do nothing on the GPU. With a timer,
+    /// each phase of the first step gets its own timed pass.
+    pub fn encode_steps(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        steps: u32,
+        mut timer: Option<&mut GpuTimer>,
+    ) {
+        let p = &self.passes;
+        let args = &self.buffers.args;
+        let iterations = self
+            .stepping
+            .recorded_iterations()
+            .min(self.params.max_iterations);
+        for s in 0..steps {
+            let mut timer = if s == 0 { timer.as_deref_mut() } else { None };
+            let mut phase = |phase: usize| {
+                encoder
+                    .begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some("sph step"),
+                        timestamp_writes: timer
+                            .as_deref_mut()
+                            .and_then(|t| t.compute_pass_writes(PHASES[phase])),
+                    })
+                    .forget_lifetime()
+            };
+            {
+                let mut c = phase(0);
+                p.time_step.encode(&mut c);
+                p.grid.encode(&mut c, args);
+            }
+            {
+                let mut c = phase(1);
+                p.density.encode(&mut c, args);
+                p.surface.encode(&mut c, args);
+            }
+            p.forces.encode(&mut phase(2), args);
+            p.pressure.encode(&mut phase(3), args, iterations);
+            p.integrate.encode(&mut phase(4), args);
+        }
+    }
+
+    /// Sets the time the next recorded steps advance to (and no frame times after it).
+    pub fn set_target_time(&self, ctx: &GpuContext, target: f32) {
+        Stepping::write_targets(ctx, &self.buffers.state, target, &[]);
+    }
+
+    /// Reads the step bookkeeping back (one small readback that waits for the GPU).
+    fn read_state(&self, ctx: &GpuContext) -> Result<StateReadback, SimError> {
+        let bytes: Vec<u8> = read_buffers(ctx, &self.state_sources())?.concat();
+        StateReadback::parse(&bytes)
+    }
+
+    /// Records `steps` steps, submits them, waits for the step state and takes it (the one
+    /// bookkeeping path of the blocking entry points).
+    fn run_steps(
+        &mut self,
+        ctx: &GpuContext,
+        steps: u32,
+        timer: Option<&mut GpuTimer>,
+    ) -> Result<StateReadback, SimError> {
+        self.stepping.begin_batch(ctx, &self.buffers.state);
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        match timer {
+            Some(t) => {
+                self.encode_steps(&mut encoder, steps, Some(&mut *t));
+                t.resolve(&mut encoder);
+            }
+            None => self.encode_steps(&mut encoder, steps, None),
+        }
+        ctx.queue.submit([encoder.finish()]);
+        let read = self.read_state(ctx)?;
+        ctx.check_errors()?;
+        self.stepping.accept(read, &self.params)?;
+        Ok(read)
+    }
+
+    /// Advances the simulation to `target` seconds in batches of recorded steps, reading the
+    /// step state back once per batch. Fails when the run blew up.
+    pub fn advance_to(&mut self, ctx: &GpuContext, target: f32) -> Result<AdvanceStats, SimError> {
+        self.set_target_time(ctx, target);
+        let start = *self.stepping.last_state();
+        let mut stats = AdvanceStats {
+            time: start.time,
+            ..Default::default()
+        };
+        while self.time() < target {
+            let before = *self.stepping.last_state();
+            let batch = self.stepping.batch_len(target, self.params.dt_min);
+            let read = self.run_steps(ctx, batch, None)?;
+            if read.state.step == before.step && read.state.time == before.time {
+                // Nothing happened: the step state and the target disagree.
+                break;
+            }
+            stats = AdvanceStats::between(&start, &read);
+        }
+        Ok(stats)
+    }
+
+    /// Records up to `steps` steps towards the frame times `targets` into `encoder`, without reading anything
+    /// back (the interactive window): steps past the target do nothing on the GPU. Copy
+    /// [`Self::state_sources`] into an [`crate::gpu::AsyncReadback`] after it and hand the
+    /// bytes to [`Self::accept_state`] when they arrive.
+    /// `targets` are the frame times to step to, one after the other (the first up to five
+    /// are used), each reached exactly as [`Self::advance_to`] reaches it.
+    pub fn encode_live(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        steps: u32,
+        targets: &[f32],
+    ) {
+        let Some((&first, rest)) = targets.split_first() else {
+            return;
+        };
+        let queued = &rest[..rest.len().min(QUEUED_TARGETS)];
+        Stepping::write_targets(ctx, &self.buffers.state, first, queued);
+        self.stepping.begin_batch(ctx, &self.buffers.state);
+        self.encode_steps(encoder, steps, None);
+    }
+
+    /// The step state, reduction and live count buffers (and their sizes), for an
+    /// asynchronous readback: [`Self::accept_state`] takes their bytes concatenated.
+    pub fn state_sources(&self) -> [(&wgpu::Buffer, u64); 3] {
+        [
+            (&self.buffers.state, StateReadback::STATE_BYTES as u64),
+            (&self.buffers.reduce, StateReadback::REDUCE_BYTES as u64),
+            (&self.particles.live, LIVE_BYTES),
+        ]
+    }
+
+    /// Takes a step state read back asynchronously: time, iteration recording, live count,
+    /// blow-up check.
+    pub fn accept_state(&mut self, bytes: &[u8]) -> Result<StepState, SimError> {
+        let read = StateReadback::parse(bytes)?;
+        self.stepping.accept(read, &self.params)
+    }
+
+    /// The step state as last read back.
+    pub fn last_state(&self) -> &StepState {
+        self.stepping.last_state()
+    }
+
+    /// Runs `steps` steps towards `target` in one batch (no intermediate readback) and
+    /// returns the step state before and after. Fails when the run blew up.
+    pub fn run_batch(
+        &mut self,
+        ctx: &GpuContext,
+        steps: u32,
+        target: f32,
+        timer: Option<&mut GpuTimer>,
+    ) -> Result<(StepState, StepState), SimError> {
+        let before = *self.stepping.last_state();
+        self.set_target_time(ctx, target);
+        let after = self.run_steps(ctx, steps, timer)?;
+        Ok((before, after.state))
+    }
+
+    /// Reads the whole particle state back (tests, export): the live count, then that many
+    /// particles.
+    pub fn snapshot(&self, ctx: &GpuContext) -> Result<Snapshot, SimError> {
+        let n = self.read_live_count(ctx)?;
+        let a = &self.particles;
+        let b = &self.buffers;
+        let [position, velocity, fields] = <[Vec<Vec4>; 3]>::try_from(read_elements::<Vec4>(
+            ctx,
+            &[&a.position, &a.velocity, &b.fields],
+            n,
+        )?)
+        .expect("three buffers read");
+        let [concentration, temperature] = <[Vec<f32>; 2]>::try_from(read_elements::<f32>(
+            ctx,
+            &[&a.concentration, &a.temperature],
+            n,
+        )?)
+        .expect("two buffers read");
+        let jd = read_elements::<[u32; 2]>(ctx, &[&b.jd], n)?.remove(0);
+        Ok(Snapshot::decode(
+            RawParticles {
+                position,
+                velocity,
+                concentration,
+                temperature,
+                fields,
+                jd,
+            },
+            self.params.spacing,
+        ))
+    }
+}
