@@ -21,7 +21,9 @@ pub struct ParticleBuffers {
     pub temperature: wgpu::Buffer,
     /// The live particle count on the GPU (`u32` in the first word, then the capacity and two
     /// zero words): what every stage that loops over particles reads, so that a GPU pass can
-    /// change it. Read it through `gpu::LiveArgs` (indirect dispatch and draw arguments).
+    /// change it. The solver's passes bind it directly (their bounds, the time-step pass's
+    /// dispatch arguments); other stages read it through `gpu::LiveArgs` (indirect dispatch and
+    /// draw arguments).
     pub live: wgpu::Buffer,
     pub capacity: u32,
     /// The count at upload (the live count may differ once a GPU pass changes it).
