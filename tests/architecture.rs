@@ -283,7 +283,6 @@ fn the_path_parser_expands_use_trees() {
 }
 
 #[test]
-#[ignore = "WIP(issue 14): enabled once the restructuring is merged"]
 fn no_module_imports_a_module_that_imports_it_back() {
     let edges = sibling_edges();
     assert!(
@@ -304,7 +303,6 @@ fn depends_on(edges: &BTreeSet<(Vec<String>, String, String)>, from: &str) -> BT
 }
 
 #[test]
-#[ignore = "WIP(issue 14): enabled once the restructuring is merged"]
 fn settings_is_a_leaf_and_output_does_not_need_the_window() {
     let edges = sibling_edges();
     let settings = depends_on(&edges, "settings");
@@ -337,7 +335,6 @@ fn nothing_in_src_points_outside_the_repository() {
 }
 
 #[test]
-#[ignore = "WIP(issue 14): enabled once the restructuring is merged"]
 fn the_ui_has_no_winit_in_it() {
     let root = src().join("ui");
     if !root.exists() {

@@ -120,15 +120,10 @@ pub fn run_sph(
         solver.advance_to(&ctx, opts.warmup_s)?;
         // Timed steps: a far target, a fixed number of recorded steps, one wait.
         let t0 = Instant::now();
-        let (before, after) = solver.run_batch(&ctx, opts.steps, 1e6, None)?;
+        let (before, after) = solver.run_batch(&ctx, opts.steps, 1e6, None).map_err(|e| {
+            anyhow::anyhow!("the {n}-particle dam break (dt_max {} s): {e}", opts.dt_max)
+        })?;
         let wall = t0.elapsed().as_secs_f64();
-        if after.failure != 0 {
-            anyhow::bail!(
-                "the {n}-particle dam break blew up at step {} (dt_max {} s)",
-                after.failed_step,
-                opts.dt_max
-            );
-        }
         let steps = after.step - before.step;
         let iterations = (after.total_iterations + after.iteration)
             - (before.total_iterations + before.iteration);
