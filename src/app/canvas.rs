@@ -2,14 +2,15 @@
 //! draws into its offscreen target, and then copies the canvas onto the surface. Screenshots
 //! and recordings read the canvas (asynchronously), so they hold what the window shows.
 
-use crate::gpu::{shader_module, GpuContext};
+use crate::gpu::pass::{sampler, texture_2d};
+use crate::gpu::{BindGroups, GpuContext, PassLayout, Shader, ShaderError};
 use crate::render::OFFSCREEN_FORMAT;
 
 pub struct Canvas {
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
     pub size: (u32, u32),
-    bind_group: wgpu::BindGroup,
+    bind_groups: BindGroups,
 }
 
 /// Copies the canvas onto the surface, and scales a smaller scene image up into the canvas
@@ -17,55 +18,32 @@ pub struct Canvas {
 pub struct BlitRenderer {
     pipeline: wgpu::RenderPipeline,
     upscale: wgpu::RenderPipeline,
-    layout: wgpu::BindGroupLayout,
+    layout: PassLayout,
     sampler: wgpu::Sampler,
 }
 
+/// The blit shader's bindings (checked against `shaders/blit.wgsl` when the pipeline is made).
+const SOURCE: &str = "source";
+const SAMPLER: &str = "linear_sampler";
+
 impl BlitRenderer {
     /// For a surface viewed as `surface_format`.
-    pub fn new(ctx: &GpuContext, surface_format: wgpu::TextureFormat) -> Self {
-        let layout = ctx
-            .device
-            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("blit"),
-                entries: &[
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 0,
-                        visibility: wgpu::ShaderStages::FRAGMENT,
-                        ty: wgpu::BindingType::Texture {
-                            sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                            view_dimension: wgpu::TextureViewDimension::D2,
-                            multisampled: false,
-                        },
-                        count: None,
-                    },
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 1,
-                        visibility: wgpu::ShaderStages::FRAGMENT,
-                        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                        count: None,
-                    },
-                ],
-            });
-        let module = shader_module(
-            &ctx.device,
-            "blit",
-            &crate::gpu::shaders::source("blit.wgsl", &[]).expect("compiled-in shaders compose"),
-        );
-        let pipeline_layout = ctx
-            .device
-            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("blit"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            });
+    pub fn new(ctx: &GpuContext, surface_format: wgpu::TextureFormat) -> Result<Self, ShaderError> {
+        let shader = Shader::new(ctx, "blit.wgsl", &[])?;
+        let layout = shader.layout(
+            ctx,
+            &["vs_main", "fs_main", "fs_upscale"],
+            wgpu::ShaderStages::VERTEX_FRAGMENT,
+            &[texture_2d(SOURCE), sampler(SAMPLER)],
+        )?;
+        let module = &shader.module;
         let make = |entry: &str, format: wgpu::TextureFormat| {
             ctx.device
                 .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                     label: Some("blit"),
-                    layout: Some(&pipeline_layout),
+                    layout: Some(&layout.pipeline_layout),
                     vertex: wgpu::VertexState {
-                        module: &module,
+                        module,
                         entry_point: Some("vs_main"),
                         compilation_options: Default::default(),
                         buffers: &[],
@@ -74,7 +52,7 @@ impl BlitRenderer {
                     depth_stencil: None,
                     multisample: Default::default(),
                     fragment: Some(wgpu::FragmentState {
-                        module: &module,
+                        module,
                         entry_point: Some(entry),
                         compilation_options: Default::default(),
                         targets: &[Some(format.into())],
@@ -91,12 +69,12 @@ impl BlitRenderer {
             min_filter: wgpu::FilterMode::Linear,
             ..Default::default()
         });
-        Self {
+        Ok(Self {
             pipeline,
             upscale,
             layout,
             sampler,
-        }
+        })
     }
 
     /// A canvas of `size` pixels (in the offscreen format, readable and copyable).
@@ -118,25 +96,22 @@ impl BlitRenderer {
             view_formats: &[],
         });
         let view = texture.create_view(&Default::default());
-        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("blit"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Sampler(&self.sampler),
-                },
-            ],
-        });
+        let bind_groups = self
+            .layout
+            .bind_groups(
+                ctx,
+                &[
+                    (SOURCE, wgpu::BindingResource::TextureView(&view)),
+                    (SAMPLER, wgpu::BindingResource::Sampler(&self.sampler)),
+                ],
+            )
+            // Both names are constants, checked against the shader in `new`.
+            .expect("the blit bindings were checked when the pipeline was made");
         Canvas {
             texture,
             view,
             size,
-            bind_group,
+            bind_groups,
         }
     }
 
@@ -184,7 +159,7 @@ impl BlitRenderer {
             multiview_mask: None,
         });
         pass.set_pipeline(pipeline);
-        pass.set_bind_group(0, &source.bind_group, &[]);
+        source.bind_groups.set_render(&mut pass);
         pass.draw(0..3, 0..1);
     }
 }

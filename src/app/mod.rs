@@ -178,7 +178,7 @@ impl App {
         };
         surface.configure(&ctx.device, &config);
         let live = Runtime::new(&ctx, &self.settings, OFFSCREEN_FORMAT)?;
-        let blit = BlitRenderer::new(&ctx, view_format);
+        let blit = BlitRenderer::new(&ctx, view_format)?;
         let canvas = blit.canvas(&ctx, (config.width, config.height));
         let capture = CaptureState::new(&ctx, (config.width, config.height));
         let egui_ctx = egui::Context::default();

@@ -1,6 +1,5 @@
 //! GPU plumbing shared by every pass: adapter and device, readback, timing, shader sources.
 
-mod compute;
 mod context;
 pub mod live;
 pub mod pass;
@@ -8,7 +7,6 @@ mod readback;
 pub mod shaders;
 mod timing;
 
-pub use compute::ComputeStage;
 pub use context::{AdapterSummary, GpuContext, GpuError, GpuOptions};
 pub use live::LiveArgs;
 pub use pass::{BindGroups, Binding, BindingKind, BoundKernel, ComputeKernel, PassLayout, Shader};
