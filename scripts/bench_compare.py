@@ -9,8 +9,8 @@ import json
 import subprocess
 import sys
 
-SPH = ["bench", "sph", "--particles", "10000", "40000", "--steps", "20", "--json"]
-RAYCAST = ["bench", "raycast", "--frames", "2", "--size", "480x270", "--json"]
+SPH = ["bench", "sph", "--particles", "4000", "10000", "--steps", "10", "--json"]
+RAYCAST = ["bench", "raycast", "--frames", "2", "--size", "240x135", "--json"]
 
 
 def run(binary, args):
