@@ -96,3 +96,27 @@ impl SettingsError {
         }
     }
 }
+
+/// A set-up that is valid but probably not what was meant (a fluid block outside every
+/// container), or a bounded degradation during a run: logged, and kept in `run.json`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Warning {
+    /// Dotted path of the setting to look at, e.g. `fluids[0].shape.min`.
+    pub field: String,
+    pub message: String,
+}
+
+impl Warning {
+    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.field, self.message)
+    }
+}

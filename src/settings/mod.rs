@@ -30,7 +30,7 @@ mod view;
 
 pub use boundaries::Boundary;
 pub use camera::CameraSettings;
-pub use error::{SettingsError, SourcePos};
+pub use error::{SettingsError, SourcePos, Warning};
 pub use feathers::{FeatherSettings, FluxKind, SeedPlane};
 pub use fluids::{FieldInit, FluidBlock, Shape};
 pub use output::OutputSettings;
