@@ -1,5 +1,6 @@
 //! Output files are written atomically: into a temporary file in the same directory, then renamed,
-//! so that a reader never sees a half-written frame or report.
+//! so that a reader never sees a half-written frame or report. [`folder`]: an output folder belongs
+//! to one run at a time, and a run removes or overwrites only what a sphlux run wrote.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -85,3 +86,6 @@ pub fn write_png_atomic(path: &Path, image: &image::RgbaImage) -> Result<(), Out
 }
 
 use image::ImageEncoder;
+
+pub mod folder;
+pub use folder::{Cleanup, FolderError, Manifest, OutputFolder, Sequence};
