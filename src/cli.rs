@@ -26,8 +26,8 @@ pub struct Cli {
     #[arg(long, value_name = "PATH")]
     pub camera_path: Option<PathBuf>,
 
-    /// Number of frames to render (default: the camera path's duration × fps).
-    #[arg(long, value_name = "N")]
+    /// Number of frames to render, at least 1 (default: the camera path's duration × fps).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
     pub frames: Option<u32>,
 
     /// Image size, e.g. 1280x720.
@@ -41,6 +41,11 @@ pub struct Cli {
     /// Output directory for frames and run.json.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+
+    /// Overwrite files in the output folders that no sphlux run wrote (files of an earlier
+    /// sphlux run are always replaced).
+    #[arg(long)]
+    pub overwrite: bool,
 
     /// Override a setting by its dotted path, e.g. --set render.color_by=temperature.
     /// Repeatable; applied after the other flags.
@@ -104,13 +109,14 @@ pub enum BenchWhat {
 pub struct BenchArgs {
     pub what: BenchWhat,
     /// Fluid particle counts (approximate), e.g. --particles 10000 50000 100000.
-    #[arg(long, num_args = 1.., value_name = "N")]
+    #[arg(long, num_args = 1.., value_name = "N",
+          value_parser = clap::value_parser!(u32).range(1..=100_000_000))]
     pub particles: Vec<u32>,
     /// Steps measured per size.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     pub steps: u32,
     /// Largest time step in seconds.
-    #[arg(long, default_value_t = 0.005)]
+    #[arg(long, default_value_t = 0.005, value_parser = positive_seconds)]
     pub dt_max: f32,
     /// Print the report as JSON.
     #[arg(long)]
@@ -119,7 +125,7 @@ pub struct BenchArgs {
     #[arg(long, value_name = "NAME|PATH")]
     pub scene: Option<String>,
     /// raycast: frames rendered.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=100_000))]
     pub frames: u32,
     /// Image size (raycast default 1024x1024, feathers 1280x720).
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
@@ -128,26 +134,46 @@ pub struct BenchArgs {
     #[arg(long, value_name = "DIR")]
     pub images: Option<std::path::PathBuf>,
     /// feathers: simulated time before tracing, in seconds.
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 0.3, value_parser = non_negative_seconds)]
     pub time: f32,
     /// feathers: lines the CPU reference tracer traces per row (scaled to all seeds).
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
     pub cpu_lines: u32,
     /// Settings overrides for the benchmark scene, as with the main command.
     #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
     pub set: Vec<String>,
 }
 
-fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("\"{s}\" is not WIDTHxHEIGHT, e.g. 1280x720"))?;
-    let p = |v: &str| {
-        v.trim()
-            .parse::<u32>()
-            .map_err(|_| format!("\"{s}\" is not WIDTHxHEIGHT, e.g. 1280x720"))
-    };
-    Ok((p(w)?, p(h)?))
+/// A time in seconds, finite and above 0.
+fn positive_seconds(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 1.0 => Ok(v),
+        Ok(_) => Err(format!("{s}: must lie in (0, 1] seconds")),
+        Err(_) => Err(format!("\"{s}\" is not a number of seconds")),
+    }
+}
+
+/// A time in seconds, finite and at least 0.
+fn non_negative_seconds(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() && (0.0..=3600.0).contains(&v) => Ok(v),
+        Ok(_) => Err(format!("{s}: must lie in [0, 3600] seconds")),
+        Err(_) => Err(format!("\"{s}\" is not a number of seconds")),
+    }
+}
+
+/// `WxH`, each side in 8..=8192 pixels (the image sizes the renderer supports).
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let shape = || format!("\"{s}\" is not WIDTHxHEIGHT, e.g. 1280x720");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(shape)?;
+    let p = |v: &str| v.trim().parse::<u32>().map_err(|_| shape());
+    let (w, h) = (p(w)?, p(h)?);
+    if !(8..=8192).contains(&w) || !(8..=8192).contains(&h) {
+        return Err(format!(
+            "{w}x{h}: width and height must each lie in 8..=8192 pixels"
+        ));
+    }
+    Ok((w, h))
 }
 
 impl Cli {

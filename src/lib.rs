@@ -22,6 +22,7 @@ pub mod export;
 pub mod feathers;
 pub mod gpu;
 pub mod headless;
+pub mod interrupt;
 pub mod output;
 pub mod render;
 pub mod runtime;

@@ -17,8 +17,23 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            ExitCode::from(exit_code(&e))
         }
+    }
+}
+
+/// The exit code of a failed run: what a script can act on without reading the message.
+fn exit_code(e: &anyhow::Error) -> u8 {
+    use sphlux::output::FolderError;
+    if e.is::<sphlux::interrupt::Interrupted>() {
+        return sphlux::interrupt::EXIT_CODE;
+    }
+    match e.downcast_ref::<FolderError>() {
+        // EX_TEMPFAIL: try again once the other run is done.
+        Some(FolderError::Busy { .. }) => 75,
+        // EX_CANTCREAT: the output would replace files that are not sphlux's.
+        Some(FolderError::WouldOverwrite { .. } | FolderError::NotAFolder { .. }) => 73,
+        _ => 1,
     }
 }
 
@@ -98,8 +113,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         if v.extension().and_then(|e| e.to_str()) != Some("mp4") {
             anyhow::bail!("--video {}: the file needs the extension .mp4", v.display());
         }
-        if !sphlux::video::ffmpeg_available() {
-            anyhow::bail!("--video {}: {}", v.display(), sphlux::video::NO_FFMPEG);
+        if let Err(e) = sphlux::video::check_ffmpeg() {
+            anyhow::bail!("--video {}: {e}", v.display());
         }
     }
     if !cli.headless {
@@ -126,6 +141,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     let extras = headless::HeadlessExtras {
         ui: cli.ui,
         video: cli.video.clone(),
+        overwrite: cli.overwrite,
     };
     let report = headless::run_with(&loaded, &path, &gpu, &extras)?;
     eprintln!(

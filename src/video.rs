@@ -8,12 +8,25 @@ use std::process::{Child, ChildStdin, Command, Stdio};
 
 /// Whether `ffmpeg` can be run.
 pub fn ffmpeg_available() -> bool {
-    Command::new("ffmpeg")
+    check_ffmpeg().is_ok()
+}
+
+/// Runs `ffmpeg -version`: a missing ffmpeg and one that is there but broken are told apart.
+pub fn check_ffmpeg() -> Result<(), VideoError> {
+    match Command::new("ffmpeg")
         .arg("-version")
         .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success())
+        .stderr(Stdio::piped())
+        .output()
+    {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(VideoError::NoFfmpeg),
+        Err(e) => Err(VideoError::Start(e)),
+        Ok(out) if out.status.success() => Ok(()),
+        Ok(out) => Err(VideoError::Broken {
+            status: out.status,
+            message: String::from_utf8_lossy(&out.stderr).trim().to_string(),
+        }),
+    }
 }
 
 /// What to tell a user who asked for MP4 without ffmpeg.
@@ -32,12 +45,18 @@ pub enum VideoError {
     },
     #[error("starting ffmpeg: {0}")]
     Start(std::io::Error),
+    #[error("ffmpeg is on PATH but does not run (`ffmpeg -version`: {status}): {message}")]
+    Broken {
+        status: std::process::ExitStatus,
+        message: String,
+    },
     #[error("a frame of {bytes} bytes does not match the video size {}x{}", size.0, size.1)]
     FrameSize { bytes: usize, size: (u32, u32) },
     #[error("the video is already finished")]
     Finished,
-    #[error("ffmpeg stopped taking frames ({0}); see its message below")]
-    Pipe(std::io::Error),
+
+    #[error("ffmpeg stopped taking frames ({0}) and said nothing")]
+    Stopped(std::io::Error),
     #[error("waiting for ffmpeg: {0}")]
     Wait(std::io::Error),
     #[error("ffmpeg failed ({status}) writing {}: {message}", path.display())]
@@ -65,9 +84,7 @@ pub struct VideoEncoder {
 impl VideoEncoder {
     /// Starts ffmpeg for frames of `size` at `fps`, writing `path` when finished.
     pub fn start(path: &Path, size: (u32, u32), fps: f32) -> Result<Self, VideoError> {
-        if !ffmpeg_available() {
-            return Err(VideoError::NoFfmpeg);
-        }
+        check_ffmpeg()?;
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| VideoError::CreateDir {
                 dir: dir.to_path_buf(),
@@ -129,13 +146,30 @@ impl VideoEncoder {
             });
         }
         let stdin = self.stdin.as_mut().ok_or(VideoError::Finished)?;
-        stdin.write_all(rgba).map_err(VideoError::Pipe)?;
+        if let Err(e) = stdin.write_all(rgba) {
+            // ffmpeg stopped taking frames: it has exited or will, and says why on stderr.
+            return Err(match self.wait_for_exit() {
+                Err(failed @ VideoError::Failed { .. }) => failed,
+                _ => VideoError::Stopped(e),
+            });
+        }
         self.frames += 1;
         Ok(())
     }
 
     /// Closes the stream, waits for ffmpeg and moves the file into place.
     pub fn finish(mut self) -> Result<(PathBuf, u32), VideoError> {
+        self.wait_for_exit()?;
+        std::fs::rename(&self.tmp, &self.path).map_err(|source| VideoError::Move {
+            path: self.path.clone(),
+            source,
+        })?;
+        Ok((self.path.clone(), self.frames))
+    }
+
+    /// Closes ffmpeg's input and waits for it; a failure carries ffmpeg's own message and
+    /// removes the temporary file.
+    fn wait_for_exit(&mut self) -> Result<(), VideoError> {
         drop(self.stdin.take());
         let mut message = String::new();
         if let Some(mut e) = self.child.stderr.take() {
@@ -151,11 +185,7 @@ impl VideoEncoder {
                 message: message.trim().to_string(),
             });
         }
-        std::fs::rename(&self.tmp, &self.path).map_err(|source| VideoError::Move {
-            path: self.path.clone(),
-            source,
-        })?;
-        Ok((self.path.clone(), self.frames))
+        Ok(())
     }
 }
 
@@ -165,7 +195,8 @@ impl Drop for VideoEncoder {
         if self.stdin.take().is_some() {
             let _ = self.child.kill();
             let _ = self.child.wait();
-            let _ = std::fs::remove_file(&self.tmp);
         }
+        // After a successful finish the file has moved and this does nothing.
+        let _ = std::fs::remove_file(&self.tmp);
     }
 }

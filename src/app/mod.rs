@@ -74,15 +74,8 @@ pub fn run_window(
 ) -> anyhow::Result<()> {
     // Ctrl+C or SIGTERM close the window as its close button does, so a recording in progress
     // is finished (an MP4 would otherwise stay a temporary file).
-    let interrupted = Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let flag = interrupted.clone();
-    if let Err(e) =
-        ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::SeqCst))
-    {
-        log::warn!("cannot handle Ctrl+C ({e}): interrupting loses a recording in progress");
-    }
+    crate::interrupt::install();
     let mut app = App {
-        interrupted,
         settings: scene.settings.clone(),
         scene,
         path,
@@ -100,7 +93,6 @@ pub fn run_window(
 
 struct App {
     /// Set by Ctrl+C / SIGTERM.
-    interrupted: Arc<std::sync::atomic::AtomicBool>,
     scene: LoadedScene,
     settings: Settings,
     path: CameraPath,
@@ -284,7 +276,7 @@ impl ApplicationHandler for App {
     }
 
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
-        if self.interrupted.load(std::sync::atomic::Ordering::SeqCst) {
+        if crate::interrupt::requested() {
             if let Some(st) = self.state.as_mut() {
                 finish_recording(st);
             }

@@ -81,7 +81,8 @@ pub struct SphBenchReport {
 /// tank 4a long and 2.5a high) with about `n` fluid particles.
 pub fn dam_break_settings(n: u32, dt_max: f32, overrides: &[String]) -> anyhow::Result<Settings> {
     let (a, depth) = (0.2f32, 0.2f32);
-    let spacing = (a * 2.0 * a * depth / n as f32).cbrt();
+    // Below a few particles the spacing would exceed the column: keep at least one across.
+    let spacing = (a * 2.0 * a * depth / n.max(1) as f32).cbrt().min(0.99 * a);
     let text = format!(
         "name = \"bench_dam_break\"\n[simulation]\nparticle_spacing = {spacing}\ntime_step = {{ max = {dt_max} }}\n\
          [[fluids]]\nshape = {{ kind = \"box\", min = [0, 0, 0], max = [{a}, {}, {depth}] }}\n\
@@ -140,8 +141,11 @@ pub fn run_sph(
         let rho0 = setup.params.materials[0].rest_density as f32;
         let ratios: Vec<f32> = snap.fields.iter().map(|f| f.x / rho0).collect();
         let max_density_ratio = ratios.iter().copied().fold(0.0, f32::max);
-        let compressed = ratios.iter().filter(|&&r| r > 1.05).count() as f64 / ratios.len() as f64;
+        let compressed =
+            ratios.iter().filter(|&&r| r > 1.05).count() as f64 / ratios.len().max(1) as f64;
         let count = solver.particle_count();
+        // Per-particle figures of a scene without particles are 0, not NaN or infinite.
+        let per_particle = |bytes: u64| bytes as f64 / count.max(1) as f64;
         let mut row = SphBenchRow {
             particles: count,
             boundary_particles: solver.boundary_count(),
@@ -151,9 +155,9 @@ pub fn run_sph(
             avg_dt_ms: (after.time - before.time) as f64 * 1e3 / steps.max(1) as f64,
             steps_per_s: steps as f64 / wall,
             particle_steps_per_s: steps as f64 * count as f64 / wall,
-            gpu_bytes_per_particle: solver.gpu_bytes() as f64 / count as f64,
-            grid_bytes_per_particle: solver.boundary_and_grid_bytes().1 as f64 / count as f64,
-            boundary_bytes_per_particle: solver.boundary_and_grid_bytes().0 as f64 / count as f64,
+            gpu_bytes_per_particle: per_particle(solver.gpu_bytes()),
+            grid_bytes_per_particle: per_particle(solver.boundary_and_grid_bytes().1),
+            boundary_bytes_per_particle: per_particle(solver.boundary_and_grid_bytes().0),
             phase_ms,
             max_density_ratio,
             compressed_over_5pct: compressed,

@@ -56,7 +56,9 @@ impl Sequence {
 
     /// The index `name` stands for, if it has this sequence's shape (whatever the range).
     fn index_of(&self, name: &str) -> Option<u32> {
-        let digits = name.strip_prefix(&self.prefix)?.strip_suffix(&self.suffix)?;
+        let digits = name
+            .strip_prefix(&self.prefix)?
+            .strip_suffix(&self.suffix)?;
         if digits.len() < self.digits as usize || !digits.bytes().all(|b| b.is_ascii_digit()) {
             return None;
         }
@@ -306,6 +308,7 @@ impl OutputFolder {
                 self.cleanup.removed.push(name);
             } else if let Some((inner, pid)) = temporary_file(&name) {
                 // Ours from a reused pid, or a dead run's: nothing live writes here (the lock).
+                let inner = inner.strip_suffix(".forced").unwrap_or(inner);
                 let ours = self.previous.lists(inner)
                     || self.plan.lists(inner)
                     || self.plan.resembles(inner)
@@ -334,30 +337,31 @@ impl OutputFolder {
     pub fn cleanup(&self) -> &Cleanup {
         &self.cleanup
     }
-
-    /// Removes this process's temporary files in the folder.
-    fn remove_own_temporaries(&self) {
-        let own = std::process::id();
-        let Ok(entries) = std::fs::read_dir(&self.dir) else {
-            return;
-        };
-        for e in entries.flatten() {
-            let name = e.file_name();
-            if let Some((_, pid)) = name.to_str().and_then(temporary_file) {
-                if pid == own {
-                    let _ = std::fs::remove_file(e.path());
-                }
-            }
-        }
-    }
 }
 
 impl Drop for OutputFolder {
     /// Every exit path: no temporary file of this run stays, and the lock is released.
     fn drop(&mut self) {
-        self.remove_own_temporaries();
-        release(&self.dir);
+        abandon(&self.dir);
     }
+}
+
+/// For a process about to end on a signal: removes its temporary files in `dir` and its lock.
+pub fn abandon(dir: &Path) {
+    let own = std::process::id();
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let name = e.file_name();
+            if name
+                .to_str()
+                .and_then(temporary_file)
+                .is_some_and(|(_, pid)| pid == own)
+            {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+    release(dir);
 }
 
 /// The lock file's pid, if it holds one.
@@ -525,7 +529,10 @@ mod tests {
     fn a_second_claim_is_refused_and_the_lock_is_released_on_drop() {
         let dir = tempfile::tempdir().unwrap();
         let first = OutputFolder::claim(dir.path(), frames(2), false).unwrap();
-        assert_eq!(lock_holder(&dir.path().join(LOCK_FILE)), Some(std::process::id()));
+        assert_eq!(
+            lock_holder(&dir.path().join(LOCK_FILE)),
+            Some(std::process::id())
+        );
         let err = OutputFolder::claim(dir.path(), frames(2), false).unwrap_err();
         assert!(matches!(err, FolderError::Busy { .. }), "{err}");
         assert!(err.to_string().contains("in use by another sphlux run"));
@@ -570,7 +577,12 @@ mod tests {
         assert_eq!(cleanup.temporary_removed, [".frame_00001.png.tmp4194399"]);
         assert_eq!(
             names(d),
-            [".sphlux-manifest.json", ".sphlux.lock", "frame_99999.png", "notes.txt"]
+            [
+                ".sphlux-manifest.json",
+                ".sphlux.lock",
+                "frame_99999.png",
+                "notes.txt"
+            ]
         );
         drop(later);
 
@@ -581,11 +593,17 @@ mod tests {
         let err = OutputFolder::claim(user.path(), frames(2), false).unwrap_err();
         assert!(matches!(err, FolderError::WouldOverwrite { ref files, .. } if files.len() == 2));
         assert!(err.to_string().contains("--overwrite"), "{err}");
-        assert!(!user.path().join(LOCK_FILE).exists(), "a refusal releases the lock");
+        assert!(
+            !user.path().join(LOCK_FILE).exists(),
+            "a refusal releases the lock"
+        );
         let mut f = OutputFolder::claim(user.path(), frames(2), true).unwrap();
         assert_eq!(f.cleanup().overwritten, ["frame_00000.png", "run.json"]);
         f.begin().unwrap();
-        assert_eq!(std::fs::read(user.path().join("frame_00000.png")).unwrap(), b"mine");
+        assert_eq!(
+            std::fs::read(user.path().join("frame_00000.png")).unwrap(),
+            b"mine"
+        );
     }
 
     #[test]
@@ -611,10 +629,15 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let mut f = OutputFolder::claim(dir.path(), frames(1), false).unwrap();
         f.begin().unwrap();
-        let tmp = dir.path().join(format!(".frame_00000.png.tmp{}", std::process::id()));
+        let tmp = dir
+            .path()
+            .join(format!(".frame_00000.png.tmp{}", std::process::id()));
         std::fs::write(&tmp, "half").unwrap();
         drop(f);
         assert!(!tmp.exists());
-        assert!(dir.path().join(MANIFEST_FILE).exists(), "the manifest stays");
+        assert!(
+            dir.path().join(MANIFEST_FILE).exists(),
+            "the manifest stays"
+        );
     }
 }

@@ -43,6 +43,12 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
 
 /// Writes `bytes` to `path` atomically.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_atomic_tagged(path, bytes, "")
+}
+
+/// [`write_atomic`] through a temporary file of its own (`.NAME.TAG.tmpPID`), for a writer on
+/// another thread of this process.
+pub fn write_atomic_tagged(path: &Path, bytes: &[u8], tag: &str) -> std::io::Result<()> {
     let dir = path
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
@@ -51,7 +57,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .file_name()
         .and_then(|n| n.to_str())
         .unwrap_or("output");
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let tag = if tag.is_empty() {
+        String::new()
+    } else {
+        format!(".{tag}")
+    };
+    let tmp = dir.join(format!(".{name}{tag}.tmp{}", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
