@@ -312,18 +312,20 @@ fn log_cleanup(dir: &Path, c: &Cleanup) {
 }
 
 /// `run.json`, written atomically; the bytes are kept for a forced exit.
+/// Returns its size.
 fn write_report(
     dir: &Path,
     report: &RunReport,
     last: &std::sync::Mutex<Vec<u8>>,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<u64> {
     let json = serde_json::to_vec_pretty(report)?;
     write_atomic(&dir.join("run.json"), &json)
         .with_context(|| format!("writing {}", dir.join("run.json").display()))?;
+    let size = json.len() as u64;
     if let Ok(mut l) = last.lock() {
         *l = json;
     }
-    Ok(())
+    Ok(size)
 }
 
 /// What a second signal does before the process ends: the last `run.json` marked interrupted,
@@ -448,7 +450,8 @@ pub fn run_with(
             .insert(f.dir().display().to_string(), cleanup);
     }
     let last_json = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
-    write_report(&out_dir, &report, &last_json)?;
+    let size = write_report(&out_dir, &report, &last_json)?;
+    folders[0].reserve(size);
     let _forced = interrupt::on_forced_exit(forced_exit_cleanup(
         folders.iter().map(|f| f.dir().to_path_buf()).collect(),
         last_json.clone(),
@@ -516,7 +519,8 @@ pub fn run_with(
             // The record follows the frames, at most once a second.
             if last_write.elapsed().as_secs_f64() >= 1.0 && index + 1 < frames {
                 report.total_s = started.elapsed().as_secs_f64();
-                write_report(&out_dir, &report, &last_json)?;
+                let size = write_report(&out_dir, &report, &last_json)?;
+                folders[0].reserve(size);
                 last_write = Instant::now();
             }
         }
@@ -536,7 +540,13 @@ pub fn run_with(
         },
     };
     report.total_s = started.elapsed().as_secs_f64();
+    // On a full disk this frees the room for the record.
+    folders[0].release_reserve();
     let written = write_report(&out_dir, &report, &last_json);
+    if let (Err(_), Err(w)) = (&result, &written) {
+        // A full disk, say: the failure itself is the message that matters.
+        log::error!("the failure could not be recorded in run.json: {w:#}");
+    }
     result?;
     written?;
     drop(folders);

@@ -38,11 +38,8 @@ pub const NO_FFMPEG: &str = "ffmpeg is not on PATH, so no MP4 can be written: in
 pub enum VideoError {
     #[error("{}", NO_FFMPEG)]
     NoFfmpeg,
-    #[error("creating {}: {source}", dir.display())]
-    CreateDir {
-        dir: PathBuf,
-        source: std::io::Error,
-    },
+    #[error("creating {}: {error}", dir.display())]
+    CreateDir { dir: PathBuf, error: std::io::Error },
     #[error("starting ffmpeg: {0}")]
     Start(std::io::Error),
     #[error("ffmpeg is on PATH but does not run (`ffmpeg -version`: {status}): {message}")]
@@ -65,10 +62,10 @@ pub enum VideoError {
         path: PathBuf,
         message: String,
     },
-    #[error("moving the video to {}: {source}", path.display())]
+    #[error("moving the video to {}: {error}", path.display())]
     Move {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
 }
 
@@ -86,9 +83,9 @@ impl VideoEncoder {
     pub fn start(path: &Path, size: (u32, u32), fps: f32) -> Result<Self, VideoError> {
         check_ffmpeg()?;
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|source| VideoError::CreateDir {
+            std::fs::create_dir_all(dir).map_err(|error| VideoError::CreateDir {
                 dir: dir.to_path_buf(),
-                source,
+                error,
             })?;
         }
         let name = path
@@ -160,9 +157,9 @@ impl VideoEncoder {
     /// Closes the stream, waits for ffmpeg and moves the file into place.
     pub fn finish(mut self) -> Result<(PathBuf, u32), VideoError> {
         self.wait_for_exit()?;
-        std::fs::rename(&self.tmp, &self.path).map_err(|source| VideoError::Move {
+        std::fs::rename(&self.tmp, &self.path).map_err(|error| VideoError::Move {
             path: self.path.clone(),
-            source,
+            error,
         })?;
         Ok((self.path.clone(), self.frames))
     }

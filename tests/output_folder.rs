@@ -300,7 +300,7 @@ fn sigint_and_sigterm_stop_the_run_with_a_record() {
         let r = report(&out);
         assert_eq!(r["status"]["state"], "interrupted", "{signal}: {r}");
         let written = r["frames"].as_array().unwrap().len();
-        assert!(written >= 2 && written < 10_000, "{written}");
+        assert!((2..10_000).contains(&written), "{written}");
         let frames = names(&out)
             .into_iter()
             .filter(|n| n.starts_with("frame_"))
@@ -382,4 +382,61 @@ fn ffmpeg_failing_mid_run_is_shown_in_its_own_words_and_recorded() {
         "{e}"
     );
     assert!(!e.contains("not on PATH"), "{e}");
+}
+
+/// Unmounts a tmpfs when dropped.
+struct Mount(PathBuf);
+impl Drop for Mount {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_full_disk_still_leaves_a_record_of_the_failure() {
+    // A 200 KiB tmpfs fills after a dozen frames. Mounting needs root (as in CI); elsewhere
+    // the test says so and checks nothing.
+    let dir = tempfile::tempdir().unwrap();
+    let disk = dir.path().join("disk");
+    std::fs::create_dir_all(&disk).unwrap();
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=200k", "tmpfs"])
+        .arg(&disk)
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !mounted {
+        eprintln!("skipped: cannot mount a small tmpfs here (needs root)");
+        return;
+    }
+    let _mount = Mount(disk.clone());
+    let out = disk.join("out");
+    let o = sphlux()
+        .args([
+            "--headless",
+            "--scene",
+            "tiny",
+            "--size",
+            "128x128",
+            "--frames",
+            "500",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("No space left on device"), "{e}");
+    assert_eq!(e.matches("No space left").count(), 1, "said once: {e}");
+    let r = report(&out);
+    assert_eq!(r["status"]["state"], "failed", "{r}");
+    let frames = names(&out)
+        .into_iter()
+        .filter(|n| n.starts_with("frame_"))
+        .count();
+    assert!(frames > 0);
+    assert_eq!(r["frames"].as_array().unwrap().len(), frames);
+    assert_clean(&out);
+    assert!(!out.join(".sphlux-reserve").exists());
 }

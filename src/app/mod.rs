@@ -37,8 +37,15 @@ use surface::{present_mode, SurfaceState};
 pub enum NoDisplay {
     #[error("neither DISPLAY nor WAYLAND_DISPLAY is set")]
     Unset,
+    // Not `#[from]`: that would make the winit error a source too, printed twice in a chain.
     #[error("cannot open the event loop: {0}")]
-    EventLoop(#[from] winit::error::EventLoopError),
+    EventLoop(winit::error::EventLoopError),
+}
+
+impl From<winit::error::EventLoopError> for NoDisplay {
+    fn from(e: winit::error::EventLoopError) -> Self {
+        Self::EventLoop(e)
+    }
 }
 
 /// Opens the platform event loop if a display is reachable; says why not otherwise.

@@ -58,10 +58,10 @@ pub fn replay_settings(
 /// Why a scene or camera path file could not be saved.
 #[derive(Debug, thiserror::Error)]
 pub enum SaveError {
-    #[error("cannot write the {what} as TOML: {source}")]
+    #[error("cannot write the {what} as TOML: {error}")]
     Toml {
         what: &'static str,
-        source: toml::ser::Error,
+        error: toml::ser::Error,
     },
     #[error(transparent)]
     Output(#[from] crate::output::OutputError),
@@ -69,9 +69,9 @@ pub enum SaveError {
 
 /// The settings tree as TOML (the scene file format).
 pub fn to_toml(settings: &Settings) -> Result<String, SaveError> {
-    let body = toml::to_string_pretty(settings).map_err(|source| SaveError::Toml {
+    let body = toml::to_string_pretty(settings).map_err(|error| SaveError::Toml {
         what: "settings",
-        source,
+        error,
     })?;
     Ok(format!(
         "# Saved by the sphlux window. Replay: sphlux --headless --scene <this file>\n{body}"
@@ -103,9 +103,9 @@ pub fn save_camera_path(path: &Path, camera: &CameraPath) -> Result<(), SaveErro
             keyframes: k.clone(),
         },
     };
-    let text = toml::to_string_pretty(&file).map_err(|source| SaveError::Toml {
+    let text = toml::to_string_pretty(&file).map_err(|error| SaveError::Toml {
         what: "camera path",
-        source,
+        error,
     })?;
     write_text(path, &text)
 }

@@ -30,11 +30,10 @@ pub enum GpuError {
     NoAdapter,
     #[error("no GPU adapter matches \"{wanted}\" (available: {available}). Unset WGPU_ADAPTER_NAME / --adapter or pick one of these.")]
     NoMatchingAdapter { wanted: String, available: String },
-    #[error("the GPU adapter \"{adapter}\" could not create a device: {source}. Update the driver or try another adapter (WGPU_ADAPTER_NAME) or backend (WGPU_BACKEND).")]
+    #[error("the GPU adapter \"{adapter}\" could not create a device: {error}. Update the driver or try another adapter (WGPU_ADAPTER_NAME) or backend (WGPU_BACKEND).")]
     RequestDevice {
         adapter: String,
-        #[source]
-        source: wgpu::RequestDeviceError,
+        error: wgpu::RequestDeviceError,
     },
     #[error("GPU error: {0}\n  If this says out of memory, use a smaller --size or scene; if the device was lost, update the driver or retry.")]
     Runtime(String),
@@ -149,9 +148,9 @@ impl GpuContext {
                 trace: wgpu::Trace::Off,
             })
             .await
-            .map_err(|source| GpuError::RequestDevice {
+            .map_err(|error| GpuError::RequestDevice {
                 adapter: info.name.clone(),
-                source,
+                error,
             })?;
         let errors = Arc::new(Mutex::new(None));
         {

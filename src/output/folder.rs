@@ -22,6 +22,8 @@ use serde::{Deserialize, Serialize};
 pub const LOCK_FILE: &str = ".sphlux.lock";
 /// The manifest's name in a claimed folder.
 pub const MANIFEST_FILE: &str = ".sphlux-manifest.json";
+/// Disk space held back while a run writes, so that on a full disk its last record still fits.
+pub const RESERVE_FILE: &str = ".sphlux-reserve";
 
 /// Numbered files `{prefix}{index, zero-padded to digits}{suffix}` for `first..first + count`.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Eq)]
@@ -141,19 +143,19 @@ pub enum FolderError {
     WouldOverwrite { dir: PathBuf, files: Vec<String> },
     #[error("{} is not a folder", dir.display())]
     NotAFolder { dir: PathBuf },
-    #[error("{what} {}: {source}", path.display())]
+    #[error("{what} {}: {error}", path.display())]
     Io {
         what: &'static str,
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
 }
 
 fn io<'a>(what: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> FolderError + 'a {
-    move |source| FolderError::Io {
+    move |error| FolderError::Io {
         what,
         path: path.to_path_buf(),
-        source,
+        error,
     }
 }
 
@@ -217,6 +219,8 @@ pub struct OutputFolder {
     previous: Manifest,
     cleanup: Cleanup,
     begun: bool,
+    /// Bytes held in [`RESERVE_FILE`].
+    reserved: u64,
 }
 
 impl OutputFolder {
@@ -240,6 +244,7 @@ impl OutputFolder {
                 ..Default::default()
             },
             begun: false,
+            reserved: 0,
         };
         // From here on, dropping `folder` releases the lock.
         if let Some(pid) = stale_lock_of {
@@ -251,7 +256,9 @@ impl OutputFolder {
         folder.previous = previous_manifest(dir);
         let mut conflicts = Vec::new();
         for name in folder.entries()? {
-            if name == LOCK_FILE || name == MANIFEST_FILE || folder.previous.lists(&name) {
+            if [LOCK_FILE, MANIFEST_FILE, RESERVE_FILE].contains(&name.as_str())
+                || folder.previous.lists(&name)
+            {
                 continue;
             }
             if folder.plan.lists(&name) {
@@ -298,8 +305,9 @@ impl OutputFolder {
     /// killed runs, and writes this run's manifest.
     pub fn begin(&mut self) -> Result<&Cleanup, FolderError> {
         let own = std::process::id();
+        let _ = std::fs::remove_file(self.dir.join(RESERVE_FILE));
         for name in self.entries()? {
-            if name == LOCK_FILE || name == MANIFEST_FILE {
+            if [LOCK_FILE, MANIFEST_FILE, RESERVE_FILE].contains(&name.as_str()) {
                 continue;
             }
             if self.previous.lists(&name) {
@@ -333,6 +341,33 @@ impl OutputFolder {
         Ok(&self.cleanup)
     }
 
+    /// Holds at least `bytes` of disk space in a reserve file (twice as much, so it grows
+    /// rarely), for [`release_reserve`](Self::release_reserve) to free before the last record is
+    /// written. Best effort: on a disk already full nothing is held.
+    pub fn reserve(&mut self, bytes: u64) {
+        if bytes <= self.reserved {
+            return;
+        }
+        let size = (2 * bytes).max(64 << 10);
+        let path = self.dir.join(RESERVE_FILE);
+        // Real bytes, not a sparse `set_len`: the space must be taken.
+        match std::fs::write(&path, vec![0xa5u8; size as usize]) {
+            Ok(()) => self.reserved = size,
+            Err(_) => {
+                let _ = std::fs::remove_file(&path);
+                self.reserved = 0;
+            }
+        }
+    }
+
+    /// Frees the reserve.
+    pub fn release_reserve(&mut self) {
+        if self.reserved > 0 {
+            let _ = std::fs::remove_file(self.dir.join(RESERVE_FILE));
+            self.reserved = 0;
+        }
+    }
+
     /// What claiming and beginning found.
     pub fn cleanup(&self) -> &Cleanup {
         &self.cleanup
@@ -342,6 +377,7 @@ impl OutputFolder {
 impl Drop for OutputFolder {
     /// Every exit path: no temporary file of this run stays, and the lock is released.
     fn drop(&mut self) {
+        self.release_reserve();
         abandon(&self.dir);
     }
 }

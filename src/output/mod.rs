@@ -8,36 +8,33 @@ use std::path::{Path, PathBuf};
 /// Why an output file could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
-    #[error("creating {}: {source}", dir.display())]
-    CreateDir {
-        dir: PathBuf,
-        source: std::io::Error,
-    },
-    #[error("encoding {}: {source}", path.display())]
+    #[error("creating {}: {error}", dir.display())]
+    CreateDir { dir: PathBuf, error: std::io::Error },
+    #[error("encoding {}: {error}", path.display())]
     Encode {
         path: PathBuf,
-        source: image::ImageError,
+        error: image::ImageError,
     },
-    #[error("writing {}: {source}", path.display())]
+    #[error("writing {}: {error}", path.display())]
     Write {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
 }
 
 /// Creates `dir` and its parents.
 pub fn create_dir(dir: &Path) -> Result<(), OutputError> {
-    std::fs::create_dir_all(dir).map_err(|source| OutputError::CreateDir {
+    std::fs::create_dir_all(dir).map_err(|error| OutputError::CreateDir {
         dir: dir.to_path_buf(),
-        source,
+        error,
     })
 }
 
 /// [`write_atomic`], the error naming the file.
 pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    write_atomic(path, bytes).map_err(|source| OutputError::Write {
+    write_atomic(path, bytes).map_err(|error| OutputError::Write {
         path: path.to_path_buf(),
-        source,
+        error,
     })
 }
 
@@ -89,9 +86,9 @@ pub fn write_png_atomic(path: &Path, image: &image::RgbaImage) -> Result<(), Out
         image.height(),
         image::ExtendedColorType::Rgba8,
     )
-    .map_err(|source| OutputError::Encode {
+    .map_err(|error| OutputError::Encode {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     write_file(path, &bytes)
 }
