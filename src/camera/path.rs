@@ -77,7 +77,7 @@ pub enum PathShapeError {
 }
 
 impl Orbit {
-    /// Returns the offending field and why.
+    /// Returns the offending field and why (every number is finite: checked before).
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
         if !(self.radius.is_finite() && self.radius > 0.0) {
             return Err(("radius", "must be positive".into()));
@@ -87,9 +87,6 @@ impl Orbit {
         }
         if !self.elevation_deg.is_finite() || self.elevation_deg.abs() >= 89.9 {
             return Err(("elevation_deg", "must lie in (-89.9, 89.9) degrees".into()));
-        }
-        if !self.turns.is_finite() {
-            return Err(("turns", "must be finite".into()));
         }
         check_fov(self.fov_deg).map_err(|m| ("fov_deg", m))
     }
@@ -108,12 +105,10 @@ impl Orbit {
     }
 }
 
-/// Checks keyframes; returns the keyframe index, field and why.
+/// Checks keyframes; returns the keyframe index, field and why. Whether every number is
+/// finite is checked before, over the whole tree (`settings::check_finite`).
 pub(crate) fn validate_keyframes(keys: &[Keyframe]) -> Result<(), (usize, &'static str, String)> {
     for (i, k) in keys.iter().enumerate() {
-        if !k.time.is_finite() {
-            return Err((i, "time", "must be finite".into()));
-        }
         if i > 0 && k.time <= keys[i - 1].time {
             return Err((
                 i,
@@ -127,9 +122,6 @@ pub(crate) fn validate_keyframes(keys: &[Keyframe]) -> Result<(), (usize, &'stat
         }
         let eye = Vec3::from(k.eye);
         let target = Vec3::from(k.target);
-        if !eye.is_finite() || !target.is_finite() {
-            return Err((i, "eye", "must be finite".into()));
-        }
         if eye.distance(target) < 1e-6 {
             return Err((i, "target", "must differ from eye".into()));
         }

@@ -40,6 +40,9 @@ pub fn list_builtin() -> Vec<(String, String)> {
 /// Loads `name_or_path`: an existing file, or else a built-in scene name.
 pub fn load(name_or_path: &str) -> Result<LoadedScene, SettingsError> {
     let path = Path::new(name_or_path);
+    if path.is_dir() {
+        return Err(not_a_file(name_or_path, "a scene"));
+    }
     if path.is_file() {
         let text = std::fs::read_to_string(path).map_err(|source| SettingsError::Io {
             file: name_or_path.to_string(),
@@ -70,40 +73,70 @@ pub fn load(name_or_path: &str) -> Result<LoadedScene, SettingsError> {
     }
     Err(SettingsError::UnknownScene {
         name: name_or_path.to_string(),
-        available: assets::SCENES
-            .iter()
-            .map(|a| assets::stem(a.path).to_string())
-            .collect(),
+        available: builtin_names(assets::SCENES),
     })
+}
+
+fn builtin_names(list: &[assets::EmbeddedAsset]) -> Vec<String> {
+    list.iter()
+        .map(|a| assets::stem(a.path).to_string())
+        .collect()
+}
+
+/// `file` names a directory where a file of `what` was expected.
+fn not_a_file(file: &str, what: &str) -> SettingsError {
+    SettingsError::Invalid {
+        file: file.to_string(),
+        pos: None,
+        field: None,
+        message: format!("is a directory, not {what} file"),
+    }
 }
 
 /// Reads a camera path file: a path relative to `base_dir` or the working directory, or a
 /// built-in one (`camera_paths/flyby.toml` or `flyby`).
 pub fn load_camera_path(file: &str, base_dir: Option<&Path>) -> Result<CameraPath, SettingsError> {
+    find_camera_path(file, base_dir)?.ok_or_else(|| SettingsError::Io {
+        file: file.to_string(),
+        source: std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            format!(
+                "no such camera path file, nor a built-in one (built in: {})",
+                builtin_names(assets::CAMERA_PATHS).join(", ")
+            ),
+        ),
+    })
+}
+
+/// The camera path file `file` loaded, or `None` where no file and no built-in path has
+/// that name.
+fn find_camera_path(
+    file: &str,
+    base_dir: Option<&Path>,
+) -> Result<Option<CameraPath>, SettingsError> {
     let candidates = base_dir
         .map(|d| d.join(file))
         .into_iter()
         .chain(std::iter::once(PathBuf::from(file)));
     for candidate in candidates {
+        let shown = candidate.display().to_string();
+        if candidate.is_dir() {
+            return Err(not_a_file(&shown, "a camera path"));
+        }
         if candidate.is_file() {
-            let shown = candidate.display().to_string();
             let text = std::fs::read_to_string(&candidate).map_err(|source| SettingsError::Io {
                 file: shown.clone(),
                 source,
             })?;
-            return settings::load_camera_path_file(&text, &shown);
+            return settings::load_camera_path_file(&text, &shown).map(Some);
         }
     }
-    if let Some(asset) = assets::find(assets::CAMERA_PATHS, file) {
-        return settings::load_camera_path_file(asset.text, &format!("assets/{}", asset.path));
+    match assets::find(assets::CAMERA_PATHS, file) {
+        Some(asset) => {
+            settings::load_camera_path_file(asset.text, &format!("assets/{}", asset.path)).map(Some)
+        }
+        None => Ok(None),
     }
-    Err(SettingsError::Io {
-        file: file.to_string(),
-        source: std::io::Error::new(
-            std::io::ErrorKind::NotFound,
-            "no such camera path file (nor a built-in one)",
-        ),
-    })
 }
 
 impl LoadedScene {
@@ -112,7 +145,27 @@ impl LoadedScene {
     pub fn camera_path(&self) -> Result<CameraPath, SettingsError> {
         let cam = &self.settings.camera;
         if let Some(file) = &cam.file {
-            return load_camera_path(file, self.base_dir.as_deref());
+            let base = self.base_dir.as_deref();
+            return find_camera_path(file, base)?.ok_or_else(|| {
+                let mut looked: Vec<String> = base
+                    .map(|d| d.join(file).display().to_string())
+                    .into_iter()
+                    .collect();
+                if looked.first().map(String::as_str) != Some(file.as_str()) {
+                    looked.push(file.clone());
+                }
+                SettingsError::Invalid {
+                    file: self.source.clone(),
+                    pos: None,
+                    field: Some("camera.file".into()),
+                    message: format!(
+                        "no camera path file \"{file}\": no file at {} and no built-in path of \
+                         that name (built in: {})",
+                        looked.join(" or "),
+                        builtin_names(assets::CAMERA_PATHS).join(", ")
+                    ),
+                }
+            });
         }
         if cam.orbit.is_none() && cam.keyframes.is_empty() {
             let (min, max) = scene_bounds(&self.settings);

@@ -46,6 +46,9 @@ pub enum Boundary {
     },
 }
 
+/// 0 K in °C.
+pub(crate) const ABSOLUTE_ZERO_C: f32 = -273.15;
+
 fn default_wall_conductivity() -> f32 {
     1.0
 }
@@ -75,6 +78,21 @@ impl Boundary {
 
     /// Checks the boundary at `path` (`boundaries.0`).
     pub fn validate(&self, path: &str) -> Result<(), Invalid> {
+        let (temperature, conductivity) = self.heat();
+        if temperature.is_some_and(|t| t < ABSOLUTE_ZERO_C) {
+            return Err(Invalid::at(
+                path,
+                "temperature",
+                "must not lie below absolute zero (-273.15 °C)",
+            ));
+        }
+        if conductivity < 0.0 {
+            return Err(Invalid::at(
+                path,
+                "heat_conductivity",
+                "must not be negative",
+            ));
+        }
         match self {
             Boundary::Container { min, max, .. } | Boundary::Box { min, max, .. } => {
                 check_box(min, max, path)

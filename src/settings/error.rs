@@ -26,30 +26,57 @@ impl SourcePos {
 }
 
 /// Errors in scene files, camera path files and `--set` overrides.
-#[derive(Debug, thiserror::Error)]
+///
+/// Each message is complete on its own (the cause is part of it), so `source()` is `None`:
+/// printing the chain (`{:#}`) does not repeat the cause.
+#[derive(Debug)]
 pub enum SettingsError {
     /// The file parses badly or holds a bad value; `field` is the dotted path where known.
-    #[error("{}", fmt_parse(file, pos.as_ref(), field.as_deref(), message))]
     Invalid {
         file: String,
         pos: Option<SourcePos>,
         field: Option<String>,
         message: String,
     },
-    #[error("cannot read {file}: {source}")]
+    /// Reading `file` failed.
     Io {
         file: String,
-        #[source]
         source: std::io::Error,
     },
-    #[error("--set {assignment}: {message}")]
-    Override { assignment: String, message: String },
-    #[error("unknown scene \"{name}\": not a file and not a built-in scene (built in: {})", available.join(", "))]
+    Override {
+        assignment: String,
+        message: String,
+    },
     UnknownScene {
         name: String,
         available: Vec<String>,
     },
 }
+
+impl fmt::Display for SettingsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SettingsError::Invalid {
+                file,
+                pos,
+                field,
+                message,
+            } => f.write_str(&fmt_parse(file, pos.as_ref(), field.as_deref(), message)),
+            SettingsError::Io { file, source } => write!(f, "cannot read {file}: {source}"),
+            SettingsError::Override {
+                assignment,
+                message,
+            } => write!(f, "--set {assignment}: {message}"),
+            SettingsError::UnknownScene { name, available } => write!(
+                f,
+                "unknown scene \"{name}\": not a file and not a built-in scene (built in: {})",
+                available.join(", ")
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SettingsError {}
 
 fn fmt_parse(file: &str, pos: Option<&SourcePos>, field: Option<&str>, message: &str) -> String {
     let mut s = String::new();

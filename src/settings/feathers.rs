@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{finite3, positive, Invalid};
+use super::{positive, Invalid};
 
 /// Which flux a stream line follows.
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
@@ -150,15 +150,8 @@ impl FeatherSettings {
 
 impl SeedPlane {
     pub fn validate(&self, path: &str) -> Result<(), Invalid> {
-        if !finite3(&self.center) {
-            return Err(Invalid::at(path, "center", "must be finite"));
-        }
-        if !finite3(&self.normal) || self.normal.iter().all(|&c| c == 0.0) {
-            return Err(Invalid::at(
-                path,
-                "normal",
-                "must be a finite, non-zero vector",
-            ));
+        if self.normal.iter().all(|&c| c == 0.0) {
+            return Err(Invalid::at(path, "normal", "must be a non-zero vector"));
         }
         if !(positive(self.size[0]) && positive(self.size[1])) {
             return Err(Invalid::at(path, "size", "needs two positive lengths"));

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::simulation::Material;
-use super::{check_box, finite3, positive, Invalid};
+use super::{check_box, positive, Invalid};
 
 /// A block of fluid.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
@@ -169,11 +169,8 @@ impl Shape {
     pub fn validate(&self, path: &str) -> Result<(), Invalid> {
         match self {
             Shape::Box { min, max } => check_box(min, max, path),
-            Shape::Sphere { center, radius } => {
-                if !finite3(center) {
-                    return Err(Invalid::at(path, "center", "must be finite"));
-                }
-                if !(*radius > 0.0 && radius.is_finite()) {
+            Shape::Sphere { radius, .. } => {
+                if !positive(*radius) {
                     return Err(Invalid::at(path, "radius", "must be positive"));
                 }
                 Ok(())

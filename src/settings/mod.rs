@@ -18,6 +18,7 @@ mod camera;
 mod documented_defaults;
 mod error;
 mod feathers;
+mod finite;
 mod fluids;
 mod output;
 mod overrides;
@@ -27,6 +28,7 @@ mod source;
 #[cfg(test)]
 mod tests;
 mod view;
+mod warnings;
 
 pub use boundaries::Boundary;
 pub use camera::CameraSettings;
@@ -114,13 +116,26 @@ fn positive(v: f32) -> bool {
     v.is_finite() && v > 0.0
 }
 
-/// Every component finite.
-fn finite3(v: &[f32; 3]) -> bool {
-    v.iter().all(|x| x.is_finite())
-}
-
 /// Most fluid particles a scene may sample (keeps a typo in the spacing from exhausting memory).
 pub const MAX_PARTICLES: u64 = 20_000_000;
+
+/// Most entries of each list in the tree (fluid blocks, boundaries, materials, opacity points):
+/// far more than a scene needs, few enough that every check over them stays cheap.
+pub const MAX_LIST_ENTRIES: usize = 256;
+
+/// Most camera keyframes (inline or in a camera path file).
+pub const MAX_KEYFRAMES: usize = 10_000;
+
+/// `len` entries of the list at `path` are at most `cap`.
+fn check_count(path: &str, len: usize, cap: usize) -> Result<(), Invalid> {
+    if len > cap {
+        return Err(Invalid {
+            path: path.to_string(),
+            message: format!("has {len} entries, more than the {cap} sphlux allows"),
+        });
+    }
+    Ok(())
+}
 
 impl Settings {
     /// Upper bound of the particles the fluid blocks sample into (lattice points of their
@@ -148,7 +163,12 @@ impl Settings {
     /// split into branches (render's own fields, feathers, the surface, the volume's sampling,
     /// view, the volume's adaptive sampling), so a scene with several problems reports the same
     /// first one as before. `tests.rs` pins that order.
+    ///
+    /// Before them: the length of every list (cheap, so a runaway file is refused before any
+    /// work that grows with it), then every float finite (`finite::check_finite`).
     pub fn validate(&self) -> Result<(), Invalid> {
+        self.validate_counts()?;
+        finite::check_finite(self, "")?;
         self.simulation.validate("simulation")?;
         for (i, m) in self.materials.iter().enumerate() {
             m.validate(&format!("materials.{i}"), &self.materials[..i])?;
@@ -170,6 +190,23 @@ impl Settings {
         self.camera.validate("camera")
     }
 
+    /// Every list of the tree within its cap.
+    pub fn validate_counts(&self) -> Result<(), Invalid> {
+        check_count("materials", self.materials.len(), MAX_LIST_ENTRIES)?;
+        check_count("fluids", self.fluids.len(), MAX_LIST_ENTRIES)?;
+        check_count("boundaries", self.boundaries.len(), MAX_LIST_ENTRIES)?;
+        check_count(
+            "render.volume.opacity",
+            self.render.volume.opacity.len(),
+            MAX_LIST_ENTRIES,
+        )?;
+        check_count(
+            "camera.keyframes",
+            self.camera.keyframes.len(),
+            MAX_KEYFRAMES,
+        )
+    }
+
     /// The fluid blocks hold at most `MAX_PARTICLES` at the spacing (before sampling them).
     fn validate_particle_count(&self) -> Result<(), Invalid> {
         let estimate = self.lattice_points_estimate();
@@ -188,9 +225,6 @@ impl Settings {
 }
 
 fn check_box(min: &[f32; 3], max: &[f32; 3], path: &str) -> Result<(), Invalid> {
-    if !finite3(min) || !finite3(max) {
-        return Err(Invalid::at(path, "min", "must be finite"));
-    }
     if (0..3).any(|k| max[k] <= min[k]) {
         return Err(Invalid::at(
             path,

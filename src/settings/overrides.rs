@@ -2,6 +2,7 @@
 //! index (`fluids.0.material=oil`). Values are TOML (`1.5`, `true`, `[0, 1]`, `"text"`); a bare
 //! word that is not TOML is taken as a string (`render.color_by=temperature`).
 
+use super::source::with_valid_values;
 use super::{Settings, SettingsError};
 
 /// Splits `key.path=value` into the path and the TOML value.
@@ -75,8 +76,9 @@ pub fn apply_override(settings: &Settings, assignment: &str) -> Result<Settings,
             *node = value.clone();
         }
     }
-    let new: Settings = tree.try_into().map_err(|e: toml::de::Error| {
-        err(format!("{} (while setting `{walked}`)", e.message().trim()))
+    let new: Settings = tree.clone().try_into().map_err(|e: toml::de::Error| {
+        let message = with_valid_values::<Settings>(&tree, &path, e.message().trim().to_string());
+        err(format!("{message} (while setting `{walked}`)"))
     })?;
     new.validate()
         .map_err(|inv| err(format!("field `{}`: {}", inv.path, inv.message)))?;

@@ -275,6 +275,27 @@ impl RenderSettings {
                 "components must lie in [0, 1]",
             ));
         }
+        if self.light_direction.iter().all(|&c| c == 0.0) {
+            return Err(Invalid::at(
+                path,
+                "light_direction",
+                "must be a non-zero direction",
+            ));
+        }
+        // Fractions of the lit colour: the shaders clamp the ambient part to [0, 1] and add the
+        // highlight on top, so values beyond only saturate.
+        for (field, v) in [("ambient", self.ambient), ("specular", self.specular)] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(Invalid::at(path, field, "must lie in [0, 1]"));
+            }
+        }
+        if self.boundary_color.iter().any(|c| !(0.0..=1.0).contains(c)) {
+            return Err(Invalid::at(
+                path,
+                "boundary_color",
+                "components must lie in [0, 1]",
+            ));
+        }
         if !colormap_exists(&self.colormap) {
             let names: Vec<_> = crate::assets::TRANSFER_FUNCTIONS
                 .iter()

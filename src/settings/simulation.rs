@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{finite3, positive, Invalid};
+use super::{positive, Invalid};
 
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
@@ -237,9 +237,6 @@ impl SimulationSettings {
         if !(self.smoothing_ratio >= 1.0 && self.smoothing_ratio <= 4.0) {
             return Err(Invalid::at(path, "smoothing_ratio", "must lie in [1, 4]"));
         }
-        if !finite3(&self.gravity) {
-            return Err(Invalid::at(path, "gravity", "must be finite"));
-        }
         if let Some(g) = &self.central_gravity {
             g.validate(&format!("{path}.central_gravity"))?;
         }
@@ -256,12 +253,6 @@ impl SimulationSettings {
 
 impl CentralGravity {
     pub fn validate(&self, path: &str) -> Result<(), Invalid> {
-        if !finite3(&self.center) {
-            return Err(Invalid::at(path, "center", "must be finite"));
-        }
-        if !self.strength.is_finite() {
-            return Err(Invalid::at(path, "strength", "must be finite"));
-        }
         if !positive(self.softening) {
             return Err(Invalid::at(
                 path,
@@ -275,16 +266,9 @@ impl CentralGravity {
 
 impl Stirrer {
     pub fn validate(&self, path: &str) -> Result<(), Invalid> {
-        if !finite3(&self.center) {
-            return Err(Invalid::at(path, "center", "must be finite"));
-        }
         let len2: f32 = self.axis.iter().map(|a| a * a).sum();
-        if !finite3(&self.axis) || !positive(len2) {
-            return Err(Invalid::at(
-                path,
-                "axis",
-                "must be a finite, non-zero direction",
-            ));
+        if !positive(len2) {
+            return Err(Invalid::at(path, "axis", "must be a non-zero direction"));
         }
         if !positive(self.radius) {
             return Err(Invalid::at(
@@ -292,9 +276,6 @@ impl Stirrer {
                 "radius",
                 "must be a positive number of metres",
             ));
-        }
-        if !self.strength.is_finite() {
-            return Err(Invalid::at(path, "strength", "must be finite"));
         }
         Ok(())
     }
@@ -302,18 +283,12 @@ impl Stirrer {
 
 impl DyeSource {
     pub fn validate(&self, path: &str) -> Result<(), Invalid> {
-        if !finite3(&self.center) {
-            return Err(Invalid::at(path, "center", "must be finite"));
-        }
         if !positive(self.radius) {
             return Err(Invalid::at(
                 path,
                 "radius",
                 "must be a positive number of metres",
             ));
-        }
-        if !self.value.is_finite() {
-            return Err(Invalid::at(path, "value", "must be finite"));
         }
         Ok(())
     }
@@ -327,6 +302,16 @@ impl TimeStepSettings {
                 "max",
                 "time step limits need 0 < min <= max",
             ));
+        }
+        // Eq. 2.13: a step moves a particle at most λ·h (λv) and λ·h from rest (λa); above 1
+        // it may jump past its neighbours.
+        for (field, v) in [
+            ("cfl_velocity", self.cfl_velocity),
+            ("cfl_acceleration", self.cfl_acceleration),
+        ] {
+            if !(v > 0.0 && v <= 1.0) {
+                return Err(Invalid::at(path, field, "must lie in (0, 1]"));
+            }
         }
         Ok(())
     }

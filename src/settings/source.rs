@@ -15,12 +15,81 @@ pub fn parse_with_spans<T: DeserializeOwned>(text: &str, file: &str) -> Result<T
             .clone()
             .and_then(|s| DeTable::parse(text).ok().map(|t| path_at(&t, s.start)))
             .filter(|p| !p.is_empty());
+        let mut message = e.message().trim().to_string();
+        if let (Some(f), Ok(tree)) = (&field, toml::from_str::<toml::Value>(text)) {
+            let path: Vec<String> = f.split('.').map(str::to_string).collect();
+            message = with_valid_values::<T>(&tree, &path, message);
+        }
         SettingsError::Invalid {
             file: file.to_string(),
             pos: span.map(|s| SourcePos::from_offset(text, s.start)),
             field,
-            message: e.message().trim().to_string(),
+            message,
         }
+    })
+}
+
+/// A value no enum of the tree has: its "unknown variant" error lists the valid ones.
+const PROBE: &str = "\u{1}";
+
+/// `message`, an error at `path` of `tree`, with the valid values added where the field is an
+/// enum and the message does not list them (a number given for `render.mode`, a shape without
+/// its `kind`). The values are found by deserialising `tree` again with `PROBE` at `path` (or
+/// as the missing field), so every enum of the tree is covered without a list of them here.
+pub(crate) fn with_valid_values<T: DeserializeOwned>(
+    tree: &toml::Value,
+    path: &[String],
+    message: String,
+) -> String {
+    if message.contains("unknown variant") {
+        return message;
+    }
+    let missing = message
+        .strip_prefix("missing field `")
+        .and_then(|m| m.split_once('`'))
+        .map(|(name, _)| name.to_string());
+    let mut probe = tree.clone();
+    let Some(node) = node_at(&mut probe, path) else {
+        return message;
+    };
+    let probe_value = toml::Value::String(PROBE.into());
+    match (&missing, node) {
+        (Some(name), toml::Value::Table(t)) => {
+            t.insert(name.clone(), probe_value);
+        }
+        (Some(_), _) => return message,
+        (None, node) => *node = probe_value,
+    }
+    let Err(e) = probe.try_into::<T>() else {
+        return message;
+    };
+    let Some((_, valid)) = e
+        .message()
+        .split_once(&format!("unknown variant `{PROBE}`, expected "))
+    else {
+        return message;
+    };
+    let valid = valid.trim();
+    match &missing {
+        Some(name) => format!("{message}: `{name}` must be {valid}"),
+        None if message.contains("expected variant identifier") => {
+            message.replace("variant identifier", valid)
+        }
+        // What the TOML deserializers say for a number or boolean where a unit enum's name
+        // belongs: it says nothing about the field, so it is replaced.
+        None if message.contains("expected string only") || message.contains("wanted string") => {
+            format!("expected a string, {valid}")
+        }
+        None => format!("{message}: expected {valid}"),
+    }
+}
+
+/// The value at a dotted path (array entries by index), if the tree has one there.
+fn node_at<'a>(tree: &'a mut toml::Value, path: &[String]) -> Option<&'a mut toml::Value> {
+    path.iter().try_fold(tree, |node, part| match node {
+        toml::Value::Table(t) => t.get_mut(part),
+        toml::Value::Array(a) => part.parse::<usize>().ok().and_then(|i| a.get_mut(i)),
+        _ => None,
     })
 }
 
@@ -47,6 +116,9 @@ pub fn load_camera_path_file(
     file: &str,
 ) -> Result<crate::camera::CameraPath, SettingsError> {
     let spec: crate::camera::CameraPathFile = parse_with_spans(text, file)?;
+    super::check_count("keyframes", spec.keyframes.len(), super::MAX_KEYFRAMES)
+        .and_then(|()| super::finite::check_finite(&spec, ""))
+        .map_err(|inv| invalid_at(text, file, inv))?;
     if let Some(orbit) = &spec.orbit {
         orbit.validate().map_err(|(f, m)| {
             invalid_at(

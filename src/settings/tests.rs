@@ -117,6 +117,45 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
         &mut s.feathers.seeds
     }
     vec![
+        ("materials", "has 257 entries, more than the 256 sphlux allows", |s| {
+            let m = s.materials[0].clone();
+            s.materials.resize(257, m)
+        }),
+        // 258 with the block that the particle-count check below adds.
+        ("fluids", "has 258 entries, more than the 256 sphlux allows", |s| {
+            let f = s.fluids[0].clone();
+            s.fluids.resize(257, f)
+        }),
+        (
+            "boundaries",
+            "has 257 entries, more than the 256 sphlux allows",
+            |s| {
+                let b = s.boundaries[2].clone();
+                s.boundaries.resize(257, b)
+            },
+        ),
+        // 259 with the two points that the opacity check below adds.
+        (
+            "render.volume.opacity",
+            "has 259 entries, more than the 256 sphlux allows",
+            |s| s.render.volume.opacity.resize(257, [0.0, 1.0]),
+        ),
+        (
+            "camera.keyframes",
+            "has 10001 entries, more than the 10000 sphlux allows",
+            |s| {
+                let mut k = s.camera.keyframes[1].clone();
+                while s.camera.keyframes.len() < 10_001 {
+                    k.time += 1.0;
+                    s.camera.keyframes.push(k.clone());
+                }
+            },
+        ),
+        // Any float anywhere (`check_finite`; `tests::every_float_of_every_tree_must_be_finite`
+        // visits each one).
+        ("camera.orbit.start_deg", "must be a finite number, not nan", |s| {
+            s.camera.orbit.as_mut().unwrap().start_deg = f32::NAN
+        }),
         (
             "simulation.particle_spacing",
             "must be a positive number of metres",
@@ -125,51 +164,36 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
         ("simulation.smoothing_ratio", "must lie in [1, 4]", |s| {
             s.simulation.smoothing_ratio = 4.5
         }),
-        ("simulation.gravity", "must be finite", |s| {
-            s.simulation.gravity[1] = f32::NAN
-        }),
-        ("simulation.central_gravity.center", "must be finite", |s| {
-            gravity(s).center[0] = f32::INFINITY
-        }),
-        ("simulation.central_gravity.strength", "must be finite", |s| {
-            gravity(s).strength = f32::NAN
-        }),
         (
             "simulation.central_gravity.softening",
             "must be a positive number of metres",
             |s| gravity(s).softening = 0.0,
         ),
-        ("simulation.stirrer.center", "must be finite", |s| {
-            stirrer(s).center[2] = f32::NAN
+        ("simulation.stirrer.axis", "must be a non-zero direction", |s| {
+            stirrer(s).axis = [0.0; 3]
         }),
-        (
-            "simulation.stirrer.axis",
-            "must be a finite, non-zero direction",
-            |s| stirrer(s).axis = [0.0; 3],
-        ),
         (
             "simulation.stirrer.radius",
             "must be a positive number of metres",
             |s| stirrer(s).radius = -1.0,
         ),
-        ("simulation.stirrer.strength", "must be finite", |s| {
-            stirrer(s).strength = f32::INFINITY
-        }),
-        ("simulation.dye_source.center", "must be finite", |s| {
-            dye(s).center[1] = f32::NAN
-        }),
         (
             "simulation.dye_source.radius",
             "must be a positive number of metres",
             |s| dye(s).radius = 0.0,
         ),
-        ("simulation.dye_source.value", "must be finite", |s| {
-            dye(s).value = f32::NAN
-        }),
         (
             "simulation.time_step.max",
             "time step limits need 0 < min <= max",
             |s| s.simulation.time_step.max = 1e-6,
+        ),
+        ("simulation.time_step.cfl_velocity", "must lie in (0, 1]", |s| {
+            s.simulation.time_step.cfl_velocity = 0.0
+        }),
+        (
+            "simulation.time_step.cfl_acceleration",
+            "must lie in (0, 1]",
+            |s| s.simulation.time_step.cfl_acceleration = 1.5,
         ),
         ("simulation.pressure.eta", "must lie in (0, 1)", |s| {
             s.simulation.pressure.eta = 1.0
@@ -193,7 +217,7 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
             s.materials[0].rest_density = 0.0
         }),
         ("materials.0.heat_capacity", "must be positive", |s| {
-            s.materials[0].heat_capacity = f32::NAN
+            s.materials[0].heat_capacity = -4186.0
         }),
         ("materials.0.viscosity", "must not be negative", |s| {
             s.materials[0].viscosity = -1e-4
@@ -205,7 +229,7 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
             s.materials[0].adhesion = -1.0
         }),
         ("materials.0.diffusivity", "must not be negative", |s| {
-            s.materials[0].diffusivity = f32::NAN
+            s.materials[0].diffusivity = -1e-4
         }),
         ("materials.0.heat_conductivity", "must not be negative", |s| {
             s.materials[0].heat_conductivity = -0.6
@@ -226,11 +250,6 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
             "unknown material \"honey\" (defined: water, oil)",
             |s| s.fluids[0].material = "honey".into(),
         ),
-        ("fluids.0.shape.min", "must be finite", |s| {
-            if let Shape::Box { min, .. } = &mut s.fluids[0].shape {
-                min[0] = f32::NAN;
-            }
-        }),
         (
             "fluids.0.shape.max",
             "max [0.1, 0.0, 0.1] must exceed min [0.0, 0.0, 0.0] in every axis",
@@ -259,14 +278,9 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
         ("fluids.1.material", "unknown material \"\" (defined: water, oil)", |s| {
             s.fluids[1].material.clear()
         }),
-        ("fluids.1.shape.center", "must be finite", |s| {
-            if let Shape::Sphere { center, .. } = &mut s.fluids[1].shape {
-                center[2] = f32::NAN;
-            }
-        }),
         ("fluids.1.shape.radius", "must be positive", |s| {
             if let Shape::Sphere { radius, .. } = &mut s.fluids[1].shape {
-                *radius = f32::INFINITY;
+                *radius = -0.05;
             }
         }),
         ("fluids.1.concentration.end", "must differ from start", |s| {
@@ -277,33 +291,35 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
                 end_value: 1.0,
             }
         }),
-        ("boundaries.0.min", "must be finite", |s| {
-            s.boundaries[0] = Boundary::Container {
-                min: [0.0, f32::NAN, 0.0],
-                max: [1.0; 3],
-                open_top: true,
-                temperature: None,
-                heat_conductivity: 1.0,
+        (
+            "boundaries.0.temperature",
+            "must not lie below absolute zero (-273.15 °C)",
+            |s| {
+                if let Boundary::Container { temperature, .. } = &mut s.boundaries[0] {
+                    *temperature = Some(-300.0);
+                }
+            },
+        ),
+        ("boundaries.1.heat_conductivity", "must not be negative", |s| {
+            if let Boundary::Box {
+                heat_conductivity, ..
+            } = &mut s.boundaries[1]
+            {
+                *heat_conductivity = -1.0;
             }
         }),
         (
             "boundaries.1.max",
             "max [0.3, 0.3, 0.2] must exceed min [0.2, 0.2, 0.2] in every axis",
             |s| {
-                s.boundaries[1] = Boundary::Box {
-                    min: [0.2; 3],
-                    max: [0.3, 0.3, 0.2],
-                    temperature: None,
-                    heat_conductivity: 1.0,
+                if let Boundary::Box { max, .. } = &mut s.boundaries[1] {
+                    max[2] = 0.2;
                 }
             },
         ),
         ("boundaries.2.radius", "must be positive", |s| {
-            s.boundaries[2] = Boundary::Sphere {
-                center: [0.7; 3],
-                radius: 0.0,
-                temperature: None,
-                heat_conductivity: 1.0,
+            if let Boundary::Sphere { radius, .. } = &mut s.boundaries[2] {
+                *radius = 0.0;
             }
         }),
         (
@@ -330,6 +346,18 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
         ("render.background", "components must lie in [0, 1]", |s| {
             s.render.background[2] = 1.5
         }),
+        ("render.light_direction", "must be a non-zero direction", |s| {
+            s.render.light_direction = [0.0; 3]
+        }),
+        ("render.ambient", "must lie in [0, 1]", |s| {
+            s.render.ambient = -0.1
+        }),
+        ("render.specular", "must lie in [0, 1]", |s| {
+            s.render.specular = 1.5
+        }),
+        ("render.boundary_color", "components must lie in [0, 1]", |s| {
+            s.render.boundary_color[1] = -0.5
+        }),
         (
             "render.colormap",
             "unknown colour map \"no_such_map\" (built in: viridis, inferno, coolwarm, grayscale, bands)",
@@ -355,19 +383,14 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
             s.feathers.tube_radius = 0.0
         }),
         ("feathers.arrow_scale", "must be a positive number", |s| {
-            s.feathers.arrow_scale = f32::NAN
+            s.feathers.arrow_scale = -2.0
         }),
         ("feathers.barb_scale", "must be a positive number", |s| {
             s.feathers.barb_scale = -1.0
         }),
-        ("feathers.seeds.center", "must be finite", |s| {
-            seeds(s).center[0] = f32::NAN
+        ("feathers.seeds.normal", "must be a non-zero vector", |s| {
+            seeds(s).normal = [0.0; 3]
         }),
-        (
-            "feathers.seeds.normal",
-            "must be a finite, non-zero vector",
-            |s| seeds(s).normal = [0.0; 3],
-        ),
         ("feathers.seeds.size", "needs two positive lengths", |s| {
             seeds(s).size[1] = 0.0
         }),
@@ -400,7 +423,7 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
         (
             "render.volume.opacity",
             "needs [value, opacity] points with increasing values and opacities in [0, 1]",
-            |s| s.render.volume.opacity = vec![[0.5, 0.2], [0.1, 0.4]],
+            |s| s.render.volume.opacity.extend([[0.5, 0.2], [0.1, 0.4]]),
         ),
         ("render.volume.bundle", "must be 4, 8 or 16", |s| {
             s.render.volume.bundle = 12
@@ -498,4 +521,87 @@ fn a_colour_map_is_a_built_in_name_or_an_existing_file() {
     // Whether its contents are a colour map is the renderer's to check.
     std::fs::write(&file, "colors = [\"#000000\", \"#ffffff\"]\n").unwrap();
     assert_eq!(s.validate(), Ok(()));
+}
+
+/// Dotted paths of every float in `tree` (array entries by index).
+fn float_paths(tree: &toml::Value, prefix: &str, out: &mut Vec<String>) {
+    let join = |k: &str| {
+        if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}.{k}")
+        }
+    };
+    match tree {
+        toml::Value::Float(_) => out.push(prefix.to_string()),
+        toml::Value::Table(t) => t.iter().for_each(|(k, v)| float_paths(v, &join(k), out)),
+        toml::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .for_each(|(i, v)| float_paths(v, &join(&i.to_string()), out)),
+        _ => {}
+    }
+}
+
+fn set_at(tree: &mut toml::Value, path: &str, value: f64) {
+    let node = path.split('.').fold(tree, |node, part| match node {
+        toml::Value::Table(t) => t.get_mut(part).unwrap(),
+        toml::Value::Array(a) => &mut a[part.parse::<usize>().unwrap()],
+        _ => panic!("{path}: not a table or array at {part}"),
+    });
+    *node = toml::Value::Float(value);
+}
+
+/// The trees whose every float is tried: the defaults, one with every optional branch set,
+/// and every built-in scene.
+fn trees() -> Vec<(String, Settings)> {
+    let mut out = vec![
+        ("default".to_string(), Settings::default()),
+        ("everything_set".to_string(), everything_set()),
+    ];
+    for a in crate::assets::SCENES {
+        let s = parse_settings(a.text, a.path, "x").unwrap();
+        out.push((a.path.to_string(), s));
+    }
+    out
+}
+
+#[test]
+fn every_float_of_every_tree_must_be_finite() {
+    let mut tried = 0;
+    for (name, settings) in trees() {
+        let tree = toml::Value::try_from(&settings).unwrap();
+        let mut paths = Vec::new();
+        float_paths(&tree, "", &mut paths);
+        assert!(paths.len() > 30, "{name}: only {} floats", paths.len());
+        for path in &paths {
+            for (bad, spelled) in [
+                (f64::NAN, "nan"),
+                (f64::INFINITY, "inf"),
+                (f64::NEG_INFINITY, "-inf"),
+            ] {
+                // Through `--set`.
+                let e = apply_override(&settings, &format!("{path}={spelled}"))
+                    .expect_err(&format!("{name}: {path}={spelled} accepted"))
+                    .to_string();
+                assert!(
+                    e.contains(&format!(
+                        "field `{path}`: must be a finite number, not {spelled}"
+                    )),
+                    "{name}: {path}={spelled}: {e}"
+                );
+                // Through a scene file: the field and its line.
+                let mut broken = tree.clone();
+                set_at(&mut broken, path, bad);
+                let text = toml::to_string(&broken).unwrap();
+                let e = parse_settings(&text, "scene.toml", "x").unwrap_err();
+                assert_eq!(e.field(), Some(path.as_str()), "{name}: {e}");
+                let (line, _) = e.position().unwrap_or_else(|| panic!("{name}: {e}"));
+                let line_text = text.lines().nth(line - 1).unwrap();
+                assert!(line_text.contains(spelled), "{name}: {path} at {line_text}");
+                tried += 1;
+            }
+        }
+    }
+    assert!(tried > 1000, "{tried}");
 }
