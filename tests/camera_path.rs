@@ -149,3 +149,78 @@ fn builtin_camera_paths_parse() {
         sphlux::settings::load_camera_path_file(a.text, a.path).unwrap_or_else(|e| panic!("{e}"));
     }
 }
+
+fn float_paths(tree: &toml::Value, prefix: &str, out: &mut Vec<String>) {
+    let join = |k: &str| {
+        if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}.{k}")
+        }
+    };
+    match tree {
+        toml::Value::Float(_) => out.push(prefix.to_string()),
+        toml::Value::Table(t) => t.iter().for_each(|(k, v)| float_paths(v, &join(k), out)),
+        toml::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .for_each(|(i, v)| float_paths(v, &join(&i.to_string()), out)),
+        _ => {}
+    }
+}
+
+/// Every float of every built-in camera path file (orbit and keyframes, every default written
+/// out), set to nan, inf and -inf: an error naming that field at its line.
+#[test]
+fn every_float_of_a_camera_path_file_must_be_finite() {
+    let mut tried = 0;
+    for a in sphlux::assets::CAMERA_PATHS {
+        let spec: sphlux::camera::CameraPathFile = toml::from_str(a.text).unwrap();
+        let tree = toml::Value::try_from(&spec).unwrap();
+        let mut paths = Vec::new();
+        float_paths(&tree, "", &mut paths);
+        assert!(paths.len() >= 7, "{}: {paths:?}", a.path);
+        for path in &paths {
+            for (bad, spelled) in [
+                (f64::NAN, "nan"),
+                (f64::INFINITY, "inf"),
+                (f64::NEG_INFINITY, "-inf"),
+            ] {
+                let mut broken = tree.clone();
+                let node = path.split('.').fold(&mut broken, |node, part| match node {
+                    toml::Value::Table(t) => t.get_mut(part).unwrap(),
+                    toml::Value::Array(v) => &mut v[part.parse::<usize>().unwrap()],
+                    _ => unreachable!(),
+                });
+                *node = toml::Value::Float(bad);
+                let text = toml::to_string(&broken).unwrap();
+                let e = sphlux::settings::load_camera_path_file(&text, "path.toml")
+                    .expect_err(&format!("{}: {path}={spelled}", a.path));
+                assert_eq!(e.field(), Some(path.as_str()), "{e}");
+                assert!(
+                    e.to_string()
+                        .contains(&format!("must be a finite number, not {spelled}")),
+                    "{e}"
+                );
+                let (line, _) = e.position().expect("a position");
+                assert!(text.lines().nth(line - 1).unwrap().contains(spelled), "{e}");
+                tried += 1;
+            }
+        }
+    }
+    assert!(tried > 40, "{tried}");
+}
+
+#[test]
+fn a_camera_path_file_without_a_path_names_what_is_missing() {
+    let e = sphlux::settings::load_camera_path_file("", "empty.toml").unwrap_err();
+    assert_eq!(e.field(), Some("keyframes"), "{e}");
+    let both = "[orbit]\ncenter = [0, 0, 0]\nradius = 1.0\n[[keyframes]]\ntime = 0.0\neye = [1, 1, 1]\ntarget = [0, 0, 0]\n";
+    let e = sphlux::settings::load_camera_path_file(both, "b.toml").unwrap_err();
+    assert_eq!(e.field(), Some("orbit"), "{e}");
+    assert_eq!(e.position().map(|p| p.0), Some(1), "{e}");
+    let many = "[[keyframes]]\ntime = 0.0\neye = [1, 1, 1]\ntarget = [0, 0, 0]\n".repeat(10_001);
+    let e = sphlux::settings::load_camera_path_file(&many, "m.toml").unwrap_err();
+    assert_eq!(e.field(), Some("keyframes"), "{e}");
+    assert!(e.to_string().contains("10001 entries"), "{e}");
+}

@@ -296,3 +296,192 @@ fn invalid_body_forces_name_field_and_line() {
     let e = parse_settings(text, "d.toml", "d").unwrap_err();
     assert_eq!(e.field(), Some("simulation.dye_source.radius"), "{e}");
 }
+
+#[test]
+fn builtin_scenes_warn_of_nothing() {
+    for (name, _) in scene::list_builtin() {
+        let loaded = scene::load(&name).unwrap();
+        let warnings = loaded.settings.warnings();
+        assert!(warnings.is_empty(), "{name}: {warnings:?}");
+    }
+}
+
+/// The message as `main` prints it (`{:#}`, the whole chain).
+fn chain(e: settings::SettingsError) -> String {
+    format!("{:#}", anyhow::Error::from(e))
+}
+
+#[test]
+fn a_missing_or_directory_scene_says_so_once() {
+    let e = chain(scene::load("no/such/scene.toml").unwrap_err());
+    assert_eq!(e.matches("no such file").count(), 1, "{e}");
+    assert!(e.contains("no/such/scene.toml"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    let e = chain(scene::load(dir.path().to_str().unwrap()).unwrap_err());
+    assert!(e.contains("is a directory, not a scene file"), "{e}");
+    let e = chain(scene::load("no_such_scene").unwrap_err());
+    assert!(e.contains("built in: dam_break"), "{e}");
+}
+
+#[test]
+fn a_missing_or_directory_camera_file_names_the_scene_and_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_file = dir.path().join("tank.toml");
+    std::fs::write(&scene_file, "[camera]\nfile = \"missing.toml\"\n").unwrap();
+    let loaded = scene::load(scene_file.to_str().unwrap()).unwrap();
+    let e = chain(loaded.camera_path().unwrap_err());
+    assert!(e.contains("tank.toml"), "{e}");
+    assert!(e.contains("field `camera.file`"), "{e}");
+    assert!(e.contains("missing.toml") && e.contains("flyby"), "{e}");
+    assert_eq!(e.matches("no camera path file").count(), 1, "{e}");
+
+    std::fs::create_dir(dir.path().join("paths")).unwrap();
+    std::fs::write(&scene_file, "[camera]\nfile = \"paths\"\n").unwrap();
+    let loaded = scene::load(scene_file.to_str().unwrap()).unwrap();
+    let e = chain(loaded.camera_path().unwrap_err());
+    assert!(e.contains("is a directory, not a camera path file"), "{e}");
+
+    // Given directly (the window's "load camera path"): the file and the cause, once.
+    let e = chain(scene::load_camera_path("missing.toml", None).unwrap_err());
+    assert_eq!(e.matches("no such camera path file").count(), 1, "{e}");
+}
+
+/// Every enum field of a tree with every branch present (found as the string leaves that
+/// refuse an unknown name, so an enum added later is covered), given a number or a bad name
+/// through `--set` and in a scene file: the message lists every valid value.
+#[test]
+fn every_enum_field_lists_its_valid_values() {
+    let mut base = scene::load("dye_drop").unwrap().settings;
+    base.boundaries.push(settings::Boundary::Sphere {
+        center: [0.2, 0.1, 0.2],
+        radius: 0.01,
+        temperature: None,
+        heat_conductivity: 1.0,
+    });
+    let tree = toml::Value::try_from(&base).unwrap();
+    let mut strings = Vec::new();
+    string_paths(&tree, "", &mut strings);
+    let mut enums = Vec::new();
+    for path in &strings {
+        let Err(e) = apply_override(&base, &format!("{path}=\"no_such_value\"")) else {
+            continue;
+        };
+        let e = e.to_string();
+        let Some((_, valid)) = e.split_once("unknown variant `no_such_value`, expected ") else {
+            continue;
+        };
+        let names: Vec<String> = valid
+            .split('`')
+            .skip(1)
+            .step_by(2)
+            .map(str::to_string)
+            .collect();
+        assert!(names.len() >= 2, "{path}: {e}");
+        enums.push(path.clone());
+        // A number through `--set`.
+        let e = apply_override(&base, &format!("{path}=42"))
+            .unwrap_err()
+            .to_string();
+        for n in &names {
+            assert!(e.contains(&format!("`{n}`")), "{path}=42: {e}");
+        }
+        // A number and a table in a scene file.
+        for bad in [toml::Value::Integer(42), toml::Value::Boolean(true)] {
+            let mut broken = tree.clone();
+            *node_at(&mut broken, path) = bad;
+            let text = toml::to_string(&broken).unwrap();
+            let e = parse_settings(&text, "s.toml", "s").unwrap_err();
+            assert!(e.position().is_some(), "{path}: {e}");
+            for n in &names {
+                assert!(e.to_string().contains(&format!("`{n}`")), "{path}: {e}");
+            }
+        }
+    }
+    for expected in [
+        "render.mode",
+        "render.color_by",
+        "render.volume.diagnostic",
+        "feathers.flux",
+        "view.record",
+        "fluids.0.shape.kind",
+        "fluids.0.concentration.kind",
+        "fluids.0.temperature.kind",
+        "boundaries.0.kind",
+        "boundaries.1.kind",
+    ] {
+        assert!(enums.iter().any(|e| e == expected), "{expected}: {enums:?}");
+    }
+    // A tagged table without its tag names the tag and its values.
+    let e = apply_override(&base, "fluids.0.shape={min=[0,0,0],max=[1,1,1]}")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`kind` must be `box` or `sphere`"), "{e}");
+    let e = parse_settings("[[boundaries]]\nmin = [0, 0, 0]\n", "b.toml", "b").unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("`kind` must be one of `container`, `box`, `sphere`"),
+        "{e}"
+    );
+}
+
+fn string_paths(tree: &toml::Value, prefix: &str, out: &mut Vec<String>) {
+    let join = |k: &str| {
+        if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}.{k}")
+        }
+    };
+    match tree {
+        toml::Value::String(_) => out.push(prefix.to_string()),
+        toml::Value::Table(t) => t.iter().for_each(|(k, v)| string_paths(v, &join(k), out)),
+        toml::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .for_each(|(i, v)| string_paths(v, &join(&i.to_string()), out)),
+        _ => {}
+    }
+}
+
+fn node_at<'a>(tree: &'a mut toml::Value, path: &str) -> &'a mut toml::Value {
+    path.split('.').fold(tree, |node, part| match node {
+        toml::Value::Table(t) => t.get_mut(part).unwrap(),
+        toml::Value::Array(a) => &mut a[part.parse::<usize>().unwrap()],
+        _ => panic!("{path}"),
+    })
+}
+
+#[test]
+fn runaway_lists_and_files_are_refused_before_any_work() {
+    let block =
+        "[[fluids]]\nshape = { kind = \"box\", min = [0.0, 0.0, 0.0], max = [0.02, 0.02, 0.02] }\n";
+    let at_cap = block.repeat(settings::MAX_LIST_ENTRIES);
+    assert!(parse_settings(&at_cap, "cap.toml", "cap").is_ok());
+    for (list, entry) in [
+        ("fluids", block.to_string()),
+        (
+            "boundaries",
+            "[[boundaries]]\nkind = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1.0\n".to_string(),
+        ),
+        ("materials", "[[materials]]\nname = \"water\"\n".to_string()),
+    ] {
+        let text = entry.repeat(settings::MAX_LIST_ENTRIES + 1);
+        let e = parse_settings(&text, "many.toml", "many").unwrap_err();
+        assert_eq!(e.field(), Some(list), "{e}");
+        assert!(e.to_string().contains("257 entries"), "{e}");
+        assert!(e.to_string().contains("256"), "{e}");
+    }
+    // 600 000 blocks (about 50 MB): refused by its size before it is parsed.
+    let huge = block.repeat(600_000);
+    let start = std::time::Instant::now();
+    let e = parse_settings(&huge, "huge.toml", "huge").unwrap_err();
+    let took = start.elapsed();
+    assert!(e.to_string().contains("more than the 8 MB"), "{e}");
+    assert!(took.as_millis() < 100, "{took:?}");
+    // And from disk without reading it.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("huge.toml");
+    std::fs::write(&file, &huge).unwrap();
+    let e = scene::load(file.to_str().unwrap()).unwrap_err();
+    assert!(e.to_string().contains("more than the 8 MB"), "{e}");
+}

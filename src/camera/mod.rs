@@ -6,7 +6,7 @@ mod controller;
 mod path;
 
 pub use controller::OrbitController;
-pub use path::{CameraPath, CameraPathFile, Keyframe, Orbit};
+pub use path::{CameraPath, CameraPathFile, Keyframe, Orbit, PathShapeError};
 
 use glam::{Mat4, Vec3};
 

@@ -44,10 +44,7 @@ pub fn load(name_or_path: &str) -> Result<LoadedScene, SettingsError> {
         return Err(not_a_file(name_or_path, "a scene"));
     }
     if path.is_file() {
-        let text = std::fs::read_to_string(path).map_err(|source| SettingsError::Io {
-            file: name_or_path.to_string(),
-            source,
-        })?;
+        let text = read_file(path, name_or_path)?;
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
         let settings = settings::parse_settings(&text, name_or_path, stem)?;
         return Ok(LoadedScene {
@@ -81,6 +78,17 @@ fn builtin_names(list: &[assets::EmbeddedAsset]) -> Vec<String> {
     list.iter()
         .map(|a| assets::stem(a.path).to_string())
         .collect()
+}
+
+/// The text of the scene or camera path file at `path` (`shown` in messages), refused
+/// unread when it is larger than `settings::MAX_FILE_BYTES`.
+fn read_file(path: &Path, shown: &str) -> Result<String, SettingsError> {
+    let io = |source| SettingsError::Io {
+        file: shown.to_string(),
+        source,
+    };
+    settings::check_file_size(shown, std::fs::metadata(path).map_err(io)?.len())?;
+    std::fs::read_to_string(path).map_err(io)
 }
 
 /// `file` names a directory where a file of `what` was expected.
@@ -124,10 +132,7 @@ fn find_camera_path(
             return Err(not_a_file(&shown, "a camera path"));
         }
         if candidate.is_file() {
-            let text = std::fs::read_to_string(&candidate).map_err(|source| SettingsError::Io {
-                file: shown.clone(),
-                source,
-            })?;
+            let text = read_file(&candidate, &shown)?;
             return settings::load_camera_path_file(&text, &shown).map(Some);
         }
     }

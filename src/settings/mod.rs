@@ -45,7 +45,7 @@ pub use simulation::{
     CentralGravity, DyeSource, Material, PressureSettings, SimulationSettings, Stirrer,
     TimeStepSettings,
 };
-pub use source::{load_camera_path_file, parse_settings, parse_with_spans};
+pub use source::{check_file_size, load_camera_path_file, parse_settings, parse_with_spans};
 pub use view::{RecordFormat, ViewSettings};
 
 use serde::{Deserialize, Serialize};
@@ -122,6 +122,10 @@ pub const MAX_PARTICLES: u64 = 20_000_000;
 /// Most entries of each list in the tree (fluid blocks, boundaries, materials, opacity points):
 /// far more than a scene needs, few enough that every check over them stays cheap.
 pub const MAX_LIST_ENTRIES: usize = 256;
+
+/// Largest scene or camera path file read, in bytes: a hand-written scene with every list at
+/// its cap stays far below it, and a runaway file is refused before it is parsed.
+pub const MAX_FILE_BYTES: u64 = 8 << 20;
 
 /// Most camera keyframes (inline or in a camera path file).
 pub const MAX_KEYFRAMES: usize = 10_000;

@@ -100,6 +100,7 @@ pub fn parse_settings(
     file: &str,
     default_name: &str,
 ) -> Result<super::Settings, SettingsError> {
+    check_size(text, file)?;
     let mut settings: super::Settings = parse_with_spans(text, file)?;
     if settings.name.is_empty() {
         settings.name = default_name.to_string();
@@ -115,6 +116,7 @@ pub fn load_camera_path_file(
     text: &str,
     file: &str,
 ) -> Result<crate::camera::CameraPath, SettingsError> {
+    check_size(text, file)?;
     let spec: crate::camera::CameraPathFile = parse_with_spans(text, file)?;
     super::check_count("keyframes", spec.keyframes.len(), super::MAX_KEYFRAMES)
         .and_then(|()| super::finite::check_finite(&spec, ""))
@@ -142,13 +144,45 @@ pub fn load_camera_path_file(
         )
     })?;
     crate::camera::CameraPath::from_parts(spec.orbit, spec.keyframes).map_err(|e| {
-        SettingsError::Invalid {
-            file: file.into(),
+        // Both: point at the orbit; neither: name the list that is missing.
+        let path = match e {
+            crate::camera::PathShapeError::Both => "orbit",
+            crate::camera::PathShapeError::Neither => "keyframes",
+        };
+        invalid_at(
+            text,
+            file,
+            Invalid {
+                path: path.into(),
+                message: e.to_string(),
+            },
+        )
+    })
+}
+
+/// Refuses a text longer than `MAX_FILE_BYTES` (before parsing it).
+fn check_size(text: &str, file: &str) -> Result<(), SettingsError> {
+    check_file_size(file, text.len() as u64)
+}
+
+/// Refuses a file of `bytes` bytes (its size on disk, before reading it) longer than
+/// `MAX_FILE_BYTES`.
+pub fn check_file_size(file: &str, bytes: u64) -> Result<(), SettingsError> {
+    if bytes > super::MAX_FILE_BYTES {
+        return Err(SettingsError::Invalid {
+            file: file.to_string(),
             pos: None,
             field: None,
-            message: e.to_string(),
-        }
-    })
+            message: format!(
+                "is {:.1} MB, more than the {} MB sphlux reads (a scene file holds at most {} \
+                 entries in each list)",
+                bytes as f64 / 1e6,
+                super::MAX_FILE_BYTES >> 20,
+                super::MAX_LIST_ENTRIES
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Turns a validation problem into an error positioned at its field (or the closest
