@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::boundaries::ABSOLUTE_ZERO_C;
 use super::simulation::Material;
 use super::{check_box, positive, Invalid};
 
@@ -127,6 +128,20 @@ impl FieldInit {
         }
     }
 
+    /// The lowest value the field takes.
+    pub fn lowest(&self) -> f32 {
+        match *self {
+            FieldInit::Constant { value } => value,
+            FieldInit::Linear {
+                start_value,
+                end_value,
+                ..
+            } => start_value.min(end_value),
+            FieldInit::Checker { low, high, .. } => low.min(high),
+            FieldInit::Radial { inner, outer, .. } => inner.min(outer),
+        }
+    }
+
     pub fn validate(&self, path: &str) -> Result<(), Invalid> {
         match self {
             FieldInit::Checker { cell, .. } if !positive(*cell) => {
@@ -161,7 +176,18 @@ impl FluidBlock {
         self.shape.validate(&format!("{path}.shape"))?;
         self.concentration
             .validate(&format!("{path}.concentration"))?;
-        self.temperature.validate(&format!("{path}.temperature"))
+        self.temperature.validate(&format!("{path}.temperature"))?;
+        if self.temperature.lowest() < ABSOLUTE_ZERO_C {
+            return Err(Invalid::at(
+                path,
+                "temperature",
+                format!(
+                    "reaches {} °C, below absolute zero (-273.15 °C)",
+                    self.temperature.lowest()
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 

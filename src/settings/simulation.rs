@@ -303,14 +303,13 @@ impl TimeStepSettings {
                 "time step limits need 0 < min <= max",
             ));
         }
-        // Eq. 2.13: a step moves a particle at most λ·h (λv) and λ·h from rest (λa); above 1
-        // it may jump past its neighbours.
+        // Eq. 2.13; above 1 is allowed (a deliberate blow-up) but warned about.
         for (field, v) in [
             ("cfl_velocity", self.cfl_velocity),
             ("cfl_acceleration", self.cfl_acceleration),
         ] {
-            if !(v > 0.0 && v <= 1.0) {
-                return Err(Invalid::at(path, field, "must lie in (0, 1]"));
+            if v <= 0.0 {
+                return Err(Invalid::at(path, field, "must be positive"));
             }
         }
         Ok(())

@@ -187,14 +187,12 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
             "time step limits need 0 < min <= max",
             |s| s.simulation.time_step.max = 1e-6,
         ),
-        ("simulation.time_step.cfl_velocity", "must lie in (0, 1]", |s| {
+        ("simulation.time_step.cfl_velocity", "must be positive", |s| {
             s.simulation.time_step.cfl_velocity = 0.0
         }),
-        (
-            "simulation.time_step.cfl_acceleration",
-            "must lie in (0, 1]",
-            |s| s.simulation.time_step.cfl_acceleration = 1.5,
-        ),
+        ("simulation.time_step.cfl_acceleration", "must be positive", |s| {
+            s.simulation.time_step.cfl_acceleration = -0.25
+        }),
         ("simulation.pressure.eta", "must lie in (0, 1)", |s| {
             s.simulation.pressure.eta = 1.0
         }),
@@ -291,6 +289,11 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
                 end_value: 1.0,
             }
         }),
+        (
+            "fluids.1.temperature",
+            "reaches -300 °C, below absolute zero (-273.15 °C)",
+            |s| s.fluids[1].temperature = FieldInit::Constant { value: -300.0 },
+        ),
         (
             "boundaries.0.temperature",
             "must not lie below absolute zero (-273.15 °C)",

@@ -3,7 +3,7 @@
 
 use glam::Vec3;
 
-use super::{Boundary, FieldInit, Settings, Shape, Warning};
+use super::{Boundary, Settings, Shape, Warning};
 
 /// An axis-aligned box.
 #[derive(Clone, Copy, Debug)]
@@ -97,25 +97,12 @@ impl Region {
     }
 }
 
-/// The lowest value an initial field takes.
-fn lowest(field: &FieldInit) -> f32 {
-    match *field {
-        FieldInit::Constant { value } => value,
-        FieldInit::Linear {
-            start_value,
-            end_value,
-            ..
-        } => start_value.min(end_value),
-        FieldInit::Checker { low, high, .. } => low.min(high),
-        FieldInit::Radial { inner, outer, .. } => inner.min(outer),
-    }
-}
-
 impl Settings {
     /// Set-ups that are valid but probably not what was meant, each naming the setting to look
     /// at: fluid blocks outside every container or inside an obstacle, blocks too thin to hold a
     /// particle, blocks that overlap (the first one keeps the overlap), a minimum time step
-    /// longer than a frame, a camera file that hides an inline camera, a colour range of width 0.
+    /// longer than a frame, CFL numbers above 1, a camera file that hides an inline camera, a
+    /// colour range of width 0.
     /// Assumes `validate` passed.
     pub fn warnings(&self) -> Vec<Warning> {
         let mut out = Vec::new();
@@ -233,13 +220,6 @@ impl Settings {
                     ),
                 ));
             }
-            let t = lowest(&self.fluids[i].temperature);
-            if t < super::boundaries::ABSOLUTE_ZERO_C {
-                out.push(Warning::new(
-                    format!("fluids.{i}.temperature"),
-                    format!("reaches {t} °C, below absolute zero (-273.15 °C)"),
-                ));
-            }
         }
     }
 
@@ -255,6 +235,23 @@ impl Settings {
                      frames' times"
                 ),
             ));
+        }
+        // Eq. 2.13: a step moves a particle by at most λ·h; above 1 it may jump past its
+        // neighbours within one step.
+        let ts = &self.simulation.time_step;
+        for (field, v) in [
+            ("cfl_velocity", ts.cfl_velocity),
+            ("cfl_acceleration", ts.cfl_acceleration),
+        ] {
+            if self.simulation.enabled && v > 1.0 {
+                out.push(Warning::new(
+                    format!("simulation.time_step.{field}"),
+                    format!(
+                        "{v} is above 1: a step may move a particle past its neighbours \
+                         (Eq. 2.13), which usually blows the run up"
+                    ),
+                ));
+            }
         }
     }
 }
@@ -283,10 +280,11 @@ mod tests {
 
     /// A tank with one block of fluid inside it: no warnings.
     fn tank() -> Settings {
-        let mut s = Settings::default();
-        s.fluids = vec![block([0.0; 3], [0.2, 0.2, 0.2])];
-        s.boundaries = vec![container([0.0; 3], [0.5, 0.5, 0.5])];
-        s
+        Settings {
+            fluids: vec![block([0.0; 3], [0.2, 0.2, 0.2])],
+            boundaries: vec![container([0.0; 3], [0.5, 0.5, 0.5])],
+            ..Settings::default()
+        }
     }
 
     fn fields(s: &Settings) -> Vec<String> {
@@ -383,18 +381,6 @@ mod tests {
     }
 
     #[test]
-    fn a_temperature_below_absolute_zero_is_named() {
-        let mut s = tank();
-        s.fluids[0].temperature = FieldInit::Checker {
-            cell: 0.05,
-            low: -300.0,
-            high: 20.0,
-            origin: [0.0; 3],
-        };
-        assert_eq!(fields(&s), ["fluids.0.temperature"]);
-    }
-
-    #[test]
     fn a_minimum_time_step_longer_than_a_frame_is_named() {
         let mut s = tank();
         s.simulation.time_step.min = 0.04;
@@ -406,6 +392,22 @@ mod tests {
         s.output.fps = 30.0;
         s.simulation.enabled = false;
         assert_eq!(fields(&s), Vec::<String>::new());
+    }
+
+    #[test]
+    fn cfl_numbers_above_one_are_named() {
+        let mut s = tank();
+        s.simulation.time_step.cfl_velocity = 1.0;
+        assert_eq!(fields(&s), Vec::<String>::new());
+        s.simulation.time_step.cfl_velocity = 20.0;
+        s.simulation.time_step.cfl_acceleration = 1.5;
+        assert_eq!(
+            fields(&s),
+            [
+                "simulation.time_step.cfl_velocity",
+                "simulation.time_step.cfl_acceleration"
+            ]
+        );
     }
 
     #[test]
