@@ -128,7 +128,7 @@ impl SettingsError {
 /// container), or a bounded degradation during a run: logged, and kept in `run.json`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Warning {
-    /// Dotted path of the setting to look at, e.g. `fluids[0].shape.min`.
+    /// Dotted path of the setting to look at, as `--set` spells it, e.g. `fluids.0.shape`.
     pub field: String,
     pub message: String,
 }

@@ -16,9 +16,15 @@ pub fn parse_with_spans<T: DeserializeOwned>(text: &str, file: &str) -> Result<T
             .and_then(|s| DeTable::parse(text).ok().map(|t| path_at(&t, s.start)))
             .filter(|p| !p.is_empty());
         let mut message = e.message().trim().to_string();
-        if let (Some(f), Ok(tree)) = (&field, toml::from_str::<toml::Value>(text)) {
-            let path: Vec<String> = f.split('.').map(str::to_string).collect();
-            message = with_valid_values::<T>(&tree, &path, message);
+        // Only a wrong type or a missing field can be an enum's (and is worth a second parse).
+        let maybe_enum = ["invalid type", "wanted string", "missing field"]
+            .iter()
+            .any(|m| message.contains(m));
+        if let (true, Some(f)) = (maybe_enum, &field) {
+            if let Ok(tree) = toml::from_str::<toml::Value>(text) {
+                let path: Vec<String> = f.split('.').map(str::to_string).collect();
+                message = with_valid_values::<T>(&tree, &path, message);
+            }
         }
         SettingsError::Invalid {
             file: file.to_string(),
