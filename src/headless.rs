@@ -371,6 +371,10 @@ pub fn run_with(
         .then(|| PathBuf::from(&settings.output.export_dir));
     let frames = frame_count(scene, path);
     let (width, height) = (settings.output.width, settings.output.height);
+    let warnings = settings.warnings();
+    for w in &warnings {
+        log::warn!("{w}");
+    }
 
     // Claim the folders before any GPU work: a busy folder or a file that is not ours is
     // refused at once, and nothing in them changes until the run has started.
@@ -437,7 +441,7 @@ pub fn run_with(
         fps: settings.output.fps,
         planned_frames: frames,
         frames: Vec::with_capacity(frames as usize),
-        warnings: Vec::new(),
+        warnings,
         folders: Default::default(),
         total_s: 0.0,
         settings: serde_json::to_value(settings)?,

@@ -249,3 +249,41 @@ fn export_writes_vtk_that_reads_back_and_the_fluid_moves() {
         .all(|c| *c == 0.0 || *c == 1.0));
     assert!(array(&first, "mass_weight").iter().all(|w| *w == 1.0));
 }
+
+#[test]
+fn odd_setups_are_named_in_the_log_and_in_run_json() {
+    // The dam break's fluid column moved out of its tank.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let result = sphlux()
+        .args([
+            "--headless",
+            "--scene",
+            "dam_break",
+            "--frames",
+            "1",
+            "--size",
+            "32x32",
+        ])
+        .args([
+            "--set",
+            r#"fluids.0.shape={kind="box",min=[3,0,0],max=[3.1,0.1,0.1]}"#,
+        ])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(result.status.success(), "{stderr}");
+    assert!(stderr.contains("fluids.0"), "{stderr}");
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("run.json")).unwrap()).unwrap();
+    let warnings = report["warnings"].as_array().unwrap();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w["field"].as_str().unwrap().starts_with("fluids.0")
+                && w["message"].as_str().unwrap().contains("container")),
+        "{warnings:?}"
+    );
+}

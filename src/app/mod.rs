@@ -82,6 +82,9 @@ pub fn run_window(
     // Ctrl+C or SIGTERM close the window as its close button does, so a recording in progress
     // is finished (an MP4 would otherwise stay a temporary file).
     crate::interrupt::install();
+    for w in scene.settings.warnings() {
+        log::warn!("{w}");
+    }
     let mut app = App {
         settings: scene.settings.clone(),
         scene,
