@@ -99,6 +99,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         return Ok(());
     }
+    if let Some(p) = &cli.camera_path {
+        if p.is_dir() {
+            anyhow::bail!(
+                "--camera-path {}: is a directory, not a camera path file",
+                p.display()
+            );
+        }
+        if !p.exists() {
+            anyhow::bail!("--camera-path {}: no such file", p.display());
+        }
+    }
     let name = cli.scene.as_deref().unwrap_or(assets::DEFAULT_SCENE);
     let mut loaded = scene::load(name)?;
     let mut overrides = cli.setting_overrides();

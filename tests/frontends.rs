@@ -174,3 +174,28 @@ fn bench_flags_are_checked_as_flags() {
         assert!(stderr.lines().count() < 12, "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn a_missing_or_directory_camera_path_is_named_by_its_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    for (path, says) in [
+        (dir.path().join("nope.toml"), "no such file"),
+        (dir.path().to_path_buf(), "is a directory"),
+    ] {
+        let o = sphlux()
+            .args(["--headless", "--camera-path"])
+            .arg(&path)
+            .arg("--out")
+            .arg(dir.path().join("out"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{stderr}");
+        assert!(
+            stderr.contains("--camera-path") && stderr.contains(says),
+            "{stderr}"
+        );
+        assert_eq!(stderr.matches(says).count(), 1, "said once: {stderr}");
+        assert!(!dir.path().join("out").exists(), "nothing is written");
+    }
+}
