@@ -456,10 +456,17 @@ pub fn run_with(
     let last_json = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     let size = write_report(&out_dir, &report, &last_json)?;
     folders[0].reserve(size);
-    let _forced = interrupt::on_forced_exit(forced_exit_cleanup(
-        folders.iter().map(|f| f.dir().to_path_buf()).collect(),
-        last_json.clone(),
-    ));
+    // The video's temporary file may lie outside the output folders: its folder is swept too.
+    let mut swept: Vec<PathBuf> = folders.iter().map(|f| f.dir().to_path_buf()).collect();
+    if let Some(v) = &extras.video {
+        swept.push(
+            v.parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(Path::new("."))
+                .to_path_buf(),
+        );
+    }
+    let _forced = interrupt::on_forced_exit(forced_exit_cleanup(swept, last_json.clone()));
 
     let mut rendered = || -> anyhow::Result<()> {
         let mut video = match &extras.video {

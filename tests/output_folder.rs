@@ -265,7 +265,7 @@ fn wait_for(path: &Path, limit: Duration) {
     }
 }
 
-fn interrupt_run(signal: &str) -> (PathBuf, Output, tempfile::TempDir) {
+fn interrupt_run(signal: &str, times: u32) -> (PathBuf, Output, tempfile::TempDir) {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let child = tiny(&out, 10_000)
@@ -273,11 +273,13 @@ fn interrupt_run(signal: &str) -> (PathBuf, Output, tempfile::TempDir) {
         .spawn()
         .unwrap();
     wait_for(&out.join("frame_00001.png"), Duration::from_secs(300));
-    let status = Command::new("kill")
-        .args([signal, &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
+    for _ in 0..times {
+        let status = Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+    }
     // A run that ignores the signal is killed and fails the test, rather than hanging it.
     let t0 = Instant::now();
     let mut child = child;
@@ -294,18 +296,27 @@ fn interrupt_run(signal: &str) -> (PathBuf, Output, tempfile::TempDir) {
 
 #[test]
 fn sigint_and_sigterm_stop_the_run_with_a_record() {
-    for signal in ["-INT", "-TERM"] {
-        let (out, o, _dir) = interrupt_run(signal);
+    // Once: stop after the frame; twice: stop at once, from the signal handler's thread.
+    for (signal, times) in [("-INT", 1), ("-TERM", 1), ("-INT", 2)] {
+        let (out, o, _dir) = interrupt_run(signal, times);
         assert_eq!(o.status.code(), Some(130), "{signal}: {}", stderr(&o));
         let r = report(&out);
         assert_eq!(r["status"]["state"], "interrupted", "{signal}: {r}");
         let written = r["frames"].as_array().unwrap().len();
-        assert!((2..10_000).contains(&written), "{written}");
+        assert!(written < 10_000);
+        if times == 1 {
+            assert!(written >= 2, "{written}");
+        }
         let frames = names(&out)
             .into_iter()
             .filter(|n| n.starts_with("frame_"))
             .count();
-        assert_eq!(frames, written, "run.json lists every frame written");
+        if times == 1 {
+            assert_eq!(frames, written, "run.json lists every frame written");
+        } else {
+            // The last record may be up to a second behind.
+            assert!(frames >= written, "{frames} frames, {written} listed");
+        }
         assert_clean(&out);
     }
 }
