@@ -62,6 +62,18 @@ fn control(@builtin(local_invocation_index) t: u32) {
             if !converged && iteration < params.max_iterations {
                 state.capped_steps = state.capped_steps + 1u;
             }
+            // Runaway guard: all iterations spent and still far above η. A capped step (fewer
+            // iterations recorded than the maximum) neither extends nor breaks the streak.
+            if !converged && iteration >= params.max_iterations && avg > RUNAWAY_ERROR * params.eta {
+                state.unconverged_streak = state.unconverged_streak + 1u;
+                state.unconverged_steps = state.unconverged_steps + 1u;
+                if state.unconverged_streak >= RUNAWAY_STEPS && state.failure == 0u {
+                    state.failure = FAILURE_UNCONVERGED;
+                    state.failed_step = state.step;
+                }
+            } else if converged || iteration >= params.max_iterations {
+                state.unconverged_streak = 0u;
+            }
             // Adaptive time step (Ihmsen et al. 2010): a step that ends more compressed than
             // allowed halves the following steps; steps well below the limit let them grow
             // back.

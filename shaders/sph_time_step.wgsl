@@ -21,9 +21,25 @@ fn set_args(slot: u32, x: u32, y: u32) {
 
 @compute @workgroup_size(1)
 fn time_step() {
+    // The last step's clamps; when the previous dispatch started a step (its integrate pass
+    // has run), a step that clamped every live particle extends the runaway streak.
+    let clamped = atomicExchange(&reduce.clamped, 0u);
+    state.clamped_total = state.clamped_total + clamped;
+    if state.stepping != 0u {
+        if clamped >= max(live[0], 1u) {
+            state.clamped_streak = state.clamped_streak + 1u;
+            state.all_clamped_steps = state.all_clamped_steps + 1u;
+        } else {
+            state.clamped_streak = 0u;
+        }
+    }
     let bad = atomicLoad(&reduce.bad);
     if bad != 0u && state.failure == 0u {
         state.failure = bad;
+        state.failed_step = state.step;
+    }
+    if state.clamped_streak >= RUNAWAY_STEPS && state.failure == 0u {
+        state.failure = FAILURE_ALL_CLAMPED;
         state.failed_step = state.step;
     }
     if state.target_time - state.time <= 0.0 {
@@ -53,6 +69,9 @@ fn time_step() {
     if a_max > 0.0 {
         dt = min(dt, params.cfl_acceleration * sqrt(params.h / a_max));
     }
+    // Pinned: the CFL condition or the density error (dt_scale at its floor) wants less than
+    // dt_min. A fixed step (dt_min = dt_max) is the user's choice, never pinned.
+    let pinned = params.dt_min < params.dt_max && dt <= params.dt_min * 1.001;
     dt = max(dt, params.dt_min);
     // Spread the time left evenly over the steps it needs, so the last step before a frame is
     // never tiny: PCISPH removes the remaining compression within one step, and a tiny step
@@ -75,7 +94,16 @@ fn time_step() {
     state.last_iterations = state.iteration;
     state.iteration = 0u;
     state.done = 0u;
-    state.clamped_total = state.clamped_total + atomicExchange(&reduce.clamped, 0u);
+    if pinned {
+        state.pinned_streak = state.pinned_streak + 1u;
+        state.pinned_steps = state.pinned_steps + 1u;
+        if state.pinned_streak >= RUNAWAY_STEPS && state.failure == 0u {
+            state.failure = FAILURE_PINNED;
+            state.failed_step = state.step;
+        }
+    } else {
+        state.pinned_streak = 0u;
+    }
     atomicStore(&reduce.v_max, 0u);
     atomicStore(&reduce.a_max, 0u);
     atomicStore(&reduce.err_max, 0u);

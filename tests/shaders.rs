@@ -351,7 +351,13 @@ fn gpu_structs_match_wgsl() {
             capped_steps,
             peak_iterations,
             dt_scale,
-            next_targets
+            next_targets,
+            pinned_streak,
+            pinned_steps,
+            unconverged_streak,
+            unconverged_steps,
+            clamped_streak,
+            all_clamped_steps
         ]
     );
     assert_layout!(

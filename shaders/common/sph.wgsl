@@ -108,7 +108,7 @@ struct StepState {
     step: u32,
     total_iterations: u32,
     last_iterations: u32,
-    // 0 = fine; 1 = non-finite state; 2 = speed above the limit.
+    // 0 = fine, else a FAILURE_* code (non-finite state, speed above the limit, a runaway).
     failure: u32,
     failed_step: u32,
     clamped_total: u32,
@@ -128,6 +128,15 @@ struct StepState {
     // is reached; entries not after `time` are ignored (0 = none). Each frame is stepped to
     // exactly as headless output steps to it.
     next_targets: array<f32, 4>,
+    // Runaway guards: steps in a row up to the last, and in all, with Δt pinned at dt_min
+    // (the CFL condition or the density error wanted less), with the pressure solve ended at
+    // max iterations above RUNAWAY_ERROR η, and with every live particle clamped.
+    pinned_streak: u32,
+    pinned_steps: u32,
+    unconverged_streak: u32,
+    unconverged_steps: u32,
+    clamped_streak: u32,
+    all_clamped_steps: u32,
 }
 
 // Atomic reductions of one step (maxima of non-negative floats as their bit patterns).

@@ -236,7 +236,7 @@ impl Runtime {
         if frame == 0 && !traces_feathers(settings) {
             return Ok(None);
         }
-        let stats = solver.advance_to(ctx, frame_time(settings, frame))?;
+        let stats = solver.advance_frame(ctx, frame_time(settings, frame), Some(frame))?;
         let status = &mut self.status;
         status.time = stats.time;
         status.dt = stats.last_dt;

@@ -44,7 +44,27 @@ pub mod failure {
     pub const NON_FINITE: u32 = 1;
     /// A particle moved faster than `SimParams::speed_limit`.
     pub const TOO_FAST: u32 = 2;
+    /// The CFL condition or the density error wanted a time step below `dt_min` for
+    /// [`super::RUNAWAY_STEPS`] steps in a row.
+    pub const PINNED: u32 = 3;
+    /// The pressure solve ended above [`super::RUNAWAY_ERROR`] η at the maximum iterations
+    /// for [`super::RUNAWAY_STEPS`] steps in a row.
+    pub const UNCONVERGED: u32 = 4;
+    /// Every live particle was clamped to the domain for [`super::RUNAWAY_STEPS`] steps in a
+    /// row.
+    pub const ALL_CLAMPED: u32 = 5;
 }
+
+/// Consecutive runaway steps (pinned Δt, unconverged far above η, every particle clamped)
+/// that stop a run on the GPU (`RUNAWAY_STEPS` in WGSL). 100 steps are ten frames at the
+/// default Δt max and 30 fps, 1 ms at the default Δt min; no built-in scene has a single
+/// such step (measured, tests/runaway.rs).
+pub const RUNAWAY_STEPS: u32 = 100;
+
+/// A pressure solve that ends at the maximum iterations with a mean density error above this
+/// many η is counted as unconverged (`RUNAWAY_ERROR` in WGSL): 10 η = 10 % compression at the
+/// default η.
+pub const RUNAWAY_ERROR: f32 = 10.0;
 
 /// The constants above as the WGSL prelude of every SPH pass declares them
 /// (`gpu::shaders`): the shaders use these names and declare none of them.
@@ -59,6 +79,11 @@ pub const WGSL_CONSTANTS: &[Constant] = &[
     Constant::u32("BODY_DYE", body::DYE),
     Constant::u32("FAILURE_NON_FINITE", failure::NON_FINITE),
     Constant::u32("FAILURE_TOO_FAST", failure::TOO_FAST),
+    Constant::u32("FAILURE_PINNED", failure::PINNED),
+    Constant::u32("FAILURE_UNCONVERGED", failure::UNCONVERGED),
+    Constant::u32("FAILURE_ALL_CLAMPED", failure::ALL_CLAMPED),
+    Constant::u32("RUNAWAY_STEPS", RUNAWAY_STEPS),
+    Constant::f32("RUNAWAY_ERROR", RUNAWAY_ERROR),
     // WGSL indexes the arguments as u32 words.
     Constant::u32("ARGS_PARTICLES", (args::PARTICLES / args::WORD) as u32),
     Constant::u32("ARGS_CELLS", (args::CELLS / args::WORD) as u32),
@@ -166,6 +191,17 @@ pub struct StepState {
     pub dt_scale: f32,
     /// Frame times to go on to once `target_time` is reached (live stepping; 0 = none).
     pub next_targets: [f32; 4],
+    /// Steps in a row up to the last one, and steps in all, whose time step was pinned at
+    /// `dt_min` (the CFL condition or the density error wanted less).
+    pub pinned_streak: u32,
+    pub pinned_steps: u32,
+    /// Steps in a row, and in all, whose pressure solve ended at the maximum iterations with a
+    /// mean density error above [`RUNAWAY_ERROR`] η.
+    pub unconverged_streak: u32,
+    pub unconverged_steps: u32,
+    /// Steps in a row, and in all, in which every live particle was clamped to the domain.
+    pub clamped_streak: u32,
+    pub all_clamped_steps: u32,
 }
 
 /// Atomic per-step reductions (`Reduce` in WGSL; maxima as f32 bit patterns).

@@ -3,6 +3,7 @@
 
 pub mod gpu;
 pub mod gpu_types;
+pub mod guard;
 pub mod kernels;
 pub mod neighbours;
 pub mod reference;

@@ -447,10 +447,26 @@ impl SolverParams {
 }
 
 impl SolverSetup {
+    /// Samples the scene; scenes of [`super::guard::LARGE_SCENE`] particles or more log each
+    /// stage (sampling, boundary, boundary volumes) with its time.
     pub fn from_settings(settings: &Settings) -> Self {
         let params = SolverParams::from_settings(settings);
         let (spacing, h) = (params.spacing, params.h);
+        let progress = super::guard::Progress::new();
+        let estimate = super::guard::estimate_fluid_count(settings)
+            + super::guard::estimate_boundary_count(&settings.boundaries, spacing, h);
+        let large = estimate >= super::guard::LARGE_SCENE as u64;
+        if large {
+            log::info!("set-up: sampling up to {estimate} particles");
+        }
         let fluid = sample_particles(settings);
+        if large {
+            log::info!(
+                "set-up: {} fluid particles sampled ({:.1} s)",
+                fluid.len(),
+                progress.elapsed()
+            );
+        }
         let mut boundary_position = Vec::new();
         let mut thermal = Vec::new();
         for b in &settings.boundaries {
@@ -462,11 +478,24 @@ impl SolverSetup {
             thermal.extend(std::iter::repeat_n(th, points.len()));
             boundary_position.extend(points);
         }
+        if large {
+            log::info!(
+                "set-up: {} boundary particles sampled, computing their volumes ({:.1} s)",
+                boundary_position.len(),
+                progress.elapsed()
+            );
+        }
         let boundary = BoundaryParticles {
             volume: boundary_volumes(&boundary_position, spacing, h),
             position: boundary_position,
             thermal,
         };
+        if large {
+            log::info!(
+                "set-up: boundary volumes done ({:.1} s)",
+                progress.elapsed()
+            );
+        }
         Self {
             params,
             fluid,

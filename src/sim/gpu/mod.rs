@@ -46,6 +46,8 @@ use super::setup::{SolverParams, SolverSetup};
 use super::snapshot::RawParticles;
 use super::ParticleBuffers;
 use crate::gpu::{read_buffers, GpuContext, GpuError, GpuTimer, Shader, ShaderError};
+use crate::settings::{Settings, Warning};
+use crate::sim::guard::{self, Progress};
 
 pub use self::boundary::BoundaryPacking;
 pub use self::params::speed_limit;
@@ -68,6 +70,18 @@ pub enum SimError {
          or use a finer simulation.particle_spacing."
     )]
     BlewUp { step: u32, time: f32, what: String },
+    /// A run that cannot end well (see [`crate::sim::guard`]): `field` is the setting to
+    /// change.
+    #[error(
+        "the simulation ran away at step {step} (t = {time:.4} s): {what}.\n  {field}: {advice}"
+    )]
+    Runaway {
+        step: u32,
+        time: f32,
+        what: String,
+        field: String,
+        advice: String,
+    },
 }
 
 impl From<crate::gpu::ReadbackError> for SimError {
@@ -106,6 +120,22 @@ impl AdvanceStats {
             capped_steps: s.capped_steps - start.capped_steps,
         }
     }
+}
+
+/// One progress line of a long frame: frame, step, simulated time, Δt, steps/s, an estimate
+/// of the wall time left.
+fn log_progress(frame: Option<u32>, target: f32, start: &StepState, now: &StepState, secs: f64) {
+    let steps = now.step - start.step;
+    let rate = steps as f64 / secs.max(1e-9);
+    let left = ((target - now.time) as f64 / (now.dt as f64).max(1e-12)) / rate.max(1e-9);
+    let label = frame.map_or_else(|| "stepping".to_string(), |f| format!("frame {f}"));
+    log::info!(
+        "{label}: step {}, t = {:.5} s of {target:.5} s, Δt = {:.2e} s, {rate:.0} steps/s, \
+         about {left:.0} s left",
+        now.step,
+        now.time,
+        now.dt
+    );
 }
 
 /// Phases of a step, for per-phase GPU timing.
@@ -161,6 +191,14 @@ pub struct GpuSolver {
     buffers: SolverBuffers,
     passes: StepPasses,
     stepping: Stepping,
+    /// Warnings not yet taken ([`Self::take_warnings`]).
+    warnings: Vec<Warning>,
+    /// Runaway classes already warned about (bits `1 << failure code`): each once per run.
+    warned: u32,
+    /// The fastest initial particle and the largest body acceleration (the per-frame step
+    /// estimate before the first step).
+    v0_max: f32,
+    body_acceleration: f32,
 }
 
 /// A storage buffer (at least 16 bytes) that can be written and copied from.
@@ -210,6 +248,24 @@ impl GpuSolver {
         Self::with_capacity(ctx, setup, setup.fluid.len())
     }
 
+    /// The solver of `settings`, after the checks that need no particles
+    /// ([`guard::check_scene`]: size against the adapter's limits, unresolvable forces,
+    /// absurd frame times), so that an oversized scene is refused before it is sampled. The
+    /// set-up logs its progress; the checks' warnings wait in [`Self::take_warnings`].
+    pub fn from_settings(ctx: &GpuContext, settings: &Settings) -> Result<Self, SimError> {
+        let warnings = guard::check_scene(settings, &ctx.device.limits())?;
+        let setup = SolverSetup::from_settings(settings);
+        let mut solver = Self::new(ctx, &setup)?;
+        solver.warnings.extend(warnings);
+        Ok(solver)
+    }
+
+    /// The warnings (bounded degradations, slow set-ups) since the last call: each kind once
+    /// per run.
+    pub fn take_warnings(&mut self) -> Vec<Warning> {
+        std::mem::take(&mut self.warnings)
+    }
+
     /// A solver whose per-particle buffers have room for `capacity` particles (at least the
     /// scene's), so that later stages (condensation) can add particles without reallocating.
     pub fn with_capacity(
@@ -218,9 +274,19 @@ impl GpuSolver {
         capacity: usize,
     ) -> Result<Self, SimError> {
         params::check_materials(&setup.params)?;
+        let progress = Progress::new();
+        let large = setup.fluid.len() + setup.boundary.position.len() >= guard::LARGE_SCENE;
         let grid = grid::NeighbourGrid::over_domain(&setup.params)?;
         let boundary =
             boundary::SortedBoundary::sort(&setup.boundary, grid.cell_count, |q| grid.cell_of(q));
+        if large {
+            log::info!(
+                "set-up: neighbour grid of {} cells, {} boundary particles sorted ({:.1} s)",
+                grid.cell_count,
+                boundary.len(),
+                progress.elapsed()
+            );
+        }
         let params = params::sim_params(setup, &grid, &boundary);
         let particles =
             ParticleBuffers::upload(ctx, &setup.fluid, capacity.max(setup.fluid.len()))?;
@@ -248,13 +314,27 @@ impl GpuSolver {
             integrate: integrate::IntegratePass::new(ctx, b, a)?,
         };
         ctx.check_errors()?;
-        Ok(Self {
+        let solver = Self {
             stepping: Stepping::new(&params, initial),
             particles,
             params,
             buffers,
             passes,
-        })
+            warnings: Vec::new(),
+            warned: 0,
+            v0_max: params::max_initial_speed(setup),
+            body_acceleration: setup.params.max_body_acceleration() as f32,
+        };
+        if large {
+            log::info!(
+                "set-up: {} fluid particles uploaded, {} MiB of solver buffers, passes built \
+                 ({:.1} s)",
+                setup.fluid.len(),
+                solver.gpu_bytes() >> 20,
+                progress.elapsed()
+            );
+        }
+        Ok(solver)
     }
 
     /// Per-particle (ρ, p, q = φ/d, A) of the last step, in the order of `particles`.
@@ -376,6 +456,7 @@ impl GpuSolver {
         params: &SolverParams,
     ) -> Result<(), SimError> {
         params::apply_live_edit(&mut self.params, params)?;
+        self.body_acceleration = params.max_body_acceleration() as f32;
         self.stepping.clamp_recorded_iterations(&self.params);
         ctx.queue
             .write_buffer(&self.buffers.params, 0, bytemuck::bytes_of(&self.params));
@@ -460,14 +541,41 @@ impl GpuSolver {
     }
 
     /// Advances the simulation to `target` seconds in batches of recorded steps, reading the
-    /// step state back once per batch. Fails when the run blew up.
+    /// step state back once per batch. Fails when the run blew up or ran away.
     pub fn advance_to(&mut self, ctx: &GpuContext, target: f32) -> Result<AdvanceStats, SimError> {
-        self.set_target_time(ctx, target);
+        self.advance_frame(ctx, target, None)
+    }
+
+    /// [`Self::advance_to`] for output frame `frame` (named in the progress lines). Refuses a
+    /// frame that needs more than [`guard::MAX_STEPS_PER_FRAME`] steps up front, logs
+    /// progress every [`guard::PROGRESS_INTERVAL`] while a frame takes long, and after the
+    /// frame stops a run whose every step was a runaway step, or keeps a warning when some
+    /// were ([`guard::frame_check`]).
+    pub fn advance_frame(
+        &mut self,
+        ctx: &GpuContext,
+        target: f32,
+        frame: Option<u32>,
+    ) -> Result<AdvanceStats, SimError> {
+        guard::check_body_forces(&self.params)?;
         let start = *self.stepping.last_state();
+        let frame_time = (target - start.time) as f64;
+        let steps = guard::steps_left(
+            &self.params,
+            &start,
+            frame_time,
+            self.v0_max,
+            self.body_acceleration,
+        );
+        if steps > guard::MAX_STEPS_PER_FRAME {
+            return Err(guard::too_many_steps(steps, frame_time, "output.fps"));
+        }
+        self.set_target_time(ctx, target);
         let mut stats = AdvanceStats {
             time: start.time,
             ..Default::default()
         };
+        let mut progress = Progress::new();
         while self.time() < target {
             let before = *self.stepping.last_state();
             let batch = self.stepping.batch_len(target, self.params.dt_min);
@@ -477,7 +585,16 @@ impl GpuSolver {
                 break;
             }
             stats = AdvanceStats::between(&start, &read);
+            if progress.due() && self.time() < target {
+                log_progress(frame, target, &start, &read.state, progress.elapsed());
+            }
         }
+        let end = *self.stepping.last_state();
+        let warnings = guard::frame_check(&start, &end, &self.params, &mut self.warned)?;
+        for w in &warnings {
+            log::warn!("{w}");
+        }
+        self.warnings.extend(warnings);
         Ok(stats)
     }
 

@@ -203,7 +203,7 @@ impl Stepping {
         self.last_state = state;
         self.last_dt = state.dt.max(params.dt_min);
         self.live_count = read.live;
-        match failure_of(&state, params.speed_limit) {
+        match failure_of(&state, params) {
             Some(e) => Err(e),
             None => Ok(state),
         }
@@ -230,16 +230,33 @@ pub fn next_recorded_iterations(before: &StepState, after: &StepState, params: &
     }
 }
 
-/// The error a step state reports, if the run blew up.
-pub fn failure_of(s: &StepState, speed_limit: f32) -> Option<SimError> {
-    (s.failure != 0).then(|| SimError::BlewUp {
-        step: s.failed_step,
-        time: s.time,
-        what: match s.failure {
-            failure::NON_FINITE => {
-                "positions, velocities, concentrations or temperatures became non-finite".into()
-            }
-            _ => format!("a particle moved faster than {speed_limit:.1} m/s"),
+/// The error a step state reports, if the run blew up or ran away. A blow-up that a force far
+/// beyond what the time step resolves explains names that force's setting.
+pub fn failure_of(s: &StepState, params: &SimParams) -> Option<SimError> {
+    if s.failure == 0 {
+        return None;
+    }
+    if let Some(e) = crate::sim::guard::gpu_runaway(s, params) {
+        return Some(e);
+    }
+    let what = match s.failure {
+        failure::NON_FINITE => {
+            "positions, velocities, concentrations or temperatures became non-finite".to_string()
+        }
+        _ => format!("a particle moved faster than {:.1} m/s", params.speed_limit),
+    };
+    Some(match crate::sim::guard::strongest_force(params, s.dt) {
+        Some((field, a)) => SimError::Runaway {
+            step: s.failed_step,
+            time: s.time,
+            what,
+            advice: crate::sim::guard::force_advice(a),
+            field,
+        },
+        None => SimError::BlewUp {
+            step: s.failed_step,
+            time: s.time,
+            what,
         },
     })
 }
