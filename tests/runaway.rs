@@ -80,15 +80,20 @@ fn runaway_surface_tension_stops_naming_the_material() {
     let e = run_until_failure(&ctx, &mut solver, 20);
     let msg = e.to_string();
     assert_eq!(field_of(&e), "materials[0].surface_tension", "{msg}");
-    assert!(msg.contains("ran away"), "{msg}");
+    // The pressure solve's guard, not the pinned time step's, stops it first.
+    assert!(msg.contains("mean density error stayed above"), "{msg}");
 }
 
 #[test]
 fn the_gpu_counts_pinned_steps_and_steps_that_clamp_every_particle() {
     let ctx = gpu();
     let steps = 6;
-    // Gravity 1e30 throws every particle out of the domain in each step at the pinned Δt.
-    let setup = SolverSetup::from_settings(&scene("gravity = [0.0, -1e30, 0.0]", ""));
+    // Gravity 1e30 (past the up-front check) throws every particle out of the domain in each
+    // step at the pinned Δt.
+    let setup = SolverSetup::from_settings(&scene(
+        "gravity = [0.0, -1e30, 0.0]\npressure = { max_iterations = 3 }",
+        "",
+    ));
     let mut solver = GpuSolver::new(&ctx, &setup).unwrap();
     let (_, after) = solver.run_batch(&ctx, steps, 1.0, None).unwrap();
     assert_eq!(after.step, steps);
@@ -96,6 +101,11 @@ fn the_gpu_counts_pinned_steps_and_steps_that_clamp_every_particle() {
     // The last step's clamps are judged at the start of the next one.
     assert_eq!(after.all_clamped_steps, steps - 1, "{after:?}");
     assert_eq!(after.clamped_streak, steps - 1);
+    // RUNAWAY_STEPS pinned steps in a row stop the run on the GPU, naming the force.
+    let e = solver.run_batch(&ctx, 100, 1.0, None).unwrap_err();
+    let msg = e.to_string();
+    assert_eq!(field_of(&e), "simulation.gravity", "{msg}");
+    assert!(msg.contains("at step 100") && msg.contains("simulation.time_step.min ="), "{msg}");
     // A fixed step (time_step.min = max) is the user's choice, never pinned.
     let setup = SolverSetup::from_settings(&scene(
         "gravity = [0.0, -1e30, 0.0]\ntime_step = { min = 1e-4, max = 1e-4 }",
@@ -129,7 +139,8 @@ fn a_pinned_run_stops_after_a_whole_frame_of_pinned_steps() {
         "",
     );
     let mut solver = GpuSolver::from_settings(&ctx, &settings).unwrap();
-    let e = run_until_failure(&ctx, &mut solver, 5);
+    // Frame 2 is the first whole frame of pinned steps (33, fewer than the GPU's 100).
+    let e = run_until_failure(&ctx, &mut solver, 2);
     let msg = e.to_string();
     assert_eq!(
         field_of(&e),
