@@ -105,7 +105,10 @@ fn the_gpu_counts_pinned_steps_and_steps_that_clamp_every_particle() {
     let e = solver.run_batch(&ctx, 100, 1.0, None).unwrap_err();
     let msg = e.to_string();
     assert_eq!(field_of(&e), "simulation.gravity", "{msg}");
-    assert!(msg.contains("at step 100") && msg.contains("simulation.time_step.min ="), "{msg}");
+    assert!(
+        msg.contains("at step 100") && msg.contains("simulation.time_step.min ="),
+        "{msg}"
+    );
     // A fixed step (time_step.min = max) is the user's choice, never pinned.
     let setup = SolverSetup::from_settings(&scene(
         "gravity = [0.0, -1e30, 0.0]\ntime_step = { min = 1e-4, max = 1e-4 }",

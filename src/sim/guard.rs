@@ -319,12 +319,19 @@ pub fn check_body_forces(p: &SimParams) -> Result<(), SimError> {
     )
 }
 
+/// The size checks alone (for a scene whose particles stand still, which has no solver):
+/// fails when the estimated particle count or grid exceeds the adapter's `limits`.
+pub fn check_size(settings: &Settings, limits: &wgpu::Limits) -> Result<(), SimError> {
+    let p = SolverParams::from_settings(settings);
+    SizeEstimate::of(settings, &p).check(limits, settings.simulation.particle_spacing)
+}
+
 /// The checks of a scene before its particles are sampled: its size against the adapter's
 /// `limits`, body forces the time step cannot resolve, frames that need absurdly many steps.
 /// Returns the warnings of what is only slow.
 pub fn check_scene(settings: &Settings, limits: &wgpu::Limits) -> Result<Vec<Warning>, SimError> {
+    check_size(settings, limits)?;
     let p = SolverParams::from_settings(settings);
-    SizeEstimate::of(settings, &p).check(limits, settings.simulation.particle_spacing)?;
     let (field, a) = strongest_body_force(&p);
     check_body_force(field, a, p.h, p.cfl_acceleration, p.dt_min)?;
     let v0 = settings

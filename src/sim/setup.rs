@@ -369,9 +369,17 @@ pub fn sample_boundaries(boundaries: &[Boundary], spacing: f64, h: f64) -> Vec<V
 /// compression at tank corners without the cap, 1 % with it).
 pub fn boundary_volumes(position: &[Vec3], spacing: f64, h: f64) -> Vec<f32> {
     let grid = super::neighbours::Grid::build(position, h);
+    let mut progress = super::guard::Progress::new();
     position
         .iter()
-        .map(|&p| {
+        .enumerate()
+        .map(|(i, &p)| {
+            if i % 65536 == 0 && progress.due() {
+                log::info!(
+                    "set-up: boundary volumes, {i} of {} particles",
+                    position.len()
+                );
+            }
             let mut sum = 0.0;
             grid.for_neighbours(p, |k| {
                 let d = (p - position[k]).as_dvec3();
