@@ -17,6 +17,12 @@ use crate::sim::ParticleBuffers;
 /// Most steps recorded into one batch of [`super::GpuSolver::advance_to`].
 pub const MAX_BATCH: u32 = 64;
 
+/// Particle-steps per batch of a large scene: a batch of [`MAX_BATCH`] steps up to this many
+/// particles / 64, fewer above (one step from about 1 M particles), so that a large scene reads
+/// its state back, and logs its progress, every few seconds even on a software GPU. Depends on
+/// the count only, so runs stay deterministic.
+pub const BATCH_PARTICLES: u64 = 16 * 1024;
+
 /// Frame times the GPU goes on to by itself (`StepState::next_targets`).
 pub const QUEUED_TARGETS: usize = 4;
 
@@ -180,10 +186,13 @@ impl Stepping {
     }
 
     /// Steps to record for reaching `target`: the time left over the last time step, one
-    /// more for rounding, at most [`MAX_BATCH`] (steps past the target cost nothing).
+    /// more for rounding, at most [`MAX_BATCH`] and fewer for large scenes
+    /// ([`BATCH_PARTICLES`]; steps past the target cost nothing).
     pub fn batch_len(&self, target: f32, dt_min: f32) -> u32 {
         let remaining = target - self.last_state.time;
-        ((remaining / self.last_dt.max(dt_min).max(1e-6)).ceil() as u32 + 1).clamp(1, MAX_BATCH)
+        let most = (MAX_BATCH as u64 * BATCH_PARTICLES / self.live_count.max(1) as u64)
+            .clamp(1, MAX_BATCH as u64) as u32;
+        ((remaining / self.last_dt.max(dt_min).max(1e-6)).ceil() as u32 + 1).clamp(1, most)
     }
 
     /// After a batch, whichever entry point recorded it: takes the state read back (a read
@@ -335,6 +344,12 @@ mod tests {
         // 0.75 s left at Δt = 1/16 s: 12 steps and one for rounding.
         assert_eq!(s.batch_len(1.0, p.dt_min), 13);
         assert_eq!(s.batch_len(100.0, p.dt_min), MAX_BATCH);
+        // A large scene records fewer steps per batch, one from about a million particles.
+        let mut large = s.clone();
+        large.live_count = 256 * 1024;
+        assert_eq!(large.batch_len(100.0, p.dt_min), 4);
+        large.live_count = 8 << 20;
+        assert_eq!(large.batch_len(100.0, p.dt_min), 1);
         // A capped step: the maximum again.
         let capped = StepState {
             step: 5,
