@@ -186,3 +186,21 @@ fn an_oversized_scene_is_refused_before_sampling() {
         "{e}"
     );
 }
+
+#[test]
+fn no_builtin_scene_trips_an_up_front_check_and_the_estimate_bounds_its_count() {
+    // The adapter limits of llvmpipe, the smallest the project runs on.
+    let limits = gpu().device.limits();
+    for (name, _) in sphlux::scene::list_builtin() {
+        let settings = sphlux::scene::load(&name).unwrap().settings;
+        let warnings = sphlux::sim::guard::check_scene(&settings, &limits)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(warnings.is_empty(), "{name}: {warnings:?}");
+        let sampled = sphlux::scene::sample_particles(&settings).len() as u64;
+        let estimate = sphlux::sim::guard::estimate_fluid_count(&settings);
+        assert!(
+            estimate >= sampled && estimate <= sampled * 2 + 100,
+            "{name}: estimated {estimate} for {sampled}"
+        );
+    }
+}
