@@ -350,7 +350,7 @@ pub fn check_scene(settings: &Settings, limits: &wgpu::Limits) -> Result<Vec<War
             "output.fps",
             format!(
                 "each frame of {frame_time:.3e} s needs about {steps:.0} solver steps: raise \
-                 output.fps for faster frames"
+                 output.fps for shorter, quicker frames"
             ),
         ));
     }
