@@ -293,6 +293,8 @@ pub fn check_body_force(
         f64::INFINITY
     };
     if dt_a < dt_min {
+        // The settings are f32: print them as written, not widened.
+        let (cfl_acceleration, dt_min) = (cfl_acceleration as f32, dt_min as f32);
         return Err(SimError::Setup(format!(
             "{field}: an acceleration of {a:.3e} m/s² needs time steps of {dt_a:.2e} s \
              (simulation.time_step.cfl_acceleration = {cfl_acceleration}), below \
