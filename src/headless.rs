@@ -85,6 +85,18 @@ pub struct RunReport {
     pub settings: serde_json::Value,
 }
 
+/// Whether `e` is a run stopped by SIGINT or SIGTERM (between frames or between solver batches).
+pub fn is_interrupted(e: &anyhow::Error) -> bool {
+    use crate::runtime::RuntimeError;
+    use crate::sim::gpu::SimError;
+    e.is::<Interrupted>()
+        || matches!(e.downcast_ref::<SimError>(), Some(SimError::Interrupted(_)))
+        || matches!(
+            e.downcast_ref::<RuntimeError>(),
+            Some(RuntimeError::Sim(SimError::Interrupted(_)))
+        )
+}
+
 /// Number of frames to render: `output.frames`, or the camera path's duration × fps (at least 1).
 pub fn frame_count(scene: &LoadedScene, path: &CameraPath) -> u32 {
     let o = &scene.settings.output;
@@ -487,6 +499,10 @@ pub fn run_with(
             let time_s = index as f32 / settings.output.fps;
             let camera = path.camera_at(time_s);
             let simulation = runtime.advance_to_frame(&ctx, settings, index)?;
+            if let Some(s) = runtime.solver_mut() {
+                // Logged by the solver; kept here for run.json.
+                report.warnings.extend(s.take_warnings());
+            }
             if let (Some(dir), Some(s)) = (&export_dir, runtime.solver()) {
                 let snap = s.snapshot(&ctx)?;
                 let title = format!("sphlux {} t={time_s:.4}s", settings.name);
@@ -545,7 +561,7 @@ pub fn run_with(
     let result = rendered();
     report.status = match &result {
         Ok(()) => RunStatus::Complete,
-        Err(e) if e.is::<Interrupted>() => RunStatus::Interrupted,
+        Err(e) if is_interrupted(e) => RunStatus::Interrupted,
         Err(e) => RunStatus::Failed {
             message: format!("{e:#}"),
         },

@@ -24,6 +24,7 @@ pub mod gpu;
 pub mod headless;
 pub mod interrupt;
 pub mod output;
+pub mod progress;
 pub mod render;
 pub mod runtime;
 pub mod scene;

@@ -25,7 +25,7 @@ fn main() -> ExitCode {
 /// The exit code of a failed run: what a script can act on without reading the message.
 fn exit_code(e: &anyhow::Error) -> u8 {
     use sphlux::output::FolderError;
-    if e.is::<sphlux::interrupt::Interrupted>() {
+    if headless::is_interrupted(e) {
         return sphlux::interrupt::EXIT_CODE;
     }
     match e.downcast_ref::<FolderError>() {

@@ -197,7 +197,7 @@ fn no_builtin_scene_trips_an_up_front_check_and_the_estimate_bounds_its_count() 
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(warnings.is_empty(), "{name}: {warnings:?}");
         let sampled = sphlux::scene::sample_particles(&settings).len() as u64;
-        let estimate = sphlux::sim::guard::estimate_fluid_count(&settings);
+        let estimate = sphlux::sim::estimate::estimate_fluid_count(&settings);
         assert!(
             estimate >= sampled && estimate <= sampled * 2 + 100,
             "{name}: estimated {estimate} for {sampled}"

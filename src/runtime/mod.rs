@@ -211,6 +211,10 @@ impl Runtime {
         self.source.solver()
     }
 
+    pub fn solver_mut(&mut self) -> Option<&mut crate::sim::gpu::GpuSolver> {
+        self.source.solver_mut()
+    }
+
     /// Particle count of the scene.
     pub fn particle_count(&self) -> u32 {
         self.source.particle_count()

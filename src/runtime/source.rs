@@ -5,7 +5,6 @@ use crate::gpu::{GpuContext, GpuError};
 use crate::scene::sample_particles;
 use crate::settings::Settings;
 use crate::sim::gpu::{GpuSolver, SimError};
-use crate::sim::setup::SolverSetup;
 use crate::sim::ParticleBuffers;
 
 // One per runtime: the size of the variants does not matter.
@@ -27,9 +26,10 @@ impl ParticleSource {
     /// particles.
     pub fn new(ctx: &GpuContext, settings: &Settings) -> Result<Self, SimError> {
         if settings.simulation.enabled {
-            let setup = SolverSetup::from_settings(settings);
-            return Ok(Self::Simulated(GpuSolver::new(ctx, &setup)?));
+            // Size, forces and frame time are checked before anything is sampled.
+            return Ok(Self::Simulated(GpuSolver::from_settings(ctx, settings)?));
         }
+        crate::sim::guard::check_size(settings, &ctx.device.limits())?;
         Ok(Self::still(ctx, settings)?)
     }
 

@@ -42,7 +42,7 @@ pub fn sample_particles(settings: &Settings) -> ParticleSet {
         let ((alo, ahi), (blo, bhi)) = (bounds[a], bounds[b]);
         (alo - s).cmple(bhi).all() && (blo - s).cmple(ahi).all()
     };
-    let mut progress = crate::sim::guard::Progress::new();
+    let mut progress = crate::progress::Progress::new();
     for (index, block) in settings.fluids.iter().enumerate() {
         let look_up = (0..index).any(|e| near(index, e));
         let remember = (index + 1..bounds.len()).any(|l| near(index, l));

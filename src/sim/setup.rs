@@ -369,7 +369,7 @@ pub fn sample_boundaries(boundaries: &[Boundary], spacing: f64, h: f64) -> Vec<V
 /// compression at tank corners without the cap, 1 % with it).
 pub fn boundary_volumes(position: &[Vec3], spacing: f64, h: f64) -> Vec<f32> {
     let grid = super::neighbours::Grid::build(position, h);
-    let mut progress = super::guard::Progress::new();
+    let mut progress = crate::progress::Progress::new();
     position
         .iter()
         .enumerate()
@@ -455,15 +455,15 @@ impl SolverParams {
 }
 
 impl SolverSetup {
-    /// Samples the scene; scenes of [`super::guard::LARGE_SCENE`] particles or more log each
+    /// Samples the scene; scenes of [`super::estimate::LARGE_SCENE`] particles or more log each
     /// stage (sampling, boundary, boundary volumes) with its time.
     pub fn from_settings(settings: &Settings) -> Self {
         let params = SolverParams::from_settings(settings);
         let (spacing, h) = (params.spacing, params.h);
-        let progress = super::guard::Progress::new();
-        let estimate = super::guard::estimate_fluid_count(settings)
-            + super::guard::estimate_boundary_count(&settings.boundaries, spacing, h);
-        let large = estimate >= super::guard::LARGE_SCENE as u64;
+        let progress = crate::progress::Progress::new();
+        let estimate = super::estimate::estimate_fluid_count(settings)
+            + super::estimate::estimate_boundary_count(&settings.boundaries, spacing, h);
+        let large = estimate >= super::estimate::LARGE_SCENE as u64;
         if large {
             log::info!("set-up: sampling up to {estimate} particles");
         }

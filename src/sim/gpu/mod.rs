@@ -31,6 +31,7 @@ pub mod buffers;
 pub mod density;
 pub mod forces;
 pub mod grid;
+pub mod guard;
 pub mod integrate;
 pub mod params;
 pub mod pcisph;
@@ -40,6 +41,7 @@ pub mod surface;
 use glam::{Vec3, Vec4};
 
 use self::buffers::SolverBuffers;
+use self::guard::Progress;
 use self::stepping::{StateReadback, Stepping, LIVE_BYTES, QUEUED_TARGETS};
 use super::gpu_types::{SimParams, StepState, WGSL_CONSTANTS};
 use super::setup::{SolverParams, SolverSetup};
@@ -47,7 +49,6 @@ use super::snapshot::RawParticles;
 use super::ParticleBuffers;
 use crate::gpu::{read_buffers, GpuContext, GpuError, GpuTimer, Shader, ShaderError};
 use crate::settings::{Settings, Warning};
-use crate::sim::guard::{self, Progress};
 
 pub use self::boundary::BoundaryPacking;
 pub use self::params::speed_limit;
@@ -62,6 +63,9 @@ pub enum SimError {
     Shader(#[from] ShaderError),
     #[error("{0}")]
     Setup(String),
+    /// SIGINT or SIGTERM arrived between two batches of steps.
+    #[error(transparent)]
+    Interrupted(#[from] crate::interrupt::Interrupted),
     #[error("reading the solver state back: {0}")]
     Readback(String),
     #[error(
@@ -275,7 +279,8 @@ impl GpuSolver {
     ) -> Result<Self, SimError> {
         params::check_materials(&setup.params)?;
         let progress = Progress::new();
-        let large = setup.fluid.len() + setup.boundary.position.len() >= guard::LARGE_SCENE;
+        let large =
+            setup.fluid.len() + setup.boundary.position.len() >= crate::sim::estimate::LARGE_SCENE;
         let grid = grid::NeighbourGrid::over_domain(&setup.params)?;
         let boundary =
             boundary::SortedBoundary::sort(&setup.boundary, grid.cell_count, |q| grid.cell_of(q));
@@ -577,6 +582,10 @@ impl GpuSolver {
         };
         let mut progress = Progress::new();
         while self.time() < target {
+            // A long frame stops between batches on a signal, not only at the frame's end.
+            if crate::interrupt::requested() {
+                return Err(crate::interrupt::Interrupted.into());
+            }
             let before = *self.stepping.last_state();
             let batch = self.stepping.batch_len(target, self.params.dt_min);
             let read = self.run_steps(ctx, batch, None)?;

@@ -259,7 +259,7 @@ pub fn failure_of(s: &StepState, params: &SimParams) -> Option<SimError> {
             step: s.failed_step,
             time: s.time,
             what,
-            advice: crate::sim::guard::force_advice(a),
+            advice: super::guard::force_advice(a),
             field,
         },
         None => SimError::BlewUp {

@@ -9,18 +9,18 @@
 //!   converged, every particle clamped; `StepState::*_streak`), explained by the strongest
 //!   force ([`strongest_force`]).
 //!
-//! Pure functions: the solver ([`super::gpu::GpuSolver`]) calls them; the unit tests below and
+//! Pure functions: the solver ([`super::GpuSolver`]) calls them; the unit tests below and
 //! tests/runaway.rs check them.
-
-use std::f64::consts::PI;
 
 use glam::{DVec3, Vec3};
 
-use super::gpu::grid::MAX_CELLS;
-use super::gpu::SimError;
-use super::gpu_types::{body, failure, SimParams, StepState, RUNAWAY_ERROR, RUNAWAY_STEPS};
-use super::setup::SolverParams;
-use crate::settings::{Boundary, Settings, Shape, Warning};
+use super::grid::MAX_CELLS;
+use super::SimError;
+pub use crate::progress::{Progress, PROGRESS_INTERVAL};
+use crate::settings::{Settings, Warning};
+use crate::sim::estimate::{estimate_boundary_count, estimate_fluid_count, product};
+use crate::sim::gpu_types::{body, failure, SimParams, StepState, RUNAWAY_ERROR, RUNAWAY_STEPS};
+use crate::sim::setup::SolverParams;
 
 /// A frame that needs more solver steps than this is refused up front.
 pub const MAX_STEPS_PER_FRAME: f64 = 1e6;
@@ -36,12 +36,9 @@ pub const OPTIMISTIC_STEPS_PER_S: f64 = 1e4;
 /// run once it has at least this many steps (fewer is a short first-transport frame).
 pub const MIN_FRAME_STEPS: u32 = 8;
 
-/// Scenes with at least this many particles log each stage of their set-up.
-pub const LARGE_SCENE: usize = 100_000;
-
 /// Bytes of GPU memory per fluid particle: state A (position, velocity 16 each,
 /// concentration, temperature 4 each), the sorted copy B (the same 40), fields (16), j_d (8);
-/// the PCISPH partial sums add 4 per workgroup of [`super::gpu_types::WORKGROUP`].
+/// the PCISPH partial sums add 4 per workgroup of [`crate::sim::gpu_types::WORKGROUP`].
 pub const FLUID_BYTES: u64 = 40 + 40 + 16 + 8;
 
 /// Bytes per boundary particle: packed position (8), volume (4), and (temperature,
@@ -63,69 +60,6 @@ pub struct SizeEstimate {
     pub bytes: u64,
 }
 
-/// Lattice points `lo + s(i + ½)` per axis inside [lo, hi], as `scene::sample_particles`
-/// counts them.
-fn lattice_counts(lo: Vec3, hi: Vec3, s: f32) -> [u64; 3] {
-    let n = ((hi - lo) / s + 1e-3).floor().max(Vec3::ZERO);
-    [n.x as u64, n.y as u64, n.z as u64]
-}
-
-fn product(n: [u64; 3]) -> u64 {
-    n[0].saturating_mul(n[1]).saturating_mul(n[2])
-}
-
-/// Upper bound on the fluid particles `scene::sample_particles` makes: each block's lattice
-/// points (a sphere's share π/6 of its box, with one layer of slack), before overlaps and
-/// obstacles remove any.
-pub fn estimate_fluid_count(settings: &Settings) -> u64 {
-    let s = settings.simulation.particle_spacing;
-    settings
-        .fluids
-        .iter()
-        .map(|f| match f.shape {
-            Shape::Box { min, max } => product(lattice_counts(min.into(), max.into(), s)),
-            Shape::Sphere { radius, .. } => {
-                let n = (2.0 * radius as f64 / s as f64 + 1.0).max(0.0);
-                (PI / 6.0 * n * n * n).ceil() as u64
-            }
-        })
-        .fold(0u64, u64::saturating_add)
-}
-
-/// Upper bound on the boundary particles `setup::sample_boundaries` makes.
-pub fn estimate_boundary_count(boundaries: &[Boundary], spacing: f64, h: f64) -> u64 {
-    let s = spacing;
-    let layers = (h / s).ceil().max(1.0);
-    let axis = |lo: [f32; 3], hi: [f32; 3]| {
-        (Vec3::from(hi) - Vec3::from(lo))
-            .as_dvec3()
-            .max(DVec3::ZERO)
-            / s
-    };
-    let count = |v: DVec3| -> [u64; 3] { [v.x as u64, v.y as u64, v.z as u64] };
-    boundaries
-        .iter()
-        .map(|b| match b {
-            Boundary::Container { min, max, .. } => {
-                let inside = (axis(*min, *max) - 1e-3).ceil().max(DVec3::ONE);
-                let all = product(count(inside + 2.0 * layers));
-                // At least inside − 1 lattice points per axis lie strictly inside.
-                all.saturating_sub(product(count((inside - 1.0).max(DVec3::ZERO))))
-            }
-            Boundary::Box { min, max, .. } => {
-                let n = (axis(*min, *max) + 1e-3).floor();
-                let core = (n - 2.0 * layers - 2.0).max(DVec3::ZERO);
-                product(count(n)).saturating_sub(product(count(core)))
-            }
-            Boundary::Sphere { radius, .. } => (0..layers as usize)
-                .map(|l| *radius as f64 - (l as f64 + 0.5) * s)
-                .take_while(|r| *r > 0.0)
-                .map(|r| (4.0 * PI * r * r / (s * s)).round().max(1.0) as u64)
-                .sum(),
-        })
-        .fold(0u64, u64::saturating_add)
-}
-
 impl SizeEstimate {
     /// The estimate for `settings` (cheap: no sampling).
     pub fn of(settings: &Settings, params: &SolverParams) -> Self {
@@ -140,7 +74,7 @@ impl SizeEstimate {
         let boundary_bytes = BOUNDARY_BYTES + if conducts { BOUNDARY_THERMAL_BYTES } else { 0 };
         let bytes = fluid
             .saturating_mul(FLUID_BYTES)
-            .saturating_add(fluid.div_ceil(super::gpu_types::WORKGROUP as u64) * 4)
+            .saturating_add(fluid.div_ceil(crate::sim::gpu_types::WORKGROUP as u64) * 4)
             .saturating_add(boundary.saturating_mul(boundary_bytes))
             .saturating_add(cells * CELL_BYTES);
         Self {
@@ -410,8 +344,8 @@ pub fn force_estimates(p: &SimParams) -> Vec<(String, f64)> {
         ));
     }
     let (s, h) = (f(p.spacing), f(p.h));
-    let cohesion = one_sided_sum(s, h, super::kernels::w_cohesion);
-    let adhesion = one_sided_sum(s, h, super::kernels::w_adhesion);
+    let cohesion = one_sided_sum(s, h, crate::sim::kernels::w_cohesion);
+    let adhesion = one_sided_sum(s, h, crate::sim::kernels::w_adhesion);
     let v = f(p.rest_volume);
     for (i, m) in p.materials[..p.material_count as usize].iter().enumerate() {
         let mass = f(m.rest_density) * v;
@@ -597,49 +531,6 @@ pub fn frame_check(
     Ok(out)
 }
 
-/// Rate-limited progress lines of a long stage (set-up, a frame's stepping).
-pub struct Progress {
-    start: std::time::Instant,
-    last: std::time::Instant,
-    interval: std::time::Duration,
-}
-
-/// Wall time between progress lines.
-pub const PROGRESS_INTERVAL: std::time::Duration = std::time::Duration::from_secs(2);
-
-impl Default for Progress {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl Progress {
-    pub fn new() -> Self {
-        let now = std::time::Instant::now();
-        Self {
-            start: now,
-            last: now,
-            interval: PROGRESS_INTERVAL,
-        }
-    }
-
-    /// Seconds since the stage began.
-    pub fn elapsed(&self) -> f64 {
-        self.start.elapsed().as_secs_f64()
-    }
-
-    /// True (and the clock restarted) when a progress line is due.
-    pub fn due(&mut self) -> bool {
-        let now = std::time::Instant::now();
-        if now - self.last >= self.interval {
-            self.last = now;
-            true
-        } else {
-            false
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -674,7 +565,7 @@ mod tests {
             est.boundary >= boundary && est.boundary <= boundary * 13 / 10,
             "{est:?} vs {boundary}"
         );
-        let grid = super::super::gpu::grid::NeighbourGrid::over_domain(&setup.params).unwrap();
+        let grid = crate::sim::gpu::grid::NeighbourGrid::over_domain(&setup.params).unwrap();
         assert_eq!(est.cells, grid.cell_count as u64);
         assert!(est.bytes >= fluid * FLUID_BYTES + boundary * BOUNDARY_BYTES);
     }
@@ -739,13 +630,13 @@ mod tests {
     fn sim_params(extra: &str) -> SimParams {
         let s = settings(extra);
         let setup = crate::sim::setup::SolverSetup::from_settings(&s);
-        let grid = super::super::gpu::grid::NeighbourGrid::over_domain(&setup.params).unwrap();
-        let boundary = super::super::gpu::boundary::SortedBoundary::sort(
+        let grid = crate::sim::gpu::grid::NeighbourGrid::over_domain(&setup.params).unwrap();
+        let boundary = crate::sim::gpu::boundary::SortedBoundary::sort(
             &setup.boundary,
             grid.cell_count,
             |q| grid.cell_of(q),
         );
-        super::super::gpu::params::sim_params(&setup, &grid, &boundary)
+        crate::sim::gpu::params::sim_params(&setup, &grid, &boundary)
     }
 
     #[test]
