@@ -38,10 +38,8 @@ fn time_step() {
         state.failure = bad;
         state.failed_step = state.step;
     }
-    if state.clamped_streak >= RUNAWAY_STEPS && state.failure == 0u {
-        state.failure = FAILURE_ALL_CLAMPED;
-        state.failed_step = state.step;
-    }
+    // A streak of steps that clamp every particle is counted, not stopped: fluid resting on
+    // the domain's edge in a scene without a container (the `tiny` scene) does that for good.
     if state.target_time - state.time <= 0.0 {
         // Live stepping: on to the next queued frame time.
         for (var i = 0u; i < 4u; i++) {

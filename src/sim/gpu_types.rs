@@ -50,8 +50,9 @@ pub mod failure {
     /// The pressure solve ended above [`super::RUNAWAY_ERROR`] η at the maximum iterations
     /// for [`super::RUNAWAY_STEPS`] steps in a row.
     pub const UNCONVERGED: u32 = 4;
-    /// Every live particle was clamped to the domain for [`super::RUNAWAY_STEPS`] steps in a
-    /// row.
+    /// Every live particle was clamped to the domain: the class of the `clamped_*` counters.
+    /// Only warned about (the domain's edge holds the fluid like a wall), never set as a
+    /// failure.
     pub const ALL_CLAMPED: u32 = 5;
 }
 

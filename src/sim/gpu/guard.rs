@@ -478,7 +478,11 @@ pub fn frame_check(
             end.all_clamped_steps - start.all_clamped_steps,
         ),
     ];
-    for (code, _) in classes {
+    // Every particle clamped is a bounded degradation (the domain's edge holds the fluid, as
+    // a wall would): warned about, never a stop. A fluid thrown out fast fails the speed
+    // check instead.
+    for (code, _) in &classes[..2] {
+        let code = *code;
         let streak = streak_of(end, code);
         if steps >= MIN_FRAME_STEPS && streak >= steps {
             let s = StepState {
@@ -519,10 +523,11 @@ pub fn frame_check(
                 ),
             ),
             _ => Warning::new(
-                "fluids[].velocity",
+                "boundaries",
                 format!(
                     "in {count} of {steps} steps up to t = {:.4} s every particle was clamped to \
-                     the domain",
+                     the domain: its edge holds the fluid like a wall; put the fluid in a \
+                     container, or check fluids[].velocity if it was thrown out",
                     end.time
                 ),
             ),
