@@ -31,6 +31,8 @@ fn clear(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
         atomicStore(&counters.pairs, 0u);
         atomicStore(&counters.bundle_samples, 0u);
         atomicStore(&counters.particle_reads, 0u);
+        atomicStore(&counters.march_unfinished, 0u);
+        atomicStore(&counters.march_dispatches, 0u);
     }
 }
 

@@ -88,8 +88,10 @@ struct FrameCounters {
     // Non-empty cells of the frame (written by raycast_compact's gather), so one small
     // readback tells whether the analysis buffers were large enough.
     non_empty_cells: u32,
-    _pad1: u32,
-    _pad2: u32,
+    // The march (raycast_march.wgsl): bundles unfinished after the frame's last dispatch, and
+    // the dispatches it wants (with the RC_MARCH_NEED_SPILL and RC_MARCH_OVER_BUDGET bits).
+    march_unfinished: atomic<u32>,
+    march_dispatches: atomic<u32>,
 }
 
 

@@ -88,6 +88,10 @@ pub fn wgsl_constants(bundle: u32, samples: u32) -> Vec<Constant> {
             Constant::u32("RC_PAIR_INDEX", RC_PAIR_INDEX),
             Constant::u32("RC_SUPER_PIXEL", RC_SUPER_PIXEL),
             Constant::u32("RC_WG", RC_WG),
+            Constant::u32("RC_MARCH_SPILL", RC_MARCH_SPILL),
+            Constant::u32("RC_MARCH_NEED_SPILL", RC_MARCH_NEED_SPILL),
+            Constant::u32("RC_MARCH_OVER_BUDGET", RC_MARCH_OVER_BUDGET),
+            Constant::u32("RC_MARCH_MAX_DISPATCHES", RC_MARCH_MAX_DISPATCHES),
             Constant::f32("RC_MIN_COVERAGE", super::MIN_COVERAGE as f32),
             Constant::u32("TF_SIZE", crate::render::transfer::TF_SIZE as u32),
             Constant::u32("BUNDLE", bundle),
@@ -118,6 +122,34 @@ pub struct FrameCounters {
     pub bundle_samples: u32,
     pub particle_reads: u32,
     pub non_empty_cells: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
+    /// Ray bundles the march left unfinished after the frame's last dispatch (the frame is
+    /// rendered again with more).
+    pub march_unfinished: u32,
+    /// The dispatches the march wants (a guess from the unfinished bundles' progress), with
+    /// the [`RC_MARCH_NEED_SPILL`] and [`RC_MARCH_OVER_BUDGET`] bits.
+    pub march_dispatches: u32,
 }
+
+/// The march's per-frame parameters (`MarchParams` in raycast_march.wgsl): each dispatch
+/// spends at most `budget` loop iterations per invocation and cast (u32::MAX: unbounded, one
+/// dispatch), `dispatches` are recorded.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct MarchParams {
+    pub budget: u32,
+    pub dispatches: u32,
+    /// [`RC_MARCH_SPILL`] where the spill buffer has room for every ray.
+    pub flags: u32,
+    pub _pad: u32,
+}
+
+/// `MarchParams::flags`: the spill buffer holds the partial sums of every ray, so a cell too
+/// dense for one dispatch is read in chunks over several.
+pub const RC_MARCH_SPILL: u32 = 1;
+/// `FrameCounters::march_dispatches` bit: some cell needs the spill buffer.
+pub const RC_MARCH_NEED_SPILL: u32 = 1 << 31;
+/// `FrameCounters::march_dispatches` bit: some chunk of a cell (D_xy² particles with their
+/// samples, and the cell's surface normal) alone exceeded the budget.
+pub const RC_MARCH_OVER_BUDGET: u32 = 1 << 30;
+/// Most dispatches the march records for one frame.
+pub const RC_MARCH_MAX_DISPATCHES: u32 = 4096;

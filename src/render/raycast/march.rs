@@ -5,17 +5,55 @@
 //! rate), [`super::adaptive::render_adaptive`] with [`merged_cells`] (adaptive).
 
 use super::analysis::AnalysisPass;
-use super::gpu_types::RaycastParams;
+use super::gpu_types::{MarchParams, RaycastParams};
 use super::greedy::{CellChoice, GreedyPass};
 use super::grid::{storage, GridBuffers};
 use crate::gpu::pass::{storage_read, storage_rw, uniform, BoundKernel, Shader};
 use crate::gpu::{Constant, GpuContext, ShaderError};
 
+/// Loop iterations one march invocation may spend per dispatch on llvmpipe, which ends every
+/// loop of an invocation, silently, once all its loops together have run 65 535 iterations
+/// (`LP_MAX_TGSI_LOOP_ITERATIONS`, per SIMD group of 8 lanes). The shader counts upper
+/// bounds; the margin covers the few iterations it does not count (the spill store, at most
+/// D_z + 1).
+pub const SOFTWARE_LOOP_BUDGET: u32 = 60_000;
+
+/// The march's budget on this adapter: [`SOFTWARE_LOOP_BUDGET`] on a CPU (software) adapter,
+/// unbounded (one dispatch, as before the split) on real GPUs, which have no such limit.
+pub fn loop_budget(ctx: &GpuContext) -> u32 {
+    if ctx.adapter.get_info().device_type == wgpu::DeviceType::Cpu {
+        SOFTWARE_LOOP_BUDGET
+    } else {
+        u32::MAX
+    }
+}
+
+/// Room of the march's state between dispatches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct MarchState {
+    /// Casts per invocation: 2 with the error heat map (adaptive and full rate), else 1.
+    pub casts: u32,
+    /// Per-ray state for more than one dispatch (a bounded budget).
+    pub rays: bool,
+    /// Per-ray partial sums, for cells read in chunks over several dispatches.
+    pub spill: bool,
+}
+
 /// The march pass and the image it writes: (I.rgb, T) per pixel.
 pub(super) struct MarchPass {
     march: BoundKernel,
     pub image: wgpu::Buffer,
+    pub params: wgpu::Buffer,
+    /// Per bundle and cast where the march stands (`MarchBundle`, 32 bytes), cleared before
+    /// every frame.
+    pub bundle_state: wgpu::Buffer,
+    /// Bytes of the per-ray state and spill buffers.
+    ray_bytes: u64,
 }
+
+/// Bytes of `MarchBundle` and `MarchRay` in raycast_march.wgsl.
+const BUNDLE_STATE_BYTES: u64 = 32;
+const RAY_STATE_BYTES: u64 = 32;
 
 /// What the march reads besides the grid and the error analysis.
 pub(super) struct MarchInputs<'a> {
@@ -35,8 +73,34 @@ impl MarchPass {
         grid: &GridBuffers,
         analysis: &AnalysisPass,
         greedy: &GreedyPass,
+        (bundle, samples, state): (u32, u32, MarchState),
     ) -> Result<Self, ShaderError> {
         let image = storage(ctx, "raycast image", size.0 as u64 * size.1 as u64 * 16);
+        let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("raycast march params"),
+            size: std::mem::size_of::<MarchParams>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bundles = size.0.div_ceil(bundle) as u64 * size.1.div_ceil(bundle) as u64;
+        let rays = bundles * (bundle * bundle) as u64 * state.casts as u64;
+        let bundle_state = storage(
+            ctx,
+            "raycast march bundles",
+            bundles * state.casts as u64 * BUNDLE_STATE_BYTES,
+        );
+        let ray_bytes = if state.rays {
+            rays * RAY_STATE_BYTES
+        } else {
+            RAY_STATE_BYTES
+        };
+        let ray_state = storage(ctx, "raycast march rays", ray_bytes);
+        let spill_bytes = if state.spill {
+            rays * 3 * samples as u64 * 4
+        } else {
+            16
+        };
+        let spill = storage(ctx, "raycast march spill", spill_bytes);
         let shader = Shader::new(ctx, "raycast_march.wgsl", constants)?;
         let march = shader
             .compute(
@@ -57,6 +121,10 @@ impl MarchPass {
                     storage_read("cell_choice"),
                     storage_read("cell_bounds"),
                     storage_read("tube_depth"),
+                    uniform("march_params"),
+                    storage_rw("bundle_state"),
+                    storage_rw("ray_state"),
+                    storage_rw("spill"),
                 ],
             )?
             .bind(
@@ -76,15 +144,38 @@ impl MarchPass {
                     ("cell_choice", &greedy.cell_choice),
                     ("cell_bounds", &analysis.cell_bounds),
                     ("tube_depth", inputs.clip),
+                    ("march_params", &params),
+                    ("bundle_state", &bundle_state),
+                    ("ray_state", &ray_state),
+                    ("spill", &spill),
                 ],
             )?;
-        Ok(Self { march, image })
+        Ok(Self {
+            march,
+            image,
+            params,
+            bundle_state,
+            ray_bytes: ray_bytes + spill_bytes,
+        })
     }
 
-    /// One workgroup per ray bundle.
-    pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>, params: &RaycastParams) {
-        self.march
-            .dispatch(pass, params.bundles[0], params.bundles[1], 1);
+    /// Bytes of the image and the state between dispatches.
+    pub fn bytes(&self) -> u64 {
+        self.image.size() + self.bundle_state.size() + self.ray_bytes
+    }
+
+    /// One workgroup per ray bundle, `march.dispatches` times: each dispatch goes on where
+    /// the last left each bundle (the bundle state was cleared before the frame).
+    pub fn encode(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        params: &RaycastParams,
+        march: &MarchParams,
+    ) {
+        for _ in 0..march.dispatches.max(1) {
+            self.march
+                .dispatch(pass, params.bundles[0], params.bundles[1], 1);
+        }
     }
 }
 

@@ -32,10 +32,13 @@ pub mod reference;
 
 use self::analysis::AnalysisPass;
 use self::composite::CompositePipeline;
-use self::gpu_types::{FrameCounters, FrameInfo, RaycastParams};
+use self::gpu_types::{
+    FrameCounters, FrameInfo, MarchParams, RaycastParams, RC_MARCH_MAX_DISPATCHES,
+    RC_MARCH_NEED_SPILL, RC_MARCH_OVER_BUDGET, RC_MARCH_SPILL,
+};
 use self::greedy::GreedyPass;
 use self::grid::{storage, GridBuffers, GridPass};
-use self::march::{MarchInputs, MarchPass};
+use self::march::{MarchInputs, MarchPass, MarchState};
 use crate::camera::Camera;
 use crate::gpu::pass::BindGroups;
 use crate::gpu::{read_buffer, GpuContext, GpuError, GpuTimer, ShaderError};
@@ -64,6 +67,8 @@ struct Layout {
     pair_capacity: u32,
     /// Non-empty cells the error analysis has room for (the rest are rendered at full rate).
     cell_capacity: u32,
+    /// The march's state between dispatches.
+    march: MarchState,
 }
 
 impl Layout {
@@ -102,7 +107,7 @@ impl Stages {
             .sum::<u64>()
             + self.analysis.bytes()
             + self.greedy.cell_choice.size()
-            + self.march.image.size()
+            + self.march.bytes()
     }
 }
 
@@ -124,6 +129,12 @@ pub struct VolumeRenderer {
     last_params: RaycastParams,
     /// A frame was prepared since the last overflow check.
     unchecked: bool,
+    /// Loop iterations per march dispatch and invocation ([`march::loop_budget`]), the
+    /// dispatches a frame records (grown like the pair list when a frame needs more), and
+    /// whether cells too dense for one dispatch are read in chunks (the spill buffer).
+    loop_budget: u32,
+    march_dispatches: u32,
+    march_spill: bool,
 }
 
 /// The compiled-in ray-casting passes compose and bind: anything else is a defect of this
@@ -170,7 +181,24 @@ impl VolumeRenderer {
             pair_capacity: 1 << 16,
             last_params: RaycastParams::default(),
             unchecked: false,
+            loop_budget: march::loop_budget(ctx),
+            march_dispatches: 1,
+            march_spill: false,
         }
+    }
+
+    /// Sets the march's loop budget per dispatch and invocation (a debug knob for tests:
+    /// `u32::MAX` is the single-dispatch march, which llvmpipe silently truncates on dense
+    /// bundles; the default is [`march::loop_budget`]).
+    pub fn with_loop_budget(mut self, iterations: u32) -> Self {
+        self.loop_budget = iterations.max(1);
+        self
+    }
+
+    /// Dispatches the march records per frame (1 where one dispatch stays within the loop
+    /// budget; tests and `bench raycast`).
+    pub fn march_dispatches(&self) -> u32 {
+        self.march_dispatches
     }
 
     /// Starts with room for `pairs` particle–cell pairs (tests of the growth path).
@@ -242,6 +270,7 @@ impl VolumeRenderer {
             &grid_buffers,
             &analysis,
             &greedy,
+            (layout.bundle, layout.samples, layout.march),
         )?;
         let composite = self.composite.bind(ctx, &self.params, &march.image)?;
         Ok(Stages {
@@ -322,6 +351,17 @@ impl VolumeRenderer {
             particle_capacity: particles.capacity,
             pair_capacity: self.pair_capacity,
             cell_capacity: self.cell_capacity,
+            march: MarchState {
+                casts: if params.error_tolerance > 0.0
+                    && params.flags & gpu_types::RC_DIAGNOSTIC_ERROR != 0
+                {
+                    2
+                } else {
+                    1
+                },
+                rays: self.loop_budget != u32::MAX,
+                spill: self.march_spill && self.loop_budget != u32::MAX,
+            },
         };
         if self.stages.as_ref().is_none_or(|s| {
             s.layout != layout
@@ -337,6 +377,24 @@ impl VolumeRenderer {
         self.last_params = params;
         self.unchecked = true;
         let s = self.stages.as_ref().expect("built above");
+        let march = MarchParams {
+            budget: self.loop_budget,
+            dispatches: if self.loop_budget == u32::MAX {
+                1
+            } else {
+                self.march_dispatches
+            },
+            flags: if layout.march.spill {
+                RC_MARCH_SPILL
+            } else {
+                0
+            },
+            _pad: 0,
+        };
+        ctx.queue
+            .write_buffer(&s.march.params, 0, bytemuck::bytes_of(&march));
+        // Every bundle starts at its first cell.
+        encoder.clear_buffer(&s.march.bundle_state, 0, None);
         {
             let mut c = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("volume grid"),
@@ -357,7 +415,7 @@ impl VolumeRenderer {
             label: Some("volume march"),
             timestamp_writes: timer.compute_pass_writes("volume march"),
         });
-        s.march.encode(&mut c, &params);
+        s.march.encode(&mut c, &params, &march);
     }
 
     /// Composites the last ray-cast image into `pass`.
@@ -407,6 +465,7 @@ impl VolumeRenderer {
             self.cell_capacity = (cells + cells / 4).min(most_cells);
             grew = true;
         }
+        grew |= self.grow_march(counters)?;
         if counters.pairs <= self.pair_capacity {
             return Ok(grew);
         }
@@ -425,6 +484,51 @@ impl VolumeRenderer {
         }
         self.pair_capacity = (counters.pairs + counters.pairs / 4).min(allowed);
         Ok(true)
+    }
+
+    /// More march dispatches (or the spill buffer) where the last frame left bundles
+    /// unfinished; an error where a single chunk of a cell exceeds the loop budget, which no
+    /// split can fix (the image would be silently truncated).
+    fn grow_march(&mut self, counters: &FrameCounters) -> Result<bool, GpuError> {
+        if counters.march_dispatches & RC_MARCH_OVER_BUDGET != 0 {
+            return Err(GpuError::Runtime(format!(
+                "the volume renderer's march cannot stay within this software GPU's loop limit \
+                 (65 535 iterations per shader invocation): a single depth cell holds too many \
+                 particles; lower render.volume.bundle or render.volume.samples_per_cell, or \
+                 raise output.width/height (budget {} iterations per dispatch)",
+                self.loop_budget
+            )));
+        }
+        let mut grew = false;
+        if counters.march_dispatches & RC_MARCH_NEED_SPILL != 0 && !self.march_spill {
+            self.march_spill = true;
+            grew = true;
+        }
+        if counters.march_unfinished > 0 {
+            // Room to read cells in chunks packs the dispatches full.
+            if !self.march_spill {
+                self.march_spill = true;
+                grew = true;
+            }
+            let wanted = counters.march_dispatches & !(RC_MARCH_NEED_SPILL | RC_MARCH_OVER_BUDGET);
+            let d = self.march_dispatches;
+            let next = wanted.max(d + 1).min(RC_MARCH_MAX_DISPATCHES);
+            if next > d {
+                log::debug!(
+                    "volume march: {} bundles unfinished after {d} dispatches, now {next}",
+                    counters.march_unfinished
+                );
+                self.march_dispatches = next;
+                grew = true;
+            } else if !grew {
+                return Err(GpuError::Runtime(format!(
+                    "the volume renderer's march needs more than {RC_MARCH_MAX_DISPATCHES} \
+                     dispatches on this software GPU; lower render.volume.bundle or the \
+                     particle count"
+                )));
+            }
+        }
+        Ok(grew)
     }
 
     /// The last frame's counters (pairs, samples, particle reads), after it was submitted.
