@@ -10,6 +10,12 @@
 // RC_ADAPT_SURFACE lets them adapt under those bounds. CPU twin: `analyse_cell` in
 // src/render/raycast/analysis.rs.
 //!include common/raycast.wgsl
+//
+// Loop bounds: D_z (set-up), the cell's pairs × (D_z + 1) (quantity bounds), (log2 D_z + 1) ×
+// (D_z + 1) (levels). A cell whose bound exceeds the march's loop budget (llvmpipe's limit,
+// render::raycast::march) is not analysed: it gets unbounded bounds and level 0, so the march
+// samples it at full rate (exact, slower) and the greedy keeps the cells in front of it exact
+// as well, and RC_ANALYSIS_OVER_BUDGET tells the host.
 
 @group(0) @binding(0) var<uniform> params: RaycastParams;
 @group(0) @binding(1) var<storage, read> frame: FrameInfo;
@@ -104,6 +110,9 @@ fn footprint(b: vec2<u32>) -> vec4<f32> {
     return vec4<f32>(min(n0.x, n1.x), min(-n0.y, -n1.y), max(n0.x, n1.x), max(-n0.y, -n1.y));
 }
 
+@group(0) @binding(12) var<uniform> march_params: MarchParams;
+@group(0) @binding(13) var<storage, read_write> counters: FrameCounters;
+
 // Particles with q = φ / d above this count as surface here: the solver flags q > −0.5; the
 // renderer widens the band, since a missed surface particle lets a super-pixel spread fluid
 // over empty space.
@@ -122,6 +131,18 @@ fn analyse(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
     let cz = c % f.depth_cells;
     let bundle = vec2<u32>(bundle_index % params.bundles.x, bundle_index / params.bundles.x);
     let range = rc_cell_range(c);
+    let budget = march_params.budget;
+    let pair_count = min(range.y - range.x, budget);
+    if budget != 0xffffffffu
+        && 2u * (SAMPLES + 1u) + pair_count * (SAMPLES + 1u) + LEVELS * (SAMPLES + 1u) + 2u > budget {
+        for (var l = 0u; l < LEVELS; l++) {
+            cell_bounds[2u * (idx * LEVELS + l)] = vec4<f32>(0.0);
+            cell_bounds[2u * (idx * LEVELS + l) + 1u] = vec4<f32>(vec3<f32>(1e30), 1.0);
+        }
+        cell_info[idx] = 0u;
+        atomicOr(&counters.march_unfinished, RC_ANALYSIS_OVER_BUDGET);
+        return;
+    }
     var q_lo: array<f32, SAMPLES>;
     var q_hi: array<f32, SAMPLES>;
     var depth: array<f32, SAMPLES>;

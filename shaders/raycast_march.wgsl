@@ -46,16 +46,6 @@
 // per sample) wait here (allocated on demand, RC_MARCH_SPILL).
 @group(0) @binding(17) var<storage, read_write> spill: array<f32>;
 
-struct MarchParams {
-    // Loop iterations one invocation may spend per cast (u32 max: unbounded).
-    budget: u32,
-    // Dispatches recorded this frame; the last counts the bundles it leaves unfinished.
-    dispatches: u32,
-    // RC_MARCH_SPILL where `spill` has room for every ray.
-    flags: u32,
-    _pad: u32,
-}
-
 // Per bundle and cast; zero (cleared before the march) = not started.
 struct MarchBundle {
     // The next position in the bundle's compact cell list.
@@ -632,10 +622,10 @@ fn cast_bundle(wid: vec3<u32>, lid: vec3<u32>, t: u32, use_choices: bool, which:
             atomicMax(&counters.march_dispatches, wanted);
         }
         if need_spill {
-            atomicOr(&counters.march_dispatches, RC_MARCH_NEED_SPILL);
+            atomicOr(&counters.march_unfinished, RC_MARCH_NEED_SPILL);
         }
         if over {
-            atomicOr(&counters.march_dispatches, RC_MARCH_OVER_BUDGET);
+            atomicOr(&counters.march_unfinished, RC_MARCH_OVER_BUDGET);
         }
     }
     // The next dispatch (or the diagnostic's second cast) reads this ray's state.

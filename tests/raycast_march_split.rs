@@ -8,7 +8,7 @@ use glam::{Vec3, Vec4};
 use sphlux::camera::Camera;
 use sphlux::gpu::{GpuContext, GpuTimer};
 use sphlux::render::colormap::ColorMap;
-use sphlux::render::raycast::gpu_types::MarchParams;
+use sphlux::render::raycast::gpu_types::{MarchParams, RC_MARCH_FLAGS};
 use sphlux::render::raycast::{reference, support_radius, VolumeRenderer};
 use sphlux::render::transfer::transfer_table;
 use sphlux::render::{DEPTH_FORMAT, OFFSCREEN_FORMAT};
@@ -70,6 +70,7 @@ fn settings(mode: RenderMode, bundle: u32) -> RenderSettings {
 struct Frame {
     image: Vec<[f32; 4]>,
     dispatches: u32,
+    warnings: Vec<sphlux::settings::Warning>,
     params: sphlux::render::raycast::gpu_types::RaycastParams,
 }
 
@@ -111,10 +112,15 @@ fn render(
         }
     }
     let counters = volume.read_counters(ctx).unwrap();
-    assert_eq!(counters.march_unfinished, 0, "bundles left unfinished");
+    assert_eq!(
+        counters.march_unfinished & !RC_MARCH_FLAGS,
+        0,
+        "bundles left unfinished"
+    );
     Frame {
         image: volume.read_image(ctx).unwrap().1,
         dispatches: volume.march_dispatches(),
+        warnings: volume.warnings(),
         params: *volume.last_params(),
     }
 }
@@ -191,6 +197,41 @@ fn a_dense_bundle_is_rendered_completely_over_several_dispatches() {
             "the single-dispatch march was not truncated ({single_diff})"
         );
     }
+}
+
+#[test]
+fn cells_too_dense_for_the_error_analysis_are_rendered_at_full_rate_with_a_warning() {
+    let ctx = gpu();
+    let set = ball(0.07, DENSE_SPACING);
+    let mut s = settings(RenderMode::Volume, 16);
+    let e_i = 0.01;
+    s.volume.error_tolerance = e_i;
+    let frame = render(&ctx, &set, &s, DENSE_SIZE, DENSE_SPACING, None);
+    let reference = cpu(&set, &s, &frame);
+    // The bound holds against the full-rate image (over black: the error is in I + T · 0).
+    let diff = frame
+        .image
+        .iter()
+        .zip(&reference)
+        .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs()))
+        .fold(0.0, f32::max);
+    println!(
+        "adaptive dense frame: max |I − I_full| = {diff:.2e}, warnings {:?}",
+        frame.warnings
+    );
+    assert!(diff <= e_i + 1e-3, "the error {diff} exceeds E_I");
+    if software(&ctx) {
+        assert!(
+            frame
+                .warnings
+                .iter()
+                .any(|w| w.field == "render.volume.error_tolerance"),
+            "no warning for the cells beyond the analysis's budget"
+        );
+    }
+    // Sparse cells: no warning.
+    let sparse = render(&ctx, &ball(0.1, 0.02), &s, (37, 29), 0.02, None);
+    assert!(sparse.warnings.is_empty(), "{:?}", sparse.warnings);
 }
 
 #[test]

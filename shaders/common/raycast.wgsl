@@ -74,6 +74,17 @@ struct FrameInfo {
     _pad: u32,
 }
 
+// The march's per-dispatch loop budget (render::raycast::march), which the analysis honours too.
+struct MarchParams {
+    // Loop iterations one invocation may spend per cast (u32 max: unbounded).
+    budget: u32,
+    // Dispatches recorded this frame; the last counts the bundles it leaves unfinished.
+    dispatches: u32,
+    // RC_MARCH_SPILL where `spill` has room for every ray.
+    flags: u32,
+    _pad: u32,
+}
+
 // Atomics of the frame, reset by the clear pass.
 struct FrameCounters {
     // Smallest and largest support depth (positive floats as bits).
@@ -88,8 +99,9 @@ struct FrameCounters {
     // Non-empty cells of the frame (written by raycast_compact's gather), so one small
     // readback tells whether the analysis buffers were large enough.
     non_empty_cells: u32,
-    // The march (raycast_march.wgsl): bundles unfinished after the frame's last dispatch, and
-    // the dispatches it wants (with the RC_MARCH_NEED_SPILL and RC_MARCH_OVER_BUDGET bits).
+    // The march (raycast_march.wgsl): bundles unfinished after the frame's last dispatch (with
+    // the RC_MARCH_NEED_SPILL, RC_MARCH_OVER_BUDGET and RC_ANALYSIS_OVER_BUDGET bits), and the
+    // dispatches it wants.
     march_unfinished: atomic<u32>,
     march_dispatches: atomic<u32>,
 }

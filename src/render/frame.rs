@@ -64,6 +64,12 @@ impl FrameRenderer {
         &mut self.volume
     }
 
+    /// Bounded degradations of the renderer so far ([`VolumeRenderer::warnings`]), for the log
+    /// and run.json.
+    pub fn warnings(&self) -> Vec<crate::settings::Warning> {
+        self.volume.warnings()
+    }
+
     /// After a submitted frame: true when a buffer was too small for it and has been grown, so
     /// the frame should be rendered again.
     pub fn grow_if_needed(&mut self, ctx: &GpuContext) -> Result<bool, crate::gpu::GpuError> {
@@ -82,7 +88,8 @@ impl FrameRenderer {
         frame: &FrameInputs<'_>,
         timer: &mut GpuTimer,
     ) -> Result<(), crate::gpu::GpuError> {
-        for _attempt in 0..4 {
+        // Growth of the pair list, the analysis and the march's dispatches and spill.
+        for _attempt in 0..6 {
             timer.begin_frame();
             let mut encoder = ctx.device.create_command_encoder(&Default::default());
             self.render(ctx, &mut encoder, &target.view, target.size, frame, timer);

@@ -72,7 +72,7 @@ impl AnalysisPass {
         constants: &[Constant],
         samples: u32,
         cell_capacity: u32,
-        params: &wgpu::Buffer,
+        (params, march_params): (&wgpu::Buffer, &wgpu::Buffer),
         grid: &GridBuffers,
         transfer_bounds: &wgpu::Buffer,
         fields: &wgpu::Buffer,
@@ -102,6 +102,8 @@ impl AnalysisPass {
                     storage_rw("cell_bounds"),
                     storage_rw("cell_info"),
                     storage_read("view_volume"),
+                    uniform("march_params"),
+                    storage_rw("counters"),
                 ],
             )?
             .bind(
@@ -119,6 +121,8 @@ impl AnalysisPass {
                     ("cell_bounds", &cell_bounds),
                     ("cell_info", &cell_info),
                     ("view_volume", &grid.view_volume),
+                    ("march_params", march_params),
+                    ("counters", &grid.counters),
                 ],
             )?;
         Ok(Self {

@@ -91,6 +91,7 @@ pub fn wgsl_constants(bundle: u32, samples: u32) -> Vec<Constant> {
             Constant::u32("RC_MARCH_SPILL", RC_MARCH_SPILL),
             Constant::u32("RC_MARCH_NEED_SPILL", RC_MARCH_NEED_SPILL),
             Constant::u32("RC_MARCH_OVER_BUDGET", RC_MARCH_OVER_BUDGET),
+            Constant::u32("RC_ANALYSIS_OVER_BUDGET", RC_ANALYSIS_OVER_BUDGET),
             Constant::u32("RC_MARCH_MAX_DISPATCHES", RC_MARCH_MAX_DISPATCHES),
             Constant::f32("RC_MIN_COVERAGE", super::MIN_COVERAGE as f32),
             Constant::u32("TF_SIZE", crate::render::transfer::TF_SIZE as u32),
@@ -123,10 +124,10 @@ pub struct FrameCounters {
     pub particle_reads: u32,
     pub non_empty_cells: u32,
     /// Ray bundles the march left unfinished after the frame's last dispatch (the frame is
-    /// rendered again with more).
+    /// rendered again with more), in the bits below [`RC_MARCH_FLAGS`], with the
+    /// [`RC_MARCH_NEED_SPILL`], [`RC_MARCH_OVER_BUDGET`] and [`RC_ANALYSIS_OVER_BUDGET`] bits.
     pub march_unfinished: u32,
-    /// The dispatches the march wants (a guess from the unfinished bundles' progress), with
-    /// the [`RC_MARCH_NEED_SPILL`] and [`RC_MARCH_OVER_BUDGET`] bits.
+    /// The dispatches the march wants (from the unfinished bundles' remaining cells).
     pub march_dispatches: u32,
 }
 
@@ -146,10 +147,16 @@ pub struct MarchParams {
 /// `MarchParams::flags`: the spill buffer holds the partial sums of every ray, so a cell too
 /// dense for one dispatch is read in chunks over several.
 pub const RC_MARCH_SPILL: u32 = 1;
-/// `FrameCounters::march_dispatches` bit: some cell needs the spill buffer.
+/// `FrameCounters::march_unfinished` bit: some cell needs the spill buffer.
 pub const RC_MARCH_NEED_SPILL: u32 = 1 << 31;
-/// `FrameCounters::march_dispatches` bit: some chunk of a cell (D_xy² particles with their
+/// `FrameCounters::march_unfinished` bit: some chunk of a cell (D_xy² particles with their
 /// samples, and the cell's surface normal) alone exceeded the budget.
 pub const RC_MARCH_OVER_BUDGET: u32 = 1 << 30;
+/// `FrameCounters::march_unfinished` bit: some cell was too dense for the error analysis within
+/// the budget and is rendered at full rate.
+pub const RC_ANALYSIS_OVER_BUDGET: u32 = 1 << 29;
+/// The flag bits of `FrameCounters::march_unfinished`.
+pub const RC_MARCH_FLAGS: u32 =
+    RC_MARCH_NEED_SPILL | RC_MARCH_OVER_BUDGET | RC_ANALYSIS_OVER_BUDGET;
 /// Most dispatches the march records for one frame.
 pub const RC_MARCH_MAX_DISPATCHES: u32 = 4096;

@@ -43,7 +43,6 @@ pub(super) struct MarchState {
 pub(super) struct MarchPass {
     march: BoundKernel,
     pub image: wgpu::Buffer,
-    pub params: wgpu::Buffer,
     /// Per bundle and cast where the march stands (`MarchBundle`, 32 bytes), cleared before
     /// every frame.
     pub bundle_state: wgpu::Buffer,
@@ -58,6 +57,8 @@ const RAY_STATE_BYTES: u64 = 32;
 /// What the march reads besides the grid and the error analysis.
 pub(super) struct MarchInputs<'a> {
     pub params: &'a wgpu::Buffer,
+    /// [`MarchParams`].
+    pub march_params: &'a wgpu::Buffer,
     /// The transfer-function table (`transfer_table`).
     pub transfer: &'a wgpu::Buffer,
     /// Per pixel the nearest feather's depth (read where RC_CLIP is set).
@@ -76,12 +77,6 @@ impl MarchPass {
         (bundle, samples, state): (u32, u32, MarchState),
     ) -> Result<Self, ShaderError> {
         let image = storage(ctx, "raycast image", size.0 as u64 * size.1 as u64 * 16);
-        let params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("raycast march params"),
-            size: std::mem::size_of::<MarchParams>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         let bundles = size.0.div_ceil(bundle) as u64 * size.1.div_ceil(bundle) as u64;
         let rays = bundles * (bundle * bundle) as u64 * state.casts as u64;
         let bundle_state = storage(
@@ -144,7 +139,7 @@ impl MarchPass {
                     ("cell_choice", &greedy.cell_choice),
                     ("cell_bounds", &analysis.cell_bounds),
                     ("tube_depth", inputs.clip),
-                    ("march_params", &params),
+                    ("march_params", inputs.march_params),
                     ("bundle_state", &bundle_state),
                     ("ray_state", &ray_state),
                     ("spill", &spill),
@@ -153,7 +148,6 @@ impl MarchPass {
         Ok(Self {
             march,
             image,
-            params,
             bundle_state,
             ray_bytes: ray_bytes + spill_bytes,
         })

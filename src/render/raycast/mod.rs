@@ -33,8 +33,8 @@ pub mod reference;
 use self::analysis::AnalysisPass;
 use self::composite::CompositePipeline;
 use self::gpu_types::{
-    FrameCounters, FrameInfo, MarchParams, RaycastParams, RC_MARCH_MAX_DISPATCHES,
-    RC_MARCH_NEED_SPILL, RC_MARCH_OVER_BUDGET, RC_MARCH_SPILL,
+    FrameCounters, FrameInfo, MarchParams, RaycastParams, RC_ANALYSIS_OVER_BUDGET, RC_MARCH_FLAGS,
+    RC_MARCH_MAX_DISPATCHES, RC_MARCH_NEED_SPILL, RC_MARCH_OVER_BUDGET, RC_MARCH_SPILL,
 };
 use self::greedy::GreedyPass;
 use self::grid::{storage, GridBuffers, GridPass};
@@ -114,6 +114,8 @@ impl Stages {
 /// Owns the ray caster's pipelines and buffers.
 pub struct VolumeRenderer {
     params: wgpu::Buffer,
+    /// [`MarchParams`], read by the march and the analysis.
+    march_params: wgpu::Buffer,
     transfer: wgpu::Buffer,
     /// Bounds of colour and κ over every value interval (the 2-D table of Sec. 5.3.1).
     transfer_bounds: wgpu::Buffer,
@@ -135,6 +137,9 @@ pub struct VolumeRenderer {
     loop_budget: u32,
     march_dispatches: u32,
     march_spill: bool,
+    /// Some frame had cells too dense for the error analysis within the loop budget (they
+    /// were rendered at full rate).
+    analysis_over_budget: bool,
 }
 
 /// The compiled-in ray-casting passes compose and bind: anything else is a defect of this
@@ -155,6 +160,12 @@ impl VolumeRenderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let march_params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("raycast march params"),
+            size: std::mem::size_of::<MarchParams>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         let transfer = storage(ctx, "raycast transfer function", TF_SIZE as u64 * 16);
         let transfer_bounds = storage(
             ctx,
@@ -170,6 +181,7 @@ impl VolumeRenderer {
         );
         Self {
             params,
+            march_params,
             transfer,
             transfer_bounds,
             transfer_key: None,
@@ -184,7 +196,24 @@ impl VolumeRenderer {
             loop_budget: march::loop_budget(ctx),
             march_dispatches: 1,
             march_spill: false,
+            analysis_over_budget: false,
         }
+    }
+
+    /// Bounded degradations so far, for the log and run.json: cells the error analysis could
+    /// not bound within the software GPU's loop limit, rendered at full rate.
+    pub fn warnings(&self) -> Vec<crate::settings::Warning> {
+        let mut warnings = Vec::new();
+        if self.analysis_over_budget {
+            warnings.push(crate::settings::Warning::new(
+                "render.volume.error_tolerance",
+                "some depth cells hold too many particles for the error analysis within this \
+                 software GPU's loop limit (65 535 iterations per shader invocation) and are \
+                 rendered at full rate (exact, slower); lower render.volume.bundle or \
+                 render.volume.samples_per_cell to adapt them",
+            ));
+        }
+        warnings
     }
 
     /// Sets the march's loop budget per dispatch and invocation (a debug knob for tests:
@@ -245,7 +274,7 @@ impl VolumeRenderer {
             &constants,
             layout.samples,
             layout.cell_capacity,
-            &self.params,
+            (&self.params, &self.march_params),
             &grid_buffers,
             &self.transfer_bounds,
             fields,
@@ -264,6 +293,7 @@ impl VolumeRenderer {
             layout.size,
             &MarchInputs {
                 params: &self.params,
+                march_params: &self.march_params,
                 transfer: &self.transfer,
                 clip,
             },
@@ -392,7 +422,7 @@ impl VolumeRenderer {
             _pad: 0,
         };
         ctx.queue
-            .write_buffer(&s.march.params, 0, bytemuck::bytes_of(&march));
+            .write_buffer(&self.march_params, 0, bytemuck::bytes_of(&march));
         // Every bundle starts at its first cell.
         encoder.clear_buffer(&s.march.bundle_state, 0, None);
         {
@@ -490,7 +520,7 @@ impl VolumeRenderer {
     /// unfinished; an error where a single chunk of a cell exceeds the loop budget, which no
     /// split can fix (the image would be silently truncated).
     fn grow_march(&mut self, counters: &FrameCounters) -> Result<bool, GpuError> {
-        if counters.march_dispatches & RC_MARCH_OVER_BUDGET != 0 {
+        if counters.march_unfinished & RC_MARCH_OVER_BUDGET != 0 {
             return Err(GpuError::Runtime(format!(
                 "the volume renderer's march cannot stay within this software GPU's loop limit \
                  (65 535 iterations per shader invocation): a single depth cell holds too many \
@@ -499,24 +529,30 @@ impl VolumeRenderer {
                 self.loop_budget
             )));
         }
+        if counters.march_unfinished & RC_ANALYSIS_OVER_BUDGET != 0 && !self.analysis_over_budget {
+            self.analysis_over_budget = true;
+            for w in self.warnings() {
+                log::warn!("{w}");
+            }
+        }
         let mut grew = false;
-        if counters.march_dispatches & RC_MARCH_NEED_SPILL != 0 && !self.march_spill {
+        if counters.march_unfinished & RC_MARCH_NEED_SPILL != 0 && !self.march_spill {
             self.march_spill = true;
             grew = true;
         }
-        if counters.march_unfinished > 0 {
+        let unfinished = counters.march_unfinished & !RC_MARCH_FLAGS;
+        if unfinished > 0 {
             // Room to read cells in chunks packs the dispatches full.
             if !self.march_spill {
                 self.march_spill = true;
                 grew = true;
             }
-            let wanted = counters.march_dispatches & !(RC_MARCH_NEED_SPILL | RC_MARCH_OVER_BUDGET);
+            let wanted = counters.march_dispatches;
             let d = self.march_dispatches;
             let next = wanted.max(d + 1).min(RC_MARCH_MAX_DISPATCHES);
             if next > d {
                 log::debug!(
-                    "volume march: {} bundles unfinished after {d} dispatches, now {next}",
-                    counters.march_unfinished
+                    "volume march: {unfinished} bundles unfinished after {d} dispatches, now {next}"
                 );
                 self.march_dispatches = next;
                 grew = true;
