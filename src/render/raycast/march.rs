@@ -63,6 +63,10 @@ pub(super) struct MarchInputs<'a> {
     pub transfer: &'a wgpu::Buffer,
     /// Per pixel the nearest feather's depth (read where RC_CLIP is set).
     pub clip: &'a wgpu::Buffer,
+    /// D_xy, D_z and the room for the state between dispatches.
+    pub bundle: u32,
+    pub samples: u32,
+    pub state: MarchState,
 }
 
 impl MarchPass {
@@ -74,8 +78,8 @@ impl MarchPass {
         grid: &GridBuffers,
         analysis: &AnalysisPass,
         greedy: &GreedyPass,
-        (bundle, samples, state): (u32, u32, MarchState),
     ) -> Result<Self, ShaderError> {
+        let (bundle, samples, state) = (inputs.bundle, inputs.samples, inputs.state);
         let image = storage(ctx, "raycast image", size.0 as u64 * size.1 as u64 * 16);
         let bundles = size.0.div_ceil(bundle) as u64 * size.1.div_ceil(bundle) as u64;
         let rays = bundles * (bundle * bundle) as u64 * state.casts as u64;

@@ -296,11 +296,13 @@ impl VolumeRenderer {
                 march_params: &self.march_params,
                 transfer: &self.transfer,
                 clip,
+                bundle: layout.bundle,
+                samples: layout.samples,
+                state: layout.march,
             },
             &grid_buffers,
             &analysis,
             &greedy,
-            (layout.bundle, layout.samples, layout.march),
         )?;
         let composite = self.composite.bind(ctx, &self.params, &march.image)?;
         Ok(Stages {
