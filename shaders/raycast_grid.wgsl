@@ -13,6 +13,8 @@
 @group(0) @binding(5) var<storage, read_write> pairs: array<u32>;
 // The live particle count in the first word (ParticleBuffers::live).
 @group(0) @binding(6) var<storage, read> live: array<u32>;
+// The loop budget of one invocation (llvmpipe's limit, render::raycast::march).
+@group(0) @binding(7) var<uniform> march_params: MarchParams;
 
 // BUNDLE (ray bundle size D_xy in pixels, per pipeline variant) comes from the prelude.
 
@@ -84,6 +86,14 @@ fn count(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
     }
     let n = b.hi - b.lo + vec3<u32>(1u);
     atomicAdd(&counters.pairs, n.x * n.y * n.z);
+    // Loop bound (here and in `scatter`): the support box's cells, n_y (1 + n_x (1 + n_z)) + 1
+    // iterations, large only for a particle next to the camera; beyond the budget the loops
+    // would stop early on llvmpipe, so the host is told (an error naming the camera).
+    let budget = march_params.budget;
+    if budget != 0xffffffffu && (n.y > budget || n.x > budget || n.z > budget
+        || n.y * (1u + n.x * (1u + n.z)) + 1u > budget) {
+        atomicOr(&counters.march_unfinished, RC_GRID_OVER_BUDGET);
+    }
     for (var y = b.lo.y; y <= b.hi.y; y++) {
         for (var x = b.lo.x; x <= b.hi.x; x++) {
             for (var z = b.lo.z; z <= b.hi.z; z++) {

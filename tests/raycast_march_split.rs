@@ -282,3 +282,56 @@ fn the_split_changes_no_pixel() {
         }
     }
 }
+
+#[test]
+fn a_particle_whose_support_covers_too_many_grid_cells_is_an_error_naming_the_camera() {
+    let ctx = gpu();
+    let spacing = 0.02;
+    let mut set = ball(0.1, spacing);
+    // One particle just in front of the eye: its support covers the whole screen and most
+    // depth cells.
+    let cam = camera();
+    let near = cam.eye + (cam.target - cam.eye).normalize() * 0.05;
+    set.position.push(near);
+    set.velocity.push(Vec3::ZERO);
+    set.concentration.push(0.5);
+    set.temperature.push(20.0);
+    set.material.push(0);
+    let particles = ParticleBuffers::upload(&ctx, &set, set.len()).unwrap();
+    let s = settings(RenderMode::Volume, 4);
+    let outcome = |budget: u32| {
+        let mut volume =
+            VolumeRenderer::new(&ctx, OFFSCREEN_FORMAT, DEPTH_FORMAT).with_loop_budget(budget);
+        let mut timer = GpuTimer::new(&ctx, 4);
+        let mut result = Ok(false);
+        for _ in 0..6 {
+            timer.begin_frame();
+            let mut encoder = ctx.device.create_command_encoder(&Default::default());
+            volume.prepare(
+                &ctx,
+                &mut encoder,
+                &mut timer,
+                &cam,
+                (192, 192),
+                &s,
+                &particles,
+                None,
+                support_radius(spacing),
+                None,
+            );
+            ctx.queue.submit([encoder.finish()]);
+            result = volume.grow_if_needed(&ctx);
+            if !matches!(result, Ok(true)) {
+                break;
+            }
+        }
+        result
+    };
+    // The software GPU's budget: an error that names the camera.
+    let err = outcome(sphlux::render::raycast::SOFTWARE_LOOP_BUDGET)
+        .expect_err("the grid's loops exceed the budget");
+    println!("{err}");
+    assert!(err.to_string().contains("camera.eye"), "{err}");
+    // Unbounded (real GPUs): renders.
+    assert!(outcome(u32::MAX).is_ok());
+}

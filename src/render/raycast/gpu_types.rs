@@ -92,6 +92,7 @@ pub fn wgsl_constants(bundle: u32, samples: u32) -> Vec<Constant> {
             Constant::u32("RC_MARCH_NEED_SPILL", RC_MARCH_NEED_SPILL),
             Constant::u32("RC_MARCH_OVER_BUDGET", RC_MARCH_OVER_BUDGET),
             Constant::u32("RC_ANALYSIS_OVER_BUDGET", RC_ANALYSIS_OVER_BUDGET),
+            Constant::u32("RC_GRID_OVER_BUDGET", RC_GRID_OVER_BUDGET),
             Constant::u32("RC_MARCH_MAX_DISPATCHES", RC_MARCH_MAX_DISPATCHES),
             Constant::f32("RC_MIN_COVERAGE", super::MIN_COVERAGE as f32),
             Constant::u32("TF_SIZE", crate::render::transfer::TF_SIZE as u32),
@@ -125,7 +126,8 @@ pub struct FrameCounters {
     pub non_empty_cells: u32,
     /// Ray bundles the march left unfinished after the frame's last dispatch (the frame is
     /// rendered again with more), in the bits below [`RC_MARCH_FLAGS`], with the
-    /// [`RC_MARCH_NEED_SPILL`], [`RC_MARCH_OVER_BUDGET`] and [`RC_ANALYSIS_OVER_BUDGET`] bits.
+    /// [`RC_MARCH_NEED_SPILL`], [`RC_MARCH_OVER_BUDGET`], [`RC_ANALYSIS_OVER_BUDGET`] and [`RC_GRID_OVER_BUDGET`]
+    /// bits.
     pub march_unfinished: u32,
     /// The dispatches the march wants (from the unfinished bundles' remaining cells).
     pub march_dispatches: u32,
@@ -155,8 +157,11 @@ pub const RC_MARCH_OVER_BUDGET: u32 = 1 << 30;
 /// `FrameCounters::march_unfinished` bit: some cell was too dense for the error analysis within
 /// the budget and is rendered at full rate.
 pub const RC_ANALYSIS_OVER_BUDGET: u32 = 1 << 29;
+/// `FrameCounters::march_unfinished` bit: some particle's support box covers more grid cells
+/// than one invocation of the grid's count and scatter may loop over.
+pub const RC_GRID_OVER_BUDGET: u32 = 1 << 28;
 /// The flag bits of `FrameCounters::march_unfinished`.
 pub const RC_MARCH_FLAGS: u32 =
-    RC_MARCH_NEED_SPILL | RC_MARCH_OVER_BUDGET | RC_ANALYSIS_OVER_BUDGET;
+    RC_MARCH_NEED_SPILL | RC_MARCH_OVER_BUDGET | RC_ANALYSIS_OVER_BUDGET | RC_GRID_OVER_BUDGET;
 /// Most dispatches the march records for one frame.
 pub const RC_MARCH_MAX_DISPATCHES: u32 = 4096;

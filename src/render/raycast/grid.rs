@@ -145,6 +145,7 @@ impl GridPass {
         ctx: &GpuContext,
         constants: &[Constant],
         params: &wgpu::Buffer,
+        march_params: &wgpu::Buffer,
         particles: &ParticleBuffers,
         fields: &wgpu::Buffer,
         b: &GridBuffers,
@@ -236,6 +237,7 @@ impl GridPass {
                         storage_rw("cells"),
                         storage_read("view_particles"),
                         storage_read("live"),
+                        uniform("march_params"),
                     ],
                 )?
                 .bind(
@@ -247,6 +249,7 @@ impl GridPass {
                         ("cells", &b.cells),
                         ("view_particles", &b.view_particles),
                         ("live", live),
+                        ("march_params", march_params),
                     ],
                 )?,
             cell_scan: Scan::new(ctx, &scan, &b.frame, &b.cells, &b.block_sums)?,

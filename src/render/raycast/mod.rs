@@ -33,8 +33,9 @@ pub mod reference;
 use self::analysis::AnalysisPass;
 use self::composite::CompositePipeline;
 use self::gpu_types::{
-    FrameCounters, FrameInfo, MarchParams, RaycastParams, RC_ANALYSIS_OVER_BUDGET, RC_MARCH_FLAGS,
-    RC_MARCH_MAX_DISPATCHES, RC_MARCH_NEED_SPILL, RC_MARCH_OVER_BUDGET, RC_MARCH_SPILL,
+    FrameCounters, FrameInfo, MarchParams, RaycastParams, RC_ANALYSIS_OVER_BUDGET,
+    RC_GRID_OVER_BUDGET, RC_MARCH_FLAGS, RC_MARCH_MAX_DISPATCHES, RC_MARCH_NEED_SPILL,
+    RC_MARCH_OVER_BUDGET, RC_MARCH_SPILL,
 };
 use self::greedy::GreedyPass;
 use self::grid::{storage, GridBuffers, GridPass};
@@ -46,7 +47,7 @@ use crate::render::transfer::{ColorMap, TransferBounds};
 use crate::settings::RenderSettings;
 use crate::sim::ParticleBuffers;
 
-pub use self::march::error_heat;
+pub use self::march::{error_heat, loop_budget, SOFTWARE_LOOP_BUDGET};
 pub use self::params::{raycast_params, support_radius, surface_full_sum};
 pub use crate::render::transfer::{transfer_table, value_range, TF_SIZE};
 
@@ -131,7 +132,7 @@ pub struct VolumeRenderer {
     last_params: RaycastParams,
     /// A frame was prepared since the last overflow check.
     unchecked: bool,
-    /// Loop iterations per march dispatch and invocation ([`march::loop_budget`]), the
+    /// Loop iterations per march dispatch and invocation ([`loop_budget`]), the
     /// dispatches a frame records (grown like the pair list when a frame needs more), and
     /// whether cells too dense for one dispatch are read in chunks (the spill buffer).
     loop_budget: u32,
@@ -193,7 +194,7 @@ impl VolumeRenderer {
             pair_capacity: 1 << 16,
             last_params: RaycastParams::default(),
             unchecked: false,
-            loop_budget: march::loop_budget(ctx),
+            loop_budget: loop_budget(ctx),
             march_dispatches: 1,
             march_spill: false,
             analysis_over_budget: false,
@@ -218,7 +219,7 @@ impl VolumeRenderer {
 
     /// Sets the march's loop budget per dispatch and invocation (a debug knob for tests:
     /// `u32::MAX` is the single-dispatch march, which llvmpipe silently truncates on dense
-    /// bundles; the default is [`march::loop_budget`]).
+    /// bundles; the default is [`loop_budget`]).
     pub fn with_loop_budget(mut self, iterations: u32) -> Self {
         self.loop_budget = iterations.max(1);
         self
@@ -265,6 +266,7 @@ impl VolumeRenderer {
             ctx,
             &constants,
             &self.params,
+            &self.march_params,
             particles,
             fields,
             &grid_buffers,
@@ -522,6 +524,15 @@ impl VolumeRenderer {
     /// unfinished; an error where a single chunk of a cell exceeds the loop budget, which no
     /// split can fix (the image would be silently truncated).
     fn grow_march(&mut self, counters: &FrameCounters) -> Result<bool, GpuError> {
+        if counters.march_unfinished & RC_GRID_OVER_BUDGET != 0 {
+            return Err(GpuError::Runtime(format!(
+                "a particle's support covers more cells of the volume grid than this software \
+                 GPU's loop limit lets one shader invocation visit (65 535 iterations; the \
+                 particle is very close to the camera): move camera.eye (or the orbit) away \
+                 from the fluid or raise render.volume.bundle (budget {} iterations)",
+                self.loop_budget
+            )));
+        }
         if counters.march_unfinished & RC_MARCH_OVER_BUDGET != 0 {
             return Err(GpuError::Runtime(format!(
                 "the volume renderer's march cannot stay within this software GPU's loop limit \
