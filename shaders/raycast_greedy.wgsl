@@ -45,6 +45,9 @@ fn greedy(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
     }
     let full_rate_tail = compact[(b + 1u) * f.depth_cells] > capacity;
     var t_front = 1.0;
+    // Loop bound (one thread per bundle): its cells M_z here, and M_z × (log2 D_z + 3) below,
+    // at most 4096 × 9 = 36 864 with render.volume.max_depth_cells ≤ 4096 and D_z ≤ 32: within
+    // llvmpipe's 65 535 iterations per invocation.
     for (var idx = first; idx < last; idx++) {
         cell_choice[idx] = bitcast<u32>(t_front);
         t_front *= hi_of(idx, 0u).a;
