@@ -89,17 +89,23 @@ impl FrameRenderer {
         timer: &mut GpuTimer,
     ) -> Result<(), crate::gpu::GpuError> {
         // Growth of the pair list, the analysis and the march's dispatches and spill.
-        for _attempt in 0..6 {
+        const ATTEMPTS: usize = 6;
+        for _attempt in 0..ATTEMPTS {
             timer.begin_frame();
             let mut encoder = ctx.device.create_command_encoder(&Default::default());
             self.render(ctx, &mut encoder, &target.view, target.size, frame, timer);
             timer.resolve(&mut encoder);
             ctx.queue.submit([encoder.finish()]);
             if !self.grow_if_needed(ctx)? {
-                break;
+                return Ok(());
             }
         }
-        Ok(())
+        // Never an incomplete frame without a word.
+        Err(crate::gpu::GpuError::Runtime(format!(
+            "the volume renderer still needed larger buffers or more march dispatches after \
+             {ATTEMPTS} attempts at this frame; lower output.width/height or raise \
+             render.volume.bundle"
+        )))
     }
 
     pub fn color_format(&self) -> wgpu::TextureFormat {
