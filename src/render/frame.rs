@@ -64,6 +64,12 @@ impl FrameRenderer {
         &mut self.volume
     }
 
+    /// Bounded degradations of the renderer so far ([`VolumeRenderer::warnings`]), for the log
+    /// and run.json.
+    pub fn warnings(&self) -> Vec<crate::settings::Warning> {
+        self.volume.warnings()
+    }
+
     /// After a submitted frame: true when a buffer was too small for it and has been grown, so
     /// the frame should be rendered again.
     pub fn grow_if_needed(&mut self, ctx: &GpuContext) -> Result<bool, crate::gpu::GpuError> {
@@ -82,17 +88,24 @@ impl FrameRenderer {
         frame: &FrameInputs<'_>,
         timer: &mut GpuTimer,
     ) -> Result<(), crate::gpu::GpuError> {
-        for _attempt in 0..4 {
+        // Growth of the pair list, the analysis and the march's dispatches and spill.
+        const ATTEMPTS: usize = 6;
+        for _attempt in 0..ATTEMPTS {
             timer.begin_frame();
             let mut encoder = ctx.device.create_command_encoder(&Default::default());
             self.render(ctx, &mut encoder, &target.view, target.size, frame, timer);
             timer.resolve(&mut encoder);
             ctx.queue.submit([encoder.finish()]);
             if !self.grow_if_needed(ctx)? {
-                break;
+                return Ok(());
             }
         }
-        Ok(())
+        // Never an incomplete frame without a word.
+        Err(crate::gpu::GpuError::Runtime(format!(
+            "the volume renderer still needed larger buffers or more march dispatches after \
+             {ATTEMPTS} attempts at this frame; lower output.width/height or raise \
+             render.volume.bundle"
+        )))
     }
 
     pub fn color_format(&self) -> wgpu::TextureFormat {

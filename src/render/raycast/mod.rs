@@ -32,10 +32,14 @@ pub mod reference;
 
 use self::analysis::AnalysisPass;
 use self::composite::CompositePipeline;
-use self::gpu_types::{FrameCounters, FrameInfo, RaycastParams};
+use self::gpu_types::{
+    FrameCounters, FrameInfo, MarchParams, RaycastParams, RC_ANALYSIS_OVER_BUDGET,
+    RC_GRID_OVER_BUDGET, RC_MARCH_FLAGS, RC_MARCH_MAX_DISPATCHES, RC_MARCH_NEED_SPILL,
+    RC_MARCH_OVER_BUDGET, RC_MARCH_SPILL,
+};
 use self::greedy::GreedyPass;
 use self::grid::{storage, GridBuffers, GridPass};
-use self::march::{MarchInputs, MarchPass};
+use self::march::{MarchInputs, MarchPass, MarchState};
 use crate::camera::Camera;
 use crate::gpu::pass::BindGroups;
 use crate::gpu::{read_buffer, GpuContext, GpuError, GpuTimer, ShaderError};
@@ -43,7 +47,7 @@ use crate::render::transfer::{ColorMap, TransferBounds};
 use crate::settings::RenderSettings;
 use crate::sim::ParticleBuffers;
 
-pub use self::march::error_heat;
+pub use self::march::{error_heat, loop_budget, SOFTWARE_LOOP_BUDGET};
 pub use self::params::{raycast_params, support_radius, surface_full_sum};
 pub use crate::render::transfer::{transfer_table, value_range, TF_SIZE};
 
@@ -64,6 +68,8 @@ struct Layout {
     pair_capacity: u32,
     /// Non-empty cells the error analysis has room for (the rest are rendered at full rate).
     cell_capacity: u32,
+    /// The march's state between dispatches.
+    march: MarchState,
 }
 
 impl Layout {
@@ -102,13 +108,15 @@ impl Stages {
             .sum::<u64>()
             + self.analysis.bytes()
             + self.greedy.cell_choice.size()
-            + self.march.image.size()
+            + self.march.bytes()
     }
 }
 
 /// Owns the ray caster's pipelines and buffers.
 pub struct VolumeRenderer {
     params: wgpu::Buffer,
+    /// [`MarchParams`], read by the march and the analysis.
+    march_params: wgpu::Buffer,
     transfer: wgpu::Buffer,
     /// Bounds of colour and κ over every value interval (the 2-D table of Sec. 5.3.1).
     transfer_bounds: wgpu::Buffer,
@@ -124,6 +132,15 @@ pub struct VolumeRenderer {
     last_params: RaycastParams,
     /// A frame was prepared since the last overflow check.
     unchecked: bool,
+    /// Loop iterations per march dispatch and invocation ([`loop_budget`]), the
+    /// dispatches a frame records (grown like the pair list when a frame needs more), and
+    /// whether cells too dense for one dispatch are read in chunks (the spill buffer).
+    loop_budget: u32,
+    march_dispatches: u32,
+    march_spill: bool,
+    /// Some frame had cells too dense for the error analysis within the loop budget (they
+    /// were rendered at full rate).
+    analysis_over_budget: bool,
 }
 
 /// The compiled-in ray-casting passes compose and bind: anything else is a defect of this
@@ -144,6 +161,12 @@ impl VolumeRenderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let march_params = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("raycast march params"),
+            size: std::mem::size_of::<MarchParams>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         let transfer = storage(ctx, "raycast transfer function", TF_SIZE as u64 * 16);
         let transfer_bounds = storage(
             ctx,
@@ -159,6 +182,7 @@ impl VolumeRenderer {
         );
         Self {
             params,
+            march_params,
             transfer,
             transfer_bounds,
             transfer_key: None,
@@ -170,7 +194,41 @@ impl VolumeRenderer {
             pair_capacity: 1 << 16,
             last_params: RaycastParams::default(),
             unchecked: false,
+            loop_budget: loop_budget(ctx),
+            march_dispatches: 1,
+            march_spill: false,
+            analysis_over_budget: false,
         }
+    }
+
+    /// Bounded degradations so far, for the log and run.json: cells the error analysis could
+    /// not bound within the software GPU's loop limit, rendered at full rate.
+    pub fn warnings(&self) -> Vec<crate::settings::Warning> {
+        let mut warnings = Vec::new();
+        if self.analysis_over_budget {
+            warnings.push(crate::settings::Warning::new(
+                "render.volume.error_tolerance",
+                "some depth cells hold too many particles for the error analysis within this \
+                 software GPU's loop limit (65 535 iterations per shader invocation) and are \
+                 rendered at full rate (exact, slower); lower render.volume.bundle or \
+                 render.volume.samples_per_cell to adapt them",
+            ));
+        }
+        warnings
+    }
+
+    /// Sets the march's loop budget per dispatch and invocation (a debug knob for tests:
+    /// `u32::MAX` is the single-dispatch march, which llvmpipe silently truncates on dense
+    /// bundles; the default is [`loop_budget`]).
+    pub fn with_loop_budget(mut self, iterations: u32) -> Self {
+        self.loop_budget = iterations.max(1);
+        self
+    }
+
+    /// Dispatches the march records per frame (1 where one dispatch stays within the loop
+    /// budget; tests and `bench raycast`).
+    pub fn march_dispatches(&self) -> u32 {
+        self.march_dispatches
     }
 
     /// Starts with room for `pairs` particle–cell pairs (tests of the growth path).
@@ -208,6 +266,7 @@ impl VolumeRenderer {
             ctx,
             &constants,
             &self.params,
+            &self.march_params,
             particles,
             fields,
             &grid_buffers,
@@ -217,7 +276,7 @@ impl VolumeRenderer {
             &constants,
             layout.samples,
             layout.cell_capacity,
-            &self.params,
+            (&self.params, &self.march_params),
             &grid_buffers,
             &self.transfer_bounds,
             fields,
@@ -236,8 +295,12 @@ impl VolumeRenderer {
             layout.size,
             &MarchInputs {
                 params: &self.params,
+                march_params: &self.march_params,
                 transfer: &self.transfer,
                 clip,
+                bundle: layout.bundle,
+                samples: layout.samples,
+                state: layout.march,
             },
             &grid_buffers,
             &analysis,
@@ -322,6 +385,17 @@ impl VolumeRenderer {
             particle_capacity: particles.capacity,
             pair_capacity: self.pair_capacity,
             cell_capacity: self.cell_capacity,
+            march: MarchState {
+                casts: if params.error_tolerance > 0.0
+                    && params.flags & gpu_types::RC_DIAGNOSTIC_ERROR != 0
+                {
+                    2
+                } else {
+                    1
+                },
+                rays: self.loop_budget != u32::MAX,
+                spill: self.march_spill && self.loop_budget != u32::MAX,
+            },
         };
         if self.stages.as_ref().is_none_or(|s| {
             s.layout != layout
@@ -337,6 +411,24 @@ impl VolumeRenderer {
         self.last_params = params;
         self.unchecked = true;
         let s = self.stages.as_ref().expect("built above");
+        let march = MarchParams {
+            budget: self.loop_budget,
+            dispatches: if self.loop_budget == u32::MAX {
+                1
+            } else {
+                self.march_dispatches
+            },
+            flags: if layout.march.spill {
+                RC_MARCH_SPILL
+            } else {
+                0
+            },
+            _pad: 0,
+        };
+        ctx.queue
+            .write_buffer(&self.march_params, 0, bytemuck::bytes_of(&march));
+        // Every bundle starts at its first cell.
+        encoder.clear_buffer(&s.march.bundle_state, 0, None);
         {
             let mut c = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("volume grid"),
@@ -357,7 +449,7 @@ impl VolumeRenderer {
             label: Some("volume march"),
             timestamp_writes: timer.compute_pass_writes("volume march"),
         });
-        s.march.encode(&mut c, &params);
+        s.march.encode(&mut c, &params, &march);
     }
 
     /// Composites the last ray-cast image into `pass`.
@@ -407,6 +499,7 @@ impl VolumeRenderer {
             self.cell_capacity = (cells + cells / 4).min(most_cells);
             grew = true;
         }
+        grew |= self.grow_march(counters)?;
         if counters.pairs <= self.pair_capacity {
             return Ok(grew);
         }
@@ -425,6 +518,66 @@ impl VolumeRenderer {
         }
         self.pair_capacity = (counters.pairs + counters.pairs / 4).min(allowed);
         Ok(true)
+    }
+
+    /// More march dispatches (or the spill buffer) where the last frame left bundles
+    /// unfinished; an error where a single chunk of a cell exceeds the loop budget, which no
+    /// split can fix (the image would be silently truncated).
+    fn grow_march(&mut self, counters: &FrameCounters) -> Result<bool, GpuError> {
+        if counters.march_unfinished & RC_GRID_OVER_BUDGET != 0 {
+            return Err(GpuError::Runtime(format!(
+                "a particle's support covers more cells of the volume grid than this software \
+                 GPU's loop limit lets one shader invocation visit (65 535 iterations; the \
+                 particle is very close to the camera): move camera.eye (or the orbit) away \
+                 from the fluid or raise render.volume.bundle (budget {} iterations)",
+                self.loop_budget
+            )));
+        }
+        if counters.march_unfinished & RC_MARCH_OVER_BUDGET != 0 {
+            return Err(GpuError::Runtime(format!(
+                "the volume renderer's march cannot stay within this software GPU's loop limit \
+                 (65 535 iterations per shader invocation): a single depth cell holds too many \
+                 particles; lower render.volume.bundle or render.volume.samples_per_cell, or \
+                 raise output.width/height (budget {} iterations per dispatch)",
+                self.loop_budget
+            )));
+        }
+        if counters.march_unfinished & RC_ANALYSIS_OVER_BUDGET != 0 && !self.analysis_over_budget {
+            self.analysis_over_budget = true;
+            for w in self.warnings() {
+                log::warn!("{w}");
+            }
+        }
+        let mut grew = false;
+        if counters.march_unfinished & RC_MARCH_NEED_SPILL != 0 && !self.march_spill {
+            self.march_spill = true;
+            grew = true;
+        }
+        let unfinished = counters.march_unfinished & !RC_MARCH_FLAGS;
+        if unfinished > 0 {
+            // Room to read cells in chunks packs the dispatches full.
+            if !self.march_spill {
+                self.march_spill = true;
+                grew = true;
+            }
+            let wanted = counters.march_dispatches;
+            let d = self.march_dispatches;
+            let next = wanted.max(d + 1).min(RC_MARCH_MAX_DISPATCHES);
+            if next > d {
+                log::debug!(
+                    "volume march: {unfinished} bundles unfinished after {d} dispatches, now {next}"
+                );
+                self.march_dispatches = next;
+                grew = true;
+            } else if !grew {
+                return Err(GpuError::Runtime(format!(
+                    "the volume renderer's march needs more than {RC_MARCH_MAX_DISPATCHES} \
+                     dispatches on this software GPU; lower render.volume.bundle or the \
+                     particle count"
+                )));
+            }
+        }
+        Ok(grew)
     }
 
     /// The last frame's counters (pairs, samples, particle reads), after it was submitted.
