@@ -525,6 +525,11 @@ pub fn run_with(
                     passes,
                 );
             }
+            for w in runtime.renderer.warnings() {
+                if !report.warnings.contains(&w) {
+                    report.warnings.push(w);
+                }
+            }
             let image = target.read(&ctx)?;
             if let Some(v) = video.as_mut() {
                 v.push(image.as_raw())?;

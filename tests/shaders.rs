@@ -447,8 +447,8 @@ fn raycast_structs_match_wgsl() {
             bundle_samples,
             particle_reads,
             non_empty_cells,
-            _pad1,
-            _pad2
+            march_unfinished,
+            march_dispatches
         ]
     );
 }
