@@ -85,16 +85,9 @@ pub struct RunReport {
     pub settings: serde_json::Value,
 }
 
-/// Whether `e` is a run stopped by SIGINT or SIGTERM (between frames or between solver batches).
+/// Whether `e` is a run stopped by SIGINT or SIGTERM (see [`crate::exit::is_interrupted`]).
 pub fn is_interrupted(e: &anyhow::Error) -> bool {
-    use crate::runtime::RuntimeError;
-    use crate::sim::gpu::SimError;
-    e.is::<Interrupted>()
-        || matches!(e.downcast_ref::<SimError>(), Some(SimError::Interrupted(_)))
-        || matches!(
-            e.downcast_ref::<RuntimeError>(),
-            Some(RuntimeError::Sim(SimError::Interrupted(_)))
-        )
+    crate::exit::is_interrupted(e)
 }
 
 /// Number of frames to render: `output.frames`, or the camera path's duration × fps (at least 1).
