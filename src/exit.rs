@@ -4,10 +4,13 @@
 //! |------|---------|
 //! | 0    | success |
 //! | 2    | bad input: command line, scene file, camera path, particle file, settings |
-//! | 3    | no usable GPU adapter, or the device was lost / out of memory |
+//! | 3    | no usable GPU adapter or window surface, or the device was lost / out of memory |
 //! | 4    | the simulation stopped (blew up or ran away) |
-//! | 5    | output or encoder failure (folder in use or not ours, disk, ffmpeg) |
+//! | 5    | output or encoder failure (folder in use or not ours, disk, PNG / VTK / run.json, ffmpeg) |
 //! | 130  | interrupted (SIGINT / SIGTERM) |
+//!
+//! `--help` shows the same table ([`crate::cli::EXIT_CODES`]). Clap's own usage errors exit 2
+//! as well; `sphlux compare` exits 1 when the images differ.
 
 pub const SUCCESS: u8 = 0;
 pub const BAD_INPUT: u8 = 2;
@@ -28,11 +31,23 @@ pub fn code_of(e: &anyhow::Error) -> u8 {
     if is_interrupted(e) {
         return INTERRUPTED;
     }
+    // Outermost first: an input error that wraps an I/O error (a scene file that cannot be
+    // read) is bad input, not an output failure.
     for cause in e.chain() {
-        if cause.is::<SettingsError>() || cause.is::<crate::camera::PathShapeError>() {
+        if cause.is::<SettingsError>()
+            || cause.is::<crate::camera::PathShapeError>()
+            || cause.is::<crate::compare::CompareError>()
+        {
             return BAD_INPUT;
         }
-        if cause.is::<GpuError>() {
+        if cause.is::<GpuError>()
+            || cause.is::<crate::gpu::ReadbackError>()
+            || cause.is::<crate::gpu::ShaderError>()
+            || cause.is::<wgpu::CreateSurfaceError>()
+            || cause.is::<wgpu::RequestDeviceError>()
+            || cause.is::<winit::error::EventLoopError>()
+            || cause.is::<winit::error::OsError>()
+        {
             return GPU;
         }
         if let Some(s) = cause.downcast_ref::<SimError>() {
@@ -52,7 +67,14 @@ pub fn code_of(e: &anyhow::Error) -> u8 {
                 RuntimeError::InvalidSettings { .. } | RuntimeError::ColorMap(_) => BAD_INPUT,
             };
         }
-        if cause.is::<FolderError>() || cause.is::<OutputError>() || cause.is::<VideoError>() {
+        if cause.is::<FolderError>()
+            || cause.is::<OutputError>()
+            || cause.is::<VideoError>()
+            || cause.is::<image::ImageError>()
+            // Every file sphlux reads is read through a typed input error (above): a bare I/O
+            // error is a write (run.json, VTK export, bench images).
+            || cause.is::<std::io::Error>()
+        {
             return OUTPUT;
         }
     }

@@ -71,11 +71,13 @@ pub fn encode_vtk(s: &Snapshot, title: &str) -> Vec<u8> {
 
 /// Writes `dir/particles_NNNNN.vtk` atomically.
 pub fn write_vtk(dir: &Path, frame: u32, s: &Snapshot, title: &str) -> anyhow::Result<()> {
+    use anyhow::Context;
+    // The I/O error stays in the chain: it makes the exit code an output failure (5).
     std::fs::create_dir_all(dir)
-        .map_err(|e| anyhow::anyhow!("creating export directory {}: {e}", dir.display()))?;
+        .with_context(|| format!("creating export directory {}", dir.display()))?;
     let path = dir.join(format!("particles_{frame:05}.vtk"));
     crate::output::write_atomic(&path, &encode_vtk(s, title))
-        .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// A VTK file read back: points and the named scalar and vector arrays.

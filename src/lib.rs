@@ -18,6 +18,7 @@ pub mod assets;
 pub mod bench;
 pub mod camera;
 pub mod cli;
+pub mod compare;
 pub mod exit;
 pub mod export;
 pub mod feathers;

@@ -9,6 +9,7 @@ pub use raycast::{format_raycast_report, run_raycast, RaycastBenchOptions};
 
 use std::time::Instant;
 
+use anyhow::Context;
 use serde::Serialize;
 
 use crate::gpu::{GpuContext, GpuOptions, GpuTimer};
@@ -121,9 +122,10 @@ pub fn run_sph(
         solver.advance_to(&ctx, opts.warmup_s)?;
         // Timed steps: a far target, a fixed number of recorded steps, one wait.
         let t0 = Instant::now();
-        let (before, after) = solver.run_batch(&ctx, opts.steps, 1e6, None).map_err(|e| {
-            anyhow::anyhow!("the {n}-particle dam break (dt_max {} s): {e}", opts.dt_max)
-        })?;
+        // The solver's error stays in the chain: a blow-up exits 4, a lost device 3.
+        let (before, after) = solver
+            .run_batch(&ctx, opts.steps, 1e6, None)
+            .with_context(|| format!("the {n}-particle dam break (dt_max {} s)", opts.dt_max))?;
         let wall = t0.elapsed().as_secs_f64();
         let steps = after.step - before.step;
         let iterations = (after.total_iterations + after.iteration)

@@ -19,6 +19,27 @@ pub struct AdapterSummary {
     pub timestamp_queries: bool,
 }
 
+/// One adapter of `--list-adapters`.
+#[derive(Clone, Debug)]
+pub struct AdapterListing {
+    pub summary: AdapterSummary,
+    /// The adapter sphlux would pick with these options.
+    pub picked: bool,
+}
+
+fn summary_of(adapter: &wgpu::Adapter) -> AdapterSummary {
+    let info = adapter.get_info();
+    AdapterSummary {
+        name: info.name.clone(),
+        backend: format!("{:?}", info.backend),
+        device_type: format!("{:?}", info.device_type),
+        driver: format!("{} {}", info.driver, info.driver_info)
+            .trim()
+            .to_string(),
+        timestamp_queries: adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY),
+    }
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
     #[error(
@@ -90,18 +111,20 @@ impl GpuContext {
         }
     }
 
-    /// Picks an adapter (compatible with `surface` when given) and creates the device.
-    pub async fn new(
-        instance: wgpu::Instance,
+    /// The adapter `options` pick (compatible with `surface` when given): the first whose name
+    /// contains `--adapter` / `WGPU_ADAPTER_NAME`, else wgpu's choice for `WGPU_POWER_PREF`
+    /// (high performance by default).
+    async fn choose_adapter(
+        instance: &wgpu::Instance,
         surface: Option<&wgpu::Surface<'_>>,
         options: &GpuOptions,
-    ) -> Result<Self, GpuError> {
+    ) -> Result<wgpu::Adapter, GpuError> {
         let wanted = options
             .adapter_name
             .clone()
             .or_else(|| std::env::var("WGPU_ADAPTER_NAME").ok())
             .filter(|s| !s.is_empty());
-        let adapter = match &wanted {
+        match &wanted {
             Some(name) => {
                 let adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
                 let lower = name.to_lowercase();
@@ -119,7 +142,7 @@ impl GpuContext {
                         } else {
                             names.join(", ")
                         },
-                    })?
+                    })
             }
             None => instance
                 .request_adapter(&wgpu::RequestAdapterOptions {
@@ -130,12 +153,42 @@ impl GpuContext {
                     apply_limit_buckets: false,
                 })
                 .await
-                .map_err(|_| GpuError::NoAdapter)?,
-        };
+                .map_err(|_| GpuError::NoAdapter),
+        }
+    }
+
+    /// Every adapter headless output could use, with the one it would pick marked (for
+    /// `--list-adapters`): the primary backends' adapters, or the OpenGL ones where there are
+    /// none (the fallback of [`Self::new_headless`]). Also says why none is picked, if so.
+    pub fn list_adapters(options: &GpuOptions) -> (Vec<AdapterListing>, Option<GpuError>) {
+        let mut instance = Self::create_instance();
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        if adapters.is_empty() && Self::backend_from_env().is_none() {
+            instance = Self::instance_with(wgpu::Backends::GL);
+            adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        }
+        let picked = pollster::block_on(Self::choose_adapter(&instance, None, options));
+        let picked_info = picked.as_ref().ok().map(wgpu::Adapter::get_info);
+        let listing = adapters
+            .iter()
+            .map(|a| AdapterListing {
+                summary: summary_of(a),
+                picked: picked_info.as_ref() == Some(&a.get_info()),
+            })
+            .collect();
+        (listing, picked.err())
+    }
+
+    /// Picks an adapter (compatible with `surface` when given) and creates the device.
+    pub async fn new(
+        instance: wgpu::Instance,
+        surface: Option<&wgpu::Surface<'_>>,
+        options: &GpuOptions,
+    ) -> Result<Self, GpuError> {
+        let adapter = Self::choose_adapter(&instance, surface, options).await?;
         let info = adapter.get_info();
-        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
         let mut required_features = wgpu::Features::empty();
-        if timestamps {
+        if adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
             required_features |= wgpu::Features::TIMESTAMP_QUERY;
         }
         let (device, queue) = adapter
@@ -170,15 +223,7 @@ impl GpuContext {
                 }
             });
         }
-        let summary = AdapterSummary {
-            name: info.name.clone(),
-            backend: format!("{:?}", info.backend),
-            device_type: format!("{:?}", info.device_type),
-            driver: format!("{} {}", info.driver, info.driver_info)
-                .trim()
-                .to_string(),
-            timestamp_queries: timestamps,
-        };
+        let summary = summary_of(&adapter);
         log::info!(
             "GPU adapter: {} (backend {}, type {}, driver {})",
             summary.name,

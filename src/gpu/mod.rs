@@ -7,7 +7,7 @@ mod readback;
 pub mod shaders;
 mod timing;
 
-pub use context::{AdapterSummary, GpuContext, GpuError, GpuOptions};
+pub use context::{AdapterListing, AdapterSummary, GpuContext, GpuError, GpuOptions};
 pub use live::LiveArgs;
 pub use pass::{BindGroups, Binding, BindingKind, BoundKernel, ComputeKernel, PassLayout, Shader};
 pub use readback::{read_buffer, read_buffers, read_texture_rgba8, AsyncReadback, ReadbackError};
