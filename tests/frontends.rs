@@ -190,7 +190,8 @@ fn a_missing_or_directory_camera_path_is_named_by_its_flag() {
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(1), "{stderr}");
+        // Bad input (issue 16's exit codes).
+        assert_eq!(o.status.code(), Some(2), "{stderr}");
         assert!(
             stderr.contains("--camera-path") && stderr.contains(says),
             "{stderr}"

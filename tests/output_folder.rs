@@ -66,7 +66,7 @@ fn a_folder_in_use_is_refused_and_a_dead_runs_lock_is_taken_over() {
     let o = tiny(&out, 1).output().unwrap();
     let _ = holder.kill();
     let _ = holder.wait();
-    assert_eq!(o.status.code(), Some(75), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("in use by another sphlux run")
             && stderr(&o).contains(&holder.id().to_string()),
@@ -101,7 +101,7 @@ fn files_no_sphlux_run_wrote_are_neither_deleted_nor_overwritten() {
     std::fs::write(out.join(".v.mp4.tmp4194399.mp4"), "half").unwrap();
 
     let o = tiny(&out, 2).output().unwrap();
-    assert_eq!(o.status.code(), Some(73), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(
         e.contains("frame_00000.png") && e.contains("run.json") && e.contains("--overwrite"),
@@ -233,7 +233,7 @@ fn a_failed_run_leaves_only_its_own_frames_and_says_why() {
         .arg(&out)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
     let r = report(&out);
     assert_eq!(r["status"]["state"], "failed", "{r}");
     let message = r["status"]["message"].as_str().unwrap();
@@ -363,7 +363,7 @@ fn ffmpeg_failing_mid_run_is_shown_in_its_own_words_and_recorded() {
         .env("PATH", &path)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("No space left on device"),
         "ffmpeg's message is shown: {}",
@@ -386,7 +386,7 @@ fn ffmpeg_failing_mid_run_is_shown_in_its_own_words_and_recorded() {
         .env("PATH", &path)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(5));
     let e = stderr(&o);
     assert!(
         e.contains("does not run") && e.contains("cannot open shared object"),
@@ -436,7 +436,7 @@ fn a_full_disk_still_leaves_a_record_of_the_failure() {
         .arg(&out)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(e.contains("No space left on device"), "{e}");
     assert_eq!(e.matches("No space left").count(), 1, "said once: {e}");
