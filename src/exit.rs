@@ -94,3 +94,48 @@ pub fn is_interrupted(e: &anyhow::Error) -> bool {
             Some(RuntimeError::Sim(SimError::Interrupted(_)))
         )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn io() -> std::io::Error {
+        std::io::Error::new(std::io::ErrorKind::StorageFull, "no space left on device")
+    }
+
+    #[test]
+    fn a_bare_io_error_is_an_output_failure_and_a_read_one_bad_input() {
+        let write = anyhow::Error::new(io()).context("writing out/run.json");
+        assert_eq!(code_of(&write), OUTPUT);
+        let read = anyhow::Error::new(crate::settings::SettingsError::Io {
+            file: "scene.toml".into(),
+            source: io(),
+        });
+        assert_eq!(code_of(&read), BAD_INPUT);
+        let image = anyhow::Error::new(crate::compare::CompareError::Read {
+            file: "a.png".into(),
+            error: image::ImageError::IoError(io()),
+        });
+        assert_eq!(code_of(&image), BAD_INPUT);
+    }
+
+    #[test]
+    fn gpu_simulation_and_front_end_errors_have_their_codes() {
+        let gpu = anyhow::Error::new(crate::gpu::GpuError::NoAdapter).context("bench sph");
+        assert_eq!(code_of(&gpu), GPU);
+        let blew_up = crate::sim::gpu::SimError::BlewUp {
+            step: 3,
+            time: 0.1,
+            what: "NaN".into(),
+        };
+        let e = anyhow::Error::new(blew_up).context("the 2-particle dam break");
+        assert_eq!(code_of(&e), SIMULATION);
+        assert_eq!(
+            code_of(&anyhow::anyhow!("--video x: needs .mp4")),
+            BAD_INPUT
+        );
+        let e = anyhow::Error::new(crate::video::VideoError::NoFfmpeg).context("--video v.mp4");
+        assert_eq!(code_of(&e), OUTPUT);
+        assert_eq!(code_of(&crate::interrupt::Interrupted.into()), INTERRUPTED);
+    }
+}
