@@ -479,6 +479,7 @@ pub fn run_with(
                 p,
                 (width, height),
                 settings.output.fps,
+                &settings.output.video,
             )?),
             None => None,
         };

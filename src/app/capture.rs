@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 
 use crate::output::{create_dir, OutputError};
-use crate::settings::RecordFormat;
+use crate::settings::{RecordFormat, VideoClock, VideoSettings};
 use crate::video::{VideoEncoder, VideoError};
 
 /// Why a screenshot or recording failed.
@@ -63,13 +63,32 @@ enum Sink {
     Video(VideoEncoder),
 }
 
-/// A recording in progress: a PNG sequence in a directory, or an MP4 through ffmpeg.
+/// When a drawn frame was: the simulated time it shows and the wall clock.
+#[derive(Clone, Copy, Debug)]
+pub struct Stamp {
+    pub simulated: f64,
+    pub real: std::time::Instant,
+}
+
+impl Stamp {
+    pub fn now(simulated: f32) -> Self {
+        Self {
+            simulated: simulated as f64,
+            real: std::time::Instant::now(),
+        }
+    }
+}
+
+/// A recording in progress: a PNG sequence in a directory (one file per drawn frame), or an
+/// MP4 through ffmpeg at `output.fps` whose frame n shows time n / fps of `output.video.clock`.
 pub struct Recorder {
-    tx: Option<mpsc::SyncSender<image::RgbaImage>>,
+    tx: Option<mpsc::SyncSender<(image::RgbaImage, f64)>>,
     worker: Option<std::thread::JoinHandle<Written>>,
     pub target: PathBuf,
     pub frames: u32,
     pub size: (u32, u32),
+    clock: VideoClock,
+    started: std::time::Instant,
 }
 
 impl Recorder {
@@ -79,6 +98,7 @@ impl Recorder {
         format: RecordFormat,
         size: (u32, u32),
         fps: f32,
+        video: &VideoSettings,
     ) -> Result<Self, CaptureError> {
         create_dir(dir)?;
         let (target, sink) = match format {
@@ -89,17 +109,17 @@ impl Recorder {
             }
             RecordFormat::Mp4 => {
                 let p = next_free(dir, "recording", "mp4");
-                let enc = VideoEncoder::start(&p, size, fps)?;
+                let enc = VideoEncoder::start(&p, size, fps, video)?;
                 (p, Sink::Video(enc))
             }
         };
         // A short queue: when the disk or ffmpeg falls behind, frames are dropped (and
         // counted) rather than the window waiting.
-        let (tx, rx) = mpsc::sync_channel::<image::RgbaImage>(8);
+        let (tx, rx) = mpsc::sync_channel::<(image::RgbaImage, f64)>(8);
         let worker = std::thread::spawn(move || {
             let mut sink = sink;
             let mut n = 0u32;
-            for frame in rx {
+            for (frame, t) in rx {
                 match &mut sink {
                     Sink::Png(d) => {
                         crate::output::write_png_atomic(
@@ -107,15 +127,18 @@ impl Recorder {
                             &frame,
                         )?;
                     }
-                    Sink::Video(v) => v.push(frame.as_raw())?,
+                    Sink::Video(v) => v.push_at(frame.into_raw(), t)?,
                 }
                 n += 1;
             }
             match sink {
                 Sink::Png(d) => Ok(format!("recorded {n} frames to {}", d.display())),
                 Sink::Video(v) => {
-                    let (p, n) = v.finish()?;
-                    Ok(format!("recorded {n} frames to {}", p.display()))
+                    let (p, frames) = v.finish()?;
+                    Ok(format!(
+                        "recorded {n} drawn frames as {frames} video frames to {}",
+                        p.display()
+                    ))
                 }
             }
         });
@@ -125,16 +148,26 @@ impl Recorder {
             target,
             frames: 0,
             size,
+            clock: video.clock,
+            started: std::time::Instant::now(),
         })
     }
 
-    /// Queues a frame; false when it was dropped (size changed, or the writer is behind).
-    pub fn push(&mut self, frame: image::RgbaImage) -> bool {
+    /// Queues a frame drawn at `stamp`; false when it was dropped (size changed, or the writer
+    /// is behind: an MP4 then shows the frame before it longer).
+    pub fn push(&mut self, frame: image::RgbaImage, stamp: Stamp) -> bool {
         if (frame.width(), frame.height()) != self.size {
             return false;
         }
         let Some(tx) = &self.tx else { return false };
-        let ok = tx.try_send(frame).is_ok();
+        let t = match self.clock {
+            VideoClock::Simulated => stamp.simulated,
+            VideoClock::Real => stamp
+                .real
+                .saturating_duration_since(self.started)
+                .as_secs_f64(),
+        };
+        let ok = tx.try_send((frame, t)).is_ok();
         self.frames += ok as u32;
         ok
     }
@@ -162,8 +195,8 @@ pub struct GrabRequest {
 /// background writers, whose results come back as messages.
 pub struct CaptureState {
     grab: crate::gpu::AsyncReadback,
-    /// What the grab in flight is for.
-    grab_for: Option<GrabRequest>,
+    /// What the grab in flight is for, and when its frame was drawn.
+    grab_for: Option<(GrabRequest, Stamp)>,
     /// Asked for and not yet started (a grab was in flight).
     pub pending: GrabRequest,
     pub recorder: Option<Recorder>,
@@ -229,11 +262,17 @@ impl CaptureState {
         out
     }
 
-    /// Records the canvas readback when a screenshot or the recording wants this frame.
-    pub fn encode(&mut self, encoder: &mut wgpu::CommandEncoder, canvas: &wgpu::Texture) {
+    /// Records the canvas readback when a screenshot or the recording wants this frame
+    /// (drawn at `stamp`).
+    pub fn encode(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        canvas: &wgpu::Texture,
+        stamp: Stamp,
+    ) {
         let wants = self.pending.screenshot.is_some() || self.recorder.is_some();
         if wants && self.grab.encode_texture(encoder, canvas) {
-            self.grab_for = Some(std::mem::take(&mut self.pending));
+            self.grab_for = Some((std::mem::take(&mut self.pending), stamp));
         }
     }
 
@@ -245,20 +284,23 @@ impl CaptureState {
         size: (u32, u32),
     ) -> Result<(), crate::gpu::ReadbackError> {
         self.grab.submitted();
-        let bytes = if self.grab_for.as_ref().is_some_and(|g| g.then_exit) {
+        let bytes = if self.grab_for.as_ref().is_some_and(|(g, _)| g.then_exit) {
             // `--exit` wants this very frame: wait for it.
             self.grab.wait(ctx)
         } else {
             self.grab.try_take(ctx)
         };
         let Some(bytes) = bytes else { return Ok(()) };
-        let request = self.grab_for.take().unwrap_or_default();
+        let (request, stamp) = self
+            .grab_for
+            .take()
+            .unwrap_or_else(|| (GrabRequest::default(), Stamp::now(0.0)));
         let Some(image) = image::RgbaImage::from_raw(size.0, size.1, bytes?) else {
             // The window was resized while the grab was in flight.
             return Ok(());
         };
         if let Some(r) = self.recorder.as_mut() {
-            r.push(image.clone());
+            r.push(image.clone(), stamp);
         }
         if let Some(file) = request.screenshot {
             self.exit_on_saved = request.then_exit;

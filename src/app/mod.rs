@@ -418,7 +418,11 @@ fn redraw(
         panels,
     );
     // Read the canvas back for a screenshot or the recording.
-    st.capture.encode(&mut encoder, &st.surface.canvas.texture);
+    st.capture.encode(
+        &mut encoder,
+        &st.surface.canvas.texture,
+        capture::Stamp::now(st.live.time()),
+    );
     let frame = st.surface.acquire(&st.ctx)?;
     if let Some(f) = &frame {
         st.surface.blit_to(&mut encoder, f);
@@ -550,6 +554,7 @@ fn handle_action(
                     settings.view.record,
                     st.surface.canvas.size,
                     settings.output.fps,
+                    &settings.output.video,
                 ) {
                     Ok(r) => {
                         st.gui

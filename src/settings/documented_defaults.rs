@@ -23,6 +23,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("settings/render.rs", include_str!("render.rs")),
     ("settings/feathers.rs", include_str!("feathers.rs")),
     ("settings/output.rs", include_str!("output.rs")),
+    ("settings/video.rs", include_str!("video.rs")),
     ("settings/view.rs", include_str!("view.rs")),
     ("settings/camera.rs", include_str!("camera.rs")),
     ("camera/path.rs", include_str!("../camera/path.rs")),
@@ -220,6 +221,7 @@ fn defaults() -> BTreeMap<&'static str, (Value, Vec<&'static str>)> {
         ("FeatherSettings", json(FeatherSettings::default())),
         ("SeedPlane", json(SeedPlane::default())),
         ("OutputSettings", json(OutputSettings::default())),
+        ("VideoSettings", json(VideoSettings::default())),
         ("ViewSettings", json(ViewSettings::default())),
         ("CameraSettings", json(CameraSettings::default())),
     ] {

@@ -7,10 +7,11 @@
 
 //!
 //! One file per branch of the tree, each with the branch's types, defaults and checks:
-//! `simulation` (with `materials`), `fluids`, `boundaries`, `render`, `feathers`, `output`,
-//! `view` and `camera`. This module imports nothing from the solver or the renderers (they
-//! read the settings, not the other way round): what a value means to the renderer, such as
-//! the opacity curve a colour map brings, lives in the renderer.
+//! `simulation` (with `materials`), `fluids`, `boundaries`, `render`, `feathers`, `output`
+//! (with `output.video` in `video`), `view` and `camera`. This module imports nothing from
+//! the solver or the renderers (they read the settings, not the other way round): what a
+//! value means to the renderer, such as the opacity curve a colour map brings, lives in the
+//! renderer.
 
 mod boundaries;
 mod camera;
@@ -27,6 +28,7 @@ mod simulation;
 mod source;
 #[cfg(test)]
 mod tests;
+mod video;
 mod view;
 mod warnings;
 
@@ -46,6 +48,7 @@ pub use simulation::{
     TimeStepSettings,
 };
 pub use source::{check_file_size, load_camera_path_file, parse_settings, parse_with_spans};
+pub use video::{VideoClock, VideoCodec, VideoSettings};
 pub use view::{RecordFormat, ViewSettings};
 
 use serde::{Deserialize, Serialize};

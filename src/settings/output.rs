@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::Invalid;
+use super::{Invalid, VideoSettings};
 
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields, default)]
@@ -21,6 +21,8 @@ pub struct OutputSettings {
     /// Where to write the particle state of every rendered frame as VTK files
     /// (`particles_NNNNN.vtk`, ParaView opens them); empty = no export. Default "".
     pub export_dir: String,
+    /// MP4 encoding (`--video` and window recordings).
+    pub video: VideoSettings,
 }
 
 impl Default for OutputSettings {
@@ -32,6 +34,7 @@ impl Default for OutputSettings {
             height: 540,
             dir: "out".into(),
             export_dir: String::new(),
+            video: VideoSettings::default(),
         }
     }
 }
@@ -50,6 +53,7 @@ impl OutputSettings {
         if self.frames > 100_000 {
             return Err(Invalid::at(path, "frames", "at most 100000 frames"));
         }
+        self.video.validate(&format!("{path}.video"))?;
         Ok(())
     }
 }

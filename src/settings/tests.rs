@@ -608,3 +608,20 @@ fn every_float_of_every_tree_must_be_finite() {
     }
     assert!(tried > 1000, "{tried}");
 }
+
+#[test]
+fn video_settings_are_checked_and_spelled_as_documented() {
+    let s = Settings::default();
+    let e = apply_override(&s, "output.video.crf=52").unwrap_err().to_string();
+    assert!(e.contains("output.video.crf"), "{e}");
+    let s = apply_override(&s, "output.video.codec=\"libx265\"").unwrap();
+    let s = apply_override(&s, "output.video.clock=\"real\"").unwrap();
+    let s = apply_override(&s, "output.video.yuv444=true").unwrap();
+    assert_eq!(s.output.video.codec, VideoCodec::Libx265);
+    assert_eq!(s.output.video.clock, VideoClock::Real);
+    assert!(s.output.video.yuv444);
+    let e = apply_override(&s, "output.video.codec=\"h264\"")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("output.video.codec"), "{e}");
+}
