@@ -192,3 +192,63 @@ fn headless_video_is_a_playable_mp4() {
         .collect();
     assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
 }
+
+/// Runs `sphlux --headless` on `tiny` into `DIR/NAME.mp4` with `--set` overrides and returns
+/// ffprobe's `key=value` lines for the video stream.
+fn probe_video(dir: &Path, name: &str, sets: &[&str]) -> String {
+    assert!(have("ffmpeg"), "ffmpeg is missing: apt-get install -y ffmpeg (.ci/run does)");
+    let video = dir.join(format!("{name}.mp4"));
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_sphlux"));
+    cmd.env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .args(["--headless", "--scene", "tiny", "--frames", "3", "--size", "64x48"])
+        .arg("--out")
+        .arg(dir.join(format!("{name}_frames")))
+        .arg("--video")
+        .arg(&video);
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    let out = cmd.output().unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{sets:?} failed:\n{log}");
+    let probe = Command::new("ffprobe")
+        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+        .args([
+            "-show_entries",
+            "stream=codec_name,codec_tag_string,pix_fmt,profile,nb_read_frames",
+        ])
+        .args(["-of", "default=noprint_wrappers=1"])
+        .arg(&video)
+        .output()
+        .unwrap();
+    assert!(
+        probe.status.success(),
+        "ffprobe rejects {name}: {}",
+        String::from_utf8_lossy(&probe.stderr)
+    );
+    String::from_utf8_lossy(&probe.stdout).into_owned()
+}
+
+/// `output.video`: HEVC tagged hvc1 (QuickTime plays only that tag), lossless H.264 in full
+/// 4:4:4 colour, and the yuv444 option on plain libx264.
+#[test]
+fn video_codecs_probe_as_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let hevc = probe_video(dir.path(), "hevc", &["output.video.codec=\"libx265\""]);
+    for want in ["codec_name=hevc", "codec_tag_string=hvc1", "pix_fmt=yuv420p", "nb_read_frames=3"] {
+        assert!(hevc.contains(want), "libx265: {want} missing in\n{hevc}");
+    }
+    let lossless = probe_video(dir.path(), "lossless", &["output.video.codec=\"lossless\""]);
+    for want in ["codec_name=h264", "pix_fmt=yuv444p", "profile=High 4:4:4 Predictive"] {
+        assert!(lossless.contains(want), "lossless: {want} missing in\n{lossless}");
+    }
+    let full = probe_video(
+        dir.path(),
+        "yuv444",
+        &["output.video.yuv444=true", "output.video.crf=30"],
+    );
+    for want in ["codec_name=h264", "pix_fmt=yuv444p"] {
+        assert!(full.contains(want), "yuv444: {want} missing in\n{full}");
+    }
+}
