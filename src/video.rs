@@ -83,7 +83,12 @@ pub fn encoder_args(settings: &VideoSettings) -> Vec<String> {
         }
     } else {
         // 4:2:0 (what every player takes) needs even sizes.
-        args.extend(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p"]);
+        args.extend([
+            "-vf",
+            "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+            "-pix_fmt",
+            "yuv420p",
+        ]);
     }
     args.extend(["-movflags", "+faststart"]);
     args.into_iter().map(String::from).collect()
@@ -365,7 +370,10 @@ mod tests {
         let fast: Vec<f64> = (0..9).map(|i| i as f64 / 120.0).collect();
         assert_eq!(copies(30.0, &fast), vec![1, 0, 0, 0, 1, 0, 0, 0, 1]);
         // Paused (the simulated clock stands still): nothing until it moves on.
-        assert_eq!(copies(30.0, &[1.0, 1.0, 1.0, 1.0 + 1.0 / 30.0]), vec![0, 0, 1, 1]);
+        assert_eq!(
+            copies(30.0, &[1.0, 1.0, 1.0, 1.0 + 1.0 / 30.0]),
+            vec![0, 0, 1, 1]
+        );
     }
 
     #[test]
@@ -388,11 +396,17 @@ mod tests {
     fn encoder_arguments_follow_the_settings() {
         let mut s = VideoSettings::default();
         let args = encoder_args(&s).join(" ");
-        assert!(args.contains("libx264 -crf 18") && args.contains("yuv420p"), "{args}");
+        assert!(
+            args.contains("libx264 -crf 18") && args.contains("yuv420p"),
+            "{args}"
+        );
         s.codec = VideoCodec::Libx265;
         s.crf = 28;
         let args = encoder_args(&s).join(" ");
-        assert!(args.contains("libx265 -crf 28") && args.contains("-tag:v hvc1"), "{args}");
+        assert!(
+            args.contains("libx265 -crf 28") && args.contains("-tag:v hvc1"),
+            "{args}"
+        );
         s.yuv444 = true;
         assert!(encoder_args(&s).join(" ").contains("yuv444p"));
         s.codec = VideoCodec::Lossless;

@@ -439,3 +439,196 @@ fn camera_path_files_round_trip() {
     scene.settings = settings;
     assert_eq!(scene.camera_path().unwrap(), path);
 }
+
+fn harness_with(
+    panel: PanelState,
+    status: &sphlux::ui::SimStatus,
+) -> egui_kittest::Harness<'_, Ui> {
+    let state = Ui {
+        panel,
+        settings: tiny().settings,
+        actions: Vec::new(),
+    };
+    egui_kittest::Harness::builder()
+        .with_size([1000.0, 1400.0])
+        .build_ui_state(
+            move |ui, s: &mut Ui| {
+                let a = panel::ui(ui, &mut s.settings, &mut s.panel, &info(status));
+                s.actions.extend(a);
+            },
+            state,
+        )
+}
+
+/// The Plots window: opened from the Statistics section, it draws the history the window
+/// collects and its "Save CSV" comes back as an action; the CSV holds every sample.
+#[test]
+fn plots_window_shows_the_history_and_saves_it() {
+    use sphlux::ui::history::{History, Sample};
+    let status = sphlux::ui::SimStatus::default();
+    let mut panel = PanelState::new("tiny", "captures");
+    panel.sections.insert("Statistics".into(), true);
+    let mut h = History::new(100);
+    for f in 0..40u64 {
+        let s = sphlux::ui::SimStatus {
+            time: f as f32 / 30.0,
+            dt: 0.002,
+            steps: 10 * f as u32,
+            iterations: 3 + (f % 4) as u32,
+            avg_density_error: 0.004,
+            max_density_error: 0.01 + 0.001 * (f % 5) as f32,
+            steps_per_s: 150.0,
+            failure: None,
+        };
+        let passes = [sphlux::gpu::PassTiming {
+            pass: "sph step",
+            ms: 2.5,
+        }];
+        h.push(Sample::new(f, &s, 16.7, &passes));
+    }
+    panel.history = h;
+    let mut harness = harness_with(panel, &status);
+    harness.run();
+    assert!(!harness.state().panel.plots_open);
+    harness.get_by_label("Plots").click();
+    harness.run();
+    assert!(
+        harness.state().panel.plots_open,
+        "the checkbox opens the plots"
+    );
+    harness.run();
+    for title in [
+        "density error",
+        "PCISPH iterations",
+        "frame and GPU pass times",
+    ] {
+        harness.get_by_label(title);
+    }
+    harness.get_by_label("Save CSV").click();
+    harness.run();
+    assert!(
+        harness.state().actions.contains(&Action::SavePlotsCsv),
+        "{:?}",
+        harness.state().actions
+    );
+    let csv = harness.state().panel.history.to_csv();
+    assert_eq!(csv.lines().count(), 41, "a header and 40 rows");
+    assert!(csv.lines().next().unwrap().ends_with(",gpu_sph_step_ms"));
+}
+
+/// Sections open as they were left (the remembered state), and the panel notes each
+/// section's state for the next run; recent files come back as actions.
+#[test]
+fn sections_and_recent_files_are_remembered() {
+    let status = sphlux::ui::SimStatus::default();
+    let mut panel = PanelState::new("tiny", "captures");
+    panel.sections.insert("Simulation".into(), false);
+    panel.recent = vec!["/somewhere/my_scene.toml".into()];
+    let mut harness = harness_with(panel, &status);
+    harness.run();
+    assert!(
+        harness.query_by_label("Pause").is_none(),
+        "Simulation was left closed"
+    );
+    harness.get_by_label("Camera").click();
+    harness.run();
+    harness.run();
+    let sections = &harness.state().panel.sections;
+    assert_eq!(sections.get("Camera"), Some(&true), "{sections:?}");
+    assert_eq!(sections.get("Simulation"), Some(&false));
+    assert_eq!(sections.get("Capture"), Some(&true));
+    harness.get_by_label("Simulation").click();
+    harness.run();
+    harness.get_by_label("recent files").click();
+    harness.run();
+    harness.get_by_label("my_scene.toml").click();
+    // The first "Open…" is the scene's (the Camera section has one for camera paths).
+    harness.get_all_by_label("Open…").next().unwrap().click();
+    harness.run();
+    let actions = &harness.state().actions;
+    assert!(
+        actions.contains(&Action::OpenFile("/somewhere/my_scene.toml".into())),
+        "{actions:?}"
+    );
+    assert!(actions.contains(&Action::OpenSceneDialog), "{actions:?}");
+}
+
+/// What the window does with a dropped (or chosen) file is found by parsing it: a scene, a
+/// camera path, or a clear reason; particle files are refused as not readable yet.
+#[test]
+fn dropped_files_are_told_apart() {
+    use sphlux::app::files::{self, Opened};
+    let dir = tempfile::tempdir().unwrap();
+    let scene_file = dir.path().join("mine.toml");
+    let mut s = tiny().settings;
+    s.name = "mine".into();
+    s.simulation.gravity = [0.0, -2.0, 0.0];
+    replay::save_scene(&scene_file, &s).unwrap();
+    match files::open(&scene_file) {
+        Ok(Opened::Scene(loaded)) => {
+            assert_eq!(loaded.settings.simulation.gravity, [0.0, -2.0, 0.0])
+        }
+        Ok(Opened::CameraPath(_)) => panic!("a scene taken for a camera path"),
+        Err(e) => panic!("{e}"),
+    }
+    let path_file = dir.path().join("path.toml");
+    let path = tiny().camera_path().unwrap();
+    replay::save_camera_path(&path_file, &path).unwrap();
+    match files::open(&path_file) {
+        Ok(Opened::CameraPath(p)) => assert_eq!(p, path),
+        Ok(Opened::Scene(_)) => panic!("a camera path taken for a scene"),
+        Err(e) => panic!("{e}"),
+    }
+    let junk = dir.path().join("junk.toml");
+    std::fs::write(&junk, "colour = \"blue\"\n").unwrap();
+    let err = files::open(&junk).err().expect("junk accepted");
+    assert!(
+        err.contains("neither a scene")
+            && err.contains("nor a camera path")
+            && err.contains("colour"),
+        "both reasons: {err}"
+    );
+    for ext in ["vtk", "VTP", "ply"] {
+        let f = dir.path().join(format!("particles.{ext}"));
+        std::fs::write(&f, "whatever").unwrap();
+        let err = files::open(&f).err().expect("particle file accepted");
+        assert!(err.contains("cannot be read yet"), "{err}");
+    }
+    // A run.json replays where `scene::load` takes it; otherwise a clear "not a scene".
+    let run = dir.path().join("run.json");
+    std::fs::write(&run, r#"{"scene": "tiny"}"#).unwrap();
+    if let Err(e) = files::open(&run) {
+        assert!(e.contains("is not a scene"), "{e}");
+    }
+    let other = dir.path().join("notes.txt");
+    std::fs::write(&other, "hello").unwrap();
+    assert!(files::open(&other)
+        .err()
+        .unwrap()
+        .contains("not a file sphlux opens"));
+    assert!(files::open(&dir.path().join("gone.toml"))
+        .err()
+        .unwrap()
+        .contains("no such file"));
+}
+
+/// The scene picker lists the user's `*.toml` scenes (from ./scenes and the config folder).
+#[test]
+fn user_scenes_join_the_picker() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = dir.path().join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    let mut s = tiny().settings;
+    s.description = "my own drop".into();
+    replay::save_scene(&scenes.join("b.toml"), &s).unwrap();
+    std::fs::write(scenes.join("a.toml"), "nonsense = 1\n").unwrap();
+    std::fs::write(scenes.join("readme.txt"), "not a scene").unwrap();
+    let dirs = sphlux::app::files::scene_dirs(Some(dir.path()));
+    assert_eq!(dirs[1], scenes);
+    let listed = sphlux::app::files::user_scenes(&dirs[1..]);
+    let names: Vec<&str> = listed.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names.len(), 2, "{listed:?}");
+    assert!(names[0].ends_with("a.toml") && names[1].ends_with("b.toml"));
+    assert!(listed[0].1.starts_with("does not load"), "{listed:?}");
+    assert_eq!(listed[1].1, "my own drop");
+}

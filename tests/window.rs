@@ -76,6 +76,7 @@ fn window_screenshot(render_scale: f32) {
         .args(["--screenshot-after", "5", "--exit", "--screenshot"])
         .arg(&shot)
         .current_dir(dir.path())
+        .env("SPHLUX_CONFIG_DIR", dir.path().join("config"))
         .output()
         .unwrap();
     let log = String::from_utf8_lossy(&out.stderr);
@@ -113,6 +114,15 @@ fn window_screenshot(render_scale: f32) {
     assert!(
         fluid > 0.02,
         "no fluid in the view ({fluid:.4} of its pixels colourful)"
+    );
+    // The window remembers its size for the next run (in SPHLUX_CONFIG_DIR, not the home).
+    let memory = std::fs::read_to_string(dir.path().join("config/window.json"))
+        .unwrap_or_else(|e| panic!("no remembered window state ({e}):\n{log}"));
+    let memory: serde_json::Value = serde_json::from_str(&memory).unwrap();
+    assert_eq!(
+        memory["window"]["size"],
+        serde_json::json!([1024, 576]),
+        "{memory}"
     );
     // The panels say what they show.
     assert!(
@@ -196,12 +206,23 @@ fn headless_video_is_a_playable_mp4() {
 /// Runs `sphlux --headless` on `tiny` into `DIR/NAME.mp4` with `--set` overrides and returns
 /// ffprobe's `key=value` lines for the video stream.
 fn probe_video(dir: &Path, name: &str, sets: &[&str]) -> String {
-    assert!(have("ffmpeg"), "ffmpeg is missing: apt-get install -y ffmpeg (.ci/run does)");
+    assert!(
+        have("ffmpeg"),
+        "ffmpeg is missing: apt-get install -y ffmpeg (.ci/run does)"
+    );
     let video = dir.join(format!("{name}.mp4"));
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_sphlux"));
     cmd.env_remove("DISPLAY")
         .env_remove("WAYLAND_DISPLAY")
-        .args(["--headless", "--scene", "tiny", "--frames", "3", "--size", "64x48"])
+        .args([
+            "--headless",
+            "--scene",
+            "tiny",
+            "--frames",
+            "3",
+            "--size",
+            "64x48",
+        ])
         .arg("--out")
         .arg(dir.join(format!("{name}_frames")))
         .arg("--video")
@@ -236,12 +257,24 @@ fn probe_video(dir: &Path, name: &str, sets: &[&str]) -> String {
 fn video_codecs_probe_as_asked() {
     let dir = tempfile::tempdir().unwrap();
     let hevc = probe_video(dir.path(), "hevc", &["output.video.codec=\"libx265\""]);
-    for want in ["codec_name=hevc", "codec_tag_string=hvc1", "pix_fmt=yuv420p", "nb_read_frames=3"] {
+    for want in [
+        "codec_name=hevc",
+        "codec_tag_string=hvc1",
+        "pix_fmt=yuv420p",
+        "nb_read_frames=3",
+    ] {
         assert!(hevc.contains(want), "libx265: {want} missing in\n{hevc}");
     }
     let lossless = probe_video(dir.path(), "lossless", &["output.video.codec=\"lossless\""]);
-    for want in ["codec_name=h264", "pix_fmt=yuv444p", "profile=High 4:4:4 Predictive"] {
-        assert!(lossless.contains(want), "lossless: {want} missing in\n{lossless}");
+    for want in [
+        "codec_name=h264",
+        "pix_fmt=yuv444p",
+        "profile=High 4:4:4 Predictive",
+    ] {
+        assert!(
+            lossless.contains(want),
+            "lossless: {want} missing in\n{lossless}"
+        );
     }
     let full = probe_video(
         dir.path(),

@@ -6,6 +6,7 @@
 
 mod canvas;
 pub mod capture;
+pub mod files;
 mod input;
 mod pacing;
 pub mod replay;
@@ -25,6 +26,8 @@ use crate::render::OFFSCREEN_FORMAT;
 use crate::runtime::{Runtime, SyncOutcome};
 use crate::scene::LoadedScene;
 use crate::settings::Settings;
+use crate::ui::history::{Axis, Sample};
+use crate::ui::remembered::{self, Placement, Remembered};
 use crate::ui::{Action, PanelInfo, PanelState, UiOverlay};
 use canvas::BlitRenderer;
 use capture::{CaptureState, Recorder, WriterNews};
@@ -85,7 +88,11 @@ pub fn run_window(
     for w in scene.settings.warnings() {
         log::warn!("{w}");
     }
+    let config_dir = remembered::config_dir();
+    let memory = Remembered::load(config_dir.as_deref());
     let mut app = App {
+        config_dir,
+        memory,
         settings: scene.settings.clone(),
         scene,
         path,
@@ -102,7 +109,10 @@ pub fn run_window(
 }
 
 struct App {
-    /// Set by Ctrl+C / SIGTERM.
+    /// Where the window's memory lives (none: nothing remembered).
+    config_dir: Option<PathBuf>,
+    /// As read at start.
+    memory: Remembered,
     scene: LoadedScene,
     settings: Settings,
     path: CameraPath,
@@ -132,20 +142,32 @@ struct WindowState {
     pacing: FramePacing,
     /// The last settings edit the runtime refused (said once).
     last_sync_error: Option<String>,
+    /// The native file dialog while it is open.
+    dialog: Option<files::Dialog>,
+    config_dir: Option<PathBuf>,
 }
 
 impl App {
     fn init(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<WindowState> {
-        // The output size (`--size`) where it makes a usable window, else 1280×720.
+        // The output size (`--size`, or the scene's) where it makes a usable window; else,
+        // at the default output size, the size and place of the last window, else 1280×720.
         let o = &self.settings.output;
-        let (w, h) = if o.width >= 640 && o.height >= 400 {
+        let default = crate::settings::OutputSettings::default();
+        let sized = (o.width, o.height) != (default.width, default.height);
+        let last = self.memory.window.filter(|_| !sized);
+        let (w, h) = if let Some(p) = last {
+            (p.size[0].max(320), p.size[1].max(240))
+        } else if o.width >= 640 && o.height >= 400 {
             (o.width, o.height)
         } else {
             (1280, 720)
         };
-        let attrs = Window::default_attributes()
+        let mut attrs = Window::default_attributes()
             .with_title(format!("sphlux — {}", self.settings.name))
             .with_inner_size(winit::dpi::PhysicalSize::new(w, h));
+        if let Some([x, y]) = last.and_then(|p| p.position) {
+            attrs = attrs.with_position(winit::dpi::PhysicalPosition::new(x, y));
+        }
         let window = Arc::new(event_loop.create_window(attrs)?);
         let instance = GpuContext::create_instance();
         let surface = instance.create_surface(window.clone())?;
@@ -202,6 +224,19 @@ impl App {
         } else {
             self.scene.source.clone()
         };
+        let mut panel = PanelState::new(&scene_name, &self.settings.view.capture_dir);
+        let config_dir = self.config_dir.as_deref();
+        panel
+            .scenes
+            .extend(files::user_scenes(&files::scene_dirs(config_dir)));
+        panel.recent = self.memory.recent.clone();
+        panel.sections = self.memory.sections.clone();
+        panel.plots_open = self.memory.plots;
+        panel.plots_axis = if self.memory.plots_by_frame {
+            Axis::Frame
+        } else {
+            Axis::Time
+        };
         Ok(WindowState {
             surface: SurfaceState {
                 window,
@@ -216,13 +251,15 @@ impl App {
             gui: Gui {
                 ctx: egui_ctx,
                 state: egui_state,
-                panel: PanelState::new(&scene_name, &self.settings.view.capture_dir),
+                panel,
                 overlay,
             },
             input: CameraInput::new(home),
             capture,
             pacing: FramePacing::new(),
             last_sync_error: None,
+            dialog: None,
+            config_dir: self.config_dir.clone(),
             ctx,
         })
     }
@@ -253,10 +290,22 @@ impl ApplicationHandler for App {
             .consumed;
         match event {
             WindowEvent::CloseRequested => {
-                finish_recording(st);
+                closing(st);
                 event_loop.exit();
             }
             WindowEvent::Resized(size) => st.surface.resize(&st.ctx, size.width, size.height),
+            WindowEvent::DroppedFile(file) => {
+                if let Err(e) = open_file(
+                    st,
+                    &mut self.settings,
+                    &mut self.scene,
+                    &mut self.path,
+                    &file,
+                ) {
+                    self.error = Some(e);
+                    event_loop.exit();
+                }
+            }
             WindowEvent::RedrawRequested => {
                 match redraw(
                     st,
@@ -267,11 +316,11 @@ impl ApplicationHandler for App {
                 ) {
                     Ok(true) => {}
                     Ok(false) => {
-                        finish_recording(st);
+                        closing(st);
                         event_loop.exit();
                     }
                     Err(e) => {
-                        finish_recording(st);
+                        closing(st);
                         self.error = Some(e);
                         event_loop.exit();
                     }
@@ -288,7 +337,7 @@ impl ApplicationHandler for App {
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
         if crate::interrupt::requested() {
             if let Some(st) = self.state.as_mut() {
-                finish_recording(st);
+                closing(st);
             }
             event_loop.exit();
             return;
@@ -322,9 +371,138 @@ fn summary(st: &WindowState) {
     );
 }
 
-fn finish_recording(st: &mut WindowState) {
+/// The window closes: the session's summary, the recording finished, the memory written.
+fn closing(st: &mut WindowState) {
     summary(st);
     st.capture.finish_recording();
+    remember(st);
+}
+
+/// What the window remembers for the next run, written now.
+fn remember(st: &WindowState) {
+    let window = &st.surface.window;
+    let size = window.inner_size();
+    let memory = Remembered {
+        window: Some(Placement {
+            position: window.outer_position().ok().map(|p| [p.x, p.y]),
+            size: [size.width, size.height],
+        }),
+        sections: st.gui.panel.sections.clone(),
+        plots: st.gui.panel.plots_open,
+        plots_by_frame: st.gui.panel.plots_axis == Axis::Frame,
+        recent: st.gui.panel.recent.clone(),
+    };
+    if let Err(e) = memory.save(st.config_dir.as_deref()) {
+        log::warn!("the window state is not remembered: {e}");
+    }
+}
+
+/// `file` was opened (recent files first, written at once).
+fn note_recent(st: &mut WindowState, file: &std::path::Path) {
+    remembered::push_recent(&mut st.gui.panel.recent, file);
+    remember(st);
+}
+
+/// Opens a dropped or chosen file: a scene loads, a camera path replaces the path, anything
+/// else is said in the panel.
+fn open_file(
+    st: &mut WindowState,
+    settings: &mut Settings,
+    scene: &mut LoadedScene,
+    path: &mut CameraPath,
+    file: &std::path::Path,
+) -> anyhow::Result<()> {
+    match files::open(file) {
+        Ok(files::Opened::Scene(loaded)) => {
+            if use_scene(st, settings, scene, path, loaded)? {
+                st.gui.panel.scene_choice = file.display().to_string();
+                note_recent(st, file);
+            }
+        }
+        Ok(files::Opened::CameraPath(p)) => {
+            replay::inline_camera(settings, &p);
+            *path = p;
+            st.gui.panel.camera_file = file.display().to_string();
+            st.gui
+                .panel
+                .say(format!("loaded camera path {}", file.display()));
+            note_recent(st, file);
+        }
+        Err(e) => st.gui.panel.say(format!("error: {e}")),
+    }
+    Ok(())
+}
+
+/// Replaces the scene (keeping the window's `view` settings); false when its camera path
+/// does not load (said in the panel).
+fn use_scene(
+    st: &mut WindowState,
+    settings: &mut Settings,
+    scene: &mut LoadedScene,
+    path: &mut CameraPath,
+    loaded: LoadedScene,
+) -> anyhow::Result<bool> {
+    let p = match loaded.camera_path() {
+        Ok(p) => p,
+        Err(e) => {
+            st.gui.panel.say(format!("error: {e}"));
+            return Ok(false);
+        }
+    };
+    let view = settings.view.clone();
+    *settings = loaded.settings.clone();
+    settings.view = view;
+    *scene = loaded;
+    *path = p;
+    st.input
+        .set_home(OrbitController::from_camera(&path.camera_at(0.0)));
+    st.live.reset(&st.ctx, settings)?;
+    st.gui.panel.history.clear();
+    st.surface
+        .window
+        .set_title(&format!("sphlux — {}", settings.name));
+    st.gui.panel.say(format!("loaded {}", scene.source));
+    Ok(true)
+}
+
+/// The file dialog's answer, once it closed.
+fn poll_dialog(
+    st: &mut WindowState,
+    settings: &mut Settings,
+    scene: &mut LoadedScene,
+    path: &mut CameraPath,
+) -> anyhow::Result<()> {
+    let Some(answer) = st.dialog.as_ref().and_then(|d| d.poll()) else {
+        return Ok(());
+    };
+    st.dialog = None;
+    match answer {
+        Ok(Some(file)) => open_file(st, settings, scene, path, &file)?,
+        Ok(None) => st.gui.panel.say(
+            "no file chosen (if no dialog appeared, this desktop has no file chooser: type the \
+             path into the file field or drop the file on the window)",
+        ),
+        Err(e) => st.gui.panel.say(format!("error: {e}")),
+    }
+    Ok(())
+}
+
+fn open_dialog(st: &mut WindowState, kind: files::DialogKind) {
+    if st.dialog.is_some() {
+        st.gui.panel.say("a file dialog is open already");
+        return;
+    }
+    let start = PathBuf::from("scenes");
+    let start = if start.is_dir() {
+        start
+    } else {
+        PathBuf::from(".")
+    };
+    let start = std::path::absolute(&start).unwrap_or(start);
+    match files::Dialog::open(kind, &start, &*st.surface.window) {
+        Ok(d) => st.dialog = Some(d),
+        Err(e) => st.gui.panel.say(format!("error: {e}")),
+    }
 }
 
 /// One frame: writer results, settings edits to the runtime, panels, solver steps, scene,
@@ -352,6 +530,7 @@ fn redraw(
             }
         }
     }
+    poll_dialog(st, settings, scene, path)?;
     sync_settings(st, settings);
     if st.surface.follow(&st.ctx, settings.view.vsync) {
         st.capture.resized(&st.ctx, st.surface.size());
@@ -436,6 +615,12 @@ fn redraw(
     }
     st.live.after_submit(&st.ctx)?;
     st.capture.after_submit(&st.ctx, st.surface.canvas.size)?;
+    st.gui.panel.history.push(Sample::new(
+        st.pacing.frames as u64,
+        &st.live.status,
+        st.pacing.frame_ms,
+        &st.live.pass_times,
+    ));
     st.pacing.frames += 1;
     Ok(true)
 }
@@ -515,23 +700,21 @@ fn handle_action(
             }
         }
         Action::LoadScene(name) => match crate::scene::load(&name) {
-            Ok(loaded) => match loaded.camera_path() {
-                Ok(p) => {
-                    let view = settings.view.clone();
-                    *settings = loaded.settings.clone();
-                    settings.view = view;
-                    *scene = loaded;
-                    *path = p;
-                    st.input
-                        .set_home(OrbitController::from_camera(&path.camera_at(0.0)));
-                    st.live.reset(&st.ctx, settings)?;
-                    st.surface
-                        .window
-                        .set_title(&format!("sphlux — {}", settings.name));
-                    st.gui.panel.say(format!("loaded {}", scene.source));
+            Ok(loaded) => {
+                let file = std::path::Path::new(&name);
+                if use_scene(st, settings, scene, path, loaded)? && file.is_file() {
+                    note_recent(st, file);
                 }
-                Err(e) => st.gui.panel.say(format!("error: {e}")),
-            },
+            }
+            Err(e) => st.gui.panel.say(format!("error: {e}")),
+        },
+        Action::OpenFile(file) => {
+            open_file(st, settings, scene, path, std::path::Path::new(&file))?
+        }
+        Action::OpenSceneDialog => open_dialog(st, files::DialogKind::Scene),
+        Action::OpenCameraDialog => open_dialog(st, files::DialogKind::CameraPath),
+        Action::SavePlotsCsv => match st.gui.panel.history.save_csv(&capture_dir) {
+            Ok(f) => st.gui.panel.say(format!("plots saved: {}", f.display())),
             Err(e) => st.gui.panel.say(format!("error: {e}")),
         },
         Action::Screenshot => {
@@ -624,6 +807,10 @@ fn handle_action(
                     st.gui
                         .panel
                         .say(format!("loaded camera path {}", st.gui.panel.camera_file));
+                    let file = PathBuf::from(&st.gui.panel.camera_file);
+                    if file.is_file() {
+                        note_recent(st, &file);
+                    }
                 }
                 Err(e) => st.gui.panel.say(format!("error: {e}")),
             }

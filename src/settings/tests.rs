@@ -612,7 +612,9 @@ fn every_float_of_every_tree_must_be_finite() {
 #[test]
 fn video_settings_are_checked_and_spelled_as_documented() {
     let s = Settings::default();
-    let e = apply_override(&s, "output.video.crf=52").unwrap_err().to_string();
+    let e = apply_override(&s, "output.video.crf=52")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("output.video.crf"), "{e}");
     let s = apply_override(&s, "output.video.codec=\"libx265\"").unwrap();
     let s = apply_override(&s, "output.video.clock=\"real\"").unwrap();

@@ -2,10 +2,15 @@
 //! everything of the user interface that is not the window. Headless `--ui` frames and the
 //! window draw the same panels; nothing here knows about winit.
 
+pub mod history;
 pub mod overlay;
 pub mod panel;
+pub mod plots;
+pub mod remembered;
 pub mod status;
 
+pub use history::History;
 pub use overlay::UiOverlay;
 pub use panel::{Action, PanelInfo, PanelState};
+pub use remembered::Remembered;
 pub use status::{Measurement, SimStatus};

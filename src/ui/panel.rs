@@ -2,17 +2,19 @@
 //! set here a scene file and `--set key.path=value` can set too; buttons that do something
 //! (reset, screenshot, save) come back as [`Action`]s for the window to carry out.
 
-use std::collections::VecDeque;
+use std::collections::{BTreeMap, VecDeque};
 
 use glam::{Vec2, Vec3};
 
+use super::history::{Axis, History};
 use super::status::{Measurement, SimStatus};
 use crate::camera::Camera;
 use crate::feathers::decompose::FluxKind;
 use crate::gpu::PassTiming;
 use crate::render::raycast::gpu_types::FrameCounters;
 use crate::settings::{
-    Quantity, RecordFormat, RenderMode, Settings, VolumeDiagnostic, DEFAULT_OPACITY,
+    Quantity, RecordFormat, RenderMode, Settings, VideoClock, VideoCodec, VideoSettings,
+    VolumeDiagnostic, DEFAULT_OPACITY,
 };
 
 /// What a panel asks the window to do.
@@ -36,6 +38,14 @@ pub enum Action {
     LoadCameraPath,
     /// Measure the current frame against full rate.
     Measure,
+    /// Choose a scene file in the native file dialog.
+    OpenSceneDialog,
+    /// Choose a camera-path file in the native file dialog.
+    OpenCameraDialog,
+    /// Open a scene or camera-path file (from the recent files).
+    OpenFile(String),
+    /// Write the plots' history as CSV to the capture folder.
+    SavePlotsCsv,
 }
 
 /// Panel state that is not a setting (text being typed, messages, the last measurement).
@@ -49,6 +59,14 @@ pub struct PanelState {
     pub ffmpeg: bool,
     /// Where the side panel was drawn last (points), so the window leaves input there to it.
     pub panel_rect: Option<egui::Rect>,
+    /// What the Plots window draws (the window fills it; headless frames leave it empty).
+    pub history: History,
+    pub plots_open: bool,
+    pub plots_axis: Axis,
+    /// Recently opened scene and camera-path files, newest first.
+    pub recent: Vec<String>,
+    /// Sections by title: open or closed (remembered between runs; the default where absent).
+    pub sections: BTreeMap<String, bool>,
 }
 
 impl PanelState {
@@ -67,7 +85,27 @@ impl PanelState {
             measurement: None,
             ffmpeg: crate::video::ffmpeg_available(),
             panel_rect: None,
+            history: History::default(),
+            plots_open: false,
+            plots_axis: Axis::Time,
+            recent: Vec::new(),
+            sections: BTreeMap::new(),
         }
+    }
+
+    /// Whether section `title` starts open: as last time, else `default`.
+    fn starts_open(&self, title: &str, default: bool) -> bool {
+        self.sections.get(title).copied().unwrap_or(default)
+    }
+
+    /// Notes whether section `title` is open now (for the next run).
+    fn note_open<R>(
+        &mut self,
+        title: &str,
+        shown: &egui::collapsing_header::CollapsingResponse<R>,
+    ) {
+        self.sections
+            .insert(title.to_string(), shown.openness > 0.5);
     }
 
     /// Shows `text` in the panel (and logs it).
@@ -120,8 +158,8 @@ pub fn ui(
             ui.small(format!("{} · {}", info.scene, info.adapter));
             egui::ScrollArea::vertical().show(ui, |ui| {
                 simulation(ui, settings, state, info, &mut actions);
-                rendering(ui, settings);
-                feathers(ui, settings, info);
+                rendering(ui, settings, state);
+                feathers(ui, settings, state, info);
                 statistics(ui, settings, state, info, &mut actions);
                 camera(ui, settings, state, &mut actions);
                 capture(ui, settings, state, info, &mut actions);
@@ -136,6 +174,16 @@ pub fn ui(
     state.panel_rect = Some(shown.response.rect);
     if settings.feathers.enabled {
         seed_handle(&ctx, settings, info);
+    }
+    if state.plots_open
+        && super::plots::window(
+            &ctx,
+            &mut state.plots_open,
+            &state.history,
+            &mut state.plots_axis,
+        )
+    {
+        actions.push(Action::SavePlotsCsv);
     }
     actions
 }
@@ -187,8 +235,8 @@ fn simulation(
     info: &PanelInfo<'_>,
     actions: &mut Vec<Action>,
 ) {
-    egui::CollapsingHeader::new("Simulation")
-        .default_open(true)
+    let shown = egui::CollapsingHeader::new("Simulation")
+        .default_open(state.starts_open("Simulation", true))
         .show(ui, |ui| {
             ui.horizontal(|ui| {
                 let v = &mut settings.view;
@@ -222,7 +270,26 @@ fn simulation(
                 if ui.button("load scene").clicked() {
                     actions.push(Action::LoadScene(state.scene_choice.clone()));
                 }
+                if ui
+                    .button("Open…")
+                    .on_hover_text("a scene file or run.json (or drop one on the window)")
+                    .clicked()
+                {
+                    actions.push(Action::OpenSceneDialog);
+                }
             });
+            if !state.recent.is_empty() {
+                egui::CollapsingHeader::new("recent files").show(ui, |ui| {
+                    for f in &state.recent {
+                        let name = std::path::Path::new(f)
+                            .file_name()
+                            .map_or(f.clone(), |n| n.to_string_lossy().into_owned());
+                        if ui.small_button(name).on_hover_text(f).clicked() {
+                            actions.push(Action::OpenFile(f.clone()));
+                        }
+                    }
+                });
+            }
             let s = info.status;
             if info.simulated {
                 ui.label(format!(
@@ -313,11 +380,12 @@ fn simulation(
                     });
             }
         });
+    state.note_open("Simulation", &shown);
 }
 
-fn rendering(ui: &mut egui::Ui, settings: &mut Settings) {
-    egui::CollapsingHeader::new("Rendering")
-        .default_open(true)
+fn rendering(ui: &mut egui::Ui, settings: &mut Settings, state: &mut PanelState) {
+    let shown = egui::CollapsingHeader::new("Rendering")
+        .default_open(state.starts_open("Rendering", true))
         .show(ui, |ui| {
             let r = &mut settings.render;
             let mode_label = |m: RenderMode| match m {
@@ -433,6 +501,7 @@ fn rendering(ui: &mut egui::Ui, settings: &mut Settings) {
                 }
             }
         });
+    state.note_open("Rendering", &shown);
 }
 
 /// The colour map preset and an opacity curve editor over it: drag points, double-click to add
@@ -563,72 +632,80 @@ fn transfer_function(ui: &mut egui::Ui, r: &mut crate::settings::RenderSettings)
 }
 
 /// Stream feathers (dissertation ch. 6): every `feathers.*` setting.
-fn feathers(ui: &mut egui::Ui, settings: &mut Settings, info: &PanelInfo<'_>) {
-    egui::CollapsingHeader::new("Stream feathers").show(ui, |ui| {
-        let f = &mut settings.feathers;
-        ui.add_enabled(
-            info.simulated,
-            egui::Checkbox::new(&mut f.enabled, "show (retraced every frame)"),
-        );
-        if !info.simulated {
-            ui.small("needs the simulation: the lines follow the solver's fluxes");
-        }
-        let label = |k: FluxKind| match k {
-            FluxKind::Advective => "advective",
-            FluxKind::DiffusiveMean => "diffusive (mean velocity)",
-            FluxKind::DiffusiveMax => "diffusive (max velocity)",
-            FluxKind::UnifiedMean => "unified mean (total)",
-            FluxKind::UnifiedMax => "unified max velocity",
-        };
-        egui::ComboBox::from_label("flux")
-            .selected_text(label(f.flux))
-            .show_ui(ui, |ui| {
-                for k in FluxKind::ALL {
-                    ui.selectable_value(&mut f.flux, k, label(k));
+fn feathers(
+    ui: &mut egui::Ui,
+    settings: &mut Settings,
+    state: &mut PanelState,
+    info: &PanelInfo<'_>,
+) {
+    let shown = egui::CollapsingHeader::new("Stream feathers")
+        .default_open(state.starts_open("Stream feathers", false))
+        .show(ui, |ui| {
+            let f = &mut settings.feathers;
+            ui.add_enabled(
+                info.simulated,
+                egui::Checkbox::new(&mut f.enabled, "show (retraced every frame)"),
+            );
+            if !info.simulated {
+                ui.small("needs the simulation: the lines follow the solver's fluxes");
+            }
+            let label = |k: FluxKind| match k {
+                FluxKind::Advective => "advective",
+                FluxKind::DiffusiveMean => "diffusive (mean velocity)",
+                FluxKind::DiffusiveMax => "diffusive (max velocity)",
+                FluxKind::UnifiedMean => "unified mean (total)",
+                FluxKind::UnifiedMax => "unified max velocity",
+            };
+            egui::ComboBox::from_label("flux")
+                .selected_text(label(f.flux))
+                .show_ui(ui, |ui| {
+                    for k in FluxKind::ALL {
+                        ui.selectable_value(&mut f.flux, k, label(k));
+                    }
+                });
+            ui.add(egui::Slider::new(&mut f.duration, 0.05..=4.0).text("duration s"));
+            log_slider(ui, &mut f.step, 0.001..=0.05, "step s");
+            log_slider(ui, &mut f.max_diffusive_speed, 0.001..=1.0, "v_d max m/s");
+            ui.add(egui::Slider::new(&mut f.epsilon, 0.0..=1.0).text("barb ε"));
+            log_slider(ui, &mut f.tube_radius, 0.0005..=0.02, "tube radius m");
+            ui.add(egui::Slider::new(&mut f.arrow_scale, 0.1..=5.0).text("arrow scale"));
+            ui.add(egui::Slider::new(&mut f.barb_scale, 0.1..=10.0).text("barb scale"));
+            ui.checkbox(&mut f.color_by_flux, "colour by dominant flux");
+            ui.label("seed plane (drag the handle in the view)");
+            let p = &mut f.seeds;
+            ui.horizontal(|ui| {
+                let label = ui.label("centre");
+                for c in &mut p.center {
+                    ui.add(egui::DragValue::new(c).speed(0.002))
+                        .labelled_by(label.id);
                 }
             });
-        ui.add(egui::Slider::new(&mut f.duration, 0.05..=4.0).text("duration s"));
-        log_slider(ui, &mut f.step, 0.001..=0.05, "step s");
-        log_slider(ui, &mut f.max_diffusive_speed, 0.001..=1.0, "v_d max m/s");
-        ui.add(egui::Slider::new(&mut f.epsilon, 0.0..=1.0).text("barb ε"));
-        log_slider(ui, &mut f.tube_radius, 0.0005..=0.02, "tube radius m");
-        ui.add(egui::Slider::new(&mut f.arrow_scale, 0.1..=5.0).text("arrow scale"));
-        ui.add(egui::Slider::new(&mut f.barb_scale, 0.1..=10.0).text("barb scale"));
-        ui.checkbox(&mut f.color_by_flux, "colour by dominant flux");
-        ui.label("seed plane (drag the handle in the view)");
-        let p = &mut f.seeds;
-        ui.horizontal(|ui| {
-            let label = ui.label("centre");
-            for c in &mut p.center {
-                ui.add(egui::DragValue::new(c).speed(0.002))
-                    .labelled_by(label.id);
+            ui.horizontal(|ui| {
+                let label = ui.label("normal");
+                for c in &mut p.normal {
+                    ui.add(egui::DragValue::new(c).speed(0.01).range(-1.0..=1.0))
+                        .labelled_by(label.id);
+                }
+            });
+            if p.normal.iter().all(|&c| c == 0.0) {
+                p.normal = [0.0, 0.0, 1.0];
             }
+            ui.horizontal(|ui| {
+                let label = ui.label("size");
+                for c in &mut p.size {
+                    ui.add(egui::DragValue::new(c).speed(0.002).range(0.001..=10.0))
+                        .labelled_by(label.id);
+                }
+            });
+            ui.horizontal(|ui| {
+                let label = ui.label("seeds");
+                for n in &mut p.resolution {
+                    ui.add(egui::DragValue::new(n).range(1..=256))
+                        .labelled_by(label.id);
+                }
+            });
         });
-        ui.horizontal(|ui| {
-            let label = ui.label("normal");
-            for c in &mut p.normal {
-                ui.add(egui::DragValue::new(c).speed(0.01).range(-1.0..=1.0))
-                    .labelled_by(label.id);
-            }
-        });
-        if p.normal.iter().all(|&c| c == 0.0) {
-            p.normal = [0.0, 0.0, 1.0];
-        }
-        ui.horizontal(|ui| {
-            let label = ui.label("size");
-            for c in &mut p.size {
-                ui.add(egui::DragValue::new(c).speed(0.002).range(0.001..=10.0))
-                    .labelled_by(label.id);
-            }
-        });
-        ui.horizontal(|ui| {
-            let label = ui.label("seeds");
-            for n in &mut p.resolution {
-                ui.add(egui::DragValue::new(n).range(1..=256))
-                    .labelled_by(label.id);
-            }
-        });
-    });
+    state.note_open("Stream feathers", &shown);
 }
 
 /// The seed plane's outline and a handle at its centre, drawn over the scene; dragging the
@@ -708,95 +785,102 @@ fn statistics(
     info: &PanelInfo<'_>,
     actions: &mut Vec<Action>,
 ) {
-    egui::CollapsingHeader::new("Statistics").show(ui, |ui| {
-        let fps = if info.frame_ms > 0.0 {
-            1e3 / info.frame_ms
-        } else {
-            0.0
-        };
-        ui.horizontal(|ui| {
-            ui.label(format!("{fps:.1} fps ({:.1} ms per frame)", info.frame_ms));
-            ui.checkbox(&mut settings.view.vsync, "vsync");
-        });
-        ui.add(egui::Slider::new(&mut settings.view.render_scale, 0.25..=1.0).text("render scale"))
+    let shown = egui::CollapsingHeader::new("Statistics")
+        .default_open(state.starts_open("Statistics", false))
+        .show(ui, |ui| {
+            let fps = if info.frame_ms > 0.0 {
+                1e3 / info.frame_ms
+            } else {
+                0.0
+            };
+            ui.horizontal(|ui| {
+                ui.label(format!("{fps:.1} fps ({:.1} ms per frame)", info.frame_ms));
+                ui.checkbox(&mut settings.view.vsync, "vsync");
+            });
+            ui.add(
+                egui::Slider::new(&mut settings.view.render_scale, 0.25..=1.0).text("render scale"),
+            )
             .on_hover_text(
                 "renders the scene smaller and scales it up, for slow GPUs (1 = as headless)",
             );
-        if info.simulated {
-            ui.label(format!("{:.0} solver steps/s", info.status.steps_per_s));
-        }
-        if info.pass_times.is_empty() {
-            ui.small(if info.timestamps {
-                "GPU pass times: waiting for the first readback"
+            if info.simulated {
+                ui.label(format!("{:.0} solver steps/s", info.status.steps_per_s));
+            }
+            ui.checkbox(&mut state.plots_open, "Plots")
+                .on_hover_text("density error, Δt, iterations, steps/s and times over the session");
+            if info.pass_times.is_empty() {
+                ui.small(if info.timestamps {
+                    "GPU pass times: waiting for the first readback"
+                } else {
+                    "GPU pass times: this adapter has no timestamp queries"
+                });
             } else {
-                "GPU pass times: this adapter has no timestamp queries"
-            });
-        } else {
-            egui::Grid::new("pass times").striped(true).show(ui, |ui| {
-                for t in info.pass_times {
-                    ui.label(t.pass);
-                    ui.label(format!("{:.2} ms", t.ms));
-                    ui.end_row();
-                }
-            });
-        }
-        if let (Some(c), true) = (info.counters, settings.render.mode.ray_cast()) {
-            let v = &settings.render.volume;
-            let b = v.bundle as u64;
-            let full = c.non_empty_cells as u64 * v.samples_per_cell as u64;
-            ui.label(format!(
-                "{} non-empty cells · {} samples ({} per ray bundle)",
-                c.non_empty_cells,
-                c.bundle_samples as u64 * b * b,
-                c.bundle_samples
-            ));
-            if full > 0 {
-                ui.label(format!(
-                    "samples vs full rate ≈ {:.1} % (D_z per non-empty cell)",
-                    100.0 * c.bundle_samples as f64 / full as f64
-                ));
-            }
-        }
-        let measurable = settings.render.mode.ray_cast();
-        if ui
-            .add_enabled(measurable, egui::Button::new("measure against full rate"))
-            .on_hover_text("renders this frame at E_I and at full rate, side by side")
-            .clicked()
-        {
-            actions.push(Action::Measure);
-        }
-        match &state.measurement {
-            Some(Ok(m)) => {
-                ui.label(format!(
-                    "E_I {:.4}: {:.1} ms vs full rate {:.1} ms, speed-up {:.2}x",
-                    m.error_tolerance, m.adaptive_ms, m.full_ms, m.speedup
-                ));
-                ui.label(format!(
-                    "samples {:.1} % · particle reads {:.1} % of full rate",
-                    100.0 * m.samples_ratio,
-                    100.0 * m.reads_ratio
-                ));
-                ui.label(format!(
-                    "error vs full rate: max {:.4}, mean {:.5}{}",
-                    m.max_error,
-                    m.mean_error,
-                    if m.error_tolerance > 0.0 && m.max_error <= m.error_tolerance {
-                        " (within E_I)"
-                    } else {
-                        ""
+                egui::Grid::new("pass times").striped(true).show(ui, |ui| {
+                    for t in info.pass_times {
+                        ui.label(t.pass);
+                        ui.label(format!("{:.2} ms", t.ms));
+                        ui.end_row();
                     }
+                });
+            }
+            if let (Some(c), true) = (info.counters, settings.render.mode.ray_cast()) {
+                let v = &settings.render.volume;
+                let b = v.bundle as u64;
+                let full = c.non_empty_cells as u64 * v.samples_per_cell as u64;
+                ui.label(format!(
+                    "{} non-empty cells · {} samples ({} per ray bundle)",
+                    c.non_empty_cells,
+                    c.bundle_samples as u64 * b * b,
+                    c.bundle_samples
                 ));
-                ui.label(format!("{} non-empty cells:", m.non_empty_cells));
-                for (class, share) in &m.class_share {
-                    ui.small(format!("  {class}: {:.1} %", 100.0 * share));
+                if full > 0 {
+                    ui.label(format!(
+                        "samples vs full rate ≈ {:.1} % (D_z per non-empty cell)",
+                        100.0 * c.bundle_samples as f64 / full as f64
+                    ));
                 }
             }
-            Some(Err(e)) => {
-                ui.colored_label(egui::Color32::LIGHT_RED, e);
+            let measurable = settings.render.mode.ray_cast();
+            if ui
+                .add_enabled(measurable, egui::Button::new("measure against full rate"))
+                .on_hover_text("renders this frame at E_I and at full rate, side by side")
+                .clicked()
+            {
+                actions.push(Action::Measure);
             }
-            None => {}
-        }
-    });
+            match &state.measurement {
+                Some(Ok(m)) => {
+                    ui.label(format!(
+                        "E_I {:.4}: {:.1} ms vs full rate {:.1} ms, speed-up {:.2}x",
+                        m.error_tolerance, m.adaptive_ms, m.full_ms, m.speedup
+                    ));
+                    ui.label(format!(
+                        "samples {:.1} % · particle reads {:.1} % of full rate",
+                        100.0 * m.samples_ratio,
+                        100.0 * m.reads_ratio
+                    ));
+                    ui.label(format!(
+                        "error vs full rate: max {:.4}, mean {:.5}{}",
+                        m.max_error,
+                        m.mean_error,
+                        if m.error_tolerance > 0.0 && m.max_error <= m.error_tolerance {
+                            " (within E_I)"
+                        } else {
+                            ""
+                        }
+                    ));
+                    ui.label(format!("{} non-empty cells:", m.non_empty_cells));
+                    for (class, share) in &m.class_share {
+                        ui.small(format!("  {class}: {:.1} %", 100.0 * share));
+                    }
+                }
+                Some(Err(e)) => {
+                    ui.colored_label(egui::Color32::LIGHT_RED, e);
+                }
+                None => {}
+            }
+        });
+    state.note_open("Statistics", &shown);
 }
 
 fn camera(
@@ -805,49 +889,59 @@ fn camera(
     state: &mut PanelState,
     actions: &mut Vec<Action>,
 ) {
-    egui::CollapsingHeader::new("Camera").show(ui, |ui| {
-        ui.small("left drag: orbit · right or middle drag, or shift+drag: pan · wheel: zoom");
-        ui.horizontal(|ui| {
-            if ui.button("reset").on_hover_text("Home").clicked() {
-                actions.push(Action::ResetCamera);
-            }
-            if ui.button("add keyframe").clicked() {
-                actions.push(Action::AddKeyframe);
-            }
-            if ui.button("clear").clicked() {
-                actions.push(Action::ClearKeyframes);
-            }
+    let shown = egui::CollapsingHeader::new("Camera")
+        .default_open(state.starts_open("Camera", false))
+        .show(ui, |ui| {
+            ui.small("left drag: orbit · right or middle drag, or shift+drag: pan · wheel: zoom");
+            ui.horizontal(|ui| {
+                if ui.button("reset").on_hover_text("Home").clicked() {
+                    actions.push(Action::ResetCamera);
+                }
+                if ui.button("add keyframe").clicked() {
+                    actions.push(Action::AddKeyframe);
+                }
+                if ui.button("clear").clicked() {
+                    actions.push(Action::ClearKeyframes);
+                }
+            });
+            let cam = &settings.camera;
+            ui.label(if let Some(f) = &cam.file {
+                format!("path: file {f}")
+            } else if !cam.keyframes.is_empty() {
+                format!(
+                    "path: {} keyframes over {:.2} s",
+                    cam.keyframes.len(),
+                    cam.keyframes.last().map_or(0.0, |k| k.time)
+                )
+            } else if cam.orbit.is_some() {
+                "path: orbit".into()
+            } else {
+                "path: default orbit".into()
+            });
+            ui.checkbox(
+                &mut settings.view.follow_path,
+                "follow the path while playing",
+            );
+            ui.horizontal(|ui| {
+                let label = ui.label("file");
+                ui.add(egui::TextEdit::singleline(&mut state.camera_file).desired_width(130.0))
+                    .labelled_by(label.id);
+                if ui.button("save").clicked() {
+                    actions.push(Action::SaveCameraPath);
+                }
+                if ui.button("load").clicked() {
+                    actions.push(Action::LoadCameraPath);
+                }
+                if ui
+                    .button("Open…")
+                    .on_hover_text("choose a camera-path file")
+                    .clicked()
+                {
+                    actions.push(Action::OpenCameraDialog);
+                }
+            });
         });
-        let cam = &settings.camera;
-        ui.label(if let Some(f) = &cam.file {
-            format!("path: file {f}")
-        } else if !cam.keyframes.is_empty() {
-            format!(
-                "path: {} keyframes over {:.2} s",
-                cam.keyframes.len(),
-                cam.keyframes.last().map_or(0.0, |k| k.time)
-            )
-        } else if cam.orbit.is_some() {
-            "path: orbit".into()
-        } else {
-            "path: default orbit".into()
-        });
-        ui.checkbox(
-            &mut settings.view.follow_path,
-            "follow the path while playing",
-        );
-        ui.horizontal(|ui| {
-            let label = ui.label("file");
-            ui.add(egui::TextEdit::singleline(&mut state.camera_file).desired_width(130.0))
-                .labelled_by(label.id);
-            if ui.button("save").clicked() {
-                actions.push(Action::SaveCameraPath);
-            }
-            if ui.button("load").clicked() {
-                actions.push(Action::LoadCameraPath);
-            }
-        });
-    });
+    state.note_open("Camera", &shown);
 }
 
 fn capture(
@@ -857,8 +951,8 @@ fn capture(
     info: &PanelInfo<'_>,
     actions: &mut Vec<Action>,
 ) {
-    egui::CollapsingHeader::new("Capture")
-        .default_open(true)
+    let shown = egui::CollapsingHeader::new("Capture")
+        .default_open(state.starts_open("Capture", true))
         .show(ui, |ui| {
             ui.horizontal(|ui| {
                 let label = ui.label("folder");
@@ -892,6 +986,9 @@ fn capture(
             if !state.ffmpeg {
                 ui.small("MP4 needs ffmpeg on PATH (not found)");
             }
+            if settings.view.record == RecordFormat::Mp4 {
+                video(ui, &mut settings.output.video);
+            }
             if let Some((to, frames)) = &info.recording {
                 ui.colored_label(
                     egui::Color32::LIGHT_RED,
@@ -915,4 +1012,31 @@ fn capture(
                 }
             });
         });
+    state.note_open("Capture", &shown);
+}
+
+/// `output.video`: the MP4's encoder, quality and clock.
+fn video(ui: &mut egui::Ui, v: &mut VideoSettings) {
+    egui::ComboBox::from_label("codec")
+        .selected_text(v.codec.name())
+        .show_ui(ui, |ui| {
+            for c in VideoCodec::ALL {
+                ui.selectable_value(&mut v.codec, c, c.name());
+            }
+        })
+        .response
+        .on_hover_text("lossless keeps stream feathers' thin colour lines exact (large files)");
+    ui.add_enabled(
+        v.codec != VideoCodec::Lossless,
+        egui::Slider::new(&mut v.crf, 0..=51).text("crf (lower = better)"),
+    );
+    ui.checkbox(&mut v.yuv444, "full colour (yuv444)")
+        .on_hover_text("4:4:4 keeps one-pixel colour lines; fewer players take it");
+    ui.horizontal(|ui| {
+        ui.label("clock");
+        ui.radio_value(&mut v.clock, VideoClock::Simulated, "simulated")
+            .on_hover_text("frame n shows scene time n / fps: plays at scene speed");
+        ui.radio_value(&mut v.clock, VideoClock::Real, "real")
+            .on_hover_text("frame n shows what the screen showed n / fps after the start");
+    });
 }
