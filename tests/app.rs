@@ -623,12 +623,20 @@ fn user_scenes_join_the_picker() {
     replay::save_scene(&scenes.join("b.toml"), &s).unwrap();
     std::fs::write(scenes.join("a.toml"), "nonsense = 1\n").unwrap();
     std::fs::write(scenes.join("readme.txt"), "not a scene").unwrap();
+    // More files than two, so a listing in directory order would hardly come out sorted.
+    for name in ["m", "e", "z", "c", "x", "g"] {
+        std::fs::copy(scenes.join("b.toml"), scenes.join(format!("{name}.toml"))).unwrap();
+    }
     let dirs = sphlux::app::files::scene_dirs(Some(dir.path()));
     assert_eq!(dirs[1], scenes);
     let listed = sphlux::app::files::user_scenes(&dirs[1..]);
     let names: Vec<&str> = listed.iter().map(|(n, _)| n.as_str()).collect();
-    assert_eq!(names.len(), 2, "{listed:?}");
-    assert!(names[0].ends_with("a.toml") && names[1].ends_with("b.toml"));
+    assert_eq!(names.len(), 8, "{listed:?}");
+    let stems: Vec<&str> = names
+        .iter()
+        .map(|n| n.rsplit('/').next().unwrap().trim_end_matches(".toml"))
+        .collect();
+    assert_eq!(stems, ["a", "b", "c", "e", "g", "m", "x", "z"], "sorted");
     assert!(listed[0].1.starts_with("does not load"), "{listed:?}");
     assert_eq!(listed[1].1, "my own drop");
 }

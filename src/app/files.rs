@@ -13,7 +13,7 @@ use crate::scene::LoadedScene;
 /// A file the window can use.
 pub enum Opened {
     /// A scene file (or a `run.json` that `scene::load` replays).
-    Scene(LoadedScene),
+    Scene(Box<LoadedScene>),
     /// A camera-path file.
     CameraPath(CameraPath),
 }
@@ -44,10 +44,10 @@ pub fn open(file: &Path) -> Result<Opened, String> {
     };
     match ext.as_str() {
         "json" => crate::scene::load(name)
-            .map(Opened::Scene)
+            .map(|s| Opened::Scene(Box::new(s)))
             .map_err(|e| format!("{shown} is not a scene sphlux can replay: {e}")),
         "toml" => match crate::scene::load(name) {
-            Ok(s) => Ok(Opened::Scene(s)),
+            Ok(s) => Ok(Opened::Scene(Box::new(s))),
             Err(as_scene) => match crate::scene::load_camera_path(name, None) {
                 Ok(p) => Ok(Opened::CameraPath(p)),
                 Err(as_path) => Err(format!(

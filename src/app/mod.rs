@@ -414,7 +414,7 @@ fn open_file(
 ) -> anyhow::Result<()> {
     match files::open(file) {
         Ok(files::Opened::Scene(loaded)) => {
-            if use_scene(st, settings, scene, path, loaded)? {
+            if use_scene(st, settings, scene, path, *loaded)? {
                 st.gui.panel.scene_choice = file.display().to_string();
                 note_recent(st, file);
             }
