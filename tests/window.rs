@@ -285,3 +285,54 @@ fn video_codecs_probe_as_asked() {
         assert!(full.contains(want), "yuv444: {want} missing in\n{full}");
     }
 }
+
+/// Runs the window under Xvfb on `tiny` with `config` as SPHLUX_CONFIG_DIR until its first
+/// screenshot; returns the screenshot's size and the log.
+fn window_size_with_memory(dir: &Path, config: &Path) -> ((u32, u32), String) {
+    assert!(
+        have("xvfb-run"),
+        "xvfb-run is missing: apt-get install -y xvfb xauth (.ci/run does)"
+    );
+    let shot = dir.join("shot.png");
+    let _ = std::fs::remove_file(&shot);
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x720x24"])
+        .arg(env!("CARGO_BIN_EXE_sphlux"))
+        .args(["--scene", "tiny", "--set", "view.playing=false"])
+        .args(["--screenshot-after", "2", "--exit", "--screenshot"])
+        .arg(&shot)
+        .env("SPHLUX_CONFIG_DIR", config)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "the window run failed:\n{log}");
+    let img = image::open(&shot).unwrap_or_else(|e| panic!("no screenshot ({e}):\n{log}"));
+    ((img.width(), img.height()), log)
+}
+
+/// Without a usable `--size` (tiny's is 64×64) the window opens at the size it had last
+/// time; a corrupt memory file is ignored with a warning (and rewritten), never an error.
+#[test]
+fn window_reopens_at_the_remembered_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("config");
+    std::fs::create_dir_all(&config).unwrap();
+    std::fs::write(
+        config.join("window.json"),
+        r#"{"window": {"position": null, "size": [800, 608]}}"#,
+    )
+    .unwrap();
+    let (size, log) = window_size_with_memory(dir.path(), &config);
+    assert_eq!(size, (800, 608), "not the remembered size:\n{log}");
+    std::fs::write(config.join("window.json"), "{ broken").unwrap();
+    let (size, log) = window_size_with_memory(dir.path(), &config);
+    // tiny's 64×64 output makes no window: the default window size.
+    assert_eq!(size, (1280, 720), "the default window size:\n{log}");
+    assert!(
+        log.contains("ignoring the remembered window state"),
+        "{log}"
+    );
+    let rewritten = std::fs::read_to_string(config.join("window.json")).unwrap();
+    assert!(rewritten.contains("1280"), "{rewritten}");
+}

@@ -149,15 +149,17 @@ struct WindowState {
 
 impl App {
     fn init(&mut self, event_loop: &ActiveEventLoop) -> anyhow::Result<WindowState> {
-        // The output size (`--size`, or the scene's) where it makes a usable window; else,
-        // at the default output size, the size and place of the last window, else 1280×720.
+        // An output size (`--size`, or the scene's) that makes a usable window and is not the
+        // default; else the size and place of the last window; else the output size where
+        // usable, else 1280×720.
         let o = &self.settings.output;
         let default = crate::settings::OutputSettings::default();
-        let sized = (o.width, o.height) != (default.width, default.height);
-        let last = self.memory.window.filter(|_| !sized);
+        let usable = o.width >= 640 && o.height >= 400;
+        let asked = usable && (o.width, o.height) != (default.width, default.height);
+        let last = self.memory.window.filter(|_| !asked);
         let (w, h) = if let Some(p) = last {
             (p.size[0].max(320), p.size[1].max(240))
-        } else if o.width >= 640 && o.height >= 400 {
+        } else if usable {
             (o.width, o.height)
         } else {
             (1280, 720)
