@@ -336,3 +336,57 @@ fn window_reopens_at_the_remembered_size() {
     let rewritten = std::fs::read_to_string(config.join("window.json")).unwrap();
     assert!(rewritten.contains("1280"), "{rewritten}");
 }
+
+/// An ffmpeg without the chosen encoder: the run stops before any frame, with a message
+/// naming the codec and the encoder (a stand-in ffmpeg that lists only libx264).
+#[cfg(unix)]
+#[test]
+fn a_missing_encoder_is_said_before_the_run() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let bin = dir.path().join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let fake = bin.join("ffmpeg");
+    std::fs::write(
+        &fake,
+        "#!/bin/sh\nif [ \"$1\" = -version ]; then echo 'ffmpeg version 0'; exit 0; fi\n\
+         echo 'Encoders:'; echo ' V....D libx264   H.264'; exit 0\n",
+    )
+    .unwrap();
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let video = dir.path().join("x.mp4");
+    let out = Command::new(env!("CARGO_BIN_EXE_sphlux"))
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env("PATH", path)
+        .args(["--headless", "--scene", "tiny", "--frames", "2"])
+        .args(["--set", "output.video.codec=\"libx265\""])
+        .arg("--out")
+        .arg(dir.path().join("frames"))
+        .arg("--video")
+        .arg(&video)
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    // Exit code 5 (output) once main maps errors through `exit::code_of` (the cli branch);
+    // src/video.rs tests that classification.
+    assert!(!out.status.success(), "{log}");
+    assert!(
+        log.contains("output.video.codec = \"libx265\"") && log.contains("libx265 encoder"),
+        "{log}"
+    );
+    assert!(!video.exists());
+    let frames = std::fs::read_dir(dir.path().join("frames"))
+        .map(|d| {
+            d.flatten()
+                .filter(|e| e.path().extension().is_some_and(|x| x == "png"))
+                .count()
+        })
+        .unwrap_or(0);
+    assert_eq!(frames, 0, "frames rendered before the encoder check");
+}
