@@ -393,15 +393,6 @@ mod tests {
     }
 
     #[test]
-    fn a_missing_encoder_is_an_output_failure() {
-        let e = anyhow::Error::from(VideoError::NoEncoder {
-            codec: "libx265",
-            encoder: "libx265",
-        });
-        assert_eq!(crate::exit::code_of(&e), crate::exit::OUTPUT);
-    }
-
-    #[test]
     fn encoder_arguments_follow_the_settings() {
         let mut s = VideoSettings::default();
         let args = encoder_args(&s).join(" ");

@@ -374,8 +374,13 @@ fn a_missing_encoder_is_said_before_the_run() {
         .unwrap();
     let log = String::from_utf8_lossy(&out.stderr);
     // Exit code 5 (output) once main maps errors through `exit::code_of` (the cli branch);
-    // src/video.rs tests that classification.
+    // the classification itself is checked here.
     assert!(!out.status.success(), "{log}");
+    let e = anyhow::Error::from(sphlux::video::VideoError::NoEncoder {
+        codec: "libx265",
+        encoder: "libx265",
+    });
+    assert_eq!(sphlux::exit::code_of(&e), sphlux::exit::OUTPUT);
     assert!(
         log.contains("output.video.codec = \"libx265\"") && log.contains("libx265 encoder"),
         "{log}"
