@@ -395,3 +395,57 @@ fn a_missing_encoder_is_said_before_the_run() {
         .unwrap_or(0);
     assert_eq!(frames, 0, "frames rendered before the encoder check");
 }
+
+/// A window recording on the simulated clock: frames are repeated or dropped so that frame n
+/// of the MP4 shows scene time n / fps (here 10 fps, lossless so colours decode exactly):
+/// two frames at t = 0 (paused: the newer wins), one at 0.1 s held until the one at 0.4 s.
+#[test]
+fn window_recording_frames_follow_the_simulated_clock() {
+    use sphlux::app::capture::{Recorder, Stamp};
+    use sphlux::settings::{RecordFormat, VideoCodec, VideoSettings};
+    assert!(
+        have("ffmpeg"),
+        "ffmpeg is missing: apt-get install -y ffmpeg (.ci/run does)"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let video = VideoSettings {
+        codec: VideoCodec::Lossless,
+        ..Default::default()
+    };
+    let size = (32, 32);
+    let mut rec = Recorder::start(dir.path(), RecordFormat::Mp4, size, 10.0, &video).unwrap();
+    let colours = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255]];
+    for (colour, t) in colours.iter().zip([0.0, 0.0, 0.1, 0.4]) {
+        let [r, g, b] = *colour;
+        let frame = image::RgbaImage::from_pixel(size.0, size.1, image::Rgba([r, g, b, 255]));
+        assert!(rec.push(frame, Stamp::now(t)));
+    }
+    let file = rec.target.clone();
+    let said = rec.finish().unwrap();
+    assert!(said.contains("4 drawn frames as 5 video frames"), "{said}");
+    let raw = Command::new("ffmpeg")
+        .args(["-v", "error", "-i"])
+        .arg(&file)
+        .args(["-f", "rawvideo", "-pix_fmt", "rgb24", "-"])
+        .output()
+        .unwrap();
+    assert!(
+        raw.status.success(),
+        "{}",
+        String::from_utf8_lossy(&raw.stderr)
+    );
+    let frame_bytes = 32 * 32 * 3;
+    let shown: Vec<[u8; 3]> = raw
+        .stdout
+        .chunks(frame_bytes)
+        .map(|f| [f[0], f[1], f[2]])
+        .collect();
+    let expected = [colours[1], colours[2], colours[2], colours[2], colours[3]];
+    assert_eq!(shown.len(), expected.len(), "{shown:?}");
+    for (got, want) in shown.iter().zip(expected) {
+        assert!(
+            got.iter().zip(want).all(|(a, b)| a.abs_diff(b) <= 3),
+            "frames {shown:?}, expected {expected:?}"
+        );
+    }
+}
