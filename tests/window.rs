@@ -76,6 +76,7 @@ fn window_screenshot(render_scale: f32) {
         .args(["--screenshot-after", "5", "--exit", "--screenshot"])
         .arg(&shot)
         .current_dir(dir.path())
+        .env("SPHLUX_CONFIG_DIR", dir.path().join("config"))
         .output()
         .unwrap();
     let log = String::from_utf8_lossy(&out.stderr);
@@ -113,6 +114,15 @@ fn window_screenshot(render_scale: f32) {
     assert!(
         fluid > 0.02,
         "no fluid in the view ({fluid:.4} of its pixels colourful)"
+    );
+    // The window remembers its size for the next run (in SPHLUX_CONFIG_DIR, not the home).
+    let memory = std::fs::read_to_string(dir.path().join("config/window.json"))
+        .unwrap_or_else(|e| panic!("no remembered window state ({e}):\n{log}"));
+    let memory: serde_json::Value = serde_json::from_str(&memory).unwrap();
+    assert_eq!(
+        memory["window"]["size"],
+        serde_json::json!([1024, 576]),
+        "{memory}"
     );
     // The panels say what they show.
     assert!(
@@ -191,4 +201,251 @@ fn headless_video_is_a_playable_mp4() {
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .collect();
     assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
+}
+
+/// Runs `sphlux --headless` on `tiny` into `DIR/NAME.mp4` with `--set` overrides and returns
+/// ffprobe's `key=value` lines for the video stream.
+fn probe_video(dir: &Path, name: &str, sets: &[&str]) -> String {
+    assert!(
+        have("ffmpeg"),
+        "ffmpeg is missing: apt-get install -y ffmpeg (.ci/run does)"
+    );
+    let video = dir.join(format!("{name}.mp4"));
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_sphlux"));
+    cmd.env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .args([
+            "--headless",
+            "--scene",
+            "tiny",
+            "--frames",
+            "3",
+            "--size",
+            "64x48",
+        ])
+        .arg("--out")
+        .arg(dir.join(format!("{name}_frames")))
+        .arg("--video")
+        .arg(&video);
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    let out = cmd.output().unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{sets:?} failed:\n{log}");
+    let probe = Command::new("ffprobe")
+        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+        .args([
+            "-show_entries",
+            "stream=codec_name,codec_tag_string,pix_fmt,profile,nb_read_frames",
+        ])
+        .args(["-of", "default=noprint_wrappers=1"])
+        .arg(&video)
+        .output()
+        .unwrap();
+    assert!(
+        probe.status.success(),
+        "ffprobe rejects {name}: {}",
+        String::from_utf8_lossy(&probe.stderr)
+    );
+    String::from_utf8_lossy(&probe.stdout).into_owned()
+}
+
+/// `output.video`: HEVC tagged hvc1 (QuickTime plays only that tag), lossless H.264 in full
+/// 4:4:4 colour, and the yuv444 option on plain libx264.
+#[test]
+fn video_codecs_probe_as_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let hevc = probe_video(dir.path(), "hevc", &["output.video.codec=\"libx265\""]);
+    for want in [
+        "codec_name=hevc",
+        "codec_tag_string=hvc1",
+        "pix_fmt=yuv420p",
+        "nb_read_frames=3",
+    ] {
+        assert!(hevc.contains(want), "libx265: {want} missing in\n{hevc}");
+    }
+    let lossless = probe_video(dir.path(), "lossless", &["output.video.codec=\"lossless\""]);
+    for want in [
+        "codec_name=h264",
+        "pix_fmt=yuv444p",
+        "profile=High 4:4:4 Predictive",
+    ] {
+        assert!(
+            lossless.contains(want),
+            "lossless: {want} missing in\n{lossless}"
+        );
+    }
+    let full = probe_video(
+        dir.path(),
+        "yuv444",
+        &["output.video.yuv444=true", "output.video.crf=30"],
+    );
+    for want in ["codec_name=h264", "pix_fmt=yuv444p"] {
+        assert!(full.contains(want), "yuv444: {want} missing in\n{full}");
+    }
+}
+
+/// Runs the window under Xvfb on `tiny` with `config` as SPHLUX_CONFIG_DIR until its first
+/// screenshot; returns the screenshot's size and the log.
+fn window_size_with_memory(dir: &Path, config: &Path) -> ((u32, u32), String) {
+    assert!(
+        have("xvfb-run"),
+        "xvfb-run is missing: apt-get install -y xvfb xauth (.ci/run does)"
+    );
+    let shot = dir.join("shot.png");
+    let _ = std::fs::remove_file(&shot);
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x720x24"])
+        .arg(env!("CARGO_BIN_EXE_sphlux"))
+        .args(["--scene", "tiny", "--set", "view.playing=false"])
+        .args(["--screenshot-after", "2", "--exit", "--screenshot"])
+        .arg(&shot)
+        .env("SPHLUX_CONFIG_DIR", config)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "the window run failed:\n{log}");
+    let img = image::open(&shot).unwrap_or_else(|e| panic!("no screenshot ({e}):\n{log}"));
+    ((img.width(), img.height()), log)
+}
+
+/// Without a usable `--size` (tiny's is 64×64) the window opens at the size it had last
+/// time; a corrupt memory file is ignored with a warning (and rewritten), never an error.
+#[test]
+fn window_reopens_at_the_remembered_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("config");
+    std::fs::create_dir_all(&config).unwrap();
+    std::fs::write(
+        config.join("window.json"),
+        r#"{"window": {"position": null, "size": [800, 608]}}"#,
+    )
+    .unwrap();
+    let (size, log) = window_size_with_memory(dir.path(), &config);
+    assert_eq!(size, (800, 608), "not the remembered size:\n{log}");
+    std::fs::write(config.join("window.json"), "{ broken").unwrap();
+    let (size, log) = window_size_with_memory(dir.path(), &config);
+    // tiny's 64×64 output makes no window: the default window size.
+    assert_eq!(size, (1280, 720), "the default window size:\n{log}");
+    assert!(
+        log.contains("ignoring the remembered window state"),
+        "{log}"
+    );
+    let rewritten = std::fs::read_to_string(config.join("window.json")).unwrap();
+    assert!(rewritten.contains("1280"), "{rewritten}");
+}
+
+/// An ffmpeg without the chosen encoder: the run stops before any frame, with a message
+/// naming the codec and the encoder (a stand-in ffmpeg that lists only libx264).
+#[cfg(unix)]
+#[test]
+fn a_missing_encoder_is_said_before_the_run() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let bin = dir.path().join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let fake = bin.join("ffmpeg");
+    std::fs::write(
+        &fake,
+        "#!/bin/sh\nif [ \"$1\" = -version ]; then echo 'ffmpeg version 0'; exit 0; fi\n\
+         echo 'Encoders:'; echo ' V....D libx264   H.264'; exit 0\n",
+    )
+    .unwrap();
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let video = dir.path().join("x.mp4");
+    let out = Command::new(env!("CARGO_BIN_EXE_sphlux"))
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env("PATH", path)
+        .args(["--headless", "--scene", "tiny", "--frames", "2"])
+        .args(["--set", "output.video.codec=\"libx265\""])
+        .arg("--out")
+        .arg(dir.path().join("frames"))
+        .arg("--video")
+        .arg(&video)
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    // Exit code 5 (output) once main maps errors through `exit::code_of` (the cli branch);
+    // the classification itself is checked here.
+    assert!(!out.status.success(), "{log}");
+    let e = anyhow::Error::from(sphlux::video::VideoError::NoEncoder {
+        codec: "libx265",
+        encoder: "libx265",
+    });
+    assert_eq!(sphlux::exit::code_of(&e), sphlux::exit::OUTPUT);
+    assert!(
+        log.contains("output.video.codec = \"libx265\"") && log.contains("libx265 encoder"),
+        "{log}"
+    );
+    assert!(!video.exists());
+    let frames = std::fs::read_dir(dir.path().join("frames"))
+        .map(|d| {
+            d.flatten()
+                .filter(|e| e.path().extension().is_some_and(|x| x == "png"))
+                .count()
+        })
+        .unwrap_or(0);
+    assert_eq!(frames, 0, "frames rendered before the encoder check");
+}
+
+/// A window recording on the simulated clock: frames are repeated or dropped so that frame n
+/// of the MP4 shows scene time n / fps (here 10 fps, lossless so colours decode exactly):
+/// two frames at t = 0 (paused: the newer wins), one at 0.1 s held until the one at 0.4 s.
+#[test]
+fn window_recording_frames_follow_the_simulated_clock() {
+    use sphlux::app::capture::{Recorder, Stamp};
+    use sphlux::settings::{RecordFormat, VideoCodec, VideoSettings};
+    assert!(
+        have("ffmpeg"),
+        "ffmpeg is missing: apt-get install -y ffmpeg (.ci/run does)"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let video = VideoSettings {
+        codec: VideoCodec::Lossless,
+        ..Default::default()
+    };
+    let size = (32, 32);
+    let mut rec = Recorder::start(dir.path(), RecordFormat::Mp4, size, 10.0, &video).unwrap();
+    let colours = [[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255]];
+    for (colour, t) in colours.iter().zip([0.0, 0.0, 0.1, 0.4]) {
+        let [r, g, b] = *colour;
+        let frame = image::RgbaImage::from_pixel(size.0, size.1, image::Rgba([r, g, b, 255]));
+        assert!(rec.push(frame, Stamp::now(t)));
+    }
+    let file = rec.target.clone();
+    let said = rec.finish().unwrap();
+    assert!(said.contains("4 drawn frames as 5 video frames"), "{said}");
+    let raw = Command::new("ffmpeg")
+        .args(["-v", "error", "-i"])
+        .arg(&file)
+        .args(["-f", "rawvideo", "-pix_fmt", "rgb24", "-"])
+        .output()
+        .unwrap();
+    assert!(
+        raw.status.success(),
+        "{}",
+        String::from_utf8_lossy(&raw.stderr)
+    );
+    let frame_bytes = 32 * 32 * 3;
+    let shown: Vec<[u8; 3]> = raw
+        .stdout
+        .chunks(frame_bytes)
+        .map(|f| [f[0], f[1], f[2]])
+        .collect();
+    let expected = [colours[1], colours[2], colours[2], colours[2], colours[3]];
+    assert_eq!(shown.len(), expected.len(), "{shown:?}");
+    for (got, want) in shown.iter().zip(expected) {
+        assert!(
+            got.iter().zip(want).all(|(a, b)| a.abs_diff(b) <= 3),
+            "frames {shown:?}, expected {expected:?}"
+        );
+    }
 }
