@@ -373,9 +373,7 @@ fn a_missing_encoder_is_said_before_the_run() {
         .output()
         .unwrap();
     let log = String::from_utf8_lossy(&out.stderr);
-    // Exit code 5 (output) once main maps errors through `exit::code_of` (the cli branch);
-    // the classification itself is checked here.
-    assert!(!out.status.success(), "{log}");
+    assert_eq!(out.status.code(), Some(5), "{log}");
     let e = anyhow::Error::from(sphlux::video::VideoError::NoEncoder {
         codec: "libx265",
         encoder: "libx265",

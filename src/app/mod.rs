@@ -180,7 +180,10 @@ impl App {
             .first()
             .copied()
             .ok_or_else(|| {
-                anyhow::anyhow!("the window surface supports no formats on this adapter")
+                // A GPU failure (exit code 3), not an input error.
+                crate::gpu::GpuError::Runtime(
+                    "the window surface supports no formats on this adapter".into(),
+                )
             })?
             .remove_srgb_suffix();
         // The canvas holds sRGB bytes; an sRGB view of the surface takes them unchanged.
@@ -528,7 +531,12 @@ fn redraw(
             WriterNews::Close => return Ok(false),
             WriterNews::Failed(e) => {
                 st.gui.panel.say(format!("error: {e}"));
-                anyhow::bail!("{e}");
+                // Keep the cause's type so the exit code says "output failure" (5).
+                return Err(match e {
+                    capture::CaptureError::Output(o) => anyhow::Error::new(o),
+                    capture::CaptureError::Video(v) => anyhow::Error::new(v),
+                    other => anyhow::Error::new(std::io::Error::other(other.to_string())),
+                });
             }
         }
     }

@@ -96,9 +96,13 @@ impl SurfaceState {
                 None
             }
             wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => None,
-            other => anyhow::bail!(
-                "cannot draw to the window: {other:?}. Update the GPU driver or run with --headless."
-            ),
+            other => {
+                return Err(crate::gpu::GpuError::Runtime(format!(
+                    "cannot draw to the window: {other:?}. Update the GPU driver or run with \
+                     --headless."
+                ))
+                .into())
+            }
         })
     }
 
