@@ -1,5 +1,8 @@
-//! Headless output: the camera path rendered frame by frame to `DIR/frame_NNNNN.png`, plus
-//! `DIR/run.json` (status, scene, settings after overrides, adapter, per-frame times).
+//! Headless output: the camera path rendered frame by frame to `DIR/frame_NNNNN.png` (named by
+//! `output.pattern`; `output.frame_start..=frame_end` every `frame_step`th frame, the others
+//! simulated only), plus `DIR/run.json` (status, exit code, UTC start and end, commit, scene,
+//! settings after overrides, adapter, per-frame times) and `DIR/scene.toml` (the settings as a
+//! scene file that replays the run).
 //!
 //! The output folder (and the export folder) belong to this run while it lasts
 //! ([`OutputFolder`]: a lock, and a manifest of what the run writes). `run.json` is written when
@@ -16,11 +19,12 @@ use serde::Serialize;
 use crate::camera::CameraPath;
 use crate::gpu::{GpuContext, GpuOptions, PassTiming};
 use crate::interrupt::{self, Interrupted};
+use crate::output::provenance::{git_commit, rfc3339_utc};
 use crate::output::{write_atomic, write_png_atomic, Cleanup, Manifest, OutputFolder, Sequence};
 use crate::render::{OffscreenTarget, OFFSCREEN_FORMAT};
 use crate::runtime::Runtime;
 use crate::scene::LoadedScene;
-use crate::settings::Warning;
+use crate::settings::{FramePattern, FrameRange, SettingsError, Warning};
 use crate::sim::gpu::AdvanceStats;
 use crate::ui::{PanelInfo, PanelState, SimStatus, UiOverlay};
 
@@ -53,18 +57,48 @@ pub enum RunStatus {
         message: String,
     },
     /// Stopped on SIGINT or SIGTERM after the frames listed.
-    Interrupted,
+    Interrupted {
+        message: String,
+    },
+}
+
+impl RunStatus {
+    /// What `--headless` exits with for this status (`None` while running).
+    pub fn exit_code(&self, error: Option<&anyhow::Error>) -> Option<u8> {
+        match self {
+            RunStatus::Running { .. } => None,
+            RunStatus::Complete => Some(crate::exit::SUCCESS),
+            RunStatus::Interrupted { .. } => Some(crate::exit::INTERRUPTED),
+            RunStatus::Failed { .. } => {
+                Some(error.map_or(crate::exit::BAD_INPUT, crate::exit::code_of))
+            }
+        }
+    }
+}
+
+/// The message of an interrupted run.
+fn interrupted_message(written: usize, planned: u32) -> String {
+    format!("interrupted (SIGINT or SIGTERM) after {written} of {planned} frames")
 }
 
 /// Contents of `run.json`.
 #[derive(Serialize, Debug, Clone)]
 pub struct RunReport {
     pub status: RunStatus,
+    /// The exit status of the run (as the process exits with it; absent while running):
+    /// 0 complete, 130 interrupted, else the code of the failure (see `crate::exit`).
+    pub exit_code: Option<u8>,
     pub sphlux_version: &'static str,
+    /// The git commit sphlux was built from (`-dirty` with changes), null when not built in a
+    /// git checkout.
+    pub git_commit: Option<&'static str>,
     /// The command line of the run.
     pub command_line: Vec<String>,
     /// Start time, seconds since 1970 (UTC).
     pub started_unix_s: u64,
+    /// Start and end time, RFC 3339 in UTC (end: null while running).
+    pub started_utc: String,
+    pub ended_utc: Option<String>,
     pub scene: String,
     pub scene_source: String,
     pub adapter: crate::gpu::AdapterSummary,
@@ -74,6 +108,12 @@ pub struct RunReport {
     pub fps: f32,
     /// Frames the run set out to render; `frames` lists those written.
     pub planned_frames: u32,
+    /// The range rendered: `frame_start`, `+ frame_step`, … ≤ `frame_end` (inclusive) of the
+    /// path's `path_frames` frames.
+    pub frame_start: u32,
+    pub frame_end: u32,
+    pub frame_step: u32,
+    pub path_frames: u32,
     pub frames: Vec<FrameRecord>,
     /// Set-ups that are valid but probably not meant, and bounded degradations on the way.
     pub warnings: Vec<Warning>,
@@ -81,7 +121,8 @@ pub struct RunReport {
     /// no sphlux run wrote left in place or overwritten (`--overwrite`).
     pub folders: std::collections::BTreeMap<String, Cleanup>,
     pub total_s: f64,
-    /// The settings tree after every override: replaying it reproduces the run.
+    /// The settings tree after every override, camera path inlined and output folders
+    /// absolute: replaying it (`sphlux DIR/run.json`, or `DIR/scene.toml`) reproduces the run.
     pub settings: serde_json::Value,
 }
 
@@ -124,11 +165,11 @@ impl Progress {
             }
         }
     }
-    fn frame_done(&self, index: u32, ms: f64) {
+    /// `done` frames of the total rendered, the last in `ms`.
+    fn frame_done(&self, done: u32, ms: f64) {
         match self {
             Progress::Bar(b) => b.inc(1),
             Progress::Lines { total, every } => {
-                let done = index + 1;
                 if done.is_multiple_of(*every) || done == *total {
                     eprintln!(
                         "frame {done}/{total} ({:.0}%), last {ms:.0} ms",
@@ -249,12 +290,16 @@ fn absolute(path: &Path) -> PathBuf {
 fn output_plan(
     out_dir: &Path,
     export_dir: Option<&Path>,
-    frames: u32,
+    pattern: &FramePattern,
+    range: FrameRange,
     video: Option<&Path>,
 ) -> Vec<(PathBuf, Manifest)> {
+    let frames = |prefix: &str, digits: u32, suffix: &str| {
+        Sequence::new(prefix, digits, suffix, range.len()).with_range(range.start, range.step)
+    };
     let mut out = Manifest {
-        sequences: vec![Sequence::new("frame_", 5, ".png", frames)],
-        files: vec!["run.json".into()],
+        sequences: vec![frames(&pattern.prefix, pattern.digits, &pattern.suffix)],
+        files: vec![REPORT_FILE.into(), SCENE_FILE.into()],
     };
     if let Some(v) = video {
         if v.parent().is_some_and(|p| absolute(p) == absolute(out_dir)) {
@@ -266,7 +311,7 @@ fn output_plan(
     let mut plan = vec![(out_dir.to_path_buf(), out)];
     if let Some(e) = export_dir {
         let vtk = Manifest {
-            sequences: vec![Sequence::new("particles_", 5, ".vtk", frames)],
+            sequences: vec![frames("particles_", 5, ".vtk")],
             files: Vec::new(),
         };
         if absolute(e) == absolute(out_dir) {
@@ -278,11 +323,26 @@ fn output_plan(
     plan
 }
 
+/// The run record's name in the output folder.
+pub const REPORT_FILE: &str = "run.json";
+/// The replayable scene file's name in the output folder.
+pub const SCENE_FILE: &str = "scene.toml";
+
 /// Logs what claiming a folder found.
 fn log_cleanup(dir: &Path, c: &Cleanup) {
     let d = dir.display();
     if !c.removed.is_empty() {
-        log::info!("{d}: removed {} files of an earlier run", c.removed.len());
+        log::info!(
+            "{d}: --overwrite: removed {} files of an earlier run",
+            c.removed.len()
+        );
+    }
+    if !c.kept.is_empty() {
+        log::info!(
+            "{d}: kept {} files of an earlier run that this run does not write (--overwrite \
+             removes them)",
+            c.kept.len()
+        );
     }
     if !c.temporary_removed.is_empty() {
         log::info!(
@@ -324,8 +384,11 @@ fn write_report(
     last: &std::sync::Mutex<Vec<u8>>,
 ) -> anyhow::Result<u64> {
     let json = serde_json::to_vec_pretty(report)?;
-    write_atomic(&dir.join("run.json"), &json)
-        .with_context(|| format!("writing {}", dir.join("run.json").display()))?;
+    let path = dir.join(REPORT_FILE);
+    write_atomic(&path, &json).map_err(|error| crate::output::OutputError::Write {
+        path: path.clone(),
+        error,
+    })?;
     let size = json.len() as u64;
     if let Ok(mut l) = last.lock() {
         *l = json;
@@ -342,10 +405,20 @@ fn forced_exit_cleanup(
     move || {
         if let Ok(bytes) = last.lock() {
             if let Ok(mut v) = serde_json::from_slice::<serde_json::Value>(&bytes) {
-                v["status"] = serde_json::json!({ "state": "interrupted" });
+                let written = v["frames"].as_array().map_or(0, Vec::len);
+                let planned = v["planned_frames"].as_u64().unwrap_or(0) as u32;
+                v["status"] = serde_json::json!({
+                    "state": "interrupted",
+                    "message": format!(
+                        "{}; stopped at once by a second signal",
+                        interrupted_message(written, planned)
+                    ),
+                });
+                v["exit_code"] = crate::exit::INTERRUPTED.into();
+                v["ended_utc"] = rfc3339_utc(std::time::SystemTime::now()).into();
                 if let Ok(json) = serde_json::to_vec_pretty(&v) {
                     let _ = crate::output::write_atomic_tagged(
-                        &dirs[0].join("run.json"),
+                        &dirs[0].join(REPORT_FILE),
                         &json,
                         "forced",
                     );
@@ -358,6 +431,33 @@ fn forced_exit_cleanup(
     }
 }
 
+/// The work of frames simulated but not rendered, added to the next rendered frame's.
+fn accumulate(into: &mut Option<AdvanceStats>, next: Option<AdvanceStats>) {
+    *into = match (into.take(), next) {
+        (Some(a), Some(b)) => Some(AdvanceStats {
+            steps: a.steps + b.steps,
+            iterations: a.iterations + b.iterations,
+            capped_steps: a.capped_steps + b.capped_steps,
+            ..b
+        }),
+        (a, b) => b.or(a),
+    };
+}
+
+/// The frame range out of the path's `count` frames; a range past the end names the field.
+fn frame_range(scene: &LoadedScene, count: u32) -> Result<FrameRange, SettingsError> {
+    scene
+        .settings
+        .output
+        .frame_range(count)
+        .map_err(|inv| SettingsError::Invalid {
+            file: scene.source.clone(),
+            pos: None,
+            field: Some(inv.path),
+            message: inv.message,
+        })
+}
+
 /// [`run`] with `--ui`, `--video` and `--overwrite`.
 pub fn run_with(
     scene: &LoadedScene,
@@ -366,7 +466,8 @@ pub fn run_with(
     extras: &HeadlessExtras,
 ) -> anyhow::Result<RunReport> {
     let started = Instant::now();
-    let started_unix_s = std::time::SystemTime::now()
+    let started_at = std::time::SystemTime::now();
+    let started_unix_s = started_at
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
     interrupt::install();
@@ -374,7 +475,18 @@ pub fn run_with(
     let out_dir = PathBuf::from(&settings.output.dir);
     let export_dir = (!settings.output.export_dir.is_empty() && settings.simulation.enabled)
         .then(|| PathBuf::from(&settings.output.export_dir));
-    let frames = frame_count(scene, path);
+    let path_frames = frame_count(scene, path);
+    let range = frame_range(scene, path_frames)?;
+    let frames = range.len();
+    let pattern = FramePattern::parse(&settings.output.pattern).map_err(|message| {
+        SettingsError::Invalid {
+            file: scene.source.clone(),
+            pos: None,
+            field: Some("output.pattern".into()),
+            message,
+        }
+    })?;
+    let replay = crate::scene::replay::replayable(settings, path);
     let (width, height) = (settings.output.width, settings.output.height);
     let warnings = settings.warnings();
     for w in &warnings {
@@ -387,7 +499,8 @@ pub fn run_with(
     for (dir, plan) in output_plan(
         &out_dir,
         export_dir.as_deref(),
-        frames,
+        &pattern,
+        range,
         extras.video.as_deref(),
     ) {
         folders.push(OutputFolder::claim(&dir, plan, extras.overwrite)?);
@@ -402,8 +515,16 @@ pub fn run_with(
             settings.name
         );
     }
+    let which = if frames == path_frames {
+        String::new()
+    } else {
+        format!(
+            " (frames {}..={} every {} of {path_frames})",
+            range.start, range.end, range.step
+        )
+    };
     log::info!(
-        "scene \"{}\": {particle_count} particles, {frames} frames at {width}x{height} → {}",
+        "scene \"{}\": {particle_count} particles, {frames} frames{which} at {width}x{height} → {}",
         settings.name,
         out_dir.display()
     );
@@ -429,14 +550,18 @@ pub fn run_with(
         return Err(Interrupted.into());
     }
 
-    // The run starts: the folders are cleaned of the earlier run's files, run.json says so.
+    // The run starts: the folders are cleaned of temporary files, run.json says so.
     let mut report = RunReport {
         status: RunStatus::Running {
             pid: std::process::id(),
         },
+        exit_code: None,
         sphlux_version: env!("CARGO_PKG_VERSION"),
+        git_commit: git_commit(),
         command_line: std::env::args().collect(),
         started_unix_s,
+        started_utc: rfc3339_utc(started_at),
+        ended_utc: None,
         scene: settings.name.clone(),
         scene_source: scene.source.clone(),
         adapter: ctx.summary.clone(),
@@ -445,11 +570,15 @@ pub fn run_with(
         height,
         fps: settings.output.fps,
         planned_frames: frames,
+        frame_start: range.start,
+        frame_end: range.end,
+        frame_step: range.step,
+        path_frames,
         frames: Vec::with_capacity(frames as usize),
         warnings,
         folders: Default::default(),
         total_s: 0.0,
-        settings: serde_json::to_value(settings)?,
+        settings: serde_json::to_value(&replay)?,
     };
     for f in &mut folders {
         let cleanup = f.begin()?.clone();
@@ -474,28 +603,49 @@ pub fn run_with(
     let _forced = interrupt::on_forced_exit(forced_exit_cleanup(swept, last_json.clone()));
 
     let mut rendered = || -> anyhow::Result<()> {
+        let scene_file = out_dir.join(SCENE_FILE);
+        let header = format!(
+            "The settings of a sphlux headless run of \"{}\" ({}), camera path inlined.\n\
+             Replay: sphlux --headless {} --out DIR",
+            settings.name,
+            scene.source,
+            scene_file.display()
+        );
+        let text = crate::scene::replay::scene_file(&replay, &header)
+            .context("writing the settings as a scene file")?;
+        crate::output::write_file(&scene_file, text.as_bytes())?;
         let mut video = match &extras.video {
+            // Only rendered frames are in the video: its clock runs `frame_step` times slower.
             Some(p) => Some(crate::video::VideoEncoder::start(
                 p,
                 (width, height),
-                settings.output.fps,
+                settings.output.fps / range.step as f32,
             )?),
             None => None,
         };
         let progress = Progress::new(frames);
         let mut last_write = Instant::now();
-        for index in 0..frames {
+        let mut simulation = None;
+        for index in 0..=range.end {
             if interrupt::requested() {
                 return Err(Interrupted.into());
             }
             let t0 = Instant::now();
             let time_s = index as f32 / settings.output.fps;
-            let camera = path.camera_at(time_s);
-            let simulation = runtime.advance_to_frame(&ctx, settings, index)?;
+            // Every frame is simulated (the solver reaches each frame's time as in a full
+            // run), so a frame's image is the same whatever range renders it.
+            accumulate(
+                &mut simulation,
+                runtime.advance_to_frame(&ctx, settings, index)?,
+            );
             if let Some(s) = runtime.solver_mut() {
                 // Logged by the solver; kept here for run.json.
                 report.warnings.extend(s.take_warnings());
             }
+            if !range.contains(index) {
+                continue;
+            }
+            let camera = path.camera_at(time_s);
             if let (Some(dir), Some(s)) = (&export_dir, runtime.solver()) {
                 let snap = s.snapshot(&ctx)?;
                 let title = format!("sphlux {} t={time_s:.4}s", settings.name);
@@ -529,20 +679,21 @@ pub fn run_with(
             }
             let gpu_times = runtime.timer.read(&ctx);
             ctx.check_errors()?;
-            let file = format!("frame_{index:05}.png");
+            let file = pattern.name(index);
             write_png_atomic(&out_dir.join(&file), &image)?;
             let wall_ms = t0.elapsed().as_secs_f64() * 1e3;
-            progress.frame_done(index, wall_ms);
+            let done = report.frames.len() as u32 + 1;
+            progress.frame_done(done, wall_ms);
             report.frames.push(FrameRecord {
                 index,
                 file,
                 time_s,
                 wall_ms,
                 gpu: gpu_times,
-                simulation,
+                simulation: simulation.take(),
             });
             // The record follows the frames, at most once a second.
-            if last_write.elapsed().as_secs_f64() >= 1.0 && index + 1 < frames {
+            if last_write.elapsed().as_secs_f64() >= 1.0 && done < frames {
                 report.total_s = started.elapsed().as_secs_f64();
                 let size = write_report(&out_dir, &report, &last_json)?;
                 folders[0].reserve(size);
@@ -556,14 +707,26 @@ pub fn run_with(
         }
         Ok(())
     };
-    let result = rendered();
+    let mut result = rendered();
+    if let Err(e) = &result {
+        // A child that got the terminal's Ctrl+C too (ffmpeg) fails the run on the way out:
+        // the signal is the cause.
+        if !is_interrupted(e) && interrupt::requested() {
+            log::debug!("after an interrupt: {e:#}");
+            result = Err(Interrupted.into());
+        }
+    }
     report.status = match &result {
         Ok(()) => RunStatus::Complete,
-        Err(e) if is_interrupted(e) => RunStatus::Interrupted,
+        Err(e) if is_interrupted(e) => RunStatus::Interrupted {
+            message: interrupted_message(report.frames.len(), frames),
+        },
         Err(e) => RunStatus::Failed {
             message: format!("{e:#}"),
         },
     };
+    report.exit_code = report.status.exit_code(result.as_ref().err());
+    report.ended_utc = Some(rfc3339_utc(std::time::SystemTime::now()));
     report.total_s = started.elapsed().as_secs_f64();
     // On a full disk this frees the room for the record.
     folders[0].release_reserve();

@@ -1,13 +1,15 @@
-//! An output folder belongs to one run at a time and holds what one run wrote.
+//! An output folder belongs to one run at a time, and holds what sphlux runs wrote there.
 //!
 //! - **Lock**: `.sphlux.lock` holds the pid of the run writing the folder. It is made atomically
 //!   (a hard link of a finished file, so nobody reads a half-written pid), removed when the
 //!   [`OutputFolder`] is dropped, and taken over with a message when its process is gone.
 //! - **Manifest**: `.sphlux-manifest.json` lists what the run plans to write there (numbered
-//!   sequences such as `frame_00000.png`…, and single files such as `run.json`). A later run
-//!   removes only files an earlier run's manifest lists; a file that no sphlux run listed is never
-//!   deleted, and overwriting one needs `--overwrite`. A folder written by a sphlux from before the
-//!   manifest counts the files its `run.json` lists as that run's.
+//!   sequences such as `frame_00000.png`…, and single files such as `run.json`), and the files
+//!   of earlier runs still there. A run replaces an earlier run's file only by writing the same
+//!   name, and deletes nothing else unless `--overwrite` asks it to start from a folder of its own
+//!   output (then it removes the earlier runs' files at the start). A file that no sphlux run
+//!   listed is never deleted, and overwriting one needs `--overwrite`. A folder written by a
+//!   sphlux from before the manifest counts the files its `run.json` lists as that run's.
 //! - **Temporary files** of [`write_atomic`](super::write_atomic) (`.NAME.tmpPID`) and of the
 //!   video encoder (`.NAME.tmpPID.mp4`) left by a killed run are swept when the folder is claimed;
 //!   this run's own are removed on drop, whatever the exit path.
@@ -25,7 +27,8 @@ pub const MANIFEST_FILE: &str = ".sphlux-manifest.json";
 /// Disk space held back while a run writes, so that on a full disk its last record still fits.
 pub const RESERVE_FILE: &str = ".sphlux-reserve";
 
-/// Numbered files `{prefix}{index, zero-padded to digits}{suffix}` for `first..first + count`.
+/// Numbered files `{prefix}{index, zero-padded to digits}{suffix}` for `first`, `first + step`,
+/// … (`count` of them).
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Eq)]
 pub struct Sequence {
     pub prefix: String,
@@ -33,6 +36,13 @@ pub struct Sequence {
     pub suffix: String,
     pub first: u32,
     pub count: u32,
+    /// Manifests from before frame ranges have none: every index.
+    #[serde(default = "one")]
+    pub step: u32,
+}
+
+fn one() -> u32 {
+    1
 }
 
 impl Sequence {
@@ -43,7 +53,15 @@ impl Sequence {
             suffix: suffix.into(),
             first: 0,
             count,
+            step: 1,
         }
+    }
+
+    /// `count` files from `first`, every `step`th index.
+    pub fn with_range(mut self, first: u32, step: u32) -> Self {
+        self.first = first;
+        self.step = step.max(1);
+        self
     }
 
     /// The file name of `index`.
@@ -74,8 +92,17 @@ impl Sequence {
 
     /// Whether `name` is one of this sequence's files.
     pub fn contains(&self, name: &str) -> bool {
-        self.index_of(name)
-            .is_some_and(|i| i >= self.first && i - self.first < self.count)
+        let step = self.step.max(1);
+        self.index_of(name).is_some_and(|i| {
+            i >= self.first
+                && (i - self.first).is_multiple_of(step)
+                && (i - self.first) / step < self.count
+        })
+    }
+
+    /// Whether `other` numbers files of the same shape.
+    fn same_shape(&self, other: &Sequence) -> bool {
+        self.prefix == other.prefix && self.digits == other.digits && self.suffix == other.suffix
     }
 }
 
@@ -96,6 +123,32 @@ impl Manifest {
     /// Whether `name` looks like one of this manifest's files without being listed.
     fn resembles(&self, name: &str) -> bool {
         !self.lists(name) && self.sequences.iter().any(|s| s.looks_like(name))
+    }
+
+    /// Adds `name`, listed by `previous`: as an index of the sequence of its shape (runs of
+    /// consecutive indices stay one entry, in ascending calls), else as a single file.
+    fn add_file(&mut self, previous: &Manifest, name: &str) {
+        let Some((shape, index)) = previous
+            .sequences
+            .iter()
+            .find(|s| s.contains(name))
+            .and_then(|s| Some((s, s.index_of(name)?)))
+        else {
+            self.files.push(name.to_string());
+            return;
+        };
+        let extends = |s: &Sequence| {
+            s.same_shape(shape) && s.step == 1 && s.first.checked_add(s.count) == Some(index)
+        };
+        match self.sequences.iter_mut().find(|s| extends(s)) {
+            Some(s) => s.count += 1,
+            None => self.sequences.push(Sequence {
+                first: index,
+                count: 1,
+                step: 1,
+                ..shape.clone()
+            }),
+        }
     }
 
     /// Adds `other`'s entries.
@@ -198,8 +251,12 @@ fn temporary_file(name: &str) -> Option<(&str, u32)> {
 /// What claiming a folder found, for the log and `run.json`.
 #[derive(Serialize, Clone, Debug, Default, PartialEq, Eq)]
 pub struct Cleanup {
-    /// Files of an earlier sphlux run removed (they are replaced by this run).
+    /// Files of an earlier sphlux run removed: with `--overwrite` only, which asks for a
+    /// folder that holds this run's output alone.
     pub removed: Vec<String>,
+    /// Files of an earlier sphlux run this run does not write, kept (and still listed in the
+    /// manifest, so a later run knows them as sphlux's).
+    pub kept: Vec<String>,
     /// Temporary files of a killed run removed.
     pub temporary_removed: Vec<String>,
     /// Files that look like this run's output but no sphlux run wrote: left in place.
@@ -218,6 +275,8 @@ pub struct OutputFolder {
     plan: Manifest,
     previous: Manifest,
     cleanup: Cleanup,
+    /// `--overwrite`: earlier sphlux files are removed at the start.
+    overwrite: bool,
     begun: bool,
     /// Bytes held in [`RESERVE_FILE`].
     reserved: u64,
@@ -243,6 +302,7 @@ impl OutputFolder {
                 stale_lock_of,
                 ..Default::default()
             },
+            overwrite,
             begun: false,
             reserved: 0,
         };
@@ -300,20 +360,29 @@ impl OutputFolder {
         self.dir.join(name)
     }
 
-    /// Starts the run's output: removes the files of the earlier run (this run replaces them;
-    /// a run that fails half way then leaves only its own files), sweeps temporary files of
-    /// killed runs, and writes this run's manifest.
+    /// Starts the run's output: sweeps temporary files of killed runs and writes this run's
+    /// manifest. Files of an earlier sphlux run stay unless this run writes the same name (it
+    /// replaces them as it goes), so ranges rendered one after another add up; the manifest
+    /// lists the kept ones beside this run's plan. With `--overwrite` the earlier run's files
+    /// are removed here instead: the folder then holds this run's output alone (files no
+    /// sphlux run wrote are still never removed).
     pub fn begin(&mut self) -> Result<&Cleanup, FolderError> {
         let own = std::process::id();
         let _ = std::fs::remove_file(self.dir.join(RESERVE_FILE));
+        let mut kept = Manifest::default();
         for name in self.entries()? {
             if [LOCK_FILE, MANIFEST_FILE, RESERVE_FILE].contains(&name.as_str()) {
                 continue;
             }
             if self.previous.lists(&name) {
-                let path = self.dir.join(&name);
-                std::fs::remove_file(&path).map_err(io("removing", &path))?;
-                self.cleanup.removed.push(name);
+                if self.overwrite {
+                    let path = self.dir.join(&name);
+                    std::fs::remove_file(&path).map_err(io("removing", &path))?;
+                    self.cleanup.removed.push(name);
+                } else if !self.plan.lists(&name) {
+                    kept.add_file(&self.previous, &name);
+                    self.cleanup.kept.push(name);
+                }
             } else if let Some((inner, pid)) = temporary_file(&name) {
                 // Ours from a reused pid, or a dead run's: nothing live writes here (the lock).
                 let inner = inner.strip_suffix(".forced").unwrap_or(inner);
@@ -329,10 +398,12 @@ impl OutputFolder {
                 }
             }
         }
+        let mut manifest = self.plan.clone();
+        manifest.extend(kept);
         let file = ManifestFile {
             sphlux_version: env!("CARGO_PKG_VERSION").into(),
             pid: own,
-            manifest: self.plan.clone(),
+            manifest,
         };
         let bytes = serde_json::to_vec_pretty(&file).expect("a manifest serialises");
         let path = self.dir.join(MANIFEST_FILE);
@@ -537,6 +608,19 @@ mod tests {
     }
 
     #[test]
+    fn stepped_sequences_hold_every_nth_index() {
+        let s = Sequence::new("f_", 3, ".png", 3).with_range(10, 5);
+        let held: Vec<u32> = (0..40).filter(|i| s.contains(&s.name(*i))).collect();
+        assert_eq!(held, [10, 15, 20]);
+        // A manifest from before frame ranges has no step: every index.
+        let old: Sequence = serde_json::from_str(
+            r#"{"prefix":"f_","digits":3,"suffix":".png","first":0,"count":2}"#,
+        )
+        .unwrap();
+        assert!(old.contains("f_001.png") && !old.contains("f_002.png"));
+    }
+
+    #[test]
     fn sequences_name_and_match_their_files() {
         let s = Sequence::new("frame_", 5, ".png", 3);
         assert_eq!(s.name(2), "frame_00002.png");
@@ -590,8 +674,15 @@ mod tests {
         OutputFolder::claim(dir.path(), frames(1), false).unwrap();
     }
 
+    /// The manifest file's entries in `dir`.
+    fn manifest_in(dir: &Path) -> Manifest {
+        serde_json::from_slice::<ManifestFile>(&std::fs::read(dir.join(MANIFEST_FILE)).unwrap())
+            .unwrap()
+            .manifest
+    }
+
     #[test]
-    fn only_files_an_earlier_run_listed_are_removed_and_others_are_not_overwritten() {
+    fn an_earlier_runs_files_are_kept_and_listed_unless_overwrite() {
         let dir = tempfile::tempdir().unwrap();
         let d = dir.path();
         // An earlier run of 4 frames.
@@ -606,11 +697,44 @@ mod tests {
         std::fs::write(d.join("frame_99999.png"), "mine").unwrap();
         std::fs::write(d.join("notes.txt"), "mine").unwrap();
         std::fs::write(d.join(".frame_00001.png.tmp4194399"), "half").unwrap();
-        let mut later = OutputFolder::claim(d, frames(2), false).unwrap();
+        // A later run of frames 4..=5: it writes none of the earlier names.
+        let later_plan = Manifest {
+            sequences: vec![Sequence::new("frame_", 5, ".png", 2).with_range(4, 1)],
+            files: vec!["run.json".into()],
+        };
+        let mut later = OutputFolder::claim(d, later_plan.clone(), false).unwrap();
         assert_eq!(later.cleanup().left, ["frame_99999.png"]);
         let cleanup = later.begin().unwrap().clone();
-        assert_eq!(cleanup.removed.len(), 5, "{cleanup:?}");
+        assert!(cleanup.removed.is_empty(), "{cleanup:?}");
+        assert_eq!(cleanup.kept.len(), 4, "{cleanup:?}");
         assert_eq!(cleanup.temporary_removed, [".frame_00001.png.tmp4194399"]);
+        assert_eq!(
+            names(d),
+            [
+                ".sphlux-manifest.json",
+                ".sphlux.lock",
+                "frame_00000.png",
+                "frame_00001.png",
+                "frame_00002.png",
+                "frame_00003.png",
+                "frame_99999.png",
+                "notes.txt",
+                "run.json"
+            ]
+        );
+        // The kept frames are listed as one run of indices beside this run's plan.
+        let m = manifest_in(d);
+        for i in 0..6 {
+            assert!(m.lists(&format!("frame_{i:05}.png")), "{i}: {m:?}");
+        }
+        assert!(!m.lists("frame_99999.png") && !m.lists("notes.txt"));
+        assert_eq!(m.sequences.len(), 2, "{m:?}");
+        drop(later);
+
+        // --overwrite asks for a folder of this run's output: the earlier files go.
+        let mut again = OutputFolder::claim(d, later_plan, true).unwrap();
+        let cleanup = again.begin().unwrap().clone();
+        assert_eq!(cleanup.removed.len(), 5, "{cleanup:?}");
         assert_eq!(
             names(d),
             [
@@ -620,7 +744,7 @@ mod tests {
                 "notes.txt"
             ]
         );
-        drop(later);
+        drop(again);
 
         // A user's own frame_00000.png where a run would write: refused, then --overwrite.
         let user = tempfile::tempdir().unwrap();

@@ -96,4 +96,5 @@ pub fn write_png_atomic(path: &Path, image: &image::RgbaImage) -> Result<(), Out
 use image::ImageEncoder;
 
 pub mod folder;
+pub mod provenance;
 pub use folder::{Cleanup, FolderError, Manifest, OutputFolder, Sequence};

@@ -1,6 +1,7 @@
 //! Scene files: finding them (built-in name or path), resolving their camera path and sampling
 //! their fluid blocks into particles.
 
+pub mod replay;
 mod sampling;
 
 pub use sampling::{sample_particles, ParticleSet};
@@ -37,11 +38,15 @@ pub fn list_builtin() -> Vec<(String, String)> {
         .collect()
 }
 
-/// Loads `name_or_path`: an existing file, or else a built-in scene name.
+/// Loads `name_or_path`: an existing file (a scene file, or a headless run's `run.json`, which
+/// replays its settings), or else a built-in scene name.
 pub fn load(name_or_path: &str) -> Result<LoadedScene, SettingsError> {
     let path = Path::new(name_or_path);
     if path.is_dir() {
         return Err(not_a_file(name_or_path, "a scene"));
+    }
+    if path.is_file() && replay::is_run_record(path) {
+        return replay::load_run_record(path, name_or_path);
     }
     if path.is_file() {
         let text = read_file(path, name_or_path)?;

@@ -35,7 +35,7 @@ pub use camera::CameraSettings;
 pub use error::{SettingsError, SourcePos, Warning};
 pub use feathers::{FeatherSettings, FluxKind, SeedPlane};
 pub use fluids::{FieldInit, FluidBlock, Shape};
-pub use output::OutputSettings;
+pub use output::{FramePattern, FrameRange, OutputSettings, DEFAULT_PATTERN};
 pub use overrides::{apply_override, apply_overrides, parse_override};
 pub use render::{
     valid_opacity_curve, Quantity, RenderMode, RenderSettings, SurfaceSettings, VolumeDiagnostic,
