@@ -1,6 +1,7 @@
-//! An output folder belongs to one run at a time, a run removes or overwrites only what a
-//! sphlux run wrote, and every way a run ends leaves a `run.json` that says how (issue 15,
-//! items 2–4 and the ffmpeg messages of item 9). The binary, end to end.
+//! An output folder belongs to one run at a time, a run replaces only what a sphlux run wrote
+//! and deletes nothing it does not write unless `--overwrite` asks, and every way a run ends
+//! leaves a `run.json` that says how, with its exit code (issue 15, items 2–4 and the ffmpeg
+//! messages of item 9; issue 16, items 3 and 4). The binary, end to end.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -66,7 +67,7 @@ fn a_folder_in_use_is_refused_and_a_dead_runs_lock_is_taken_over() {
     let o = tiny(&out, 1).output().unwrap();
     let _ = holder.kill();
     let _ = holder.wait();
-    assert_eq!(o.status.code(), Some(75), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("in use by another sphlux run")
             && stderr(&o).contains(&holder.id().to_string()),
@@ -101,7 +102,7 @@ fn files_no_sphlux_run_wrote_are_neither_deleted_nor_overwritten() {
     std::fs::write(out.join(".v.mp4.tmp4194399.mp4"), "half").unwrap();
 
     let o = tiny(&out, 2).output().unwrap();
-    assert_eq!(o.status.code(), Some(73), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(
         e.contains("frame_00000.png") && e.contains("run.json") && e.contains("--overwrite"),
@@ -140,8 +141,9 @@ fn files_no_sphlux_run_wrote_are_neither_deleted_nor_overwritten() {
         serde_json::json!(["frame_00000.png", "run.json"])
     );
 
-    // A shorter run after it replaces the longer one's frames without --overwrite: they are
-    // a sphlux run's.
+    // A shorter run after it replaces the longer one's first frame without --overwrite (it is
+    // a sphlux run's), and keeps its second: this run does not write it.
+    let second = std::fs::read(out.join("frame_00001.png")).unwrap();
     let o = tiny(&out, 1).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
@@ -149,38 +151,49 @@ fn files_no_sphlux_run_wrote_are_neither_deleted_nor_overwritten() {
         [
             ".sphlux-manifest.json",
             "frame_00000.png",
+            "frame_00001.png",
             "frame_99999.png",
-            "run.json"
+            "run.json",
+            "scene.toml"
         ]
+    );
+    assert_eq!(std::fs::read(out.join("frame_00001.png")).unwrap(), second);
+    let r = report(&out);
+    assert_eq!(
+        r["folders"][out.display().to_string()]["kept"],
+        serde_json::json!(["frame_00001.png"]),
+        "{r}"
     );
 }
 
 #[test]
-fn a_shorter_export_removes_the_longer_runs_files() {
+fn a_shorter_export_keeps_the_longer_runs_files_unless_overwrite() {
     let dir = tempfile::tempdir().unwrap();
     let (out, vtk) = (dir.path().join("out"), dir.path().join("vtk"));
     std::fs::create_dir_all(&vtk).unwrap();
     std::fs::write(vtk.join("particles_00007.vtk"), "a user's").unwrap();
-    let run = |frames: u32| {
-        let o = tiny(&out, frames)
-            .arg("--export")
-            .arg(&vtk)
-            .output()
-            .unwrap();
+    let run = |frames: u32, overwrite: bool| {
+        let mut c = tiny(&out, frames);
+        c.arg("--export").arg(&vtk);
+        if overwrite {
+            c.arg("--overwrite");
+        }
+        let o = c.output().unwrap();
         assert!(o.status.success(), "{}", stderr(&o));
     };
-    run(3);
-    assert_eq!(
-        names(&vtk),
-        [
-            ".sphlux-manifest.json",
-            "particles_00000.vtk",
-            "particles_00001.vtk",
-            "particles_00002.vtk",
-            "particles_00007.vtk"
-        ]
-    );
-    run(1);
+    let three = [
+        ".sphlux-manifest.json",
+        "particles_00000.vtk",
+        "particles_00001.vtk",
+        "particles_00002.vtk",
+        "particles_00007.vtk",
+    ];
+    run(3, false);
+    assert_eq!(names(&vtk), three);
+    run(1, false);
+    assert_eq!(names(&vtk), three, "files this run does not write stay");
+    // --overwrite: the earlier runs' files go; the user's file stays.
+    run(1, true);
     assert_eq!(
         names(&vtk),
         [
@@ -209,7 +222,7 @@ open_top = true
 "#;
 
 #[test]
-fn a_failed_run_leaves_only_its_own_frames_and_says_why() {
+fn a_failed_run_replaces_only_the_frames_it_wrote_and_says_why() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     // An earlier, complete run of 6 frames in the folder.
@@ -233,13 +246,17 @@ fn a_failed_run_leaves_only_its_own_frames_and_says_why() {
         .arg(&out)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    // The simulation stopped: exit code 4, in run.json too.
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
     let r = report(&out);
     assert_eq!(r["status"]["state"], "failed", "{r}");
+    assert_eq!(r["exit_code"], 4, "{r}");
+    assert!(r["ended_utc"].is_string(), "{r}");
     let message = r["status"]["message"].as_str().unwrap();
     assert!(message.contains("time_step.max"), "{message}");
     assert!(stderr(&o).contains(message.lines().next().unwrap()));
-    // Only this run's frames are there, and run.json lists exactly them.
+    // run.json lists this run's frames; the earlier run's frames it did not reach stay (a
+    // run deletes nothing it does not write).
     let frames: Vec<String> = names(&out)
         .into_iter()
         .filter(|n| n.starts_with("frame_"))
@@ -250,8 +267,12 @@ fn a_failed_run_leaves_only_its_own_frames_and_says_why() {
         .iter()
         .map(|f| f["file"].as_str().unwrap().to_string())
         .collect();
-    assert_eq!(frames, listed);
-    assert!(frames.len() < 40);
+    assert!(listed.len() < 40);
+    let expected: Vec<String> = (0..listed.len().max(6))
+        .map(|i| format!("frame_{i:05}.png"))
+        .collect();
+    assert_eq!(frames, expected);
+    assert_eq!(listed, expected[..listed.len()]);
     assert_eq!(r["planned_frames"], 40);
     assert_clean(&out);
 }
@@ -265,17 +286,27 @@ fn wait_for(path: &Path, limit: Duration) {
     }
 }
 
-fn interrupt_run(signal: &str, times: u32) -> (PathBuf, Output, tempfile::TempDir) {
+/// A long run interrupted by `signal`, `times` times, after its second frame; with `--video`
+/// into the output folder when `video`, and then the signal goes to the whole process group
+/// (ffmpeg too), as a terminal's Ctrl+C does.
+fn interrupt_run(signal: &str, times: u32, video: bool) -> (PathBuf, Output, tempfile::TempDir) {
+    use std::os::unix::process::CommandExt;
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let child = tiny(&out, 10_000)
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut c = tiny(&out, 10_000);
+    if video {
+        c.arg("--video").arg(out.join("v.mp4")).process_group(0);
+    }
+    let child = c.stderr(std::process::Stdio::piped()).spawn().unwrap();
     wait_for(&out.join("frame_00001.png"), Duration::from_secs(300));
+    let target = if video {
+        format!("-{}", child.id())
+    } else {
+        child.id().to_string()
+    };
     for _ in 0..times {
         let status = Command::new("kill")
-            .args([signal, &child.id().to_string()])
+            .args([signal, "--", &target])
             .status()
             .unwrap();
         assert!(status.success());
@@ -297,11 +328,29 @@ fn interrupt_run(signal: &str, times: u32) -> (PathBuf, Output, tempfile::TempDi
 #[test]
 fn sigint_and_sigterm_stop_the_run_with_a_record() {
     // Once: stop after the frame; twice: stop at once, from the signal handler's thread.
-    for (signal, times) in [("-INT", 1), ("-TERM", 1), ("-INT", 2)] {
-        let (out, o, _dir) = interrupt_run(signal, times);
+    for (signal, times, video) in [
+        ("-INT", 1, false),
+        ("-TERM", 1, false),
+        ("-INT", 2, false),
+        ("-INT", 1, true),
+    ] {
+        let (out, o, _dir) = interrupt_run(signal, times, video);
         assert_eq!(o.status.code(), Some(130), "{signal}: {}", stderr(&o));
         let r = report(&out);
         assert_eq!(r["status"]["state"], "interrupted", "{signal}: {r}");
+        assert_eq!(r["exit_code"], 130, "{signal}: {r}");
+        assert!(
+            r["status"]["message"]
+                .as_str()
+                .is_some_and(|m| m.contains("interrupted") && m.contains("of 10000 frames")),
+            "{signal}: {r}"
+        );
+        assert!(
+            r["started_utc"].as_str().unwrap() <= r["ended_utc"].as_str().unwrap(),
+            "{r}"
+        );
+        // An unfinished video is no video.
+        assert!(!out.join("v.mp4").exists(), "{signal}");
         let written = r["frames"].as_array().unwrap().len();
         assert!(written < 10_000);
         if times == 1 {
@@ -363,7 +412,7 @@ fn ffmpeg_failing_mid_run_is_shown_in_its_own_words_and_recorded() {
         .env("PATH", &path)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("No space left on device"),
         "ffmpeg's message is shown: {}",
@@ -371,6 +420,7 @@ fn ffmpeg_failing_mid_run_is_shown_in_its_own_words_and_recorded() {
     );
     let r = report(&out);
     assert_eq!(r["status"]["state"], "failed");
+    assert_eq!(r["exit_code"], 5, "{r}");
     assert!(r["status"]["message"]
         .as_str()
         .unwrap()
@@ -386,7 +436,8 @@ fn ffmpeg_failing_mid_run_is_shown_in_its_own_words_and_recorded() {
         .env("PATH", &path)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(1));
+    // Refused before the run (the cli area classifies it).
+    assert!(!o.status.success());
     let e = stderr(&o);
     assert!(
         e.contains("does not run") && e.contains("cannot open shared object"),
@@ -436,7 +487,7 @@ fn a_full_disk_still_leaves_a_record_of_the_failure() {
         .arg(&out)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(e.contains("No space left on device"), "{e}");
     assert_eq!(e.matches("No space left").count(), 1, "said once: {e}");
