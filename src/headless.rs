@@ -101,7 +101,8 @@ pub struct RunReport {
     pub ended_utc: Option<String>,
     pub scene: String,
     pub scene_source: String,
-    pub adapter: crate::gpu::AdapterSummary,
+    /// The GPU adapter (null when the run failed before one was found).
+    pub adapter: Option<crate::gpu::AdapterSummary>,
     pub particles: u32,
     pub width: u32,
     pub height: u32,
@@ -444,6 +445,34 @@ fn accumulate(into: &mut Option<AdvanceStats>, next: Option<AdvanceStats>) {
     };
 }
 
+/// A failure after SIGINT or SIGTERM counts as the interruption: a child that got the
+/// terminal's Ctrl+C too (ffmpeg) fails the run on the way out, and the signal is the cause.
+fn signal_is_the_cause(result: anyhow::Result<()>) -> anyhow::Result<()> {
+    match result {
+        Err(e) if !is_interrupted(&e) && interrupt::requested() => {
+            log::debug!("after an interrupt: {e:#}");
+            Err(Interrupted.into())
+        }
+        r => r,
+    }
+}
+
+/// Sets how the run ended: status and message, exit code, end time, duration.
+fn conclude(report: &mut RunReport, error: Option<&anyhow::Error>, started: Instant) {
+    report.status = match error {
+        None => RunStatus::Complete,
+        Some(e) if is_interrupted(e) => RunStatus::Interrupted {
+            message: interrupted_message(report.frames.len(), report.planned_frames),
+        },
+        Some(e) => RunStatus::Failed {
+            message: format!("{e:#}"),
+        },
+    };
+    report.exit_code = report.status.exit_code(error);
+    report.ended_utc = Some(rfc3339_utc(std::time::SystemTime::now()));
+    report.total_s = started.elapsed().as_secs_f64();
+}
+
 /// The frame range out of the path's `count` frames; a range past the end names the field.
 fn frame_range(scene: &LoadedScene, count: u32) -> Result<FrameRange, SettingsError> {
     scene
@@ -506,9 +535,79 @@ pub fn run_with(
         folders.push(OutputFolder::claim(&dir, plan, extras.overwrite)?);
     }
 
-    let ctx = GpuContext::new_headless(gpu)?;
-    let mut runtime = Runtime::new(&ctx, settings, OFFSCREEN_FORMAT)?;
+    // The record, from here on written whatever happens: a failure to set the GPU up is
+    // recorded too (with no adapter where none was found).
+    let mut report = RunReport {
+        status: RunStatus::Running {
+            pid: std::process::id(),
+        },
+        exit_code: None,
+        sphlux_version: env!("CARGO_PKG_VERSION"),
+        git_commit: git_commit(),
+        command_line: std::env::args().collect(),
+        started_unix_s,
+        started_utc: rfc3339_utc(started_at),
+        ended_utc: None,
+        scene: settings.name.clone(),
+        scene_source: scene.source.clone(),
+        adapter: None,
+        particles: 0,
+        width,
+        height,
+        fps: settings.output.fps,
+        planned_frames: frames,
+        frame_start: range.start,
+        frame_end: range.end,
+        frame_step: range.step,
+        path_frames,
+        frames: Vec::with_capacity(frames as usize),
+        warnings,
+        folders: Default::default(),
+        total_s: 0.0,
+        settings: serde_json::to_value(&replay)?,
+    };
+    let setup = (|| {
+        let ctx = GpuContext::new_headless(gpu)?;
+        let runtime = Runtime::new(&ctx, settings, OFFSCREEN_FORMAT)?;
+        let target = OffscreenTarget::new(&ctx, width, height);
+        let ui = extras.ui.then(|| HeadlessUi {
+            ctx: egui::Context::default(),
+            overlay: UiOverlay::new(&ctx, OFFSCREEN_FORMAT),
+            panel: PanelState::new(&settings.name, &settings.view.capture_dir),
+            first: true,
+        });
+        ctx.check_errors()?;
+        if interrupt::requested() {
+            return Err(Interrupted.into());
+        }
+        anyhow::Ok((ctx, runtime, target, ui))
+    })();
+    let (ctx, mut runtime, target, mut ui) = match setup {
+        Ok(s) => s,
+        Err(e) => {
+            let e = signal_is_the_cause(Err(e)).expect_err("the setup failed");
+            conclude(&mut report, Some(&e), started);
+            for f in &mut folders {
+                let dir = f.dir().display().to_string();
+                match f.begin() {
+                    Ok(cleanup) => {
+                        report.folders.insert(dir, cleanup.clone());
+                    }
+                    Err(w) => {
+                        log::error!("the failure could not be recorded in run.json: {w}");
+                        return Err(e);
+                    }
+                }
+            }
+            if let Err(w) = write_report(&out_dir, &report, &Default::default()) {
+                log::error!("the failure could not be recorded in run.json: {w:#}");
+            }
+            return Err(e);
+        }
+    };
+    report.adapter = Some(ctx.summary.clone());
     let particle_count = runtime.particle_count();
+    report.particles = particle_count;
     if particle_count == 0 {
         log::warn!(
             "scene \"{}\" has no fluid particles; frames show the background only",
@@ -538,48 +637,8 @@ pub fn run_with(
              the solver's fluxes, so none are drawn"
         );
     }
-    let target = OffscreenTarget::new(&ctx, width, height);
-    let mut ui = extras.ui.then(|| HeadlessUi {
-        ctx: egui::Context::default(),
-        overlay: UiOverlay::new(&ctx, OFFSCREEN_FORMAT),
-        panel: PanelState::new(&settings.name, &settings.view.capture_dir),
-        first: true,
-    });
-    ctx.check_errors()?;
-    if interrupt::requested() {
-        return Err(Interrupted.into());
-    }
 
     // The run starts: the folders are cleaned of temporary files, run.json says so.
-    let mut report = RunReport {
-        status: RunStatus::Running {
-            pid: std::process::id(),
-        },
-        exit_code: None,
-        sphlux_version: env!("CARGO_PKG_VERSION"),
-        git_commit: git_commit(),
-        command_line: std::env::args().collect(),
-        started_unix_s,
-        started_utc: rfc3339_utc(started_at),
-        ended_utc: None,
-        scene: settings.name.clone(),
-        scene_source: scene.source.clone(),
-        adapter: ctx.summary.clone(),
-        particles: particle_count,
-        width,
-        height,
-        fps: settings.output.fps,
-        planned_frames: frames,
-        frame_start: range.start,
-        frame_end: range.end,
-        frame_step: range.step,
-        path_frames,
-        frames: Vec::with_capacity(frames as usize),
-        warnings,
-        folders: Default::default(),
-        total_s: 0.0,
-        settings: serde_json::to_value(&replay)?,
-    };
     for f in &mut folders {
         let cleanup = f.begin()?.clone();
         log_cleanup(f.dir(), &cleanup);
@@ -707,27 +766,8 @@ pub fn run_with(
         }
         Ok(())
     };
-    let mut result = rendered();
-    if let Err(e) = &result {
-        // A child that got the terminal's Ctrl+C too (ffmpeg) fails the run on the way out:
-        // the signal is the cause.
-        if !is_interrupted(e) && interrupt::requested() {
-            log::debug!("after an interrupt: {e:#}");
-            result = Err(Interrupted.into());
-        }
-    }
-    report.status = match &result {
-        Ok(()) => RunStatus::Complete,
-        Err(e) if is_interrupted(e) => RunStatus::Interrupted {
-            message: interrupted_message(report.frames.len(), frames),
-        },
-        Err(e) => RunStatus::Failed {
-            message: format!("{e:#}"),
-        },
-    };
-    report.exit_code = report.status.exit_code(result.as_ref().err());
-    report.ended_utc = Some(rfc3339_utc(std::time::SystemTime::now()));
-    report.total_s = started.elapsed().as_secs_f64();
+    let result = signal_is_the_cause(rendered());
+    conclude(&mut report, result.as_ref().err(), started);
     // On a full disk this frees the room for the record.
     folders[0].release_reserve();
     let written = write_report(&out_dir, &report, &last_json);

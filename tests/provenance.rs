@@ -184,3 +184,42 @@ fn scene_toml_and_run_json_replay_the_run_bit_for_bit_from_anywhere() {
     let manifest = std::fs::read_to_string(out.join(".sphlux-manifest.json")).unwrap();
     assert!(manifest.contains("\"scene.toml\""), "{manifest}");
 }
+
+#[test]
+fn a_run_without_a_usable_adapter_is_recorded_with_exit_code_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = sphlux()
+        .args([
+            "--headless",
+            "--scene",
+            "tiny",
+            "--size",
+            "32x32",
+            "--frames",
+            "2",
+        ])
+        .args(["--adapter", "no adapter is called this"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let r = report(&out);
+    assert_eq!(r["status"]["state"], "failed", "{r}");
+    assert!(
+        r["status"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("no adapter is called this"),
+        "{r}"
+    );
+    assert_eq!(r["exit_code"], 3);
+    assert!(r["adapter"].is_null() && r["ended_utc"].is_string(), "{r}");
+    assert!(!out.join(".sphlux.lock").exists());
+}
