@@ -286,17 +286,34 @@ fn wait_for(path: &Path, limit: Duration) {
     }
 }
 
+/// How an interrupted run encodes video.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Video {
+    None,
+    /// The real ffmpeg.
+    Ffmpeg,
+    /// An "encoder" that dies at once on the signal: its pipe breaks mid-frame.
+    DiesOnSignal,
+}
+
 /// A long run interrupted by `signal`, `times` times, after its second frame; with `--video`
-/// into the output folder when `video`, and then the signal goes to the whole process group
-/// (ffmpeg too), as a terminal's Ctrl+C does.
-fn interrupt_run(signal: &str, times: u32, video: bool) -> (PathBuf, Output, tempfile::TempDir) {
+/// into the output folder when `video` is not `None`, and then the signal goes to the whole
+/// process group (ffmpeg too), as a terminal's Ctrl+C does.
+fn interrupt_run(signal: &str, times: u32, video: Video) -> (PathBuf, Output, tempfile::TempDir) {
     use std::os::unix::process::CommandExt;
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let mut c = tiny(&out, 10_000);
-    if video {
+    if video != Video::None {
         c.arg("--video").arg(out.join("v.mp4")).process_group(0);
     }
+    if video == Video::DiesOnSignal {
+        c.env(
+            "PATH",
+            fake_ffmpeg(dir.path(), "exec cat >/dev/null", false),
+        );
+    }
+    let video = video != Video::None;
     let child = c.stderr(std::process::Stdio::piped()).spawn().unwrap();
     wait_for(&out.join("frame_00001.png"), Duration::from_secs(300));
     let target = if video {
@@ -329,10 +346,12 @@ fn interrupt_run(signal: &str, times: u32, video: bool) -> (PathBuf, Output, tem
 fn sigint_and_sigterm_stop_the_run_with_a_record() {
     // Once: stop after the frame; twice: stop at once, from the signal handler's thread.
     for (signal, times, video) in [
-        ("-INT", 1, false),
-        ("-TERM", 1, false),
-        ("-INT", 2, false),
-        ("-INT", 1, true),
+        ("-INT", 1, Video::None),
+        ("-TERM", 1, Video::None),
+        ("-INT", 2, Video::None),
+        ("-INT", 1, Video::Ffmpeg),
+        // The encoder's failure on the way out is the signal's doing: still "interrupted".
+        ("-INT", 1, Video::DiesOnSignal),
     ] {
         let (out, o, _dir) = interrupt_run(signal, times, video);
         assert_eq!(o.status.code(), Some(130), "{signal}: {}", stderr(&o));
