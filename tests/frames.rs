@@ -270,3 +270,39 @@ fn the_video_holds_the_rendered_frames_at_fps_over_step() {
     let text = String::from_utf8_lossy(&probe.stdout);
     assert_eq!(text.trim(), "15/1,4", "frame rate, frames: {text}");
 }
+
+#[test]
+fn a_range_renders_the_bytes_of_the_full_run_in_volume_and_feather_scenes() {
+    // The ray caster sizes its buffers on the first frame it draws, the tracer follows the
+    // solver: neither may depend on the frames drawn before.
+    let dir = tempfile::tempdir().unwrap();
+    for (scene, sets) in [
+        ("tiny", &[r#"render.mode="volume_surface""#][..]),
+        ("feather_gradient", &[][..]),
+    ] {
+        let run = |name: &str, more: &[&str]| {
+            let out = dir.path().join(format!("{scene}_{name}"));
+            let mut c = sphlux();
+            c.args([
+                "--headless",
+                "--scene",
+                scene,
+                "--size",
+                "48x32",
+                "--frames",
+                "3",
+            ])
+            .arg("--out")
+            .arg(&out);
+            for s in sets.iter().chain(more) {
+                c.args(["--set", s]);
+            }
+            ok(c);
+            std::fs::read(out.join("frame_00002.png")).unwrap()
+        };
+        assert!(
+            run("full", &[]) == run("last", &["output.frame_start=2"]),
+            "{scene}: frame 2 differs"
+        );
+    }
+}
