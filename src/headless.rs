@@ -445,6 +445,26 @@ fn accumulate(into: &mut Option<AdvanceStats>, next: Option<AdvanceStats>) {
     };
 }
 
+/// `DIR/scene.toml`: the settings of the run (`replay`) as a scene file that replays it.
+fn write_scene_file(
+    out_dir: &Path,
+    scene: &LoadedScene,
+    replay: &crate::settings::Settings,
+) -> anyhow::Result<()> {
+    let path = out_dir.join(SCENE_FILE);
+    let header = format!(
+        "The settings of a sphlux headless run of \"{}\" ({}), camera path inlined.\n\
+         Replay: sphlux --headless {} --out DIR",
+        replay.name,
+        scene.source,
+        path.display()
+    );
+    let text = crate::scene::replay::scene_file(replay, &header)
+        .with_context(|| format!("writing the settings as a scene file {}", path.display()))?;
+    crate::output::write_file(&path, text.as_bytes())?;
+    Ok(())
+}
+
 /// A failure after SIGINT or SIGTERM counts as the interruption: a child that got the
 /// terminal's Ctrl+C too (ffmpeg) fails the run on the way out, and the signal is the cause.
 fn signal_is_the_cause(result: anyhow::Result<()>) -> anyhow::Result<()> {
@@ -602,6 +622,10 @@ pub fn run_with(
             if let Err(w) = write_report(&out_dir, &report, &Default::default()) {
                 log::error!("the failure could not be recorded in run.json: {w:#}");
             }
+            // So that the run can be tried again elsewhere, on another GPU.
+            if let Err(w) = write_scene_file(&out_dir, scene, &replay) {
+                log::error!("{w:#}");
+            }
             return Err(e);
         }
     };
@@ -662,17 +686,7 @@ pub fn run_with(
     let _forced = interrupt::on_forced_exit(forced_exit_cleanup(swept, last_json.clone()));
 
     let mut rendered = || -> anyhow::Result<()> {
-        let scene_file = out_dir.join(SCENE_FILE);
-        let header = format!(
-            "The settings of a sphlux headless run of \"{}\" ({}), camera path inlined.\n\
-             Replay: sphlux --headless {} --out DIR",
-            settings.name,
-            scene.source,
-            scene_file.display()
-        );
-        let text = crate::scene::replay::scene_file(&replay, &header)
-            .context("writing the settings as a scene file")?;
-        crate::output::write_file(&scene_file, text.as_bytes())?;
+        write_scene_file(&out_dir, scene, &replay)?;
         let mut video = match &extras.video {
             // Only rendered frames are in the video: its clock runs `frame_step` times slower.
             Some(p) => Some(crate::video::VideoEncoder::start(

@@ -221,5 +221,7 @@ fn a_run_without_a_usable_adapter_is_recorded_with_exit_code_3() {
     );
     assert_eq!(r["exit_code"], 3);
     assert!(r["adapter"].is_null() && r["ended_utc"].is_string(), "{r}");
+    // The scene file is there to try the run again on another machine.
+    assert!(out.join("scene.toml").is_file());
     assert!(!out.join(".sphlux.lock").exists());
 }
