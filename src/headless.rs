@@ -23,6 +23,7 @@ use crate::output::provenance::{git_commit, rfc3339_utc};
 use crate::output::{write_atomic, write_png_atomic, Cleanup, Manifest, OutputFolder, Sequence};
 use crate::render::{OffscreenTarget, OFFSCREEN_FORMAT};
 use crate::runtime::Runtime;
+use crate::scene::replay::absolute;
 use crate::scene::LoadedScene;
 use crate::settings::{FramePattern, FrameRange, SettingsError, Warning};
 use crate::sim::gpu::AdvanceStats;
@@ -118,8 +119,9 @@ pub struct RunReport {
     pub frames: Vec<FrameRecord>,
     /// Set-ups that are valid but probably not meant, and bounded degradations on the way.
     pub warnings: Vec<Warning>,
-    /// What was found in the output folders, by folder: files of an earlier run removed, files
-    /// no sphlux run wrote left in place or overwritten (`--overwrite`).
+    /// What was found in the output folders, by folder: files of an earlier run kept (this run
+    /// does not write them) or removed (`--overwrite`), files no sphlux run wrote left in place
+    /// or overwritten (`--overwrite`), temporary files of killed runs removed.
     pub folders: std::collections::BTreeMap<String, Cleanup>,
     pub total_s: f64,
     /// The settings tree after every override, camera path inlined and output folders
@@ -271,19 +273,6 @@ impl HeadlessUi {
         gpu.queue
             .submit(extra.into_iter().chain([encoder.finish()]));
     }
-}
-
-/// The path as written, made absolute and without `.` parts, for comparing folders that do not
-/// exist yet.
-fn absolute(path: &Path) -> PathBuf {
-    if let Ok(p) = std::fs::canonicalize(path) {
-        return p;
-    }
-    let base = std::env::current_dir().unwrap_or_default();
-    base.join(path)
-        .components()
-        .filter(|c| !matches!(c, std::path::Component::CurDir))
-        .collect()
 }
 
 /// The folders this run writes, each with what it writes there: the output folder first, then

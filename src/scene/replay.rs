@@ -39,8 +39,9 @@ pub fn scene_file(settings: &Settings, header: &str) -> Result<String, toml::ser
     Ok(format!("{header}\n{body}"))
 }
 
-/// The path made absolute (without `.` parts), whether or not it exists yet.
-fn absolute(path: &Path) -> PathBuf {
+/// The path made absolute (without `.` parts), whether or not it exists yet (for folders
+/// compared or written down before a run creates them).
+pub fn absolute(path: &Path) -> PathBuf {
     if let Ok(p) = std::fs::canonicalize(path) {
         return p;
     }
