@@ -317,6 +317,11 @@ fn sphlux_commands(line: &str) -> Vec<Vec<String>> {
     commands
 }
 
+/// `sphlux` or `sphlux bench sph`, for messages.
+fn command_name(key: &str) -> String {
+    format!("sphlux {key}").trim_end().to_string()
+}
+
 /// The help a command's flags are checked against, and its flags (long and short).
 fn classify(words: &[String]) -> (String, Vec<String>) {
     let clean = |w: &str| w.trim_matches(|c| "[]()'\"".contains(c)).to_string();
@@ -379,7 +384,7 @@ fn every_flag_in_the_docs_is_accepted() {
                     for flag in flags {
                         checked += 1;
                         if !helps.get(&key).is_some_and(|h| h.contains(&flag)) {
-                            unknown.insert(format!("{name}: `sphlux {key}` has no {flag}"));
+                            unknown.insert(format!("{name}: `{}` has no {flag}", command_name(&key)));
                         }
                     }
                 }
@@ -394,7 +399,7 @@ fn every_flag_in_the_docs_is_accepted() {
                     for flag in flags {
                         checked += 1;
                         if !helps.get(&key).is_some_and(|h| h.contains(&flag)) {
-                            unknown.insert(format!("{name}: `sphlux {key}` has no {flag}"));
+                            unknown.insert(format!("{name}: `{}` has no {flag}", command_name(&key)));
                         }
                     }
                 }
