@@ -220,7 +220,8 @@ fn every_relative_link_and_image_exists() {
                 } else {
                     dir.join(path)
                 };
-                let at = format!("{}:{}: {target}", file.display(), line_no + 1);
+                let shown = file.strip_prefix(root()).unwrap_or(&file).display();
+                let at = format!("{shown}:{}: {target}", line_no + 1);
                 if !resolved.exists() {
                     broken.push(format!("{at}: no file {}", resolved.display()));
                     continue;
@@ -268,9 +269,9 @@ fn defined_flags(help: &str) -> BTreeSet<String> {
                 .chars()
                 .take_while(|c| c.is_ascii_alphanumeric() || *c == '-')
                 .collect();
-            if name.starts_with("--") && name.len() > 2 {
-                flags.insert(name);
-            } else if name.len() == 2 && name.starts_with('-') {
+            let long = name.starts_with("--") && name.len() > 2;
+            let short = name.len() == 2 && name.starts_with('-');
+            if long || short {
                 flags.insert(name);
             }
         }
@@ -350,6 +351,23 @@ fn classify(words: &[String]) -> (String, Vec<String>) {
     (key, flags)
 }
 
+/// Checks a command's flags against its help; records the unknown ones, returns how many it
+/// checked.
+fn check_command(
+    words: &[String],
+    helps: &BTreeMap<String, BTreeSet<String>>,
+    file: &str,
+    unknown: &mut BTreeSet<String>,
+) -> usize {
+    let (key, flags) = classify(words);
+    for flag in &flags {
+        if !helps.get(&key).is_some_and(|h| h.contains(flag)) {
+            unknown.insert(format!("{file}: `{}` has no {flag}", command_name(&key)));
+        }
+    }
+    flags.len()
+}
+
 #[test]
 fn every_flag_in_the_docs_is_accepted() {
     let mut helps: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
@@ -380,13 +398,7 @@ fn every_flag_in_the_docs_is_accepted() {
             let joined = block.lines.join("\n").replace("\\\n", " ");
             for line in joined.lines() {
                 for words in sphlux_commands(line) {
-                    let (key, flags) = classify(&words);
-                    for flag in flags {
-                        checked += 1;
-                        if !helps.get(&key).is_some_and(|h| h.contains(&flag)) {
-                            unknown.insert(format!("{name}: `{}` has no {flag}", command_name(&key)));
-                        }
-                    }
+                    checked += check_command(&words, &helps, &name, &mut unknown);
                 }
             }
         }
@@ -395,13 +407,7 @@ fn every_flag_in_the_docs_is_accepted() {
             let commands = sphlux_commands(&span);
             if !commands.is_empty() {
                 for words in commands {
-                    let (key, flags) = classify(&words);
-                    for flag in flags {
-                        checked += 1;
-                        if !helps.get(&key).is_some_and(|h| h.contains(&flag)) {
-                            unknown.insert(format!("{name}: `{}` has no {flag}", command_name(&key)));
-                        }
-                    }
+                    checked += check_command(&words, &helps, &name, &mut unknown);
                 }
             } else if span.starts_with("--") || (span.len() == 2 && span.starts_with('-')) {
                 // Only the first word: `--out DIR`, `--set key.path=value`.
