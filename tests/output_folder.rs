@@ -402,7 +402,11 @@ fn fake_ffmpeg(dir: &Path, script: &str, broken: bool) -> String {
     let path = bin.join("ffmpeg");
     std::fs::write(
         &path,
-        format!("#!/bin/sh\nif [ \"$1\" = -version ]; then {version}; fi\n{script}\n"),
+        // `-encoders`: the encoder check before a run looks for libx264 there.
+        format!(
+            "#!/bin/sh\nif [ \"$1\" = -version ]; then {version}; fi\n\
+             case \"$*\" in *-encoders*) echo ' V....D libx264   H.264'; exit 0;; esac\n{script}\n"
+        ),
     )
     .unwrap();
     use std::os::unix::fs::PermissionsExt;
