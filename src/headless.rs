@@ -144,15 +144,19 @@ pub fn frame_count(scene: &LoadedScene, path: &CameraPath) -> u32 {
     }
 }
 
-/// Progress on a terminal as a bar, otherwise as plain lines.
+/// Progress on a terminal as a bar, otherwise as plain lines; none with `-q` (log level below
+/// info).
 enum Progress {
     Bar(indicatif::ProgressBar),
     Lines { total: u32, every: u32 },
+    Quiet,
 }
 
 impl Progress {
     fn new(total: u32) -> Self {
-        if std::io::stderr().is_terminal() {
+        if log::max_level() < log::LevelFilter::Info {
+            Progress::Quiet
+        } else if std::io::stderr().is_terminal() {
             let bar = indicatif::ProgressBar::new(total as u64);
             bar.set_style(
                 indicatif::ProgressStyle::with_template(
@@ -180,6 +184,7 @@ impl Progress {
                     );
                 }
             }
+            Progress::Quiet => {}
         }
     }
     fn finish(&self) {
@@ -689,6 +694,8 @@ pub fn run_with(
         let progress = Progress::new(frames);
         let mut last_write = Instant::now();
         let mut simulation = None;
+        // The frames before the range are simulated without output: say how far that got.
+        let mut lead_in = crate::progress::Progress::new();
         for index in 0..=range.end {
             if interrupt::requested() {
                 return Err(Interrupted.into());
@@ -706,6 +713,14 @@ pub fn run_with(
                 report.warnings.extend(s.take_warnings());
             }
             if !range.contains(index) {
+                if index < range.start && lead_in.due() {
+                    log::info!(
+                        "simulated frame {index} of 0..{} (simulated only, before the range), \
+                         {:.0} s",
+                        range.start - 1,
+                        lead_in.elapsed()
+                    );
+                }
                 continue;
             }
             let camera = path.camera_at(time_s);

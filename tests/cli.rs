@@ -303,7 +303,7 @@ fn a_headless_only_flag_implies_headless_with_or_without_a_display() {
         assert!(!stderr(&o).contains("no display"), "{}", stderr(&o));
         assert_eq!(frames_in(&out), 2);
     }
-    // -q hides the info line.
+    // -q hides the info line and the progress lines.
     let dir = tempfile::tempdir().unwrap();
     let o = sphlux()
         .args(["tiny", "-q", "--size", "64x36", "--frames", "1", "--out"])
@@ -312,6 +312,7 @@ fn a_headless_only_flag_implies_headless_with_or_without_a_display() {
         .unwrap();
     assert_code(&o, 0);
     assert!(!stderr(&o).contains("implies"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("frame 1/1"), "{}", stderr(&o));
 }
 
 #[test]
