@@ -138,8 +138,9 @@ fn run(cli: Cli) -> anyhow::Result<u8> {
     };
     let report = headless::run_with(&loaded, &path, &gpu, &extras)?;
     log::info!(
-        "wrote {} frames of \"{}\" ({} particles, {}x{}) to {} in {:.1} s",
+        "wrote {} frame{} of \"{}\" ({} particles, {}x{}) to {} in {:.1} s",
         report.frames.len(),
+        if report.frames.len() == 1 { "" } else { "s" },
         report.scene,
         report.particles,
         report.width,
