@@ -107,7 +107,7 @@ impl OutputSettings {
                     "frame_end",
                     format!(
                         "{end} is past the last frame: the run has {count} frames (0..={last}); \
-                         lower output.frame_end or raise output.frames"
+                         lower output.frame_end (--frame-end) or raise output.frames (--frames)"
                     ),
                 ))
             }
@@ -120,7 +120,7 @@ impl OutputSettings {
                 "frame_start",
                 format!(
                     "{} is past the last frame rendered ({end}; the run has {count} frames): \
-                     lower output.frame_start or raise output.frames",
+                     lower output.frame_start (--frame-start) or raise output.frames (--frames)",
                     self.frame_start
                 ),
             ));
