@@ -471,3 +471,21 @@ fn the_readme_names_the_rust_version_of_cargo_toml() {
         "README.md names other Rust versions than Cargo.toml's {version}: {wrong:?}"
     );
 }
+
+/// The scene-file reference ("Every field, with its default") is a scene sphlux loads: a field
+/// renamed or removed in the settings makes this fail, not a reader copying the block.
+#[test]
+fn the_scene_file_reference_loads_as_a_scene() {
+    let readme = read(&root().join("README.md"));
+    let at = readme
+        .find("Every field, with its default:")
+        .expect("the README's scene-file reference");
+    let start = readme[at..].find("```toml\n").expect("its TOML block") + at + "```toml\n".len();
+    let end = readme[start..].find("```").expect("the block's end") + start;
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("reference.toml");
+    std::fs::write(&file, &readme[start..end]).unwrap();
+    if let Err(e) = sphlux::scene::load(file.to_str().unwrap()) {
+        panic!("the README's scene-file reference does not load: {e}");
+    }
+}
