@@ -6,13 +6,13 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
+mod common;
+use common::run::EXPLODING_SCENE;
+
 /// The binary with no display and the default log level, whatever the test machine has.
 fn sphlux() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_sphlux"));
-    c.env_remove("DISPLAY")
-        .env_remove("WAYLAND_DISPLAY")
-        .env_remove("RUST_LOG")
-        .env_remove("WGPU_ADAPTER_NAME");
+    let mut c = common::run::sphlux();
+    c.env_remove("RUST_LOG").env_remove("WGPU_ADAPTER_NAME");
     c
 }
 
@@ -174,27 +174,11 @@ fn no_matching_gpu_adapter_exits_3() {
     assert_code(&o, 3);
 }
 
-/// A scene that blows up after a few frames (tests/output_folder.rs: CFL numbers far beyond
-/// stability and a 50 ms step cap).
-const EXPLODING: &str = r#"
-[simulation]
-particle_spacing = 0.02
-time_step = { max = 0.05, cfl_velocity = 20.0, cfl_acceleration = 20.0 }
-pressure = { min_iterations = 3, max_iterations = 3, max_density_error = 0.99 }
-[[fluids]]
-shape = { kind = "box", min = [0, 0, 0], max = [0.2, 0.4, 0.2] }
-[[boundaries]]
-kind = "container"
-min = [0, 0, 0]
-max = [0.8, 0.5, 0.2]
-open_top = true
-"#;
-
 #[test]
 fn a_blow_up_exits_4() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("exploding.toml");
-    std::fs::write(&scene, EXPLODING).unwrap();
+    std::fs::write(&scene, EXPLODING_SCENE).unwrap();
     let o = sphlux()
         .arg(&scene)
         .args([

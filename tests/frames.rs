@@ -6,11 +6,8 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-fn sphlux() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_sphlux"));
-    c.env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY");
-    c
-}
+mod common;
+use common::run::sphlux;
 
 /// A headless run of the tiny scene (`frames` frames at 32×32) into `out`, with `sets`.
 fn tiny(out: &Path, frames: u32, sets: &[&str]) -> Command {

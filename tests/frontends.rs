@@ -2,13 +2,10 @@
 //! 1): headless output with particle export, and each benchmark. None may panic, and every
 //! figure they report is a number (serde_json writes NaN and infinities as `null`).
 
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn sphlux() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_sphlux"));
-    c.env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY");
-    c
-}
+mod common;
+use common::run::sphlux;
 
 const EMPTY: &str = "fluids=[]";
 /// One particle: a fluid block between one and two particle spacings (0.0125 m in the

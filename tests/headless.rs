@@ -1,14 +1,9 @@
 //! End to end: the binary renders a tiny scene headless, and bad input leaves no frames.
 
 use std::path::Path;
-use std::process::Command;
 
-fn sphlux() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_sphlux"));
-    // Headless whatever the test machine has.
-    c.env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY");
-    c
-}
+mod common;
+use common::run::sphlux;
 
 fn frames_in(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)

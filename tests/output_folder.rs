@@ -7,11 +7,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-fn sphlux() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_sphlux"));
-    c.env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY");
-    c
-}
+mod common;
+use common::run::{sphlux, EXPLODING_SCENE};
 
 /// A small headless run of the tiny scene into `out`.
 fn tiny(out: &Path, frames: u32) -> Command {
@@ -205,22 +202,6 @@ fn a_shorter_export_keeps_the_longer_runs_files_unless_overwrite() {
     assert_clean(&vtk);
 }
 
-/// A scene that blows up after a few frames (the solver test's set-up: CFL numbers far beyond
-/// stability and a 50 ms step cap).
-const EXPLODING: &str = r#"
-[simulation]
-particle_spacing = 0.02
-time_step = { max = 0.05, cfl_velocity = 20.0, cfl_acceleration = 20.0 }
-pressure = { min_iterations = 3, max_iterations = 3, max_density_error = 0.99 }
-[[fluids]]
-shape = { kind = "box", min = [0, 0, 0], max = [0.2, 0.4, 0.2] }
-[[boundaries]]
-kind = "container"
-min = [0, 0, 0]
-max = [0.8, 0.5, 0.2]
-open_top = true
-"#;
-
 #[test]
 fn a_failed_run_replaces_only_the_frames_it_wrote_and_says_why() {
     let dir = tempfile::tempdir().unwrap();
@@ -229,7 +210,7 @@ fn a_failed_run_replaces_only_the_frames_it_wrote_and_says_why() {
     let o = tiny(&out, 6).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let scene = dir.path().join("exploding.toml");
-    std::fs::write(&scene, EXPLODING).unwrap();
+    std::fs::write(&scene, EXPLODING_SCENE).unwrap();
     let o = sphlux()
         .args([
             "--headless",

@@ -5,11 +5,8 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-fn sphlux() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_sphlux"));
-    c.env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY");
-    c
-}
+mod common;
+use common::run::sphlux;
 
 fn ok(c: &mut Command) -> Output {
     let o = c.output().unwrap();

@@ -3,6 +3,8 @@
 //! measured errors are printed (run with `--nocapture`) for the closing notes.
 
 use glam::{DVec3, Vec4};
+
+mod common;
 use sphlux::gpu::GpuContext;
 use sphlux::settings::parse_settings;
 use sphlux::sim::gpu::{GpuSolver, SimError, Snapshot};
@@ -466,19 +468,7 @@ fn momentum_is_conserved_without_gravity_and_walls() {
 fn a_blow_up_stops_the_run_with_a_message() {
     // CFL numbers far beyond stability, a 50 ms step cap, and the adaptive time step switched
     // off (it would otherwise halve the steps until the run survives): the dam break explodes.
-    let text = r#"
-[simulation]
-particle_spacing = 0.02
-time_step = { max = 0.05, cfl_velocity = 20.0, cfl_acceleration = 20.0 }
-pressure = { min_iterations = 3, max_iterations = 3, max_density_error = 0.99 }
-[[fluids]]
-shape = { kind = "box", min = [0, 0, 0], max = [0.2, 0.4, 0.2] }
-[[boundaries]]
-kind = "container"
-min = [0, 0, 0]
-max = [0.8, 0.5, 0.2]
-open_top = true
-"#;
+    let text = common::run::EXPLODING_SCENE;
     let ctx = gpu();
     let setup = setup(text);
     let mut solver = GpuSolver::new(&ctx, &setup).unwrap();
