@@ -13,6 +13,7 @@
 //! - [`headless`]: camera path → frames → PNG files + `run.json`;
 //! - [`app`]: the interactive winit + egui window.
 
+pub mod air;
 pub mod app;
 pub mod assets;
 pub mod bench;

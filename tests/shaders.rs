@@ -27,6 +27,8 @@ fn constants_for(file: &str) -> Vec<Constant> {
         sphlux::render::feathers::wgsl_constants()
     } else if name.starts_with("feathers_") {
         sphlux::feathers::gpu::wgsl_constants()
+    } else if name.starts_with("air_") {
+        sphlux::air::gpu_types::wgsl_constants()
     } else if name == "live_args.wgsl" {
         sphlux::gpu::live::WGSL_CONSTANTS.to_vec()
     } else {
@@ -40,6 +42,7 @@ fn all_constants() -> Vec<Constant> {
     all.extend(raycast_constants(DEFAULT_BUNDLE, DEFAULT_SAMPLES));
     all.extend(sphlux::render::feathers::wgsl_constants());
     all.extend(sphlux::gpu::live::WGSL_CONSTANTS.iter().copied());
+    all.extend(sphlux::air::gpu_types::wgsl_constants());
     all
 }
 
@@ -198,8 +201,8 @@ fn no_shader_declares_a_rust_constant_itself() {
 #[test]
 fn compiled_in_sources_match_files() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
-    let table = sphlux::gpu::shaders::FILES;
-    for (name, source) in table {
+    let table: Vec<_> = sphlux::gpu::shaders::all_files().collect();
+    for (name, source) in &table {
         let file = std::fs::read_to_string(dir.join(name)).unwrap();
         assert_eq!(&file, source, "{name} differs from its compiled-in copy");
     }
@@ -208,7 +211,7 @@ fn compiled_in_sources_match_files() {
         let name = f.strip_prefix(&dir).unwrap().to_string_lossy().to_string();
         assert!(
             table.iter().any(|(n, _)| *n == name),
-            "{name} is not in gpu::shaders::FILES"
+            "{name} is not in any of gpu::shaders::TABLES"
         );
     }
 }
@@ -518,6 +521,80 @@ fn feather_structs_match_wgsl() {
             size,
             max_points,
             seed_count
+        ]
+    );
+}
+
+#[test]
+fn air_structs_match_wgsl() {
+    use sphlux::air::gpu_types::AirGridGpu;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let src = "//!include common/air.wgsl\n\
+        @group(0) @binding(0) var<uniform> grid: AirGrid;\n\
+        @group(0) @binding(1) var<uniform> params: AirParams;\n\
+        @group(0) @binding(2) var<storage, read> inlets: array<AirInlet>;\n\
+        @compute @workgroup_size(1) fn main() {\n\
+            _ = air_cell_index(grid, vec3<u32>(0u)) + params.inlet_count + inlets[0].shape;\n\
+        }\n";
+    let src = sphlux::gpu::shaders::compose_with(
+        "air_layout_probe.wgsl",
+        src,
+        &sphlux::air::gpu_types::wgsl_constants(),
+        &|p: &str| std::fs::read_to_string(root.join(p)).ok(),
+    )
+    .unwrap();
+    let module = validate_source(&src).unwrap();
+    assert_layout!(
+        &module,
+        "AirParams",
+        sphlux::air::gpu_types::AirParamsGpu,
+        [
+            gravity,
+            alpha,
+            beta,
+            ambient_temperature,
+            ambient_vapour,
+            vorticity,
+            heat_diffusivity,
+            vapour_diffusivity,
+            density,
+            pressure_tolerance,
+            pressure_max_iterations,
+            inlet_count,
+            _pad0,
+            _pad1
+        ]
+    );
+    assert_layout!(
+        &module,
+        "AirInlet",
+        sphlux::air::gpu_types::AirInletGpu,
+        [
+            a,
+            shape,
+            b,
+            radius,
+            velocity,
+            temperature,
+            vapour,
+            _pad0,
+            _pad1,
+            _pad2
+        ]
+    );
+    assert_layout!(
+        &module,
+        "AirGrid",
+        AirGridGpu,
+        [
+            origin,
+            dx,
+            dims,
+            cell_count,
+            open_faces,
+            k,
+            face_count_x,
+            face_count_y
         ]
     );
 }

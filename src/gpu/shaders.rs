@@ -158,7 +158,24 @@ pub const FILES: &[(&str, &str)] = &[
         "raycast_composite.wgsl",
         include_str!("../../shaders/raycast_composite.wgsl"),
     ),
+    (
+        "common/air.wgsl",
+        include_str!("../../shaders/common/air.wgsl"),
+    ),
 ];
+
+/// Every table of compiled-in WGSL: the core one and one per air module (ch. 4), so that each
+/// stage registers its own passes next to its code.
+pub const TABLES: &[&[(&str, &str)]] = &[
+    FILES,
+    crate::air::gpu::SHADERS,
+    crate::air::pressure::SHADERS,
+];
+
+/// Every compiled-in WGSL file, as (path relative to `shaders/`, text).
+pub fn all_files() -> impl Iterator<Item = &'static (&'static str, &'static str)> {
+    TABLES.iter().flat_map(|t| t.iter())
+}
 
 /// A Rust constant that WGSL uses, written into the prelude of every pass composed with it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -225,8 +242,7 @@ pub enum ShaderError {
 
 /// The compiled-in text of `file` (a path relative to `shaders/`).
 pub fn file(name: &str) -> Result<&'static str, ShaderError> {
-    FILES
-        .iter()
+    all_files()
         .find(|(n, _)| *n == name)
         .map(|(_, s)| *s)
         .ok_or_else(|| ShaderError::UnknownFile(name.to_string()))

@@ -1,0 +1,9 @@
+//! (placeholder: filled by the classify work)
+
+use crate::gpu::Constant;
+
+/// The WGSL files of these passes (registered in `gpu::shaders::TABLES`).
+pub const SHADERS: &[(&str, &str)] = &[];
+
+/// Constants of these passes (composed into every `air_*.wgsl` prelude).
+pub const CONSTANTS: &[Constant] = &[];

@@ -1,0 +1,15 @@
+//! The air step on the GPU (Alg. 4.1 lines 7–10), one struct per pass, each with its WGSL file
+//! in `shaders/air_*.wgsl`, and the buffers they share:
+//! - [`buffers`]: [`AirBuffers`], the grid's state on the GPU;
+//! - [`classify`]: cell kinds from the SPH particles and rigid bodies (line 7);
+//! - [`forces`]: buoyancy (Eq. 4.3), vorticity confinement, boundary and inlet faces (line 8);
+//! - [`transport`]: semi-Lagrangian advection with the vapour correction, diffusion (lines 9–10).
+//!
+//! The projection (line 11) is [`crate::air::pressure`].
+
+pub mod buffers;
+pub mod classify;
+pub mod forces;
+pub mod transport;
+
+pub use buffers::AirBuffers;

@@ -1,0 +1,154 @@
+//! `#[repr(C)]` twins of the WGSL structs in `shaders/common/air.wgsl` (keep in sync;
+//! `tests/shaders.rs` compares sizes and member offsets with naga's layout), and the constants
+//! every `air_*.wgsl` pass is composed with.
+
+use bytemuck::{Pod, Zeroable};
+
+use super::grid::{AirGrid, CellKind, FaceBoundary};
+use crate::gpu::Constant;
+
+/// Threads per workgroup of the per-cell and per-face air passes (`AIR_WG` in WGSL).
+pub const AIR_WORKGROUP: u32 = 64;
+
+/// Constants shared by every air pass.
+pub const COMMON_CONSTANTS: &[Constant] = &[
+    Constant::u32("AIR_WG", AIR_WORKGROUP),
+    Constant::u32("CELL_AIR", CellKind::Air as u32),
+    Constant::u32("CELL_LIQUID", CellKind::Liquid as u32),
+    Constant::u32("CELL_SOLID", CellKind::Solid as u32),
+    Constant::u32("CELL_INLET", CellKind::Inlet as u32),
+];
+
+/// Every constant an `air_*.wgsl` pass may use: the common ones and those of the step and
+/// pressure passes (each list owned by its module).
+pub fn wgsl_constants() -> Vec<Constant> {
+    let mut all = COMMON_CONSTANTS.to_vec();
+    all.extend_from_slice(super::gpu::classify::CONSTANTS);
+    all.extend_from_slice(super::gpu::forces::CONSTANTS);
+    all.extend_from_slice(super::gpu::transport::CONSTANTS);
+    all.extend_from_slice(super::pressure::GPU_CONSTANTS);
+    all
+}
+
+/// The grid's geometry for the GPU (`AirGrid` in `common/air.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct AirGridGpu {
+    pub origin: [f32; 3],
+    pub dx: f32,
+    pub dims: [u32; 3],
+    pub cell_count: u32,
+    /// Bit f set: domain face f (in `DomainFace` order) is open.
+    pub open_faces: u32,
+    pub k: u32,
+    pub face_count_x: u32,
+    pub face_count_y: u32,
+}
+
+impl AirGridGpu {
+    pub fn new(grid: &AirGrid) -> Self {
+        let open_faces = grid
+            .faces
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| **f == FaceBoundary::Open)
+            .fold(0u32, |bits, (i, _)| bits | 1 << i);
+        AirGridGpu {
+            origin: grid.origin.as_vec3().to_array(),
+            dx: grid.dx as f32,
+            dims: grid.dims.to_array(),
+            cell_count: grid.cell_count() as u32,
+            open_faces,
+            k: grid.k,
+            face_count_x: grid.face_count(super::Axis::X) as u32,
+            face_count_y: grid.face_count(super::Axis::Y) as u32,
+        }
+    }
+}
+
+/// The air step's constants for the GPU (`AirParams` in `common/air.wgsl`), from
+/// [`super::AirParams`]. Δτ is not here: it is the SPH step's, in `AirBuffers::dt`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct AirParamsGpu {
+    pub gravity: [f32; 3],
+    pub alpha: f32,
+    pub beta: f32,
+    pub ambient_temperature: f32,
+    pub ambient_vapour: f32,
+    pub vorticity: f32,
+    pub heat_diffusivity: f32,
+    pub vapour_diffusivity: f32,
+    pub density: f32,
+    pub pressure_tolerance: f32,
+    pub pressure_max_iterations: u32,
+    pub inlet_count: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+impl AirParamsGpu {
+    pub fn new(p: &super::AirParams, inlet_count: usize) -> Self {
+        AirParamsGpu {
+            gravity: p.gravity.map(|g| g as f32),
+            alpha: p.alpha as f32,
+            beta: p.beta as f32,
+            ambient_temperature: p.ambient_temperature as f32,
+            ambient_vapour: p.ambient_vapour as f32,
+            vorticity: p.vorticity as f32,
+            heat_diffusivity: p.heat_diffusivity as f32,
+            vapour_diffusivity: p.vapour_diffusivity as f32,
+            density: p.density as f32,
+            pressure_tolerance: p.pressure_tolerance as f32,
+            pressure_max_iterations: p.pressure_max_iterations,
+            inlet_count: inlet_count as u32,
+            _pad0: 0,
+            _pad1: 0,
+        }
+    }
+}
+
+/// One air inlet for the GPU (`AirInlet` in `common/air.wgsl`), from [`super::AirInlet`].
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct AirInletGpu {
+    /// Box: lower corner. Disc: centre.
+    pub a: [f32; 3],
+    /// 0 box, 1 disc.
+    pub shape: u32,
+    /// Box: upper corner. Disc: unit normal (the blowing direction's axis).
+    pub b: [f32; 3],
+    /// Disc: radius (its thickness is one cell). Box: 0.
+    pub radius: f32,
+    pub velocity: [f32; 3],
+    pub temperature: f32,
+    pub vapour: f32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+impl AirInletGpu {
+    pub fn new(inlet: &super::AirInlet) -> Self {
+        let (a, b, shape, radius) = match inlet.shape {
+            super::InletShape::Box { min, max } => (min, max, 0, 0.0),
+            super::InletShape::Disc {
+                centre,
+                normal,
+                radius,
+            } => (centre, normal.normalize_or_zero(), 1, radius),
+        };
+        AirInletGpu {
+            a: a.as_vec3().to_array(),
+            shape,
+            b: b.as_vec3().to_array(),
+            radius: radius as f32,
+            velocity: inlet.velocity.as_vec3().to_array(),
+            temperature: inlet.temperature as f32,
+            vapour: inlet.vapour as f32,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
+        }
+    }
+}

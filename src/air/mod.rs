@@ -1,0 +1,28 @@
+//! The air phase of ch. 4 (Sec. 4.1.1, 4.2.2; Alg. 4.1 lines 7–11): an Eulerian MAC grid over
+//! the SPH domain carrying face velocities, air temperature T_c and vapour density ρ_c.
+//!
+//! - [`grid`]: the grid's geometry (cell size a whole multiple of h, aligned with the SPH
+//!   neighbour grid), cell and face indexing, cell kinds and domain faces;
+//! - [`fields`]: the fields themselves, generic over f32 (GPU layout) and f64 (reference);
+//! - [`params`]: the physical and numerical constants of one air step;
+//! - [`gpu_types`]: `#[repr(C)]` twins of `shaders/common/air.wgsl` and the air passes' constants;
+//! - [`gpu`]: the air step's passes on the GPU;
+//! - [`pressure`]: the pressure projection (∇·u = 0): its operator, the f64 reference solve and
+//!   the GPU solve;
+//! - [`reference`]: the f64 twin of the rest of the air step;
+//! - [`humidity`]: Eq. 4.4 and 4.5 (vapour pressure, saturation, relative humidity);
+//! - [`setup`]: the air grid and its initial state from the settings and the scene.
+
+pub mod fields;
+pub mod gpu;
+pub mod gpu_types;
+pub mod grid;
+pub mod humidity;
+pub mod params;
+pub mod pressure;
+pub mod reference;
+pub mod setup;
+
+pub use fields::AirFields;
+pub use grid::{AirGrid, Axis, CellKind, DomainFace, FaceBoundary};
+pub use params::{AirInlet, AirParams, InletShape};

@@ -1,0 +1,284 @@
+//! The pressure projection of Alg. 4.1 line 11 (Eq. 2.2: ∇·u = 0) and its f64 reference.
+//!
+//! The operator, shared by the CPU reference and the GPU solve (`shaders/air_cg_*.wgsl`):
+//! the unknown is φ = p dτ/ρ_air per air cell, and for every air cell c
+//!
+//! ```text
+//!   (A φ)_c = Σ_n (φ_c − φ_n)      over the six neighbours n of c that are air cells,
+//!           + Σ φ_c                 over neighbours outside an open domain face (φ = 0 there),
+//!   rhs_c   = −Δx² (∇·u)_c,         (∇·u)_c = Σ_axes (u_hi − u_lo) / Δx,
+//! ```
+//!
+//! while solid cells, liquid cells and closed domain walls add nothing (Neumann: their faces
+//! keep the boundary velocity). A is symmetric positive semi-definite; without an open face it
+//! has the constant null space, and the reference removes the mean of the right-hand side so
+//! the system is consistent. After the solve every *free* face (between two air cells, or
+//! between an air cell and an open face) gets `u −= (φ_hi − φ_lo) / Δx`.
+
+use super::fields::AirFields;
+use super::grid::{AirGrid, Axis, CellKind, DomainFace, FaceBoundary};
+use crate::gpu::Constant;
+
+/// The WGSL files of the pressure solve (registered in `gpu::shaders::TABLES`).
+pub const SHADERS: &[(&str, &str)] = &[];
+
+/// Constants of the pressure passes (composed into every `air_*.wgsl` prelude).
+pub const GPU_CONSTANTS: &[Constant] = &[];
+
+/// What one pressure solve did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PressureReport {
+    /// CG iterations run.
+    pub iterations: u32,
+    /// ‖r‖₂ / ‖rhs‖₂ at the end (0 when the right-hand side is zero).
+    pub relative_residual: f64,
+}
+
+/// The neighbour of cell `(i, j, k)` one step along ±`axis`: `Ok(Some(cell))` inside the grid,
+/// `Ok(None)` outside through an open face, `Err(())` outside through a closed face.
+pub fn neighbour(
+    grid: &AirGrid,
+    (i, j, k): (usize, usize, usize),
+    axis: Axis,
+    up: bool,
+) -> Result<Option<usize>, ()> {
+    let mut c = [i as i64, j as i64, k as i64];
+    c[axis.index()] += if up { 1 } else { -1 };
+    let n = grid.dims[axis.index()] as i64;
+    if c[axis.index()] < 0 || c[axis.index()] >= n {
+        let face = DomainFace::ALL[axis.index() * 2 + up as usize];
+        return match grid.boundary(face) {
+            FaceBoundary::Open => Ok(None),
+            FaceBoundary::Closed => Err(()),
+        };
+    }
+    Ok(Some(grid.cell_index(
+        c[0] as usize,
+        c[1] as usize,
+        c[2] as usize,
+    )))
+}
+
+/// Is face `(i, j, k)` of `axis` free, i.e. set by the projection? Free faces lie between two
+/// air cells, or between an air cell and the outside of an open domain face.
+pub fn face_is_free(
+    grid: &AirGrid,
+    kind: &[CellKind],
+    axis: Axis,
+    (i, j, k): (usize, usize, usize),
+) -> bool {
+    let a = axis.index();
+    let idx = [i, j, k];
+    let n = grid.dims[a] as usize;
+    let cell = |m: usize| {
+        let mut c = idx;
+        c[a] = m;
+        kind[grid.cell_index(c[0], c[1], c[2])]
+    };
+    let open = |face: DomainFace| grid.boundary(face) == FaceBoundary::Open;
+    if idx[a] == 0 {
+        open(DomainFace::ALL[a * 2]) && cell(0).is_air()
+    } else if idx[a] == n {
+        open(DomainFace::ALL[a * 2 + 1]) && cell(n - 1).is_air()
+    } else {
+        cell(idx[a] - 1).is_air() && cell(idx[a]).is_air()
+    }
+}
+
+/// (∇·u)_c per cell [1/s]; 0 outside air cells.
+pub fn divergence(grid: &AirGrid, fields: &AirFields<f64>) -> Vec<f64> {
+    let mut div = vec![0.0; grid.cell_count()];
+    for (c, d) in div.iter_mut().enumerate() {
+        if !fields.kind[c].is_air() {
+            continue;
+        }
+        let (i, j, k) = grid.cell_coords(c);
+        let mut sum = 0.0;
+        for axis in Axis::ALL {
+            let mut hi = [i, j, k];
+            hi[axis.index()] += 1;
+            let u = &fields.velocity[axis.index()];
+            sum +=
+                u[grid.face_index(axis, hi[0], hi[1], hi[2])] - u[grid.face_index(axis, i, j, k)];
+        }
+        *d = sum / grid.dx;
+    }
+    div
+}
+
+/// `A φ` of the module comment.
+pub fn apply_operator(grid: &AirGrid, kind: &[CellKind], phi: &[f64], out: &mut [f64]) {
+    for c in 0..grid.cell_count() {
+        if !kind[c].is_air() {
+            out[c] = 0.0;
+            continue;
+        }
+        let coords = grid.cell_coords(c);
+        let mut sum = 0.0;
+        for axis in Axis::ALL {
+            for up in [false, true] {
+                match neighbour(grid, coords, axis, up) {
+                    Ok(Some(n)) if kind[n].is_air() => sum += phi[c] - phi[n],
+                    Ok(None) => sum += phi[c],
+                    _ => {}
+                }
+            }
+        }
+        out[c] = sum;
+    }
+}
+
+/// Does any air cell touch an open face (so A is definite)?
+pub fn has_dirichlet(grid: &AirGrid, kind: &[CellKind]) -> bool {
+    (0..grid.cell_count()).any(|c| {
+        kind[c].is_air()
+            && Axis::ALL.iter().any(|&a| {
+                [false, true]
+                    .iter()
+                    .any(|&up| neighbour(grid, grid.cell_coords(c), a, up) == Ok(None))
+            })
+    })
+}
+
+/// Right-hand side `−Δx² ∇·u` on air cells, its mean removed when A is singular.
+pub fn right_hand_side(grid: &AirGrid, fields: &AirFields<f64>) -> Vec<f64> {
+    let mut rhs: Vec<f64> = divergence(grid, fields)
+        .iter()
+        .map(|d| -grid.dx * grid.dx * d)
+        .collect();
+    if !has_dirichlet(grid, &fields.kind) {
+        let air: Vec<usize> = (0..rhs.len())
+            .filter(|&c| fields.kind[c].is_air())
+            .collect();
+        if !air.is_empty() {
+            let mean = air.iter().map(|&c| rhs[c]).sum::<f64>() / air.len() as f64;
+            for &c in &air {
+                rhs[c] -= mean;
+            }
+        }
+    }
+    rhs
+}
+
+/// Plain conjugate gradients on `A φ = rhs` (f64), from φ = 0, stopping at
+/// ‖r‖ ≤ `tolerance`·‖rhs‖ or after `max_iterations`.
+pub fn solve_cg(
+    grid: &AirGrid,
+    kind: &[CellKind],
+    rhs: &[f64],
+    tolerance: f64,
+    max_iterations: u32,
+) -> (Vec<f64>, PressureReport) {
+    let n = grid.cell_count();
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let mut phi = vec![0.0; n];
+    let mut r = rhs.to_vec();
+    let norm_b = dot(rhs, rhs).sqrt();
+    if norm_b == 0.0 {
+        return (
+            phi,
+            PressureReport {
+                iterations: 0,
+                relative_residual: 0.0,
+            },
+        );
+    }
+    let mut d = r.clone();
+    let mut q = vec![0.0; n];
+    let mut rr = dot(&r, &r);
+    let mut iterations = 0;
+    while iterations < max_iterations && rr.sqrt() > tolerance * norm_b {
+        apply_operator(grid, kind, &d, &mut q);
+        let dq = dot(&d, &q);
+        if dq <= 0.0 {
+            break;
+        }
+        let alpha = rr / dq;
+        for c in 0..n {
+            phi[c] += alpha * d[c];
+            r[c] -= alpha * q[c];
+        }
+        let rr_new = dot(&r, &r);
+        let beta = rr_new / rr;
+        for c in 0..n {
+            d[c] = r[c] + beta * d[c];
+        }
+        rr = rr_new;
+        iterations += 1;
+    }
+    (
+        phi,
+        PressureReport {
+            iterations,
+            relative_residual: rr.sqrt() / norm_b,
+        },
+    )
+}
+
+/// Subtract ∇φ from every free face (the second half of the projection).
+pub fn subtract_gradient(grid: &AirGrid, fields: &mut AirFields<f64>, phi: &[f64]) {
+    for axis in Axis::ALL {
+        let a = axis.index();
+        for f in 0..grid.face_count(axis) {
+            let (i, j, k) = grid.face_coords(axis, f);
+            if !face_is_free(grid, &fields.kind, axis, (i, j, k)) {
+                continue;
+            }
+            let idx = [i, j, k];
+            let at = |m: i64| -> f64 {
+                if m < 0 || m >= grid.dims[a] as i64 {
+                    0.0
+                } else {
+                    let mut c = idx;
+                    c[a] = m as usize;
+                    phi[grid.cell_index(c[0], c[1], c[2])]
+                }
+            };
+            let m = idx[a] as i64;
+            fields.velocity[a][f] -= (at(m) - at(m - 1)) / grid.dx;
+        }
+    }
+}
+
+/// The whole projection on the reference fields: right-hand side, CG, gradient.
+pub fn project(
+    grid: &AirGrid,
+    fields: &mut AirFields<f64>,
+    tolerance: f64,
+    max_iterations: u32,
+) -> PressureReport {
+    let rhs = right_hand_side(grid, fields);
+    let (phi, report) = solve_cg(grid, &fields.kind, &rhs, tolerance, max_iterations);
+    subtract_gradient(grid, fields, &phi);
+    report
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    #[test]
+    fn projection_removes_divergence_in_a_closed_box() {
+        let grid = AirGrid::new(
+            DVec3::ZERO,
+            DVec3::splat(0.8),
+            0.05,
+            2,
+            [FaceBoundary::Closed; 6],
+        );
+        let mut f = AirFields::<f64>::uniform(&grid, 20.0, 0.0);
+        // A divergent blob of y velocity on interior faces.
+        for (fi, u) in f.velocity[1].iter_mut().enumerate() {
+            let (i, j, k) = grid.face_coords(Axis::Y, fi);
+            if j > 0 && j < grid.ny() {
+                *u = ((i * 7 + j * 3 + k) % 5) as f64 * 0.1;
+            }
+        }
+        let report = project(&grid, &mut f, 1e-10, 500);
+        assert!(report.relative_residual <= 1e-10, "{report:?}");
+        let div = divergence(&grid, &f);
+        let max = div.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        assert!(max * grid.dx < 1e-8, "max divergence {max}");
+    }
+}

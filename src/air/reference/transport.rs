@@ -1,0 +1,1 @@
+//! (placeholder: the f64 twin of the transport passes)
