@@ -5,10 +5,28 @@
 use bytemuck::{Pod, Zeroable};
 
 use super::grid::{AirGrid, CellKind, FaceBoundary};
+use crate::gpu::live::dispatch_for;
 use crate::gpu::Constant;
+use crate::sim::gpu_types::StepState;
 
 /// Threads per workgroup of the per-cell and per-face air passes (`AIR_WG` in WGSL).
 pub const AIR_WORKGROUP: u32 = 64;
+
+/// Byte offsets of the indirect dispatch arguments of the air passes in `AirBuffers::args`
+/// (`AIR_ARGS_*` in WGSL, in words). All zero when the SPH step is skipped
+/// (`shaders/air_step_args.wgsl`), so a skipped step costs the air nothing either.
+pub mod args {
+    /// One thread per cell, `AIR_WG` per group.
+    pub const CELLS: u64 = 0;
+    /// One thread per x, y, z face.
+    pub const FACES_X: u64 = 12;
+    pub const FACES_Y: u64 = 24;
+    pub const FACES_Z: u64 = 36;
+    /// One group.
+    pub const ONE: u64 = 48;
+    pub const BYTES: u64 = 60;
+    pub const WORD: u64 = 4;
+}
 
 /// Constants shared by every air pass.
 pub const COMMON_CONSTANTS: &[Constant] = &[
@@ -17,7 +35,37 @@ pub const COMMON_CONSTANTS: &[Constant] = &[
     Constant::u32("CELL_LIQUID", CellKind::Liquid as u32),
     Constant::u32("CELL_SOLID", CellKind::Solid as u32),
     Constant::u32("CELL_INLET", CellKind::Inlet as u32),
+    Constant::u32("AIR_ARGS_CELLS", (args::CELLS / args::WORD) as u32),
+    Constant::u32("AIR_ARGS_FACES_X", (args::FACES_X / args::WORD) as u32),
+    Constant::u32("AIR_ARGS_FACES_Y", (args::FACES_Y / args::WORD) as u32),
+    Constant::u32("AIR_ARGS_FACES_Z", (args::FACES_Z / args::WORD) as u32),
+    Constant::u32("AIR_ARGS_ONE", (args::ONE / args::WORD) as u32),
+    Constant::u32("AIR_ARGS_WORDS", (args::BYTES / args::WORD) as u32),
+    Constant::u32(
+        "STEP_DT_WORD",
+        (std::mem::offset_of!(StepState, dt) / 4) as u32,
+    ),
+    Constant::u32(
+        "STEP_STEPPING_WORD",
+        (std::mem::offset_of!(StepState, stepping) / 4) as u32,
+    ),
 ];
+
+/// The dispatch arguments of a step that runs, in `args` order (what
+/// `air_step_args.wgsl` writes when the SPH step runs, and `AirBuffers::new` starts with).
+pub fn step_args(grid: &AirGrid) -> [u32; (args::BYTES / args::WORD) as usize] {
+    let mut out = [0u32; (args::BYTES / args::WORD) as usize];
+    let mut put = |offset: u64, n: usize| {
+        let d = dispatch_for(n as u32, AIR_WORKGROUP);
+        out[(offset / args::WORD) as usize..][..3].copy_from_slice(&d);
+    };
+    put(args::CELLS, grid.cell_count());
+    put(args::FACES_X, grid.face_count(super::Axis::X));
+    put(args::FACES_Y, grid.face_count(super::Axis::Y));
+    put(args::FACES_Z, grid.face_count(super::Axis::Z));
+    out[(args::ONE / args::WORD) as usize..][..3].copy_from_slice(&[1, 1, 1]);
+    out
+}
 
 /// Every constant an `air_*.wgsl` pass may use: the common ones and those of the step and
 /// pressure passes (each list owned by its module).

@@ -171,6 +171,7 @@ pub const TABLES: &[&[(&str, &str)]] = &[
     crate::air::gpu::classify::SHADERS,
     crate::air::gpu::forces::SHADERS,
     crate::air::gpu::transport::SHADERS,
+    crate::air::gpu::step::SHADERS,
     crate::air::pressure::SHADERS,
 ];
 

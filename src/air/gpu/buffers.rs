@@ -4,7 +4,7 @@
 
 use wgpu::util::DeviceExt;
 
-use crate::air::gpu_types::{AirGridGpu, AirInletGpu, AirParamsGpu};
+use crate::air::gpu_types::{step_args, AirGridGpu, AirInletGpu, AirParamsGpu};
 use crate::air::{AirFields, AirGrid, AirInlet, AirParams, Axis, CellKind};
 use crate::gpu::GpuContext;
 
@@ -34,6 +34,9 @@ pub struct AirBuffers {
     pub cell_velocity: wgpu::Buffer,
     /// `array<f32>` φ = p Δτ / ρ_air per cell (the pressure solve's result).
     pub pressure: wgpu::Buffer,
+    /// Indirect dispatch arguments of the air passes (offsets in [`crate::air::gpu_types::args`]):
+    /// a step's arguments, or all zero when the SPH step is skipped.
+    pub args: wgpu::Buffer,
 }
 
 fn storage(ctx: &GpuContext, label: &str, bytes: u64) -> wgpu::Buffer {
@@ -91,6 +94,14 @@ impl AirBuffers {
             solid: storage(ctx, "air solid", n * 4),
             cell_velocity: storage(ctx, "air cell velocity", n * 16),
             pressure: storage(ctx, "air pressure", n * 4),
+            args: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("air dispatch args"),
+                contents: bytemuck::cast_slice(&step_args(grid)),
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::INDIRECT
+                    | wgpu::BufferUsages::COPY_DST
+                    | wgpu::BufferUsages::COPY_SRC,
+            }),
         };
         if !inlet_gpu.is_empty() {
             ctx.queue

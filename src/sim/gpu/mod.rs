@@ -177,6 +177,34 @@ pub struct FluxSnapshot {
     pub h: f32,
 }
 
+/// Work recorded after every SPH step, into the same command buffer, reading the solver's
+/// buffers on the GPU (the air phase of ch. 4: Alg. 4.1 lines 7–13 follow the SPH step).
+/// Steps past the target time are skipped on the GPU; an extension reads
+/// [`CouplingSources::state`] (`StepState::stepping`, `StepState::dt`) to skip with them.
+pub trait StepExtension: Send + Sync {
+    fn encode_step(&self, encoder: &mut wgpu::CommandEncoder);
+}
+
+/// The solver buffers a [`StepExtension`] binds (see [`GpuSolver::coupling_sources`]).
+pub struct CouplingSources<'a> {
+    /// `StepState` (Δτ, `stepping`: 0 when the step is skipped).
+    pub state: &'a wgpu::Buffer,
+    /// `SimParams` uniform.
+    pub params: &'a wgpu::Buffer,
+    /// cells[c] = end of SPH cell c in the sorted order (this step's grid).
+    pub cells: &'a wgpu::Buffer,
+    /// `vec4<f32>` position and mass weight, sorted order (start of this step).
+    pub sorted_position: &'a wgpu::Buffer,
+    /// `vec4<f32>` velocity and material bits, sorted order (start of this step).
+    pub sorted_velocity: &'a wgpu::Buffer,
+    /// `f32` temperature, sorted order (start of this step).
+    pub sorted_temperature: &'a wgpu::Buffer,
+    /// The SPH neighbour grid: origin, cell edge h, cells along x, y, z.
+    pub grid_origin: glam::Vec3,
+    pub h: f32,
+    pub grid_dims: glam::UVec3,
+}
+
 /// The passes of one step, in order.
 struct StepPasses {
     time_step: stepping::TimeStepPass,
@@ -203,6 +231,8 @@ pub struct GpuSolver {
     /// estimate before the first step).
     v0_max: f32,
     body_acceleration: f32,
+    /// Recorded after every step ([`Self::attach`]).
+    extensions: Vec<std::sync::Arc<dyn StepExtension>>,
 }
 
 /// A storage buffer (at least 16 bytes) that can be written and copied from.
@@ -329,6 +359,7 @@ impl GpuSolver {
             warned: 0,
             v0_max: params::max_initial_speed(setup),
             body_acceleration: setup.params.max_body_acceleration() as f32,
+            extensions: Vec::new(),
         };
         if large {
             log::info!(
@@ -375,6 +406,27 @@ impl GpuSolver {
             particle_count: self.particle_count(),
             steps_taken: self.time() > 0.0,
         }
+    }
+
+    /// What a [`StepExtension`] binds: the step state and the cell-ordered state of the step.
+    pub fn coupling_sources(&self) -> CouplingSources<'_> {
+        let b = &self.buffers;
+        CouplingSources {
+            state: &b.state,
+            params: &b.params,
+            cells: &b.cells,
+            sorted_position: &b.sorted.position,
+            sorted_velocity: &b.sorted.velocity,
+            sorted_temperature: &b.sorted.temperature,
+            grid_origin: glam::Vec3::from_array(self.params.grid_origin),
+            h: self.params.h,
+            grid_dims: glam::UVec3::from_array(self.params.grid_dims),
+        }
+    }
+
+    /// Records `extension` after every step from now on.
+    pub fn attach(&mut self, extension: std::sync::Arc<dyn StepExtension>) {
+        self.extensions.push(extension);
     }
 
     /// The live particle count on the GPU now (one small readback that waits for the GPU).
@@ -507,6 +559,9 @@ impl GpuSolver {
             p.forces.encode(&mut phase(2), args);
             p.pressure.encode(&mut phase(3), args, iterations);
             p.integrate.encode(&mut phase(4), args);
+            for extension in &self.extensions {
+                extension.encode_step(encoder);
+            }
         }
     }
 

@@ -1,0 +1,67 @@
+//! The start of each air step in a coupled run: `air_step_args` turns the SPH step state into
+//! the air's Δτ and dispatch arguments on the GPU (no readback), so the air steps exactly when
+//! the SPH steps.
+
+use crate::air::gpu::AirBuffers;
+use crate::air::gpu_types::{step_args, wgsl_constants};
+use crate::gpu::pass::{storage_read, storage_rw};
+use crate::gpu::{BoundKernel, GpuContext, Shader, ShaderError};
+use wgpu::util::DeviceExt;
+
+/// The WGSL files of the coupling passes (registered in `gpu::shaders::TABLES`).
+pub const SHADERS: &[(&str, &str)] = &[(
+    "air_step_args.wgsl",
+    include_str!("../../../shaders/air_step_args.wgsl"),
+)];
+
+pub struct StepArgsPass {
+    kernel: BoundKernel,
+    /// Keeps the template alive for the bind group.
+    _template: wgpu::Buffer,
+}
+
+impl StepArgsPass {
+    /// The pass reading `step_state` (the SPH solver's `StepState` buffer) into `air`.
+    pub fn new(
+        ctx: &GpuContext,
+        air: &AirBuffers,
+        step_state: &wgpu::Buffer,
+    ) -> Result<Self, ShaderError> {
+        let template = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("air dispatch args template"),
+                contents: bytemuck::cast_slice(&step_args(&air.grid)),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+        let kernel = Shader::new(ctx, "air_step_args.wgsl", &wgsl_constants())?
+            .compute(
+                ctx,
+                "step_args",
+                &[
+                    storage_read("step_state"),
+                    storage_read("template_args"),
+                    storage_rw("args"),
+                    storage_rw("dt"),
+                ],
+            )?
+            .bind(
+                ctx,
+                &[
+                    ("step_state", step_state),
+                    ("template_args", &template),
+                    ("args", &air.args),
+                    ("dt", &air.dt),
+                ],
+            )?;
+        Ok(StepArgsPass {
+            kernel,
+            _template: template,
+        })
+    }
+
+    pub fn encode(&self, c: &mut wgpu::ComputePass<'_>) {
+        self.kernel.set(c);
+        c.dispatch_workgroups(1, 1, 1);
+    }
+}
