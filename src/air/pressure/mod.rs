@@ -1,4 +1,5 @@
-//! The pressure projection of Alg. 4.1 line 11 (Eq. 2.2: ∇·u = 0) and its f64 reference.
+//! The pressure projection of Alg. 4.1 line 11 (Eq. 2.2: ∇·u = 0): its operator, the f64
+//! reference solves ([`solve_cg`], [`multigrid::solve_pcg`]) and the GPU solve ([`gpu`]).
 //!
 //! The operator, shared by the CPU reference and the GPU solve (`shaders/air_cg_*.wgsl`):
 //! the unknown is φ = p dτ/ρ_air per air cell, and for every air cell c
@@ -14,16 +15,28 @@
 //! has the constant null space, and the reference removes the mean of the right-hand side so
 //! the system is consistent. After the solve every *free* face (between two air cells, or
 //! between an air cell and an open face) gets `u −= (φ_hi − φ_lo) / Δx`.
+//!
+//! Extensions of that definition (the GPU solve does the same):
+//! - an air cell without a free face (walled in on all six sides) cannot change its
+//!   divergence: its row of A is zero, so its right-hand side is set to 0 (it would make the
+//!   system inconsistent) and its φ is 0;
+//! - the null space is handled per grid, not per connected air region: when no air cell
+//!   touches an open face, the mean of the right-hand side over the solvable cells (air cells
+//!   with a free face) is removed, and so is the mean of the solution (φ is defined up to a
+//!   constant; removing it keeps f32 precision for the gradient). A closed pocket of air
+//!   inside a grid that is open elsewhere (air walled in by liquid, say) is still singular and
+//!   its right-hand side not mean-free: CG then reduces the residual only down to that
+//!   pocket's inconsistent part (a known limitation; labelling connected regions on the GPU
+//!   every step would cost more than the solve).
 
 use super::fields::AirFields;
 use super::grid::{AirGrid, Axis, CellKind, DomainFace, FaceBoundary};
-use crate::gpu::Constant;
 
-/// The WGSL files of the pressure solve (registered in `gpu::shaders::TABLES`).
-pub const SHADERS: &[(&str, &str)] = &[];
+pub mod gpu;
+pub mod multigrid;
 
-/// Constants of the pressure passes (composed into every `air_*.wgsl` prelude).
-pub const GPU_CONSTANTS: &[Constant] = &[];
+pub use gpu::{GpuPressureReport, Projection, ProjectionOptions, GPU_CONSTANTS, SHADERS};
+pub use multigrid::Preconditioner;
 
 /// What one pressure solve did.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -140,24 +153,52 @@ pub fn has_dirichlet(grid: &AirGrid, kind: &[CellKind]) -> bool {
     })
 }
 
-/// Right-hand side `−Δx² ∇·u` on air cells, its mean removed when A is singular.
+/// Is air cell `c` solvable, i.e. does it have at least one free face (module comment)?
+pub fn is_solvable(grid: &AirGrid, kind: &[CellKind], c: usize) -> bool {
+    kind[c].is_air()
+        && Axis::ALL.iter().any(|&a| {
+            [false, true].iter().any(|&up| {
+                match neighbour(grid, grid.cell_coords(c), a, up) {
+                    Ok(Some(n)) => kind[n].is_air(),
+                    Ok(None) => true,
+                    Err(()) => false,
+                }
+            })
+        })
+}
+
+/// Right-hand side `−Δx² ∇·u` on solvable air cells, its mean removed when A is singular
+/// (module comment).
 pub fn right_hand_side(grid: &AirGrid, fields: &AirFields<f64>) -> Vec<f64> {
+    let kind = &fields.kind;
     let mut rhs: Vec<f64> = divergence(grid, fields)
         .iter()
-        .map(|d| -grid.dx * grid.dx * d)
-        .collect();
-    if !has_dirichlet(grid, &fields.kind) {
-        let air: Vec<usize> = (0..rhs.len())
-            .filter(|&c| fields.kind[c].is_air())
-            .collect();
-        if !air.is_empty() {
-            let mean = air.iter().map(|&c| rhs[c]).sum::<f64>() / air.len() as f64;
-            for &c in &air {
-                rhs[c] -= mean;
+        .enumerate()
+        .map(|(c, d)| {
+            if is_solvable(grid, kind, c) {
+                -grid.dx * grid.dx * d
+            } else {
+                0.0
             }
-        }
+        })
+        .collect();
+    if !has_dirichlet(grid, kind) {
+        remove_mean(grid, kind, &mut rhs);
     }
     rhs
+}
+
+/// Subtracts the mean over the solvable cells from them (the null space of a closed grid).
+pub fn remove_mean(grid: &AirGrid, kind: &[CellKind], values: &mut [f64]) {
+    let cells: Vec<usize> = (0..values.len())
+        .filter(|&c| is_solvable(grid, kind, c))
+        .collect();
+    if !cells.is_empty() {
+        let mean = cells.iter().map(|&c| values[c]).sum::<f64>() / cells.len() as f64;
+        for &c in &cells {
+            values[c] -= mean;
+        }
+    }
 }
 
 /// Plain conjugate gradients on `A φ = rhs` (f64), from φ = 0, stopping at
@@ -240,17 +281,44 @@ pub fn subtract_gradient(grid: &AirGrid, fields: &mut AirFields<f64>, phi: &[f64
     }
 }
 
-/// The whole projection on the reference fields: right-hand side, CG, gradient.
+/// The whole projection on the reference fields: right-hand side, plain CG, gradient.
 pub fn project(
     grid: &AirGrid,
     fields: &mut AirFields<f64>,
     tolerance: f64,
     max_iterations: u32,
 ) -> PressureReport {
+    project_with(
+        grid,
+        fields,
+        tolerance,
+        max_iterations,
+        Preconditioner::None,
+    )
+    .1
+}
+
+/// The projection with the chosen preconditioner (the f64 twin of [`gpu::Projection`]):
+/// right-hand side, (MG-)PCG, mean removal of φ in a closed grid, gradient. Returns φ.
+pub fn project_with(
+    grid: &AirGrid,
+    fields: &mut AirFields<f64>,
+    tolerance: f64,
+    max_iterations: u32,
+    preconditioner: Preconditioner,
+) -> (Vec<f64>, PressureReport) {
     let rhs = right_hand_side(grid, fields);
-    let (phi, report) = solve_cg(grid, &fields.kind, &rhs, tolerance, max_iterations);
+    let levels = match preconditioner {
+        Preconditioner::None => vec![multigrid::finest_level(grid, &fields.kind)],
+        Preconditioner::Multigrid => multigrid::hierarchy(grid, &fields.kind),
+    };
+    let (mut phi, report) =
+        multigrid::solve_pcg(&levels, &rhs, tolerance, max_iterations, preconditioner);
+    if !has_dirichlet(grid, &fields.kind) {
+        remove_mean(grid, &fields.kind, &mut phi);
+    }
     subtract_gradient(grid, fields, &phi);
-    report
+    (phi, report)
 }
 
 #[cfg(test)]
@@ -280,5 +348,62 @@ mod tests {
         let div = divergence(&grid, &f);
         let max = div.iter().fold(0.0f64, |m, d| m.max(d.abs()));
         assert!(max * grid.dx < 1e-8, "max divergence {max}");
+    }
+}
+
+#[cfg(test)]
+mod tuning {
+    use super::*;
+    use glam::DVec3;
+
+    fn case(n: u32, open: bool, solids: bool) -> (AirGrid, AirFields<f64>) {
+        let mut faces = [FaceBoundary::Closed; 6];
+        if open {
+            faces[3] = FaceBoundary::Open;
+        }
+        let grid = AirGrid::new(DVec3::ZERO, DVec3::splat(n as f64 * 0.1), 0.05, 2, faces);
+        let mut f = AirFields::<f64>::uniform(&grid, 20.0, 0.0);
+        let mut s = 12345u64;
+        for a in 0..3 {
+            for (fi, u) in f.velocity[a].iter_mut().enumerate() {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let (i, j, k) = grid.face_coords(Axis::ALL[a], fi);
+                let idx = [i, j, k];
+                if idx[a] > 0 && idx[a] < grid.dims[a] as usize {
+                    *u = ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5;
+                }
+            }
+        }
+        if solids {
+            for c in 0..grid.cell_count() {
+                let (i, j, k) = grid.cell_coords(c);
+                let (i, j, k) = (i as i64, j as i64, k as i64);
+                let m = n as i64 / 2;
+                if (i - m).pow(2) + (j - m).pow(2) + (k - m / 2).pow(2) < (n as i64 / 4).pow(2) {
+                    f.kind[c] = CellKind::Solid;
+                }
+            }
+        }
+        (grid, f)
+    }
+
+    #[test]
+    #[ignore]
+    fn print_iterations() {
+        for n in [16u32, 32] {
+            for (open, solids) in [(false, false), (true, true)] {
+                let (g, f) = case(n, open, solids);
+                let t = std::time::Instant::now();
+                let (_, a) = project_with(&g, &mut f.clone(), 1e-5, 1000, Preconditioner::None);
+                let ta = t.elapsed();
+                let t = std::time::Instant::now();
+                let (_, b) =
+                    project_with(&g, &mut f.clone(), 1e-5, 1000, Preconditioner::Multigrid);
+                eprintln!(
+                    "n {n} open {open} solids {solids}: CG {a:?} {ta:?}  MG {b:?} {:?}",
+                    t.elapsed()
+                );
+            }
+        }
     }
 }
