@@ -598,3 +598,49 @@ fn air_structs_match_wgsl() {
         ]
     );
 }
+
+#[test]
+fn air_pressure_structs_match_wgsl() {
+    use sphlux::air::pressure::gpu::{CgConfigGpu, CgStateGpu, MgLevelGpu};
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/air_cg_control.wgsl"))
+            .unwrap();
+    assert_layout!(
+        &module,
+        "AirCgState",
+        CgStateGpu,
+        [
+            iteration,
+            done,
+            converged,
+            singular,
+            solvable,
+            rhs_mean,
+            phi_mean,
+            bb,
+            rr,
+            rz,
+            alpha,
+            beta,
+            relative_residual,
+            recorded,
+            _pad0,
+            _pad1
+        ]
+    );
+    assert_layout!(
+        &module,
+        "AirCgConfig",
+        CgConfigGpu,
+        [recorded, partial_count, level_count, _pad0]
+    );
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/air_mg_vcycle.wgsl"))
+            .unwrap();
+    assert_layout!(
+        &module,
+        "AirMgLevel",
+        MgLevelGpu,
+        [dims, cell_count, fine_dims, fine_count]
+    );
+}
