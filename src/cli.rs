@@ -192,7 +192,7 @@ pub struct Cli {
 
 #[derive(clap::Subcommand, Debug, Clone)]
 pub enum Command {
-    /// Measure a stage: the SPH solver, the volume ray caster or stream feathers.
+    /// Measure a stage: the SPH solver, the volume ray caster, stream feathers or the air grid.
     Bench {
         #[command(subcommand)]
         what: Bench,
@@ -222,6 +222,23 @@ pub enum Bench {
     /// Stream feathers: the rows of the thesis's Table 6.1 (GPU tracer, frame rate, CPU
     /// reference tracer).
     Feathers(BenchFeathersArgs),
+    /// The air grid of ch. 4: the pressure projection's ms per solve and CG iterations, with
+    /// and without the multigrid preconditioner.
+    Air(BenchAirArgs),
+}
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct BenchAirArgs {
+    /// Cells per axis of the benchmark box, e.g. --sizes 32,64.
+    #[arg(long, value_delimiter = ',', num_args = 1.., value_name = "N",
+          value_parser = clap::value_parser!(u32).range(1..=512))]
+    pub sizes: Vec<u32>,
+    /// Solves measured per size and preconditioner.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub steps: u32,
+    /// Print the report as JSON, to FILE when given.
+    #[arg(long, num_args = 0..=1, value_name = "FILE", value_hint = ValueHint::FilePath)]
+    pub json: Option<Option<PathBuf>>,
 }
 
 #[derive(clap::Args, Debug, Clone)]
@@ -506,6 +523,29 @@ mod tests {
 
     fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
         Cli::try_parse_from(std::iter::once("sphlux").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn bench_air_takes_sizes_steps_and_an_optional_json_file() {
+        let Some(Command::Bench {
+            what: Bench::Air(a),
+        }) = parse(&["bench", "air", "--sizes", "32,64", "--steps", "2", "--json"])
+            .unwrap()
+            .command
+        else {
+            panic!("bench air")
+        };
+        assert_eq!((a.sizes, a.steps, a.json), (vec![32, 64], 2, Some(None)));
+        let Some(Command::Bench {
+            what: Bench::Air(a),
+        }) = parse(&["bench", "air", "--json", "out.json"])
+            .unwrap()
+            .command
+        else {
+            panic!("bench air")
+        };
+        assert_eq!(a.json, Some(Some(PathBuf::from("out.json"))));
+        assert!(parse(&["bench", "air", "--sizes", "0"]).is_err());
     }
 
     #[test]

@@ -201,6 +201,25 @@ fn run_bench(what: &Bench, gpu: &GpuOptions) -> anyhow::Result<()> {
                 print!("{}", bench::feathers::format_report(&report));
             }
         }
+        Bench::Air(b) => {
+            let mut opts = bench::air::AirBenchOptions {
+                steps: b.steps,
+                ..Default::default()
+            };
+            if !b.sizes.is_empty() {
+                opts.sizes = b.sizes.clone();
+            }
+            let report = bench::air::run(gpu, &opts, b.json.is_none())?;
+            match &b.json {
+                Some(Some(path)) => {
+                    std::fs::write(path, serde_json::to_string_pretty(&report)?)
+                        .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))?;
+                    print!("{}", bench::air::format_report(&report));
+                }
+                Some(None) => println!("{}", serde_json::to_string_pretty(&report)?),
+                None => print!("{}", bench::air::format_report(&report)),
+            }
+        }
     }
     Ok(())
 }

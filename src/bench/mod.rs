@@ -1,7 +1,9 @@
 //! `sphlux bench ...`: measurements that report and never assert a time. `sph` (here) measures
 //! the GPU solver on dam breaks of several sizes; [`raycast`] adaptive ray casting against full
-//! rate (Table 5.1); [`feathers`] streamline integration and stream feather frames (Table 6.1).
+//! rate (Table 5.1); [`feathers`] streamline integration and stream feather frames (Table 6.1);
+//! [`air`] the air grid's step by phase (ch. 4; today the pressure projection).
 
+pub mod air;
 pub mod feathers;
 pub mod raycast;
 

@@ -157,13 +157,13 @@ pub fn has_dirichlet(grid: &AirGrid, kind: &[CellKind]) -> bool {
 pub fn is_solvable(grid: &AirGrid, kind: &[CellKind], c: usize) -> bool {
     kind[c].is_air()
         && Axis::ALL.iter().any(|&a| {
-            [false, true].iter().any(|&up| {
-                match neighbour(grid, grid.cell_coords(c), a, up) {
+            [false, true]
+                .iter()
+                .any(|&up| match neighbour(grid, grid.cell_coords(c), a, up) {
                     Ok(Some(n)) => kind[n].is_air(),
                     Ok(None) => true,
                     Err(()) => false,
-                }
-            })
+                })
         })
 }
 
@@ -366,7 +366,9 @@ mod tuning {
         let mut s = 12345u64;
         for a in 0..3 {
             for (fi, u) in f.velocity[a].iter_mut().enumerate() {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 let (i, j, k) = grid.face_coords(Axis::ALL[a], fi);
                 let idx = [i, j, k];
                 if idx[a] > 0 && idx[a] < grid.dims[a] as usize {

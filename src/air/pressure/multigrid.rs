@@ -197,7 +197,10 @@ pub fn hierarchy(grid: &AirGrid, kind: &[CellKind]) -> Vec<Level> {
     let dims = level_dims(grid.dims.to_array());
     let mut levels = vec![finest_level(grid, kind)];
     for d in &dims[1..] {
-        let next = coarsen(levels.last().expect("the finest level"), d.map(|n| n as usize));
+        let next = coarsen(
+            levels.last().expect("the finest level"),
+            d.map(|n| n as usize),
+        );
         levels.push(next);
     }
     levels
@@ -378,7 +381,10 @@ mod tests {
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
         let xmy = dot(&x, &v_cycle(&levels, &y));
         let ymx = dot(&y, &v_cycle(&levels, &x));
-        assert!((xmy - ymx).abs() <= 1e-12 * xmy.abs().max(1.0), "{xmy} {ymx}");
+        assert!(
+            (xmy - ymx).abs() <= 1e-12 * xmy.abs().max(1.0),
+            "{xmy} {ymx}"
+        );
         assert!(dot(&x, &v_cycle(&levels, &x)) > 0.0);
     }
 }
