@@ -598,3 +598,26 @@ fn air_structs_match_wgsl() {
         ]
     );
 }
+
+#[test]
+fn air_forces_structs_match_wgsl() {
+    use sphlux::air::gpu::classify::ClassifyParamsGpu;
+    use sphlux::air::gpu::forces::FaceAxisGpu;
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let classify = validate(&dir.join("air_classify.wgsl")).unwrap();
+    assert_layout!(
+        &classify,
+        "ClassifyParams",
+        ClassifyParamsGpu,
+        [sph_dims, _pad]
+    );
+    for file in ["air_forces.wgsl", "air_boundary.wgsl"] {
+        let module = validate(&dir.join(file)).unwrap();
+        assert_layout!(
+            &module,
+            "FaceAxis",
+            FaceAxisGpu,
+            [axis, _pad0, _pad1, _pad2]
+        );
+    }
+}
