@@ -31,6 +31,8 @@ pub const SCENES: &[EmbeddedAsset] = embed!(
     "scenes/feather_solvent_drop.toml",
     "scenes/t_sensor.toml",
     "scenes/feather_checker.toml",
+    "scenes/warm_plume.toml",
+    "scenes/moist_inlet.toml",
     "scenes/tiny.toml",
 );
 

@@ -22,6 +22,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("settings/boundaries.rs", include_str!("boundaries.rs")),
     ("settings/render.rs", include_str!("render.rs")),
     ("settings/feathers.rs", include_str!("feathers.rs")),
+    ("settings/air.rs", include_str!("air.rs")),
     ("settings/output.rs", include_str!("output.rs")),
     ("settings/video.rs", include_str!("video.rs")),
     ("settings/view.rs", include_str!("view.rs")),
@@ -220,6 +221,9 @@ fn defaults() -> BTreeMap<&'static str, (Value, Vec<&'static str>)> {
         ("SurfaceSettings", json(SurfaceSettings::default())),
         ("FeatherSettings", json(FeatherSettings::default())),
         ("SeedPlane", json(SeedPlane::default())),
+        ("AirSettings", json(AirSettings::default())),
+        ("BuoyancySettings", json(BuoyancySettings::default())),
+        ("AirPressureSettings", json(AirPressureSettings::default())),
         ("OutputSettings", json(OutputSettings::default())),
         ("VideoSettings", json(VideoSettings::default())),
         ("ViewSettings", json(ViewSettings::default())),
@@ -250,6 +254,16 @@ fn defaults() -> BTreeMap<&'static str, (Value, Vec<&'static str>)> {
                     .unwrap(),
             ),
             vec!["kind", "cell", "low", "high"],
+        ),
+        (
+            "AirInletSettings",
+            json(
+                toml::from_str::<AirInletSettings>(
+                    "shape = { kind = \"box\", min = [0, 0, 0], max = [1, 1, 1] }\n",
+                )
+                .unwrap(),
+            ),
+            vec!["shape"],
         ),
         (
             "Keyframe",

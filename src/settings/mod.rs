@@ -7,12 +7,13 @@
 
 //!
 //! One file per branch of the tree, each with the branch's types, defaults and checks:
-//! `simulation` (with `materials`), `fluids`, `boundaries`, `render`, `feathers`, `output`
-//! (with `output.video` in `video`), `view` and `camera`. This module imports nothing from
+//! `simulation` (with `materials`), `fluids`, `boundaries`, `render`, `feathers`, `air`,
+//! `output` (with `output.video` in `video`), `view` and `camera`. This module imports nothing from
 //! the solver or the renderers (they read the settings, not the other way round): what a
 //! value means to the renderer, such as the opacity curve a colour map brings, lives in the
 //! renderer.
 
+mod air;
 mod boundaries;
 mod camera;
 #[cfg(test)]
@@ -32,6 +33,10 @@ mod video;
 mod view;
 mod warnings;
 
+pub use air::{
+    AirFaces, AirInletSettings, AirPressureSettings, AirSettings, BuoyancySettings, FaceKind,
+    InletShapeSettings, FACE_NAMES, MAX_AIR_CELLS_PER_AXIS,
+};
 pub use boundaries::Boundary;
 pub use camera::CameraSettings;
 pub use error::{SettingsError, SourcePos, Warning};
@@ -73,6 +78,8 @@ pub struct Settings {
     pub render: RenderSettings,
     /// Stream feathers (dissertation ch. 6).
     pub feathers: FeatherSettings,
+    /// The air phase (dissertation ch. 4): a grid of air temperature and water vapour.
+    pub air: AirSettings,
     pub output: OutputSettings,
     pub camera: CameraSettings,
     /// The interactive window: pace of the simulation, vsync, panels.
@@ -90,6 +97,7 @@ impl Default for Settings {
             boundaries: Vec::new(),
             render: RenderSettings::default(),
             feathers: FeatherSettings::default(),
+            air: AirSettings::default(),
             output: OutputSettings::default(),
             camera: CameraSettings::default(),
             view: ViewSettings::default(),
@@ -194,7 +202,8 @@ impl Settings {
         self.view.validate("view")?;
         self.render.volume.validate_adaptive("render.volume")?;
         self.output.validate("output")?;
-        self.camera.validate("camera")
+        self.camera.validate("camera")?;
+        self.air.validate("air", self)
     }
 
     /// Every list of the tree within its cap.
@@ -202,6 +211,7 @@ impl Settings {
         check_count("materials", self.materials.len(), MAX_LIST_ENTRIES)?;
         check_count("fluids", self.fluids.len(), MAX_LIST_ENTRIES)?;
         check_count("boundaries", self.boundaries.len(), MAX_LIST_ENTRIES)?;
+        check_count("air.inlets", self.air.inlets.len(), MAX_LIST_ENTRIES)?;
         check_count(
             "render.volume.opacity",
             self.render.volume.opacity.len(),

@@ -102,12 +102,13 @@ impl Settings {
     /// at: fluid blocks outside every container or inside an obstacle, blocks too thin to hold a
     /// particle, blocks that overlap (the first one keeps the overlap), a minimum time step
     /// longer than a frame, CFL numbers above 1, a camera file that hides an inline camera, a
-    /// colour range of width 0.
+    /// colour range of width 0, the air's (`AirSettings::warnings`).
     /// Assumes `validate` passed.
     pub fn warnings(&self) -> Vec<Warning> {
         let mut out = Vec::new();
         self.fluid_block_warnings(&mut out);
         self.time_warnings(&mut out);
+        self.air.warnings(self, &mut out);
         if self.camera.file.is_some()
             && (self.camera.orbit.is_some() || !self.camera.keyframes.is_empty())
         {

@@ -2,6 +2,7 @@
 //! everything of the user interface that is not the window. Headless `--ui` frames and the
 //! window draw the same panels; nothing here knows about winit.
 
+pub mod air;
 pub mod history;
 pub mod overlay;
 pub mod panel;
