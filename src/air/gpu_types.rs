@@ -24,7 +24,13 @@ pub mod args {
     pub const FACES_Z: u64 = 36;
     /// One group.
     pub const ONE: u64 = 48;
-    pub const BYTES: u64 = 60;
+    /// Bytes of one slot (x, y, z groups).
+    pub const SLOT: u64 = 12;
+    /// Slots in all: the fixed ones above, then those passes register
+    /// (`AirBuffers::dispatch_slot`) for the other sizes they dispatch (coarse levels,
+    /// reduction partials).
+    pub const SLOTS: u64 = 64;
+    pub const BYTES: u64 = SLOTS * SLOT;
     pub const WORD: u64 = 4;
 }
 

@@ -4,7 +4,10 @@
 
 use wgpu::util::DeviceExt;
 
-use crate::air::gpu_types::{step_args, AirGridGpu, AirInletGpu, AirParamsGpu};
+use crate::air::gpu_types::{args, step_args, AirGridGpu, AirInletGpu, AirParamsGpu};
+
+/// Slots [`step_args`] fills: cells, x/y/z faces, one group.
+const FIXED_SLOTS: usize = 5;
 use crate::air::{AirFields, AirGrid, AirInlet, AirParams, Axis, CellKind};
 use crate::gpu::GpuContext;
 
@@ -34,9 +37,13 @@ pub struct AirBuffers {
     pub cell_velocity: wgpu::Buffer,
     /// `array<f32>` φ = p Δτ / ρ_air per cell (the pressure solve's result).
     pub pressure: wgpu::Buffer,
-    /// Indirect dispatch arguments of the air passes (offsets in [`crate::air::gpu_types::args`]):
-    /// a step's arguments, or all zero when the SPH step is skipped.
+    /// Indirect dispatch arguments of the air passes (offsets in [`crate::air::gpu_types::args`]
+    /// and those [`Self::dispatch_slot`] hands out): a step's arguments, or all zero when the
+    /// SPH step is skipped (`air_step_args.wgsl` rewrites them before every step).
     pub args: wgpu::Buffer,
+    /// The arguments of a step that runs, per slot (what `args` holds unless a skipped step
+    /// zeroed it).
+    slots: std::sync::Mutex<Vec<[u32; 3]>>,
 }
 
 fn storage(ctx: &GpuContext, label: &str, bytes: u64) -> wgpu::Buffer {
@@ -102,6 +109,13 @@ impl AirBuffers {
                     | wgpu::BufferUsages::COPY_DST
                     | wgpu::BufferUsages::COPY_SRC,
             }),
+            slots: std::sync::Mutex::new(
+                step_args(grid)
+                    .chunks(3)
+                    .take(FIXED_SLOTS)
+                    .map(|c| [c[0], c[1], c[2]])
+                    .collect(),
+            ),
         };
         if !inlet_gpu.is_empty() {
             ctx.queue
@@ -116,6 +130,53 @@ impl AirBuffers {
         ctx.queue
             .write_buffer(&buffers.solid, 0, bytemuck::cast_slice(&solid));
         buffers
+    }
+
+    /// The byte offset in [`Self::args`] of a slot dispatching `groups` when the step runs
+    /// (and nothing when it is skipped): passes register the sizes they dispatch at set-up and
+    /// dispatch them with [`Self::dispatch`]. Identical sizes share a slot.
+    pub fn dispatch_slot(&self, ctx: &GpuContext, groups: [u32; 3]) -> u64 {
+        let mut slots = self.slots.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(i) = slots.iter().position(|g| *g == groups) {
+            return i as u64 * args::SLOT;
+        }
+        assert!(
+            (slots.len() as u64) < args::SLOTS,
+            "more than {} air dispatch sizes: raise air::gpu_types::args::SLOTS",
+            args::SLOTS
+        );
+        let offset = slots.len() as u64 * args::SLOT;
+        slots.push(groups);
+        ctx.queue
+            .write_buffer(&self.args, offset, bytemuck::cast_slice(&groups));
+        offset
+    }
+
+    /// The slot of a one-dimensional dispatch of `threads` threads, `workgroup` per group.
+    pub fn dispatch_slot_for(&self, ctx: &GpuContext, threads: u32, workgroup: u32) -> u64 {
+        self.dispatch_slot(ctx, crate::gpu::live::dispatch_for(threads, workgroup))
+    }
+
+    /// Every slot's arguments for a step that runs, as words (the template of
+    /// `air_step_args.wgsl`; take it after every pass has registered its slots).
+    pub fn args_template(&self) -> Vec<u32> {
+        let slots = self.slots.lock().unwrap_or_else(|p| p.into_inner());
+        let mut words = vec![0u32; (args::BYTES / args::WORD) as usize];
+        for (i, g) in slots.iter().enumerate() {
+            words[i * 3..i * 3 + 3].copy_from_slice(g);
+        }
+        words
+    }
+
+    /// Sets `kernel` and dispatches it through slot `slot` (a byte offset in [`Self::args`]).
+    pub fn dispatch(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        kernel: &crate::gpu::BoundKernel,
+        slot: u64,
+    ) {
+        kernel.set(pass);
+        pass.dispatch_workgroups_indirect(&self.args, slot);
     }
 
     /// Write Δτ for the next step (tests and stand-alone runs; coupled runs copy the SPH's).

@@ -3,7 +3,7 @@
 //! the SPH steps.
 
 use crate::air::gpu::AirBuffers;
-use crate::air::gpu_types::{step_args, wgsl_constants};
+use crate::air::gpu_types::wgsl_constants;
 use crate::gpu::pass::{storage_read, storage_rw};
 use crate::gpu::{BoundKernel, GpuContext, Shader, ShaderError};
 use wgpu::util::DeviceExt;
@@ -21,7 +21,8 @@ pub struct StepArgsPass {
 }
 
 impl StepArgsPass {
-    /// The pass reading `step_state` (the SPH solver's `StepState` buffer) into `air`.
+    /// The pass reading `step_state` (the SPH solver's `StepState` buffer) into `air`. Build it
+    /// after every other air pass: its template holds the slots they registered.
     pub fn new(
         ctx: &GpuContext,
         air: &AirBuffers,
@@ -31,7 +32,7 @@ impl StepArgsPass {
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("air dispatch args template"),
-                contents: bytemuck::cast_slice(&step_args(&air.grid)),
+                contents: bytemuck::cast_slice(&air.args_template()),
                 usage: wgpu::BufferUsages::STORAGE,
             });
         let kernel = Shader::new(ctx, "air_step_args.wgsl", &wgsl_constants())?

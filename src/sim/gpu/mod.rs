@@ -181,8 +181,10 @@ pub struct FluxSnapshot {
 /// buffers on the GPU (the air phase of ch. 4: Alg. 4.1 lines 7–13 follow the SPH step).
 /// Steps past the target time are skipped on the GPU; an extension reads
 /// [`CouplingSources::state`] (`StepState::stepping`, `StepState::dt`) to skip with them.
-pub trait StepExtension: Send + Sync {
+pub trait StepExtension: std::any::Any + Send + Sync {
     fn encode_step(&self, encoder: &mut wgpu::CommandEncoder);
+    /// The extension as `Any`, so its owner finds it again ([`GpuSolver::extension`]).
+    fn as_any(&self) -> &dyn std::any::Any;
 }
 
 /// The solver buffers a [`StepExtension`] binds (see [`GpuSolver::coupling_sources`]).
@@ -422,6 +424,13 @@ impl GpuSolver {
             h: self.params.h,
             grid_dims: glam::UVec3::from_array(self.params.grid_dims),
         }
+    }
+
+    /// The attached extension of type `T`, if any.
+    pub fn extension<T: StepExtension>(&self) -> Option<&T> {
+        self.extensions
+            .iter()
+            .find_map(|e| e.as_any().downcast_ref::<T>())
     }
 
     /// Records `extension` after every step from now on.
