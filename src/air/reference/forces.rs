@@ -107,7 +107,11 @@ pub fn classify(
     fields: &mut AirFields<f64>,
 ) {
     let k = grid.k as usize;
-    let sd = [sph.dims.x as usize, sph.dims.y as usize, sph.dims.z as usize];
+    let sd = [
+        sph.dims.x as usize,
+        sph.dims.y as usize,
+        sph.dims.z as usize,
+    ];
     for c in 0..grid.cell_count() {
         let (i, j, kk) = grid.cell_coords(c);
         fields.cell_velocity[c] = [0.0; 3];
