@@ -156,8 +156,10 @@ fn gpu_projection_matches_the_f64_twin_with_solids_and_an_open_face() {
     assert!(!gpu.report.singular);
     let di = gpu.report.iterations as i64 - cpu_report.iterations as i64;
     assert!(di.abs() <= 1, "GPU {:?}, CPU {cpu_report:?}", gpu.report);
-    // Both stop at ‖r‖ ≤ 1e-5 ‖b‖, so each φ is within about κ_M · 1e-5 of the exact one
-    // (κ_M of MG-PCG is small); f32 adds ~1e-6.
+    // Same algorithm, same stop, same iteration count: they differ by f32 rounding only
+    // (about 1e-7 of φ and u measured; ε_f32 = 6e-8 per operation, grown over ~10 CG
+    // iterations and the V-cycles), well inside 1e-5. The true residual of the GPU's φ,
+    // recomputed in f64, reaches the 1e-5 the solve stops at (f32 carries φ's ~7 digits).
     let phi_scale = max_abs(phi.iter().copied());
     let phi_err = max_abs(gpu.phi.iter().zip(&phi).map(|(a, b)| a - b)) / phi_scale;
     let u_err = max_abs((0..3).flat_map(|a| {
@@ -173,10 +175,10 @@ fn gpu_projection_matches_the_f64_twin_with_solids_and_an_open_face() {
          {u_err:.2e}, true residual {residual:.2e}, G1 {g1_gpu:.2e}",
         gpu.report
     );
-    assert!(phi_err < 1e-4, "φ: {phi_err:e}");
-    assert!(u_err < 1e-4, "u: {u_err:e}");
+    assert!(phi_err < 1e-5, "φ: {phi_err:e}");
+    assert!(u_err < 1e-5, "u: {u_err:e}");
     assert!(g1_gpu < 1e-4, "G1: {g1_gpu:e}");
-    assert!(residual <= 2e-5, "true residual {residual:e}");
+    assert!(residual <= 1e-5, "true residual {residual:e}");
     // Faces of solid cells keep u·n = 0 exactly (G2).
     for a in 0..3 {
         for fi in 0..grid.face_count(Axis::ALL[a]) {
@@ -218,7 +220,7 @@ fn closed_box_projection_leaves_no_divergence() {
     );
     assert!(run.report.relative_residual <= 1e-5);
     assert!(g1_gpu < 1e-4, "G1: {g1_gpu:e}");
-    assert!(residual <= 2e-5, "true residual {residual:e}");
+    assert!(residual <= 1e-5, "true residual {residual:e}");
     assert!(
         mean.abs() <= 1e-6 * max_abs(run.phi.iter().copied()),
         "{mean}"
