@@ -168,7 +168,9 @@ pub const FILES: &[(&str, &str)] = &[
 /// stage registers its own passes next to its code.
 pub const TABLES: &[&[(&str, &str)]] = &[
     FILES,
-    crate::air::gpu::SHADERS,
+    crate::air::gpu::classify::SHADERS,
+    crate::air::gpu::forces::SHADERS,
+    crate::air::gpu::transport::SHADERS,
     crate::air::pressure::SHADERS,
 ];
 
