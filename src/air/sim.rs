@@ -1,0 +1,88 @@
+//! The air phase coupled to the SPH solver: one air step (Alg. 4.1 lines 7–11) recorded after
+//! every SPH step, into the same command buffer, reading the solver's buffers on the GPU
+//! (no readback). Built from [`AirSetup`] when `air.enabled`; the renderer and the statistics
+//! read its [`AirBuffers`].
+
+use crate::air::gpu::classify::{ClassifyInputs, ClassifyPass};
+use crate::air::gpu::forces::ForcesPass;
+use crate::air::gpu::step::StepArgsPass;
+use crate::air::gpu::transport::{Advection, Diffusion};
+use crate::air::gpu::AirBuffers;
+use crate::air::pressure::gpu::{Projection, ProjectionOptions};
+use crate::air::setup::AirSetup;
+use crate::gpu::{GpuContext, ShaderError};
+use crate::sim::gpu::{GpuSolver, StepExtension};
+
+pub struct AirSim {
+    pub setup: AirSetup,
+    pub buffers: AirBuffers,
+    step_args: StepArgsPass,
+    classify: ClassifyPass,
+    forces: ForcesPass,
+    advection: Advection,
+    diffusion: Diffusion,
+    pub projection: Projection,
+}
+
+impl AirSim {
+    /// The air of `setup` bound to `solver`'s buffers (attach it with [`GpuSolver::attach`]).
+    pub fn new(ctx: &GpuContext, setup: AirSetup, solver: &GpuSolver) -> Result<Self, ShaderError> {
+        let fields = setup.fields.to_f32();
+        let buffers = AirBuffers::new(ctx, &setup.grid, &setup.params, &setup.inlets, &fields);
+        let sources = solver.coupling_sources();
+        let step_args = StepArgsPass::new(ctx, &buffers, sources.state)?;
+        let classify = ClassifyPass::new(
+            ctx,
+            &buffers,
+            &ClassifyInputs {
+                sph_cells: sources.cells,
+                sorted_velocity: sources.sorted_velocity,
+                sph_dims: sources.grid_dims,
+            },
+        )?;
+        let forces = ForcesPass::new(ctx, &buffers)?;
+        let advection = Advection::new(ctx, &buffers)?;
+        let diffusion = Diffusion::new(ctx, &buffers)?;
+        let projection = Projection::new(
+            ctx,
+            &buffers,
+            &ProjectionOptions {
+                recorded_iterations: setup.params.pressure_max_iterations,
+                ..Default::default()
+            },
+        )?;
+        Ok(AirSim {
+            setup,
+            buffers,
+            step_args,
+            classify,
+            forces,
+            advection,
+            diffusion,
+            projection,
+        })
+    }
+}
+
+impl StepExtension for AirSim {
+    fn encode_step(&self, encoder: &mut wgpu::CommandEncoder) {
+        {
+            let mut c = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("air classify + forces"),
+                timestamp_writes: None,
+            });
+            self.step_args.encode(&mut c);
+            // Line 7, then line 8 (boundary faces, vorticity confinement, buoyancy).
+            self.classify.encode(&mut c);
+            self.forces.encode(&mut c);
+        }
+        // Lines 9–11.
+        self.advection.encode(encoder);
+        self.diffusion.encode(encoder);
+        self.projection.encode(encoder);
+    }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+}
