@@ -70,6 +70,7 @@ fn render_both(quantity: Quantity, width: u32, height: u32) -> (Vec<u8>, Vec<u8>
             particles: &buffers,
             fields: None,
             feathers: None,
+            air: None,
         },
         &mut timer,
     );
@@ -233,6 +234,7 @@ fn boundary_outlines_land_where_the_edges_project() {
             particles: &empty,
             fields: None,
             feathers: None,
+            air: None,
         },
         &mut timer,
     );
@@ -298,6 +300,7 @@ fn frame_of(ctx: &GpuContext, buffers: &ParticleBuffers, settings: &RenderSettin
         particles: buffers,
         fields: None,
         feathers: None,
+        air: None,
     };
     renderer
         .render_offscreen_unread(ctx, &target, &inputs, &mut timer)

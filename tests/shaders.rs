@@ -598,3 +598,62 @@ fn air_structs_match_wgsl() {
         ]
     );
 }
+
+#[test]
+fn air_render_structs_match_wgsl() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let module = validate(&dir.join("air_render.wgsl")).unwrap();
+    assert_layout!(
+        &module,
+        "AirRenderParams",
+        sphlux::render::air::AirRenderParams,
+        [
+            inv_view_proj,
+            size,
+            quantity,
+            max_steps,
+            range_min,
+            range_max,
+            absorption,
+            step
+        ]
+    );
+    // The air trace's copy of the feathers' trace parameters and stream vertices.
+    let module = validate(&dir.join("air_render_feathers.wgsl")).unwrap();
+    assert_layout!(
+        &module,
+        "TraceParams",
+        TraceParams,
+        [
+            seed_center,
+            seed_count,
+            seed_u,
+            resolution_x,
+            seed_v,
+            resolution_y,
+            step,
+            steps,
+            kind,
+            max_diffusive_speed,
+            stagnation_speed,
+            min_coverage,
+            _pad0,
+            _pad1
+        ]
+    );
+    assert_layout!(
+        &module,
+        "StreamVertex",
+        StreamVertex,
+        [
+            position,
+            concentration,
+            velocity,
+            time,
+            advective,
+            _pad0,
+            diffusive,
+            _pad1
+        ]
+    );
+}

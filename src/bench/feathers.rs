@@ -213,6 +213,7 @@ pub fn run(
                         } else {
                             None
                         },
+                        air: None,
                     };
                     let started = Instant::now();
                     renderer.render_offscreen_unread(&ctx, &target, &inputs, &mut timer)?;

@@ -79,7 +79,8 @@ pub fn decompose(kind: FluxKind, s: &FluxSample, v_max: f64) -> Decomposed {
         velocity: s.velocity,
     };
     match kind {
-        FluxKind::Advective => advective,
+        // The air's flux (`flux::AirFlux`) is its velocity with c = 1.
+        FluxKind::Advective | FluxKind::Air => advective,
         FluxKind::DiffusiveMean => diffusive_mean(s.diffusive, c, v_max),
         FluxKind::DiffusiveMax => diffusive_max(s.diffusive, v_max),
         FluxKind::UnifiedMean => {

@@ -166,3 +166,48 @@ impl ParticleFluid {
         })
     }
 }
+
+/// The air grid (ch. 4) as a flux for the stream feathers (`feathers.flux = "air"`): the air
+/// carries no concentration, so c = 1 and j = u, the face velocities trilinear per component
+/// (`render::air::velocity_at`, the twin of common/air_sample.wgsl). Undefined outside the grid
+/// box and in solid cells.
+pub struct AirFlux<'a> {
+    pub grid: &'a crate::air::AirGrid,
+    pub fields: &'a crate::air::AirFields<f64>,
+}
+
+impl AirFlux<'_> {
+    /// The air's flux at `x`, or None where the air does not reach.
+    pub fn sample(&self, x: DVec3) -> Option<FluxSample> {
+        use crate::render::air::{holds, velocity_at};
+        if !holds(self.grid, &self.fields.kind, x) {
+            return None;
+        }
+        let u = velocity_at(self.grid, &self.fields.velocity, x);
+        Some(FluxSample {
+            concentration: 1.0,
+            velocity: u,
+            advective: u,
+            diffusive: DVec3::ZERO,
+        })
+    }
+}
+
+/// A stream line of the air from `seed` (RK4 through [`AirFlux`]): the CPU reference of the
+/// GPU air tracer (shaders/air_render_feathers.wgsl).
+pub fn trace_air(
+    air: &AirFlux<'_>,
+    seed: DVec3,
+    s: &super::trace::TraceSettings,
+) -> (Vec<super::trace::StreamPoint>, super::trace::StreamEnd) {
+    super::trace::trace_field(
+        |x| {
+            air.sample(x).map(|f| super::decompose::Decomposed {
+                concentration: f.concentration,
+                velocity: f.velocity,
+            })
+        },
+        seed,
+        s,
+    )
+}

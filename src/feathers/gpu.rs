@@ -162,6 +162,38 @@ pub struct FeatherTracer {
     live: Option<(wgpu::Buffer, LiveArgs)>,
     /// Shape of the last trace (None before any, or when the last had no sources).
     traced: Option<TraceShape>,
+    /// The air trace's kernels, built at the first air trace.
+    air_kernels: Option<AirTraceKernels>,
+}
+
+/// The air trace's kernels (shaders/air_render_feathers.wgsl).
+struct AirTraceKernels {
+    seed: ComputeKernel,
+    advance: ComputeKernel,
+}
+
+impl AirTraceKernels {
+    fn new(ctx: &GpuContext) -> Result<Self, ShaderError> {
+        let shader = Shader::new(
+            ctx,
+            "air_render_feathers.wgsl",
+            &crate::air::gpu_types::wgsl_constants(),
+        )?;
+        let tracing = [
+            uniform("feather"),
+            uniform("air_grid"),
+            storage_read("air_kind"),
+            storage_read("air_velocity_x"),
+            storage_read("air_velocity_y"),
+            storage_read("air_velocity_z"),
+            storage_rw("points"),
+            storage_rw("lengths"),
+        ];
+        Ok(Self {
+            seed: shader.compute(ctx, "seed", &tracing)?,
+            advance: shader.compute(ctx, "advance", &tracing)?,
+        })
+    }
 }
 
 /// Bytes of one particle's lookup data (`FluxParticle` in feathers_trace.wgsl).
@@ -207,6 +239,7 @@ impl FeatherTracer {
             }),
             live: None,
             traced: None,
+            air_kernels: None,
         }
     }
 
@@ -215,18 +248,12 @@ impl FeatherTracer {
         shape.seeds as u64 * shape.max_points as u64 * std::mem::size_of::<StreamVertex>() as u64
     }
 
-    /// Records the trace of every seed into `encoder`, through the fluxes of `sources` for
-    /// the live particles of `particles` (the solver's: `particles.live` holds the count the
-    /// lookups gather). Grows the line buffers as needed; a shape beyond the device's binding
-    /// size is an error naming the settings to lower.
-    pub fn trace(
+    /// Grows the line buffers for the shape of `settings`, resets the draw counts and writes
+    /// the trace parameters (shared by the particle and the air traces).
+    fn prepare_lines(
         &mut self,
         ctx: &GpuContext,
-        encoder: &mut wgpu::CommandEncoder,
-        sources: &FluxSources<'_>,
-        particles: &ParticleBuffers,
         settings: &FeatherSettings,
-        timer: Option<&mut GpuTimer>,
     ) -> Result<TraceShape, String> {
         let shape = TraceShape::of(settings);
         let bytes = Self::bytes(shape);
@@ -279,8 +306,84 @@ impl FeatherTracer {
         };
         ctx.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
-        if !sources.steps_taken {
-            // No fluxes yet: no lines.
+        Ok(shape)
+    }
+
+    /// Records the trace of every seed through the air grid's velocity (`feathers.flux =
+    /// "air"`, shaders/air_render_feathers.wgsl) into `encoder`, then the same `finish` as the
+    /// particle trace. CPU reference: [`super::flux::trace_air`].
+    pub fn trace_air(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        air: &crate::air::gpu::AirBuffers,
+        settings: &FeatherSettings,
+        timer: Option<&mut GpuTimer>,
+    ) -> Result<TraceShape, String> {
+        let shape = self.prepare_lines(ctx, settings)?;
+        if self.air_kernels.is_none() {
+            self.air_kernels = Some(AirTraceKernels::new(ctx).map_err(|e| e.to_string())?);
+        }
+        let k = self.air_kernels.as_ref().expect("made above");
+        let tracing = [
+            ("feather", &self.params),
+            ("air_grid", &air.grid_uniform),
+            ("air_kind", &air.kind),
+            ("air_velocity_x", &air.velocity[0]),
+            ("air_velocity_y", &air.velocity[1]),
+            ("air_velocity_z", &air.velocity[2]),
+            ("points", &self.points),
+            ("lengths", &self.lengths),
+        ];
+        let bind = |kernel: &ComputeKernel, buffers: &[(&str, &wgpu::Buffer)]| {
+            kernel.bind(ctx, buffers).map_err(|e| e.to_string())
+        };
+        let seed = bind(&k.seed, &tracing)?;
+        let advance = bind(&k.advance, &tracing)?;
+        let finish = bind(
+            &self.kernels.finish,
+            &[
+                ("feather", &self.params),
+                ("lengths", &self.lengths),
+                ("segments", &self.segments),
+                ("barb_points", &self.barb_points),
+                ("draw_args", &self.draw_args),
+            ],
+        )?;
+        let timestamp_writes = timer.and_then(|t| t.compute_pass_writes("feathers trace"));
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("feathers air trace"),
+            timestamp_writes,
+        });
+        let groups = shape.seeds.div_ceil(crate::air::gpu_types::AIR_WORKGROUP);
+        seed.dispatch(&mut pass, groups, 1, 1);
+        for _ in 0..(shape.max_points - 1).div_ceil(STEPS_PER_DISPATCH) {
+            advance.dispatch(&mut pass, groups, 1, 1);
+        }
+        finish.dispatch(&mut pass, shape.seeds.div_ceil(FEATHER_WG), 1, 1);
+        drop(pass);
+        self.traced = Some(shape);
+        Ok(shape)
+    }
+
+    /// Records the trace of every seed into `encoder`, through the fluxes of `sources` for
+    /// the live particles of `particles` (the solver's: `particles.live` holds the count the
+    /// lookups gather). Grows the line buffers as needed; a shape beyond the device's binding
+    /// size is an error naming the settings to lower.
+    pub fn trace(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        sources: &FluxSources<'_>,
+        particles: &ParticleBuffers,
+        settings: &FeatherSettings,
+        timer: Option<&mut GpuTimer>,
+    ) -> Result<TraceShape, String> {
+        let shape = self.prepare_lines(ctx, settings)?;
+        let limit = ctx.device.limits().max_storage_buffer_binding_size;
+        if !sources.steps_taken || settings.flux == FluxKind::Air {
+            // No fluxes yet, or the air's flux (traced by `trace_air` through the air grid,
+            // not the particles): no lines.
             encoder.clear_buffer(&self.lengths, 0, None);
             self.traced = Some(shape);
             return Ok(shape);

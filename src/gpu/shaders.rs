@@ -173,6 +173,7 @@ pub const TABLES: &[&[(&str, &str)]] = &[
     crate::air::gpu::transport::SHADERS,
     crate::air::gpu::step::SHADERS,
     crate::air::pressure::SHADERS,
+    crate::render::air::SHADERS,
 ];
 
 /// Every compiled-in WGSL file, as (path relative to `shaders/`, text).

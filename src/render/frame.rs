@@ -1,6 +1,7 @@
 //! The render seam: window and headless output both call [`FrameRenderer::render`] (through
 //! `runtime::Runtime`) with their own target view; they differ only in the target.
 
+use super::air::{AirRenderer, AirView};
 use super::bounds::BoundsRenderer;
 use super::feathers::{FeatherDraw, FeatherRenderer};
 use super::particles::{CameraUniform, ParticleParams, ParticleRenderer};
@@ -27,6 +28,9 @@ pub struct FrameInputs<'a> {
     pub fields: Option<&'a wgpu::Buffer>,
     /// Stream feathers traced for this frame (drawn first; the volume stops at them).
     pub feathers: Option<FeatherDraw<'a>>,
+    /// The air grid (ch. 4), ray cast over the rest when `settings.air.quantity` is not
+    /// "none" (drawn last, its rays ending at the depth buffer).
+    pub air: Option<AirView<'a>>,
 }
 
 /// Owns every pass and the depth buffer; composes them in a fixed order.
@@ -36,6 +40,7 @@ pub struct FrameRenderer {
     volume: VolumeRenderer,
     bounds: BoundsRenderer,
     feathers: FeatherRenderer,
+    air: AirRenderer,
     depth: Option<(wgpu::TextureView, (u32, u32))>,
     /// Per pixel the nearest feather's view depth (inverted f32 bits, 0 = none).
     tube_depth: Option<(wgpu::Buffer, (u32, u32))>,
@@ -49,6 +54,8 @@ impl FrameRenderer {
             volume: VolumeRenderer::new(ctx, color_format, DEPTH_FORMAT),
             bounds: BoundsRenderer::new(ctx, color_format, DEPTH_FORMAT),
             feathers: FeatherRenderer::new(ctx, color_format, DEPTH_FORMAT),
+            air: AirRenderer::new(ctx, color_format)
+                .unwrap_or_else(|e| panic!("air renderer pass: {e}")),
             depth: None,
             tube_depth: None,
         }
@@ -125,7 +132,9 @@ impl FrameRenderer {
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format: DEPTH_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                // The air pass reads it to end its rays.
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
                 view_formats: &[],
             });
             self.depth = Some((texture.create_view(&Default::default()), size));
@@ -275,6 +284,13 @@ impl FrameRenderer {
         // The volume over everything else (it writes no depth).
         if s.mode.ray_cast() {
             self.volume.draw(&mut pass);
+        }
+        drop(pass);
+        // The air last, over the colour, each ray ending at the depth of what is opaque.
+        if let Some(air) = frame.air {
+            self.air.draw(
+                ctx, encoder, target, &depth, size, &camera, &s.air, air, timer,
+            );
         }
     }
 }

@@ -1,6 +1,7 @@
 //! Rendering: the render seam [`FrameRenderer::render`] (used by the window and by headless
 //! output alike) and its passes.
 
+pub mod air;
 pub mod bounds;
 pub mod colormap;
 pub mod feathers;

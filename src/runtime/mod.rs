@@ -494,5 +494,7 @@ fn frame_inputs<'a>(
         particles,
         fields: Some(source.fields()),
         feathers,
+        // A live air simulation is wired here by the coupling (issue 17).
+        air: None,
     }
 }

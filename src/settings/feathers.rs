@@ -20,15 +20,19 @@ pub enum FluxKind {
     /// The maximum-velocity flux j_m = c_m (v_a + v_d^max) (Eq. 6.9–6.11): the fastest
     /// advancing concentration front.
     UnifiedMax,
+    /// The air grid's velocity (ch. 4): stream lines of the air, c = 1 (needs an air
+    /// simulation; without one there are no lines).
+    Air,
 }
 
 impl FluxKind {
-    pub const ALL: [FluxKind; 5] = [
+    pub const ALL: [FluxKind; 6] = [
         FluxKind::Advective,
         FluxKind::DiffusiveMean,
         FluxKind::DiffusiveMax,
         FluxKind::UnifiedMean,
         FluxKind::UnifiedMax,
+        FluxKind::Air,
     ];
 }
 
@@ -40,7 +44,8 @@ pub struct FeatherSettings {
     /// Draw them. Default false.
     pub enabled: bool,
     /// The flux the lines follow: "advective", "diffusive_mean", "diffusive_max",
-    /// "unified_mean" (the total flux, Eq. 6.8) or "unified_max" (Eq. 6.9–6.11). Default
+    /// "unified_mean" (the total flux, Eq. 6.8), "unified_max" (Eq. 6.9–6.11) or "air" (the
+    /// air grid's velocity, ch. 4). Default
     /// "unified_mean".
     pub flux: FluxKind,
     pub seeds: SeedPlane,

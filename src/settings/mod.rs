@@ -40,8 +40,8 @@ pub use fluids::{FieldInit, FluidBlock, Shape};
 pub use output::{FramePattern, FrameRange, OutputSettings, DEFAULT_PATTERN};
 pub use overrides::{apply_override, apply_overrides, parse_override};
 pub use render::{
-    valid_opacity_curve, Quantity, RenderMode, RenderSettings, SurfaceSettings, VolumeDiagnostic,
-    VolumeSettings, DEFAULT_OPACITY,
+    valid_opacity_curve, AirQuantity, AirRenderSettings, Quantity, RenderMode, RenderSettings,
+    SurfaceSettings, VolumeDiagnostic, VolumeSettings, DEFAULT_OPACITY,
 };
 pub use simulation::{
     CentralGravity, DyeSource, Material, PressureSettings, SimulationSettings, Stirrer,

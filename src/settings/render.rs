@@ -103,6 +103,8 @@ pub struct RenderSettings {
     pub volume: VolumeSettings,
     /// Iso-surface ray casting (modes "surface" and "volume_surface").
     pub surface: SurfaceSettings,
+    /// The air grid's quantities ray cast over the frame (ch. 4; any mode).
+    pub air: AirRenderSettings,
 }
 
 impl Default for RenderSettings {
@@ -121,6 +123,7 @@ impl Default for RenderSettings {
             boundary_color: [0.45, 0.5, 0.55],
             volume: VolumeSettings::default(),
             surface: SurfaceSettings::default(),
+            air: AirRenderSettings::default(),
         }
     }
 }
@@ -224,6 +227,153 @@ pub enum VolumeDiagnostic {
     Error,
 }
 
+/// Which quantity of the air grid (ch. 4) the air ray caster shows.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum AirQuantity {
+    /// Nothing: the air adds no pass to the frame.
+    None,
+    /// Air temperature T_c in °C (Eq. 4.1).
+    Temperature,
+    /// Vapour density ρ_c in kg/m³ (Eq. 4.2).
+    Vapour,
+    /// Relative humidity p_c / p_sat(T_c) (Eq. 4.4 with kelvin, Magnus Eq. 4.5), 1 = saturated.
+    RelativeHumidity,
+    /// Air speed |u| in m/s (the face velocities, trilinear per component).
+    Speed,
+}
+
+impl AirQuantity {
+    pub const ALL: [AirQuantity; 5] = [
+        AirQuantity::None,
+        AirQuantity::Temperature,
+        AirQuantity::Vapour,
+        AirQuantity::RelativeHumidity,
+        AirQuantity::Speed,
+    ];
+    /// Index used by the shader (`quantity` in shaders/air_render.wgsl).
+    pub fn index(self) -> u32 {
+        self as u32
+    }
+    pub fn label(self) -> &'static str {
+        match self {
+            AirQuantity::None => "none",
+            AirQuantity::Temperature => "temperature °C",
+            AirQuantity::Vapour => "vapour kg/m³",
+            AirQuantity::RelativeHumidity => "relative humidity",
+            AirQuantity::Speed => "speed m/s",
+        }
+    }
+    /// The range `render.air.range = [0, 0]` stands for: a room around 20 °C, vapour up to
+    /// saturation at 30 °C (30 g/m³), humidity 0..1, a breeze up to 1 m/s.
+    pub fn preset_range(self) -> [f32; 2] {
+        match self {
+            AirQuantity::None => [0.0, 1.0],
+            AirQuantity::Temperature => [10.0, 40.0],
+            AirQuantity::Vapour => [0.0, 0.03],
+            AirQuantity::RelativeHumidity => [0.0, 1.0],
+            AirQuantity::Speed => [0.0, 1.0],
+        }
+    }
+}
+
+/// The air grid's quantities (ch. 4) ray cast through the grid box by emission–absorption and
+/// composited over the frame, the depth buffer limiting each ray (`render::air`).
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct AirRenderSettings {
+    /// "none", "temperature", "vapour", "relative_humidity" or "speed". Default "none".
+    pub quantity: AirQuantity,
+    /// Value range mapped onto the colour map; `[0, 0]` means the quantity's preset range
+    /// (temperature 10..40 °C, vapour 0..0.03 kg/m³, humidity 0..1, speed 0..1 m/s).
+    /// Default [0, 0].
+    pub range: [f32; 2],
+    /// Colour map name (see `assets/transfer_functions/`) or a path to a colour map file.
+    /// Default "inferno".
+    pub colormap: String,
+    /// Opacity curve: [value, opacity] points over the range mapped to [0, 1], opacities in
+    /// [0, 1], linearly interpolated. Default [] (empty): [[0, 0], [1, 1]], clear air at the
+    /// low end of the range.
+    pub opacity: Vec<[f32; 2]>,
+    /// Absorption per metre where the opacity curve is 1. Default 10.
+    pub absorption: f32,
+    /// Ray-marching step in air cells (0.05 to 4). Default 0.5.
+    pub step: f32,
+}
+
+impl Default for AirRenderSettings {
+    fn default() -> Self {
+        Self {
+            quantity: AirQuantity::None,
+            range: [0.0, 0.0],
+            colormap: "inferno".into(),
+            opacity: Vec::new(),
+            absorption: 10.0,
+            step: 0.5,
+        }
+    }
+}
+
+/// The air's opacity curve where the settings give none.
+pub const AIR_DEFAULT_OPACITY: [[f32; 2]; 2] = [[0.0, 0.0], [1.0, 1.0]];
+
+impl AirRenderSettings {
+    /// The opacity curve in use.
+    pub fn opacity_curve(&self) -> &[[f32; 2]] {
+        if self.opacity.is_empty() {
+            &AIR_DEFAULT_OPACITY
+        } else {
+            &self.opacity
+        }
+    }
+
+    /// The value range in use (`range`, or the quantity's preset for [0, 0]).
+    pub fn value_range(&self) -> [f32; 2] {
+        if self.range == [0.0, 0.0] {
+            self.quantity.preset_range()
+        } else {
+            self.range
+        }
+    }
+
+    /// Checks `render.air` at `path`.
+    pub fn validate(&self, path: &str) -> Result<(), Invalid> {
+        let [low, high] = self.range;
+        if !(low.is_finite() && high.is_finite() && high >= low) {
+            return Err(Invalid::at(
+                path,
+                "range",
+                "needs [low, high] with low <= high",
+            ));
+        }
+        if !colormap_exists(&self.colormap) {
+            return Err(Invalid::at(
+                path,
+                "colormap",
+                format!("unknown colour map \"{}\"", self.colormap),
+            ));
+        }
+        if !self.opacity.is_empty() && !valid_opacity_curve(&self.opacity) {
+            return Err(Invalid::at(
+                path,
+                "opacity",
+                "needs [value, opacity] points with increasing values and opacities in [0, 1]",
+            ));
+        }
+        if !(self.absorption.is_finite() && self.absorption >= 0.0) {
+            return Err(Invalid::at(
+                path,
+                "absorption",
+                "must be a finite number >= 0",
+            ));
+        }
+        if !(self.step.is_finite() && (0.05..=4.0).contains(&self.step)) {
+            return Err(Invalid::at(path, "step", "must lie in [0.05, 4] cells"));
+        }
+        Ok(())
+    }
+}
+
 /// Iso-surface ray casting (modes "surface" and "volume_surface"): the surface where
 /// φ(x) = Σ V_j W(x − x_j, h_s), normalised so that the fluid's interior is about 1, equals
 /// `iso`.
@@ -311,7 +461,7 @@ impl RenderSettings {
                 ),
             ));
         }
-        Ok(())
+        self.air.validate(&format!("{path}.air"))
     }
 }
 

@@ -655,6 +655,7 @@ fn feathers(
                 FluxKind::DiffusiveMax => "diffusive (max velocity)",
                 FluxKind::UnifiedMean => "unified mean (total)",
                 FluxKind::UnifiedMax => "unified max velocity",
+                FluxKind::Air => "air velocity",
             };
             egui::ComboBox::from_label("flux")
                 .selected_text(label(f.flux))
