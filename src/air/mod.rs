@@ -10,6 +10,7 @@
 //! - [`pressure`]: the pressure projection (∇·u = 0): its operator, the f64 reference solve and
 //!   the GPU solve;
 //! - [`reference`]: the f64 twin of the rest of the air step;
+//! - [`heat`]: the f64 reference of the heat exchange air ↔ particles (Eq. 4.7–4.9);
 //! - [`humidity`]: Eq. 4.4 and 4.5 (vapour pressure, saturation, relative humidity);
 //! - [`setup`]: the air grid and its initial state from the settings and the scene.
 
@@ -17,6 +18,7 @@ pub mod fields;
 pub mod gpu;
 pub mod gpu_types;
 pub mod grid;
+pub mod heat;
 pub mod humidity;
 pub mod params;
 pub mod pressure;
