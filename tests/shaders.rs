@@ -598,3 +598,26 @@ fn air_structs_match_wgsl() {
         ]
     );
 }
+
+#[test]
+fn air_heat_structs_match_wgsl() {
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/air_heat_cells.wgsl"))
+            .unwrap();
+    assert_layout!(
+        &module,
+        "HeatParams",
+        sphlux::air::gpu::heat::HeatParamsGpu,
+        [
+            sph_origin,
+            h,
+            sph_dims,
+            material_count,
+            cell_capacity,
+            air_conductivity,
+            area_scale,
+            max_fraction,
+            materials
+        ]
+    );
+}

@@ -73,6 +73,7 @@ pub fn wgsl_constants() -> Vec<Constant> {
     let mut all = COMMON_CONSTANTS.to_vec();
     all.extend_from_slice(super::gpu::classify::CONSTANTS);
     all.extend_from_slice(super::gpu::forces::CONSTANTS);
+    all.extend_from_slice(super::gpu::heat::CONSTANTS);
     all.extend_from_slice(super::gpu::transport::CONSTANTS);
     all.extend_from_slice(super::pressure::GPU_CONSTANTS);
     all

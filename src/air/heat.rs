@@ -326,7 +326,10 @@ mod tests {
         // Design note §3.5 measured 0.436 / 1.138 / 1.793 on periodic slabs (independent code).
         for (ratio, want) in [(1.5, 0.436), (2.0, 1.138), (2.5, 1.793)] {
             let c = area_calibration(0.01, ratio * 0.01);
-            assert!((c - want).abs() < 2e-3, "h/s = {ratio}: c_A = {c}, note {want}");
+            assert!(
+                (c - want).abs() < 2e-3,
+                "h/s = {ratio}: c_A = {c}, note {want}"
+            );
         }
     }
 

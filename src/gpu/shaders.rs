@@ -170,6 +170,7 @@ pub const TABLES: &[&[(&str, &str)]] = &[
     FILES,
     crate::air::gpu::classify::SHADERS,
     crate::air::gpu::forces::SHADERS,
+    crate::air::gpu::heat::SHADERS,
     crate::air::gpu::transport::SHADERS,
     crate::air::gpu::step::SHADERS,
     crate::air::pressure::SHADERS,

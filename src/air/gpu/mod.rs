@@ -3,6 +3,7 @@
 //! - [`buffers`]: [`AirBuffers`], the grid's state on the GPU;
 //! - [`classify`]: cell kinds from the SPH particles and rigid bodies (line 7);
 //! - [`forces`]: buoyancy (Eq. 4.3), vorticity confinement, boundary and inlet faces (line 8);
+//! - [`heat`]: heat exchange air ↔ liquid particles (Eq. 4.7–4.9, Alg. 4.1 line 13);
 //! - [`step`]: Δτ and the dispatch arguments from the SPH step (skipped steps skip the air);
 //! - [`transport`]: semi-Lagrangian advection with the vapour correction, diffusion (lines 9–10).
 //!
@@ -11,6 +12,7 @@
 pub mod buffers;
 pub mod classify;
 pub mod forces;
+pub mod heat;
 pub mod step;
 pub mod transport;
 

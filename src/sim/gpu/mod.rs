@@ -199,6 +199,13 @@ pub struct CouplingSources<'a> {
     pub sorted_velocity: &'a wgpu::Buffer,
     /// `f32` temperature, sorted order (start of this step).
     pub sorted_temperature: &'a wgpu::Buffer,
+    /// `vec4<f32>` (ρ, p, q, A) of this step, sorted order (A: Eq. 3.18).
+    pub fields: &'a wgpu::Buffer,
+    /// `f32` temperature of state A after the step: the same (sorted) order, what the next
+    /// step starts from (the heat exchange updates it in place).
+    pub temperature: &'a wgpu::Buffer,
+    /// The live particle count (`u32` in the first word).
+    pub live: &'a wgpu::Buffer,
     /// The SPH neighbour grid: origin, cell edge h, cells along x, y, z.
     pub grid_origin: glam::Vec3,
     pub h: f32,
@@ -418,6 +425,9 @@ impl GpuSolver {
             sorted_position: &b.sorted.position,
             sorted_velocity: &b.sorted.velocity,
             sorted_temperature: &b.sorted.temperature,
+            fields: &b.fields,
+            temperature: &self.particles.temperature,
+            live: &self.particles.live,
             grid_origin: glam::Vec3::from_array(self.params.grid_origin),
             h: self.params.h,
             grid_dims: glam::UVec3::from_array(self.params.grid_dims),

@@ -1,0 +1,579 @@
+//! Heat exchange air ↔ particles (Sec. 4.3.1, Eq. 4.7–4.9; design note §2.2, §3.3 H1–H4): the
+//! f64 reference `air::heat` against analytic references, and the GPU passes
+//! (`air::gpu::heat`) against it.
+//!
+//! The scene: a cube of 8³ liquid particles (s = 1 cm, h = 2s, Eq. 3.18 areas from the CPU
+//! solver) in the middle of a 16 cm air box of 4³ cells (Δx = 2h); the cube fills the middle
+//! 2³ cells (liquid), the rest is air. No air transport: the exchange alone.
+
+use glam::{DVec3, UVec3, Vec3};
+use sphlux::air::gpu::heat::{HeatCoupling, HeatMaterial, HeatSources};
+use sphlux::air::gpu::AirBuffers;
+use sphlux::air::heat::{
+    area_calibration, exchange, stencil, total_heat, transfer_coefficient, HeatParams, HeatParticle,
+};
+use sphlux::air::{AirFields, AirGrid, AirParams, CellKind, FaceBoundary};
+use sphlux::gpu::{read_buffer, GpuContext};
+use sphlux::settings::parse_settings;
+use sphlux::sim::reference::CpuSolver;
+use sphlux::sim::setup::SolverSetup;
+use wgpu::util::DeviceExt;
+
+const T_AIR: f64 = 20.0;
+const T_BLOCK: f64 = 60.0;
+/// A small heat capacity for the liquid [J/(kg K)], so that the block and the air hold heat of
+/// the same order and both sides move.
+const C_LIQUID: f64 = 10.0;
+const KAPPA_LIQUID: f64 = 0.6;
+
+fn gpu() -> GpuContext {
+    GpuContext::new_headless(&Default::default())
+        .expect("a GPU adapter (CI installs mesa-vulkan-drivers)")
+}
+
+/// The particles in the SPH grid's sorted order, with what the GPU reads.
+struct Scene {
+    grid: AirGrid,
+    kind: Vec<CellKind>,
+    sph_origin: Vec3,
+    h: f64,
+    sph_dims: UVec3,
+    /// Sorted order: position + mass weight, A (Eq. 3.18, uncalibrated), end of each SPH cell.
+    position: Vec<[f32; 4]>,
+    area_raw: Vec<f32>,
+    cells: Vec<u32>,
+    material: HeatMaterial,
+    c_a: f64,
+    params: HeatParams,
+}
+
+fn scene() -> Scene {
+    let text = r#"
+[simulation]
+particle_spacing = 0.01
+
+[[fluids]]
+shape = { kind = "box", min = [0.04, 0.04, 0.04], max = [0.12, 0.12, 0.12] }
+
+[[boundaries]]
+kind = "container"
+min = [0.0, 0.0, 0.0]
+max = [0.16, 0.16, 0.16]
+"#;
+    let settings = parse_settings(text, "air_heat.toml", "air_heat").unwrap();
+    let setup = SolverSetup::from_settings(&settings);
+    let mut cpu = CpuSolver::new(&setup);
+    cpu.update_density();
+    cpu.surface_area();
+    let p = &setup.params;
+    let (h, s) = (p.h, p.spacing);
+    let st = &cpu.state;
+    assert_eq!(st.x.len(), 512, "the cube of 8³ particles");
+    let lo = DVec3::ZERO;
+    // Four cells of 2h (h from the f32 spacing: not exactly 0.02).
+    let hi = DVec3::splat(8.0 * h);
+    let grid = AirGrid::new(lo, hi, h, 2, [FaceBoundary::Closed; 6]);
+    assert_eq!(grid.dims, UVec3::splat(4));
+    // The SPH grid: cells of edge h from the domain's corner.
+    let sph_dims = ((hi - lo) / h).ceil().as_uvec3();
+    let cell_of = |x: DVec3| {
+        let q = ((x - lo) / h)
+            .floor()
+            .clamp(DVec3::ZERO, (sph_dims - 1).as_dvec3());
+        (q.x as u32 + sph_dims.x * (q.y as u32 + sph_dims.y * q.z as u32)) as usize
+    };
+    let mut order: Vec<usize> = (0..st.x.len()).collect();
+    order.sort_by_key(|&i| (cell_of(st.x[i].as_vec3().as_dvec3()), i));
+    let n_cells = (sph_dims.x * sph_dims.y * sph_dims.z) as usize;
+    let mut count = vec![0u32; n_cells];
+    for &i in &order {
+        count[cell_of(st.x[i].as_vec3().as_dvec3())] += 1;
+    }
+    let mut cells = vec![0u32; n_cells];
+    let mut end = 0;
+    for (c, n) in count.iter().enumerate() {
+        end += n;
+        cells[c] = end;
+    }
+    let position: Vec<[f32; 4]> = order
+        .iter()
+        .map(|&i| {
+            let x = st.x[i].as_vec3();
+            [x.x, x.y, x.z, st.w[i] as f32]
+        })
+        .collect();
+    let area_raw: Vec<f32> = order.iter().map(|&i| st.area[i] as f32).collect();
+    // Cell kinds as the classify pass makes them: liquid where a particle is.
+    let mut kind = vec![CellKind::Air; grid.cell_count()];
+    for q in &position {
+        let u = ((DVec3::new(q[0] as f64, q[1] as f64, q[2] as f64) - grid.origin) / grid.dx)
+            .floor()
+            .as_uvec3();
+        kind[grid.cell_index(u.x as usize, u.y as usize, u.z as usize)] = CellKind::Liquid;
+    }
+    assert_eq!(kind.iter().filter(|k| **k == CellKind::Liquid).count(), 8);
+    Scene {
+        grid,
+        kind,
+        sph_origin: lo.as_vec3(),
+        h,
+        sph_dims,
+        position,
+        area_raw,
+        cells,
+        material: HeatMaterial {
+            mass: 1000.0 * p.rest_volume(),
+            heat_capacity: C_LIQUID,
+            conductivity: KAPPA_LIQUID,
+        },
+        c_a: area_calibration(s, h),
+        params: HeatParams::air(AirParams::default().density, h),
+    }
+}
+
+impl Scene {
+    /// The CPU twin's particles from exactly what the GPU gets (f32 positions and areas).
+    fn particles(&self, t: &[f32]) -> Vec<HeatParticle> {
+        self.position
+            .iter()
+            .zip(&self.area_raw)
+            .zip(t)
+            .map(|((q, &a), &t)| HeatParticle {
+                x: DVec3::new(q[0] as f64, q[1] as f64, q[2] as f64),
+                capacity: q[3] as f64 * self.material.mass * self.material.heat_capacity,
+                conductivity: self.material.conductivity,
+                area: a as f64 / self.c_a,
+                t: t as f64,
+                fixed: false,
+            })
+            .collect()
+    }
+
+    fn air(&self, t: f64) -> AirFields<f64> {
+        let mut f = AirFields::uniform(&self.grid, t, 0.0);
+        f.kind = self.kind.clone();
+        f
+    }
+
+    /// Block temperatures: T_BLOCK plus a gradient along x (so that pairs differ).
+    fn block_temperatures(&self) -> Vec<f32> {
+        self.position
+            .iter()
+            .map(|q| (T_BLOCK + 100.0 * (q[0] as f64 - 0.08)) as f32)
+            .collect()
+    }
+
+    fn u(&self) -> f64 {
+        transfer_coefficient(KAPPA_LIQUID, self.params.air_conductivity, self.h)
+    }
+}
+
+/// The GPU side of one scene: the particle buffers, the air and the passes.
+struct Gpu {
+    air: AirBuffers,
+    coupling: HeatCoupling,
+    temperature: wgpu::Buffer,
+    n: usize,
+}
+
+fn storage(ctx: &GpuContext, label: &str, bytes: &[u8]) -> wgpu::Buffer {
+    ctx.device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: bytes,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST,
+        })
+}
+
+fn upload(ctx: &GpuContext, sc: &Scene, t_particles: &[f32], air: &AirFields<f64>, dt: f32) -> Gpu {
+    let n = sc.position.len();
+    let velocity = vec![[0.0f32; 4]; n]; // material 0 in w
+    let fields: Vec<[f32; 4]> = sc.area_raw.iter().map(|&a| [1000.0, 0.0, 0.0, a]).collect();
+    let cells = storage(ctx, "cells", bytemuck::cast_slice(&sc.cells));
+    let position = storage(ctx, "position", bytemuck::cast_slice(&sc.position));
+    let velocity = storage(ctx, "velocity", bytemuck::cast_slice(&velocity));
+    let fields = storage(ctx, "fields", bytemuck::cast_slice(&fields));
+    let temperature = storage(ctx, "temperature", bytemuck::cast_slice(t_particles));
+    let live = storage(
+        ctx,
+        "live",
+        bytemuck::cast_slice(&[n as u32, n as u32, 0, 0]),
+    );
+    let air_buffers = AirBuffers::new(ctx, &sc.grid, &AirParams::default(), &[], &air.to_f32());
+    air_buffers.write_dt(ctx, dt);
+    let sources = HeatSources {
+        cells: &cells,
+        position: &position,
+        velocity: &velocity,
+        fields: &fields,
+        temperature: &temperature,
+        live: &live,
+        grid_origin: sc.sph_origin,
+        h: sc.h as f32,
+        grid_dims: sc.sph_dims,
+        capacity: n as u32,
+    };
+    let coupling = HeatCoupling::new(
+        ctx,
+        &air_buffers,
+        &sources,
+        &[sc.material],
+        &sc.params,
+        1.0 / sc.c_a,
+    )
+    .unwrap();
+    // The bind groups hold the buffers; keep the temperature handle to read it back.
+    Gpu {
+        air: air_buffers,
+        coupling,
+        temperature,
+        n,
+    }
+}
+
+impl Gpu {
+    fn run(&self, ctx: &GpuContext, steps: usize) {
+        for batch in 0..steps.div_ceil(100) {
+            let mut enc = ctx.device.create_command_encoder(&Default::default());
+            {
+                let mut c = enc.begin_compute_pass(&Default::default());
+                for _ in 0..(steps - 100 * batch).min(100) {
+                    self.coupling.encode(&mut c);
+                }
+            }
+            ctx.queue.submit([enc.finish()]);
+        }
+    }
+
+    /// (particle T, cell T_c).
+    fn read(&self, ctx: &GpuContext) -> (Vec<f32>, Vec<f32>) {
+        let p: Vec<f32> = bytemuck::pod_collect_to_vec(
+            &read_buffer(ctx, &self.temperature, self.n as u64 * 4).unwrap(),
+        );
+        let n = self.air.grid.cell_count();
+        let c: Vec<f32> = bytemuck::pod_collect_to_vec(
+            &read_buffer(ctx, &self.air.temperature, n as u64 * 4).unwrap(),
+        );
+        (p, c)
+    }
+}
+
+fn heat_of(sc: &Scene, t_particles: &[f32], t_cells: &[f32]) -> f64 {
+    let mut air = sc.air(0.0);
+    air.temperature = t_cells.iter().map(|&t| t as f64).collect();
+    total_heat(&sc.grid, &air, &sc.particles(t_particles), &sc.params)
+}
+
+#[test]
+fn h2_first_step_rates_are_the_formula() {
+    let sc = scene();
+    let t0 = sc.block_temperatures();
+    let dt = 0.05;
+    let u = sc.u();
+    let air0 = sc.air(T_AIR);
+    let mut air = air0.clone();
+    let mut parts = sc.particles(&t0);
+    let stats = exchange(&sc.grid, &mut air, &mut parts, &sc.params, dt);
+    assert_eq!(
+        stats.limited_pairs, 0,
+        "a step far below the stability bound"
+    );
+    assert!(stats.exchanging > 100, "{stats:?}");
+    // Eq. 4.8 with uniform T_c: dT_i/dτ = A_i U (T_c − T_i)/(m_i C_i), for the particles with
+    // an air cell in their stencil; 0 for the others.
+    let before = sc.particles(&t0);
+    let mut expected_cells = 0.0;
+    let mut worst_cpu = 0.0f64;
+    let mut rates = Vec::new();
+    for (q, after) in before.iter().zip(&parts) {
+        let exposed = stencil(&sc.grid, &sc.kind, q.x).is_some();
+        let rate = if exposed {
+            q.area * u * (T_AIR - q.t) / q.capacity
+        } else {
+            0.0
+        };
+        expected_cells -= rate * q.capacity;
+        rates.push(rate);
+        let got = (after.t - q.t) / dt;
+        worst_cpu = worst_cpu.max((got - rate).abs() / rate.abs().max(1e-30));
+    }
+    // Eq. 4.9 summed over the cells: Σ_c ρ C V dT_c/dτ = Σ_i A_i U (T_i − T_c).
+    let cap = sc.params.cell_capacity(&sc.grid);
+    let got_cells: f64 = air
+        .temperature
+        .iter()
+        .zip(&air0.temperature)
+        .map(|(a, b)| (a - b) * cap / dt)
+        .sum();
+    let cell_err = (got_cells - expected_cells).abs() / expected_cells.abs();
+    println!("H2 CPU: particle rates worst rel. error {worst_cpu:.1e}, cells {cell_err:.1e}");
+    assert!(worst_cpu < 1e-9, "CPU particle rates off by {worst_cpu:e}");
+    assert!(cell_err < 1e-12, "CPU cell side off by {cell_err:e}");
+
+    // The GPU: ΔT in f32 against the same formula; rates of the exposed particles.
+    let ctx = gpu();
+    let g = upload(&ctx, &sc, &t0, &air0, dt as f32);
+    g.run(&ctx, 1);
+    let (tp, tc) = g.read(&ctx);
+    let max_rate = rates.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+    let mut worst = 0.0f64;
+    for ((after, before), rate) in tp.iter().zip(&t0).zip(&rates) {
+        let got = (*after as f64 - *before as f64) / dt;
+        worst = worst.max((got - rate).abs() / max_rate);
+    }
+    let got_cells: f64 = tc.iter().map(|&t| (t as f64 - T_AIR) * cap / dt).sum();
+    let cell_err = (got_cells - expected_cells).abs() / expected_cells.abs();
+    println!("H2 GPU: particle rates worst error {worst:.1e} of the largest, cells {cell_err:.1e}");
+    // f32: T ≈ 60 carries 4e-6 K of rounding, the step moves the fastest particle by
+    // max_rate·dτ ≈ 3e-3 K: 1e-3 of it is the resolution of the readback, not of the rate.
+    assert!(
+        worst < 2e-3,
+        "GPU particle rates off by {worst:e} of the largest"
+    );
+    assert!(cell_err < 1e-3, "GPU cell side off by {cell_err:e}");
+}
+
+#[test]
+fn h1_heat_is_conserved_over_1000_steps() {
+    let sc = scene();
+    let t0 = sc.block_temperatures();
+    let dt = 0.5;
+    let mut air = sc.air(T_AIR);
+    let mut parts = sc.particles(&t0);
+    let e0 = total_heat(&sc.grid, &air, &parts, &sc.params);
+    for _ in 0..1000 {
+        exchange(&sc.grid, &mut air, &mut parts, &sc.params, dt);
+    }
+    let e1 = total_heat(&sc.grid, &air, &parts, &sc.params);
+    let drift = (e1 - e0).abs() / e0.abs();
+    // The heat really moved: the block lost a good part of its excess.
+    let mean_block: f64 = parts.iter().map(|q| q.t).sum::<f64>() / parts.len() as f64;
+    println!("H1 CPU: drift {drift:.1e}, block mean {mean_block:.2} °C");
+    assert!(
+        mean_block < T_BLOCK - 5.0,
+        "the block barely cooled: {mean_block}"
+    );
+    assert!(drift < 1e-12, "CPU f64 drift {drift:e}");
+
+    let ctx = gpu();
+    let g = upload(&ctx, &sc, &t0, &sc.air(T_AIR), dt as f32);
+    let (tp0, tc0) = g.read(&ctx);
+    let e0 = heat_of(&sc, &tp0, &tc0);
+    g.run(&ctx, 1000);
+    let (tp, tc) = g.read(&ctx);
+    let e1 = heat_of(&sc, &tp, &tc);
+    let drift = (e1 - e0).abs() / e0.abs();
+    let mean_gpu: f64 = tp.iter().map(|&t| t as f64).sum::<f64>() / tp.len() as f64;
+    println!("H1 GPU: drift {drift:.1e}, block mean {mean_gpu:.2} °C (CPU {mean_block:.2})");
+    assert!(drift < 1e-5, "GPU f32 drift {drift:e}");
+    assert!(
+        (mean_gpu - mean_block).abs() < 0.01,
+        "GPU {mean_gpu} vs CPU {mean_block}"
+    );
+}
+
+/// Perfect internal conduction (κ → ∞, the lumped limit): every particle at the block's mean.
+fn mix_block(parts: &mut [HeatParticle]) {
+    let cap: f64 = parts.iter().map(|q| q.capacity).sum();
+    let mean = parts.iter().map(|q| q.capacity * q.t).sum::<f64>() / cap;
+    for q in parts {
+        q.t = mean;
+    }
+}
+
+#[test]
+fn h3_lumped_newton_cooling_has_the_time_constant_of_the_calibrated_area() {
+    let sc = scene();
+    let t0 = vec![T_BLOCK as f32; sc.position.len()];
+    let mut parts = sc.particles(&t0);
+    let cap: f64 = parts.iter().map(|q| q.capacity).sum();
+    let u = sc.u();
+    let area_all: f64 = parts.iter().map(|q| q.area).sum();
+    let mut air = sc.air(T_AIR);
+    let probe = exchange(
+        &sc.grid,
+        &mut air.clone(),
+        &mut parts.clone(),
+        &sc.params,
+        0.0,
+    );
+    let tau = cap / (u * probe.exposed_area);
+    let geometric = 6.0 * 0.08 * 0.08;
+    println!(
+        "H3: calibrated ΣA / geometric {:.3}, exposed / all {:.3}, τ = {tau:.1} s",
+        area_all / geometric,
+        probe.exposed_area / area_all
+    );
+    let dt = tau / 200.0;
+    let (mut ts, mut ys) = (Vec::new(), Vec::new());
+    for step in 0..400 {
+        // The air is a thermostat (a huge reservoir): T_c back to T_air after every step.
+        for (t, k) in air.temperature.iter_mut().zip(&sc.kind) {
+            if *k == CellKind::Air {
+                *t = T_AIR;
+            }
+        }
+        exchange(&sc.grid, &mut air, &mut parts, &sc.params, dt);
+        mix_block(&mut parts);
+        ts.push((step + 1) as f64 * dt);
+        ys.push((parts[0].t - T_AIR).ln());
+    }
+    // Least-squares slope of ln(T − T_air) over t: −1/τ.
+    let n = ts.len() as f64;
+    let (mt, my) = (ts.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let slope = ts
+        .iter()
+        .zip(&ys)
+        .map(|(t, y)| (t - mt) * (y - my))
+        .sum::<f64>()
+        / ts.iter().map(|t| (t - mt) * (t - mt)).sum::<f64>();
+    let fitted = -1.0 / slope;
+    let err = (fitted - tau).abs() / tau;
+    println!(
+        "H3: fitted τ {fitted:.2} s vs Σ m C / (U Σ A) = {tau:.2} s ({:.2} %)",
+        100.0 * err
+    );
+    assert!(err < 0.05, "fitted τ {fitted} vs {tau}");
+    // The exposed area is the calibrated one of the whole cube here (faces on cell faces).
+    assert!(
+        probe.exposed_area / area_all > 0.95,
+        "{probe:?} of {area_all}"
+    );
+}
+
+#[test]
+fn h4_two_reservoirs_reach_the_mixed_temperature() {
+    let sc = scene();
+    let t0 = vec![T_BLOCK as f32; sc.position.len()];
+    let mut parts = sc.particles(&t0);
+    let mut air = sc.air(T_AIR);
+    let cap_p: f64 = parts.iter().map(|q| q.capacity).sum();
+    let air_cells = sc.kind.iter().filter(|k| **k == CellKind::Air).count();
+    let cap_a = air_cells as f64 * sc.params.cell_capacity(&sc.grid);
+    let want = (cap_p * T_BLOCK + cap_a * T_AIR) / (cap_p + cap_a);
+    for _ in 0..3000 {
+        exchange(&sc.grid, &mut air, &mut parts, &sc.params, 1.0);
+        mix_block(&mut parts);
+        // Well-mixed air (fast transport): every air cell at the air's mean.
+        let mean = sc
+            .kind
+            .iter()
+            .zip(&air.temperature)
+            .filter(|(k, _)| **k == CellKind::Air)
+            .map(|(_, t)| t)
+            .sum::<f64>()
+            / air_cells as f64;
+        for (t, k) in air.temperature.iter_mut().zip(&sc.kind) {
+            if *k == CellKind::Air {
+                *t = mean;
+            }
+        }
+    }
+    let air_t = air.temperature[0];
+    println!(
+        "H4: block {:.4} °C, air {air_t:.4} °C, expected {want:.4} °C (C_p {cap_p:.2}, C_a {cap_a:.2} J/K)",
+        parts[0].t
+    );
+    assert!((parts[0].t - want).abs() < 0.05 && (air_t - want).abs() < 0.05);
+    assert!(
+        (want - T_AIR).abs() > 5.0 && (T_BLOCK - want).abs() > 5.0,
+        "both reservoirs matter"
+    );
+}
+
+#[test]
+fn the_stability_bound_keeps_the_step_bounded_and_conservative() {
+    let sc = scene();
+    let t0 = sc.block_temperatures();
+    let mut air = sc.air(T_AIR);
+    let mut parts = sc.particles(&t0);
+    let e0 = total_heat(&sc.grid, &air, &parts, &sc.params);
+    let (lo, hi) = (T_AIR, t0.iter().fold(0.0f64, |m, &t| m.max(t as f64)));
+    for _ in 0..5 {
+        let stats = exchange(&sc.grid, &mut air, &mut parts, &sc.params, 500.0);
+        assert!(stats.limited_pairs > 0);
+    }
+    let e1 = total_heat(&sc.grid, &air, &parts, &sc.params);
+    assert!((e1 - e0).abs() / e0 < 1e-12);
+    // Without the bound a 500 s step would overshoot by far (τ of a particle ≈ 40 s).
+    for t in parts
+        .iter()
+        .map(|q| q.t)
+        .chain(air.temperature.iter().copied())
+    {
+        assert!(t >= lo - 1e-9 && t <= hi + 1e-9, "{t} outside [{lo}, {hi}]");
+    }
+}
+
+#[test]
+fn gpu_matches_the_cpu_twin_and_repeats_bit_for_bit() {
+    let sc = scene();
+    let t0 = sc.block_temperatures();
+    let ctx = gpu();
+    // 20 ordinary steps, then 3 far beyond the stability bound (the limits take part).
+    for (dt, steps) in [(0.5, 20), (500.0, 3)] {
+        let mut air = sc.air(T_AIR);
+        let mut parts = sc.particles(&t0);
+        for _ in 0..steps {
+            exchange(&sc.grid, &mut air, &mut parts, &sc.params, dt);
+        }
+        let g = upload(&ctx, &sc, &t0, &sc.air(T_AIR), dt as f32);
+        g.run(&ctx, steps);
+        let (tp, tc) = g.read(&ctx);
+        let moved = parts
+            .iter()
+            .zip(&t0)
+            .map(|(q, &t)| (q.t - t as f64).abs())
+            .fold(0.0, f64::max);
+        let worst_p = parts
+            .iter()
+            .zip(&tp)
+            .map(|(q, &t)| (q.t - t as f64).abs())
+            .fold(0.0, f64::max);
+        let worst_c = air
+            .temperature
+            .iter()
+            .zip(&tc)
+            .map(|(a, &b)| (a - b as f64).abs())
+            .fold(0.0, f64::max);
+        println!(
+            "GPU vs CPU, Δτ {dt} s × {steps}: particles {worst_p:.1e} K, cells {worst_c:.1e} K \
+             (largest change {moved:.2} K)"
+        );
+        assert!(moved > 0.1, "nothing moved");
+        assert!(worst_p < 1e-3 * moved && worst_c < 1e-3 * moved);
+        // A second run from the same state: the same bits.
+        let g2 = upload(&ctx, &sc, &t0, &sc.air(T_AIR), dt as f32);
+        g2.run(&ctx, steps);
+        let (tp2, tc2) = g2.read(&ctx);
+        assert!(tp.iter().zip(&tp2).all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(tc.iter().zip(&tc2).all(|(a, b)| a.to_bits() == b.to_bits()));
+    }
+}
+
+#[test]
+fn a_skipped_air_step_changes_nothing() {
+    let sc = scene();
+    let t0 = sc.block_temperatures();
+    let ctx = gpu();
+    let g = upload(&ctx, &sc, &t0, &sc.air(T_AIR), 0.5);
+    // What air_step_args writes for a skipped step: every dispatch argument zero.
+    ctx.queue
+        .write_buffer(&g.air.args, 0, &vec![0u8; g.air.args.size() as usize]);
+    let before = g.read(&ctx);
+    g.run(&ctx, 3);
+    let after = g.read(&ctx);
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&before.0), bits(&after.0));
+    assert_eq!(bits(&before.1), bits(&after.1));
+    // And with the arguments back, the same buffers do move.
+    ctx.queue.write_buffer(
+        &g.air.args,
+        0,
+        bytemuck::cast_slice(&sphlux::air::gpu_types::step_args(&sc.grid)),
+    );
+    g.run(&ctx, 1);
+    assert_ne!(bits(&before.0), bits(&g.read(&ctx).0));
+}
