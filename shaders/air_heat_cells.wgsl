@@ -1,7 +1,8 @@
 // Heat exchange, the cell side (Eq. 4.9 in the energy-conserving form; Alg. 4.1 line 13): each
 // air cell gathers the pair flows of the particles whose trilinear stencil holds it, over the
 // SPH cells within one air cell of its centre in the solver's sorted order (a gather, no float
-// atomics: deterministic). First its stability bound s_c from sum U A alpha, then the flows
+// atomics: deterministic). Rigid particles of walls at a fixed temperature (thermostats, design
+// note 2.2) take part from the static boundary grid; their side is not updated. First its stability bound s_c from sum U A alpha, then the flows
 // with s = min(s_j, s_c). Writes the new T_c to `next` (committed by air_heat_commit after the
 // particle side has read the old one) and s_c to `limits` (the particle side's partner bound).
 //!include common/air.wgsl
@@ -19,6 +20,11 @@
 @group(0) @binding(10) var<storage, read> fields: array<vec4<f32>>;
 @group(0) @binding(11) var<storage, read> temperature: array<f32>;
 @group(0) @binding(12) var<storage, read> live: array<u32>;
+// The solver's boundary particles (common/sph_boundary_grid.wgsl) and their (T, kappa); read
+// only when heat.rigid is 1.
+@group(0) @binding(13) var<storage, read> boundary_cells: array<u32>;
+@group(0) @binding(14) var<storage, read> boundary: array<vec2<u32>>;
+@group(0) @binding(15) var<storage, read> boundary_thermal: array<vec2<f32>>;
 
 //!include common/air_heat.wgsl
 
@@ -37,6 +43,28 @@ fn sph_row(lo: i32, hi: i32, y: i32, z: i32) -> vec2<u32> {
         begin = cells[a - 1u];
     }
     return vec2<u32>(begin, min(cells[b], live[0]));
+}
+
+// As boundary_position in common/sph_boundary_grid.wgsl.
+fn heat_boundary_position(b: u32) -> vec3<f32> {
+    let w = boundary[b];
+    let q = vec3<u32>(w.x & 0x1fffffu, (w.x >> 21u) | ((w.y & 0x3ffu) << 11u), w.y >> 10u);
+    return heat.boundary_origin + vec3<f32>(q) * heat.boundary_step;
+}
+
+// Boundary-order range [x, y) of SPH cells lo.x..hi.x of row (y, z).
+fn rigid_row(lo: i32, hi: i32, y: i32, z: i32) -> vec2<u32> {
+    if heat.rigid == 0u {
+        return vec2<u32>(0u, 0u);
+    }
+    let d = heat.sph_dims;
+    let a = u32(lo) + d.x * (u32(y) + d.y * u32(z));
+    let b = u32(hi) + d.x * (u32(y) + d.y * u32(z));
+    var begin = 0u;
+    if a > 0u {
+        begin = boundary_cells[a - 1u];
+    }
+    return vec2<u32>(begin, boundary_cells[b]);
 }
 
 // alpha_jc of particle j's stencil for cell cc (0 when cc is not in it).
@@ -77,6 +105,14 @@ fn heat_cells(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
                     rate += heat_ua(j) * (w / st.air_sum);
                 }
             }
+            let rb = rigid_row(lo.x, hi.x, y, z);
+            for (var b = rb.x; b < rb.y; b++) {
+                let st = heat_stencil(heat_boundary_position(b));
+                let w = heat_weight_for(st, cc);
+                if w > 0.0 && st.air_sum > 0.0 {
+                    rate += heat_u(boundary_thermal[b].y) * heat.rigid_area * (w / st.air_sum);
+                }
+            }
         }
     }
     let s_c = heat_limit(heat.cell_capacity, rate, step);
@@ -91,6 +127,17 @@ fn heat_cells(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
                 if w > 0.0 && st.air_sum > 0.0 && ua > 0.0 {
                     let s = min(heat_limit(heat_particle_capacity(j), ua, step), s_c);
                     gain -= heat_pair_flow(ua, w, st.air_sum, s, tc, temperature[j]);
+                }
+            }
+            // Thermostats: s_b = 1 (infinite capacity), so s = s_c.
+            let rb = rigid_row(lo.x, hi.x, y, z);
+            for (var b = rb.x; b < rb.y; b++) {
+                let st = heat_stencil(heat_boundary_position(b));
+                let w = heat_weight_for(st, cc);
+                let th = boundary_thermal[b];
+                let ua = heat_u(th.y) * heat.rigid_area;
+                if w > 0.0 && st.air_sum > 0.0 && ua > 0.0 {
+                    gain -= heat_pair_flow(ua, w, st.air_sum, s_c, tc, th.x);
                 }
             }
         }

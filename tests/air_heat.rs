@@ -7,7 +7,7 @@
 //! 2³ cells (liquid), the rest is air. No air transport: the exchange alone.
 
 use glam::{DVec3, UVec3, Vec3};
-use sphlux::air::gpu::heat::{HeatCoupling, HeatMaterial, HeatSources};
+use sphlux::air::gpu::heat::{rigid_area, HeatCoupling, HeatMaterial, HeatSources, RigidSources};
 use sphlux::air::gpu::AirBuffers;
 use sphlux::air::heat::{
     area_calibration, exchange, stencil, total_heat, transfer_coefficient, HeatParams, HeatParticle,
@@ -188,6 +188,17 @@ fn storage(ctx: &GpuContext, label: &str, bytes: &[u8]) -> wgpu::Buffer {
 }
 
 fn upload(ctx: &GpuContext, sc: &Scene, t_particles: &[f32], air: &AirFields<f64>, dt: f32) -> Gpu {
+    upload_with(ctx, sc, t_particles, air, dt, None)
+}
+
+fn upload_with(
+    ctx: &GpuContext,
+    sc: &Scene,
+    t_particles: &[f32],
+    air: &AirFields<f64>,
+    dt: f32,
+    plate: Option<&Plate>,
+) -> Gpu {
     let n = sc.position.len();
     let velocity = vec![[0.0f32; 4]; n]; // material 0 in w
     let fields: Vec<[f32; 4]> = sc.area_raw.iter().map(|&a| [1000.0, 0.0, 0.0, a]).collect();
@@ -214,6 +225,27 @@ fn upload(ctx: &GpuContext, sc: &Scene, t_particles: &[f32], air: &AirFields<f64
         h: sc.h as f32,
         grid_dims: sc.sph_dims,
         capacity: n as u32,
+        rigid: None,
+    };
+    let rigid_buffers = plate.map(|p| {
+        (
+            storage(ctx, "boundary cells", bytemuck::cast_slice(&p.cells)),
+            storage(ctx, "boundary", bytemuck::cast_slice(&p.packed)),
+            storage(ctx, "boundary thermal", bytemuck::cast_slice(&p.thermal)),
+        )
+    });
+    let sources = HeatSources {
+        rigid: plate
+            .zip(rigid_buffers.as_ref())
+            .map(|(p, b)| RigidSources {
+                cells: &b.0,
+                packed: &b.1,
+                thermal: &b.2,
+                origin: Vec3::ZERO,
+                step: p.step,
+                area: p.area as f32,
+            }),
+        ..sources
     };
     let coupling = HeatCoupling::new(
         ctx,
@@ -576,4 +608,150 @@ fn a_skipped_air_step_changes_nothing() {
     );
     g.run(&ctx, 1);
     assert_ne!(bits(&before.0), bits(&g.read(&ctx).0));
+}
+
+const T_WALL: f32 = 0.0;
+const KAPPA_WALL: f32 = 1.0;
+
+/// A plate of thermostat rigid particles filling the bottom row of cells (4 layers of s; the
+/// top two reach the air cells above, the bottom two only the plate's own solid cells), as the
+/// solver's boundary buffers hold it (packed positions sorted by SPH cell, (T, κ)).
+struct Plate {
+    x: Vec<DVec3>,
+    packed: Vec<[u32; 2]>,
+    cells: Vec<u32>,
+    thermal: Vec<[f32; 2]>,
+    step: f32,
+    area: f64,
+}
+
+fn plate(sc: &Scene) -> Plate {
+    let s = sc.grid.dx / 4.0;
+    let step = (s / 8.0) as f32;
+    let dims = sc.sph_dims;
+    let mut items: Vec<(u32, [u32; 3])> = Vec::new();
+    let across = (sc.grid.dims.x * 4) as u32;
+    for l in 0..4u32 {
+        for k in 0..across {
+            for i in 0..across {
+                let q = [8 * i + 4, 8 * l + 4, 8 * k + 4];
+                let x = q.map(|v| v as f32 * step);
+                let c = x.map(|v| ((v as f64 / sc.h).floor() as u32).min(dims.x - 1));
+                items.push((c[0] + dims.x * (c[1] + dims.y * c[2]), q));
+            }
+        }
+    }
+    items.sort_by_key(|(c, _)| *c);
+    let mut cells = vec![0u32; (dims.x * dims.y * dims.z) as usize];
+    for (c, _) in &items {
+        cells[*c as usize] += 1;
+    }
+    let mut end = 0;
+    for v in cells.iter_mut() {
+        end += *v;
+        *v = end;
+    }
+    Plate {
+        x: items
+            .iter()
+            .map(|(_, q)| q.map(|v| (v as f32 * step) as f64).into())
+            .collect(),
+        packed: items
+            .iter()
+            .map(|(_, q)| [q[0] | (q[1] << 21), (q[1] >> 11) | (q[2] << 10)])
+            .collect(),
+        cells,
+        thermal: vec![[T_WALL, KAPPA_WALL]; items.len()],
+        step,
+        area: rigid_area(s, sc.h),
+    }
+}
+
+#[test]
+fn thermostat_walls_exchange_with_the_air() {
+    let mut sc = scene();
+    let pl = plate(&sc);
+    // The plate's cells are solid.
+    for (c, k) in sc.kind.iter_mut().enumerate() {
+        if sc.grid.cell_coords(c).1 == 0 {
+            *k = CellKind::Solid;
+        }
+    }
+    let t0 = sc.block_temperatures();
+    let walls = |parts: &mut Vec<HeatParticle>| {
+        parts.extend(pl.x.iter().map(|&x| HeatParticle {
+            x,
+            capacity: 1.0,
+            conductivity: KAPPA_WALL as f64,
+            area: pl.area,
+            t: T_WALL as f64,
+            fixed: true,
+        }))
+    };
+    // First step (Eq. 4.9 summed over the cells): Σ_c ρ C V ΔT_c / dτ = Σ_j A_j U_j (T_j − T_c)
+    // over the exposed liquid and wall particles.
+    let dt = 0.05;
+    let cap = sc.params.cell_capacity(&sc.grid);
+    let mut parts = sc.particles(&t0);
+    walls(&mut parts);
+    let mut expected = 0.0;
+    let mut exposed_walls = 0;
+    for q in &parts {
+        if stencil(&sc.grid, &sc.kind, q.x).is_some() {
+            let u = transfer_coefficient(q.conductivity, sc.params.air_conductivity, sc.h);
+            expected += q.area * u * (q.t - T_AIR);
+            exposed_walls += q.fixed as usize;
+        }
+    }
+    // The top two of four layers, less what the cube covers.
+    assert!(
+        exposed_walls > 256 && exposed_walls <= 512,
+        "{exposed_walls}"
+    );
+    let mut air = sc.air(T_AIR);
+    exchange(&sc.grid, &mut air, &mut parts, &sc.params, dt);
+    let sum = |t: &[f64]| t.iter().map(|&t| (t - T_AIR) * cap / dt).sum::<f64>();
+    let cpu_err = (sum(&air.temperature) - expected).abs() / expected.abs();
+    assert!(parts
+        .iter()
+        .filter(|q| q.fixed)
+        .all(|q| q.t == T_WALL as f64));
+
+    let ctx = gpu();
+    let g = upload_with(&ctx, &sc, &t0, &sc.air(T_AIR), dt as f32, Some(&pl));
+    g.run(&ctx, 1);
+    let (_, tc) = g.read(&ctx);
+    let tc: Vec<f64> = tc.iter().map(|&t| t as f64).collect();
+    let gpu_err = (sum(&tc) - expected).abs() / expected.abs();
+    println!("walls: first-step cell heat vs formula: CPU {cpu_err:.1e}, GPU {gpu_err:.1e}");
+    assert!(cpu_err < 1e-12 && gpu_err < 1e-3);
+
+    // GPU vs CPU over 20 steps with the walls.
+    let mut parts = sc.particles(&t0);
+    walls(&mut parts);
+    let mut air = sc.air(T_AIR);
+    for _ in 0..20 {
+        exchange(&sc.grid, &mut air, &mut parts, &sc.params, 0.5);
+    }
+    let g = upload_with(&ctx, &sc, &t0, &sc.air(T_AIR), 0.5, Some(&pl));
+    g.run(&ctx, 20);
+    let (tp, tc) = g.read(&ctx);
+    let moved = air
+        .temperature
+        .iter()
+        .map(|t| (t - T_AIR).abs())
+        .fold(0.0, f64::max);
+    let worst_c = air
+        .temperature
+        .iter()
+        .zip(&tc)
+        .map(|(a, &b)| (a - b as f64).abs())
+        .fold(0.0, f64::max);
+    let worst_p = parts
+        .iter()
+        .zip(&tp)
+        .map(|(q, &t)| (q.t - t as f64).abs())
+        .fold(0.0, f64::max);
+    println!("walls: GPU vs CPU cells {worst_c:.1e} K, particles {worst_p:.1e} K (air moved {moved:.2} K)");
+    assert!(moved > 0.5 && worst_c < 1e-3 * moved && worst_p < 1e-3 * moved);
 }

@@ -617,6 +617,12 @@ fn air_heat_structs_match_wgsl() {
             air_conductivity,
             area_scale,
             max_fraction,
+            boundary_origin,
+            rigid_area,
+            boundary_step,
+            rigid,
+            _pad0,
+            _pad1,
             materials
         ]
     );

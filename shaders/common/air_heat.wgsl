@@ -18,6 +18,15 @@ struct HeatParams {
     area_scale: f32,
     // No side moves more than this fraction of the way to its partners in one step.
     max_fraction: f32,
+    // Rigid particles (the solver's boundary, packed as in common/sph_boundary_grid.wgsl):
+    // unpacking origin and step, the area of one (s^2 over the sampled layers, design note
+    // A33/A37), and 1 when some wall conducts (boundary_thermal holds (T, kappa) per particle).
+    boundary_origin: vec3<f32>,
+    rigid_area: f32,
+    boundary_step: f32,
+    rigid: u32,
+    _pad0: u32,
+    _pad1: u32,
     // Per material: (rho0 v [kg per unit mass weight], C [J/(kg K)], kappa [W/(m K)], 0).
     materials: array<vec4<f32>, HEAT_MAX_MATERIALS>,
 }
@@ -72,15 +81,18 @@ fn heat_material(j: u32) -> vec4<f32> {
     return heat.materials[min(bitcast<u32>(velocity[j].w), heat.material_count - 1u)];
 }
 
-// U_j A_j [W/K]: U = 2 kappa kappa_air / (h (kappa + kappa_air)) (Sec. 4.3.1), A calibrated.
-fn heat_ua(j: u32) -> f32 {
-    let kappa = heat_material(j).z;
+// U = 2 kappa kappa_air / (h (kappa + kappa_air)) (Sec. 4.3.1) [W/(m^2 K)].
+fn heat_u(kappa: f32) -> f32 {
     let ka = heat.air_conductivity;
-    var u = 0.0;
     if kappa + ka > 0.0 {
-        u = 2.0 * kappa * ka / (heat.h * (kappa + ka));
+        return 2.0 * kappa * ka / (heat.h * (kappa + ka));
     }
-    return u * max(fields[j].w, 0.0) * heat.area_scale;
+    return 0.0;
+}
+
+// U_j A_j [W/K] of liquid particle j, A calibrated.
+fn heat_ua(j: u32) -> f32 {
+    return heat_u(heat_material(j).z) * max(fields[j].w, 0.0) * heat.area_scale;
 }
 
 // m_j C_j [J/K] (mass w rho0 v, as sph_forces.wgsl).

@@ -3,7 +3,8 @@
 //!
 //! 1. `air_heat_args`: one thread per live particle, none when the air step is skipped;
 //! 2. `air_heat_cells`: per air cell, its stability bound s_c and the new T_c (gathered over the
-//!    particles near it in the SPH grid's sorted order; no float atomics, deterministic);
+//!    particles near it in the SPH grid's sorted order, and over the rigid particles of walls at
+//!    a fixed temperature, which are thermostats; no float atomics, deterministic);
 //! 3. `air_heat_particles`: per particle, the new T_i from the old T_c (state A, in place);
 //! 4. `air_heat_commit`: the new T_c becomes the air's.
 //!
@@ -68,6 +69,13 @@ pub struct HeatParamsGpu {
     pub air_conductivity: f32,
     pub area_scale: f32,
     pub max_fraction: f32,
+    pub boundary_origin: [f32; 3],
+    pub rigid_area: f32,
+    pub boundary_step: f32,
+    /// 1 when rigid particles take part.
+    pub rigid: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
     /// Per material: (ρ0 v, C, κ, 0).
     pub materials: [[f32; 4]; MAX_MATERIALS],
 }
@@ -95,6 +103,28 @@ pub fn solver_materials(p: &SimParams) -> Vec<HeatMaterial> {
         .collect()
 }
 
+/// The rigid particles of walls at a fixed temperature: thermostats that exchange with the air
+/// (their side is not updated; adiabatic walls have κ = 0 and so U = 0).
+pub struct RigidSources<'a> {
+    /// cells[c] = end of SPH cell c in the boundary's sorted order.
+    pub cells: &'a wgpu::Buffer,
+    /// Packed positions (`vec2<u32>`, `sim::gpu::boundary::BoundaryPacking`).
+    pub packed: &'a wgpu::Buffer,
+    /// (T, κ) per particle (`vec2<f32>`).
+    pub thermal: &'a wgpu::Buffer,
+    /// The packing's origin and step.
+    pub origin: Vec3,
+    pub step: f32,
+    /// A of one rigid particle [m²] (see [`rigid_area`]).
+    pub area: f32,
+}
+
+/// A of a rigid particle (design note A33, A37): s² spread over the ⌈h/s⌉ sampled layers, so
+/// that a flat wall whose layers all reach an air cell counts s² per column of particles.
+pub fn rigid_area(spacing: f64, h: f64) -> f64 {
+    spacing * spacing / (h / spacing).ceil().max(1.0)
+}
+
 /// The particle buffers the exchange reads and writes: the solver's, through
 /// [`HeatSources::from_coupling`], or a test's.
 pub struct HeatSources<'a> {
@@ -115,6 +145,8 @@ pub struct HeatSources<'a> {
     pub grid_dims: UVec3,
     /// Particles the buffers hold room for (bounds nothing on the GPU; for the caller).
     pub capacity: u32,
+    /// Thermostat walls, if some wall conducts.
+    pub rigid: Option<RigidSources<'a>>,
 }
 
 impl<'a> HeatSources<'a> {
@@ -132,6 +164,14 @@ impl<'a> HeatSources<'a> {
             h: s.h,
             grid_dims: s.grid_dims,
             capacity,
+            rigid: s.boundary_conducts.then(|| RigidSources {
+                cells: &s.boundary.cells,
+                packed: &s.boundary.packed,
+                thermal: &s.boundary.thermal,
+                origin: s.boundary_origin,
+                step: s.boundary_step,
+                area: rigid_area(s.spacing as f64, s.h as f64) as f32,
+            }),
         }
     }
 }
@@ -178,6 +218,15 @@ impl HeatCoupling {
                 usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             })
+        };
+        let placeholder = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("air heat no rigid"),
+            contents: &[0u8; 16],
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let (rigid_cells, rigid_packed, rigid_thermal) = match &sources.rigid {
+            Some(r) => (r.cells, r.packed, r.thermal),
+            None => (&placeholder, &placeholder, &placeholder),
         };
         let next = scratch("air heat next T_c");
         let limits = scratch("air heat s_c");
@@ -226,6 +275,9 @@ impl HeatCoupling {
                     storage_read("fields"),
                     storage_read("temperature"),
                     storage_read("live"),
+                    storage_read("boundary_cells"),
+                    storage_read("boundary"),
+                    storage_read("boundary_thermal"),
                 ],
             )?
             .bind(
@@ -236,6 +288,9 @@ impl HeatCoupling {
                     ("dt", &air.dt),
                     ("kind", &air.kind),
                     ("air_temperature", &air.temperature),
+                    ("boundary_cells", rigid_cells),
+                    ("boundary", rigid_packed),
+                    ("boundary_thermal", rigid_thermal),
                     ("next", &next),
                     ("limits", &limits),
                     ("cells", sources.cells),
@@ -337,6 +392,15 @@ impl HeatCoupling {
             air_conductivity: params.air_conductivity as f32,
             area_scale: area_scale as f32,
             max_fraction: params.max_fraction as f32,
+            boundary_origin: sources
+                .rigid
+                .as_ref()
+                .map_or([0.0; 3], |r| r.origin.to_array()),
+            rigid_area: sources.rigid.as_ref().map_or(0.0, |r| r.area),
+            boundary_step: sources.rigid.as_ref().map_or(0.0, |r| r.step),
+            rigid: sources.rigid.is_some() as u32,
+            _pad0: 0,
+            _pad1: 0,
             materials: table,
         }
     }

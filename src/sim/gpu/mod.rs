@@ -206,6 +206,15 @@ pub struct CouplingSources<'a> {
     pub temperature: &'a wgpu::Buffer,
     /// The live particle count (`u32` in the first word).
     pub live: &'a wgpu::Buffer,
+    /// The boundary particles (static grid of the same cells, packed positions, (T, κ)).
+    pub boundary: &'a boundary::BoundaryBuffers,
+    /// Whether some wall conducts heat (else `boundary.thermal` is a placeholder).
+    pub boundary_conducts: bool,
+    /// Unpacking of the boundary positions: origin + q · step.
+    pub boundary_origin: glam::Vec3,
+    pub boundary_step: f32,
+    /// Particle spacing s.
+    pub spacing: f32,
     /// The SPH neighbour grid: origin, cell edge h, cells along x, y, z.
     pub grid_origin: glam::Vec3,
     pub h: f32,
@@ -428,6 +437,11 @@ impl GpuSolver {
             fields: &b.fields,
             temperature: &self.particles.temperature,
             live: &self.particles.live,
+            boundary: &b.boundary,
+            boundary_conducts: self.params.boundary_conducts != 0,
+            boundary_origin: glam::Vec3::from_array(self.params.boundary_origin),
+            boundary_step: self.params.boundary_step,
+            spacing: self.params.spacing,
             grid_origin: glam::Vec3::from_array(self.params.grid_origin),
             h: self.params.h,
             grid_dims: glam::UVec3::from_array(self.params.grid_dims),
