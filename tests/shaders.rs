@@ -726,3 +726,32 @@ fn air_render_structs_match_wgsl() {
         ]
     );
 }
+
+#[test]
+fn air_heat_structs_match_wgsl() {
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/air_heat_cells.wgsl"))
+            .unwrap();
+    assert_layout!(
+        &module,
+        "HeatParams",
+        sphlux::air::gpu::heat::HeatParamsGpu,
+        [
+            sph_origin,
+            h,
+            sph_dims,
+            material_count,
+            cell_capacity,
+            air_conductivity,
+            area_scale,
+            max_fraction,
+            boundary_origin,
+            rigid_area,
+            boundary_step,
+            rigid,
+            _pad0,
+            _pad1,
+            materials
+        ]
+    );
+}

@@ -201,6 +201,22 @@ pub struct CouplingSources<'a> {
     pub sorted_velocity: &'a wgpu::Buffer,
     /// `f32` temperature, sorted order (start of this step).
     pub sorted_temperature: &'a wgpu::Buffer,
+    /// `vec4<f32>` (ρ, p, q, A) of this step, sorted order (A: Eq. 3.18).
+    pub fields: &'a wgpu::Buffer,
+    /// `f32` temperature of state A after the step: the same (sorted) order, what the next
+    /// step starts from (the heat exchange updates it in place).
+    pub temperature: &'a wgpu::Buffer,
+    /// The live particle count (`u32` in the first word).
+    pub live: &'a wgpu::Buffer,
+    /// The boundary particles (static grid of the same cells, packed positions, (T, κ)).
+    pub boundary: &'a boundary::BoundaryBuffers,
+    /// Whether some wall conducts heat (else `boundary.thermal` is a placeholder).
+    pub boundary_conducts: bool,
+    /// Unpacking of the boundary positions: origin + q · step.
+    pub boundary_origin: glam::Vec3,
+    pub boundary_step: f32,
+    /// Particle spacing s.
+    pub spacing: f32,
     /// The SPH neighbour grid: origin, cell edge h, cells along x, y, z.
     pub grid_origin: glam::Vec3,
     pub h: f32,
@@ -420,6 +436,14 @@ impl GpuSolver {
             sorted_position: &b.sorted.position,
             sorted_velocity: &b.sorted.velocity,
             sorted_temperature: &b.sorted.temperature,
+            fields: &b.fields,
+            temperature: &self.particles.temperature,
+            live: &self.particles.live,
+            boundary: &b.boundary,
+            boundary_conducts: self.params.boundary_conducts != 0,
+            boundary_origin: glam::Vec3::from_array(self.params.boundary_origin),
+            boundary_step: self.params.boundary_step,
+            spacing: self.params.spacing,
             grid_origin: glam::Vec3::from_array(self.params.grid_origin),
             h: self.params.h,
             grid_dims: glam::UVec3::from_array(self.params.grid_dims),
