@@ -69,7 +69,8 @@ fn every_decomposition_is_c_times_v_and_keeps_its_flux() {
             );
             assert!(d.concentration >= 0.0, "{kind:?}: c = {}", d.concentration);
             let want = match kind {
-                FluxKind::Advective => s.advective,
+                // The air's decomposition is the advective one (its flux is its velocity).
+                FluxKind::Advective | FluxKind::Air => s.advective,
                 // Both diffusive decompositions carry exactly j_d.
                 FluxKind::DiffusiveMean | FluxKind::DiffusiveMax => s.diffusive,
                 // j_t = c (v_a + v_d^mean): j_a + j_d where the bound does not cut v_d.

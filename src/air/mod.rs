@@ -23,6 +23,7 @@ pub mod humidity;
 pub mod params;
 pub mod pressure;
 pub mod reference;
+pub mod sim;
 pub mod setup;
 
 pub use fields::AirFields;

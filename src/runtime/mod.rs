@@ -82,6 +82,7 @@ fn needs_rebuild(a: &Settings, b: &Settings) -> bool {
         || s.smoothing_ratio != t.smoothing_ratio
         || a.fluids != b.fluids
         || a.boundaries != b.boundaries
+        || crate::settings::AirSettings::needs_restart(&a.air, &b.air)
         || a.materials.len() != b.materials.len()
         || a.materials
             .iter()
@@ -185,6 +186,7 @@ impl Runtime {
             && self.applied.materials == settings.materials
             && self.applied.fluids == settings.fluids
             && self.applied.boundaries == settings.boundaries
+            && self.applied.air == settings.air
         {
             // Nothing the solver was built from changed (render and view edits need no sync).
             return Ok(SyncOutcome::Unchanged);
@@ -201,6 +203,20 @@ impl Runtime {
         }
         if let Some(solver) = self.source.solver_mut() {
             solver.update_params(ctx, &SolverParams::from_settings(settings))?;
+        }
+        if let Some(air) = self.source.air() {
+            // Live air edits (buoyancy, vorticity, diffusivities, …): the grid, faces and
+            // inlets' cells stay (what changes those restarts above).
+            let setup = crate::air::setup::AirSetup::from_settings(settings)
+                .map_err(|e| RuntimeError::InvalidSettings {
+                    path: e.path,
+                    message: e.message,
+                })?;
+            if let Some(setup) = setup {
+                air.buffers
+                    .write_params(ctx, &setup.params, setup.inlets.len());
+                air.buffers.write_inlets(ctx, &setup.inlets);
+            }
         }
         self.applied = settings.clone();
         Ok(SyncOutcome::Updated)
@@ -494,7 +510,8 @@ fn frame_inputs<'a>(
         particles,
         fields: Some(source.fields()),
         feathers,
-        // A live air simulation is wired here by the coupling (issue 17).
-        air: None,
+        air: source
+            .air()
+            .map(|a| crate::render::air::AirView::new(&a.buffers)),
     }
 }

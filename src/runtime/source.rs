@@ -27,7 +27,16 @@ impl ParticleSource {
     pub fn new(ctx: &GpuContext, settings: &Settings) -> Result<Self, SimError> {
         if settings.simulation.enabled {
             // Size, forces and frame time are checked before anything is sampled.
-            return Ok(Self::Simulated(GpuSolver::from_settings(ctx, settings)?));
+            let mut solver = GpuSolver::from_settings(ctx, settings)?;
+            // The air phase of ch. 4 steps after every SPH step, on the solver's buffers.
+            let air = crate::air::setup::AirSetup::from_settings(settings)
+                .map_err(|e| SimError::Setup(format!("{}: {}", e.path, e.message)))?;
+            if let Some(setup) = air {
+                log::info!("air: {}", setup.describe());
+                let air = crate::air::sim::AirSim::new(ctx, setup, &solver)?;
+                solver.attach(std::sync::Arc::new(air));
+            }
+            return Ok(Self::Simulated(solver));
         }
         crate::sim::guard::check_size(settings, &ctx.device.limits())?;
         Ok(Self::still(ctx, settings)?)
@@ -41,6 +50,11 @@ impl ParticleSource {
     }
 
     /// The particle buffers the renderers read.
+    /// The air phase stepping with the solver, if `air.enabled`.
+    pub fn air(&self) -> Option<&crate::air::sim::AirSim> {
+        self.solver().and_then(|s| s.extension::<crate::air::sim::AirSim>())
+    }
+
     pub fn particles(&self) -> &ParticleBuffers {
         match self {
             Self::Simulated(s) => &s.particles,

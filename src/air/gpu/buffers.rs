@@ -193,6 +193,15 @@ impl AirBuffers {
         );
     }
 
+    /// Replace the inlets (a panel edit of their shape, velocity, temperature or humidity; their
+    /// number is fixed by the buffer).
+    pub fn write_inlets(&self, ctx: &GpuContext, inlets: &[AirInlet]) {
+        let gpu: Vec<AirInletGpu> = inlets.iter().map(AirInletGpu::new).collect();
+        if !gpu.is_empty() && (std::mem::size_of_val(gpu.as_slice()) as u64) <= self.inlets.size() {
+            ctx.queue.write_buffer(&self.inlets, 0, bytemuck::cast_slice(&gpu));
+        }
+    }
+
     /// Overwrite the fields (velocity, T_c, ρ_c, kinds, cell velocities) with `fields`.
     pub fn upload(&self, ctx: &GpuContext, fields: &AirFields<f32>) {
         let q = &ctx.queue;

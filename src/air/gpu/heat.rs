@@ -425,4 +425,8 @@ impl crate::sim::gpu::StepExtension for HeatCoupling {
         });
         self.encode(&mut c);
     }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
 }
