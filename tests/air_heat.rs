@@ -755,3 +755,92 @@ fn thermostat_walls_exchange_with_the_air() {
     println!("walls: GPU vs CPU cells {worst_c:.1e} K, particles {worst_p:.1e} K (air moved {moved:.2} K)");
     assert!(moved > 0.5 && worst_c < 1e-3 * moved && worst_p < 1e-3 * moved);
 }
+
+/// The air step's start (Δτ and dispatch arguments from the SPH step) and the exchange, as a
+/// coupled run records them after every SPH step.
+struct Coupled {
+    args: sphlux::air::gpu::step::StepArgsPass,
+    heat: HeatCoupling,
+}
+
+impl sphlux::sim::gpu::StepExtension for Coupled {
+    fn encode_step(&self, encoder: &mut wgpu::CommandEncoder) {
+        let mut c = encoder.begin_compute_pass(&Default::default());
+        self.args.encode(&mut c);
+        self.heat.encode(&mut c);
+    }
+}
+
+#[test]
+fn couples_to_the_gpu_solver() {
+    let text = r#"
+[simulation]
+particle_spacing = 0.02
+
+[[materials]]
+name = "warm"
+heat_capacity = 50.0
+
+[[fluids]]
+material = "warm"
+shape = { kind = "box", min = [0.06, 0.02, 0.06], max = [0.14, 0.1, 0.14] }
+temperature = { kind = "constant", value = 60.0 }
+
+[[boundaries]]
+kind = "container"
+min = [0.0, 0.0, 0.0]
+max = [0.2, 0.2, 0.2]
+temperature = 0.0
+heat_conductivity = 1.0
+"#;
+    let settings = parse_settings(text, "air_heat_coupled.toml", "coupled").unwrap();
+    let ctx = gpu();
+    let mut solver = sphlux::sim::gpu::GpuSolver::from_settings(&ctx, &settings).unwrap();
+    let p = solver.params;
+    let h = p.h as f64;
+    let grid = AirGrid::new(
+        Vec3::from(p.domain_min).as_dvec3(),
+        Vec3::from(p.domain_max).as_dvec3(),
+        h,
+        2,
+        [FaceBoundary::Closed; 6],
+    );
+    let air = AirBuffers::new(
+        &ctx,
+        &grid,
+        &AirParams::default(),
+        &[],
+        &AirFields::uniform(&grid, T_AIR as f32, 0.0),
+    );
+    let coupled = {
+        let src = solver.coupling_sources();
+        assert!(src.boundary_conducts);
+        let sources = HeatSources::from_coupling(&src, solver.particles.capacity);
+        Coupled {
+            args: sphlux::air::gpu::step::StepArgsPass::new(&ctx, &air, src.state).unwrap(),
+            heat: HeatCoupling::new(
+                &ctx,
+                &air,
+                &sources,
+                &sphlux::air::gpu::heat::solver_materials(&p),
+                &HeatParams::air(AirParams::default().density, h),
+                1.0 / area_calibration(p.spacing as f64, h),
+            )
+            .unwrap(),
+        }
+    };
+    solver.attach(std::sync::Arc::new(coupled));
+    solver.advance_to(&ctx, 0.05).unwrap();
+    ctx.check_errors().unwrap();
+    let t = air.download(&ctx).unwrap().temperature;
+    let (lo, hi) = t
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    println!("coupled: air T in [{lo:.4}, {hi:.4}] °C after 0.05 s");
+    // The warm block heats the air near it, the 0 °C walls cool the air next to them.
+    assert!(t.iter().all(|x| x.is_finite()));
+    assert!(
+        hi > T_AIR as f32 + 1e-3 && lo < T_AIR as f32 - 1e-3,
+        "[{lo}, {hi}]"
+    );
+}
