@@ -630,7 +630,7 @@ fn plate(sc: &Scene) -> Plate {
     let step = (s / 8.0) as f32;
     let dims = sc.sph_dims;
     let mut items: Vec<(u32, [u32; 3])> = Vec::new();
-    let across = (sc.grid.dims.x * 4) as u32;
+    let across = sc.grid.dims.x * 4;
     for l in 0..4u32 {
         for k in 0..across {
             for i in 0..across {
