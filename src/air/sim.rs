@@ -5,6 +5,8 @@
 
 use crate::air::gpu::classify::{ClassifyInputs, ClassifyPass};
 use crate::air::gpu::forces::ForcesPass;
+use crate::air::gpu::heat::{solver_materials, HeatCoupling, HeatSources};
+use crate::air::heat::{area_calibration, HeatParams};
 use crate::air::gpu::step::StepArgsPass;
 use crate::air::gpu::transport::{Advection, Diffusion};
 use crate::air::gpu::AirBuffers;
@@ -22,6 +24,8 @@ pub struct AirSim {
     advection: Advection,
     diffusion: Diffusion,
     pub projection: Projection,
+    /// Line 13: heat exchange air ↔ liquid particles and thermostat walls.
+    heat: HeatCoupling,
 }
 
 impl AirSim {
@@ -30,7 +34,6 @@ impl AirSim {
         let fields = setup.fields.to_f32();
         let buffers = AirBuffers::new(ctx, &setup.grid, &setup.params, &setup.inlets, &fields);
         let sources = solver.coupling_sources();
-        let step_args = StepArgsPass::new(ctx, &buffers, sources.state)?;
         let classify = ClassifyPass::new(
             ctx,
             &buffers,
@@ -51,6 +54,21 @@ impl AirSim {
                 ..Default::default()
             },
         )?;
+        let h = sources.h as f64;
+        let heat = HeatCoupling::new(
+            ctx,
+            &buffers,
+            &HeatSources::from_coupling(&sources, solver.particles.capacity),
+            &solver_materials(&solver.params),
+            &HeatParams {
+                air_heat_capacity: setup.heat_capacity,
+                air_conductivity: setup.heat_conductivity,
+                ..HeatParams::air(setup.params.density, h)
+            },
+            1.0 / area_calibration(sources.spacing as f64, h),
+        )?;
+        // Last: its template holds the dispatch slots the passes above registered.
+        let step_args = StepArgsPass::new(ctx, &buffers, sources.state)?;
         Ok(AirSim {
             setup,
             buffers,
@@ -60,6 +78,7 @@ impl AirSim {
             advection,
             diffusion,
             projection,
+            heat,
         })
     }
 }
@@ -80,6 +99,11 @@ impl StepExtension for AirSim {
         self.advection.encode(encoder);
         self.diffusion.encode(encoder);
         self.projection.encode(encoder);
+        let mut c = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("air heat exchange"),
+            timestamp_writes: None,
+        });
+        self.heat.encode(&mut c);
     }
 
     fn as_any(&self) -> &dyn std::any::Any {
