@@ -58,7 +58,11 @@ fn magnus_against_iapws_reference_values() {
     assert!(worst < 5e-3, "worst {:.3} % over 0…50 °C", 100.0 * worst);
     // Outside it Magnus drifts: 2.5 % high at the boiling point (documented, design note A27).
     let at100 = saturation_pressure(100.0) / 101_325.0 - 1.0;
-    assert!(at100 > 0.02 && at100 < 0.03, "100 °C: {:.2} %", 100.0 * at100);
+    assert!(
+        at100 > 0.02 && at100 < 0.03,
+        "100 °C: {:.2} %",
+        100.0 * at100
+    );
 }
 
 #[test]
@@ -74,7 +78,10 @@ fn ideal_gas_vapour_pressure_uses_kelvin() {
     let rho = saturation_density(20.0) * 1e3;
     assert!((rho / 17.3 - 1.0).abs() < 5e-3, "{rho} g/m³");
     let from_iapws = iapws_if97_psat(293.15) / (461.5 * 293.15) * 1e3;
-    assert!((rho / from_iapws - 1.0).abs() < 4e-3, "{rho} vs {from_iapws}");
+    assert!(
+        (rho / from_iapws - 1.0).abs() < 4e-3,
+        "{rho} vs {from_iapws}"
+    );
 }
 
 #[test]
@@ -82,7 +89,10 @@ fn relative_humidity_and_vapour_density_round_trip() {
     for t in [-10.0, 4.0, 20.0, 30.0, 45.0, 80.0] {
         for rh in [0.0, 0.05, 0.5, 0.95, 1.0] {
             let rho = vapour_density(rh, t);
-            assert!((relative_humidity(rho, t) - rh).abs() < 1e-12, "{t} °C {rh}");
+            assert!(
+                (relative_humidity(rho, t) - rh).abs() < 1e-12,
+                "{t} °C {rh}"
+            );
             assert!((vapour_pressure(rho, t) - rh * saturation_pressure(t)).abs() < 1e-9);
         }
     }
@@ -131,10 +141,9 @@ fn the_air_scenes_grids_are_aligned_with_the_sph_grid() {
             over.cmpge(DVec3::splat(-1e-4 * g.dx)).all() && over.cmplt(DVec3::splat(g.dx)).all(),
             "{name}: {over}"
         );
-        assert!(a.describe().contains(&format!(
-            "{}×{}×{} cells",
-            g.dims.x, g.dims.y, g.dims.z
-        )));
+        assert!(a
+            .describe()
+            .contains(&format!("{}×{}×{} cells", g.dims.x, g.dims.y, g.dims.z)));
     }
 }
 
@@ -152,13 +161,11 @@ fn warm_plume_room_is_air_its_plate_solid_and_outside_solid() {
         (1..=20).contains(&i) && (1..=24).contains(&j) && (1..=20).contains(&k)
     };
     // The hot plate (0.14…0.26, 0…0.02, 0.14…0.26): cells 8..=13, 1, 8..=13.
-    let plate = |i: usize, j: usize, k: usize| {
-        (8..=13).contains(&i) && j == 1 && (8..=13).contains(&k)
-    };
+    let plate =
+        |i: usize, j: usize, k: usize| (8..=13).contains(&i) && j == 1 && (8..=13).contains(&k);
     // The inlet box (0.16…0.24, 0.04…0.06, 0.16…0.24): centres 0.17…0.23 at y 0.05.
-    let inlet = |i: usize, j: usize, k: usize| {
-        (9..=12).contains(&i) && j == 3 && (9..=12).contains(&k)
-    };
+    let inlet =
+        |i: usize, j: usize, k: usize| (9..=12).contains(&i) && j == 3 && (9..=12).contains(&k);
     for c in 0..g.cell_count() {
         let (i, j, k) = g.cell_coords(c);
         let expected = if !in_room(i, j, k) || plate(i, j, k) {
@@ -172,16 +179,19 @@ fn warm_plume_room_is_air_its_plate_solid_and_outside_solid() {
         assert_eq!(a.solid[c], expected == CellKind::Solid);
     }
     assert_eq!(a.air_cell_count(), 20 * 24 * 20 - 36 - 16);
-    assert_eq!(a.inlet_cells, vec![{
-        let mut v: Vec<usize> = (0..g.cell_count())
-            .filter(|&c| {
-                let (i, j, k) = g.cell_coords(c);
-                inlet(i, j, k)
-            })
-            .collect();
-        v.sort();
-        v
-    }]);
+    assert_eq!(
+        a.inlet_cells,
+        vec![{
+            let mut v: Vec<usize> = (0..g.cell_count())
+                .filter(|&c| {
+                    let (i, j, k) = g.cell_coords(c);
+                    inlet(i, j, k)
+                })
+                .collect();
+            v.sort();
+            v
+        }]
+    );
     // Every cell holding one of the plate's boundary particles is solid.
     let p = SolverParams::from_settings(&s);
     for q in sample_boundaries(&s.boundaries[1..2], p.spacing, p.h) {
@@ -201,7 +211,11 @@ fn moist_inlet_is_open_but_its_floor_and_blows_from_a_disc() {
     let mut faces = [FaceBoundary::Open; 6];
     faces[2] = FaceBoundary::Closed;
     assert_eq!(g.faces, faces);
-    assert!(a.describe().contains("open, closed min_y"), "{}", a.describe());
+    assert!(
+        a.describe().contains("open, closed min_y"),
+        "{}",
+        a.describe()
+    );
     // The plate (±0.1, −0.01…0, ±0.1): cells 6..=15 × 6 × 6..=15, nothing else solid.
     for c in 0..g.cell_count() {
         let (i, j, k) = g.cell_coords(c);
@@ -225,7 +239,10 @@ fn moist_inlet_is_open_but_its_floor_and_blows_from_a_disc() {
     assert_eq!(inlet.temperature, 30.0);
     assert!((inlet.vapour * 1e3 / (0.95 * 30.26) - 1.0).abs() < 1e-3);
     let c = a.inlet_cells[0][0];
-    assert_eq!((a.fields.temperature[c], a.fields.vapour[c]), (30.0, inlet.vapour));
+    assert_eq!(
+        (a.fields.temperature[c], a.fields.vapour[c]),
+        (30.0, inlet.vapour)
+    );
 }
 
 #[test]
@@ -298,12 +315,7 @@ fn air_settings_parse_from_a_scene_file_and_by_set() {
         InletShapeSettings::Disc { radius, .. } if radius == 0.05
     ));
     // A table of faces: the missing ones closed.
-    let s = parse_settings(
-        "[air]\nboundary = { max_y = \"open\" }\n",
-        "b.toml",
-        "b",
-    )
-    .unwrap();
+    let s = parse_settings("[air]\nboundary = { max_y = \"open\" }\n", "b.toml", "b").unwrap();
     let mut faces = [FaceKind::Closed; 6];
     faces[3] = FaceKind::Open;
     assert_eq!(s.air.boundary.as_array(), faces);
@@ -362,12 +374,17 @@ fn bad_air_settings_name_their_field_and_line() {
     let base = load("warm_plume");
     for (assignment, needle) in [
         ("air.relative_humidity=2", "air.relative_humidity"),
-        ("air.inlets.0.relative_humidity=1.01", "air.inlets.0.relative_humidity"),
+        (
+            "air.inlets.0.relative_humidity=1.01",
+            "air.inlets.0.relative_humidity",
+        ),
         ("air.cells=1", "air.cells"),
         ("air.boundary.top=open", "top"),
         ("air.density=0", "air.density"),
     ] {
-        let e = apply_override(&base, assignment).expect_err(assignment).to_string();
+        let e = apply_override(&base, assignment)
+            .expect_err(assignment)
+            .to_string();
         assert!(e.contains(needle), "{assignment}: {e}");
     }
     // What needs the solver's domain: the set-up names the field.

@@ -29,8 +29,8 @@
 use glam::{DVec3, Vec3};
 
 use super::humidity;
-use super::{AirFields, AirGrid, AirInlet, AirParams, CellKind, DomainFace, FaceBoundary};
 use super::InletShape;
+use super::{AirFields, AirGrid, AirInlet, AirParams, CellKind, DomainFace, FaceBoundary};
 use crate::settings::{
     Boundary, FaceKind, InletShapeSettings, Invalid, Settings, MAX_AIR_CELLS_PER_AXIS,
 };
@@ -399,4 +399,3 @@ fn faces_summary(faces: &[FaceBoundary; 6]) -> String {
 pub fn face_name(f: DomainFace) -> &'static str {
     crate::settings::FACE_NAMES[f as usize]
 }
-

@@ -257,6 +257,37 @@ impl InletShapeSettings {
     }
 }
 
+/// The bounds of the scene's fluid blocks and boundaries (as `scene::scene_bounds`, which the
+/// settings cannot import: they are a leaf of the module tree); the unit box when it has none.
+fn scene_bounds(settings: &Settings) -> (glam::DVec3, glam::DVec3) {
+    use glam::{DVec3, Vec3};
+    let boxes = settings
+        .fluids
+        .iter()
+        .map(|f| match &f.shape {
+            super::Shape::Box { min, max } => (*min, *max),
+            super::Shape::Sphere { center, radius } => {
+                (center.map(|c| c - radius), center.map(|c| c + radius))
+            }
+        })
+        .chain(settings.boundaries.iter().map(|b| match b {
+            super::Boundary::Container { min, max, .. } | super::Boundary::Box { min, max, .. } => {
+                (*min, *max)
+            }
+            super::Boundary::Sphere { center, radius, .. } => {
+                (center.map(|c| c - radius), center.map(|c| c + radius))
+            }
+        }));
+    let (lo, hi) = boxes.fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), (a, b)| (lo.min(Vec3::from(a)), hi.max(Vec3::from(b))),
+    );
+    if !lo.is_finite() {
+        return (DVec3::ZERO, DVec3::ONE);
+    }
+    (lo.as_dvec3(), hi.as_dvec3())
+}
+
 /// The support radius h of the settings (what the air's cell size is a multiple of).
 fn support_radius(settings: &Settings) -> f64 {
     settings.simulation.particle_spacing as f64 * settings.simulation.smoothing_ratio as f64
@@ -368,8 +399,8 @@ impl AirSettings {
                     ),
                 ));
             }
-            let (lo, hi) = crate::scene::scene_bounds(settings);
-            let (lo, hi) = (lo.as_dvec3() - 2.0 * h, hi.as_dvec3() + 2.0 * h);
+            let (lo, hi) = scene_bounds(settings);
+            let (lo, hi) = (lo - 2.0 * h, hi + 2.0 * h);
             let dx = (dx as f64 / h).round().max(2.0) * h;
             let n = ((hi - lo) / dx - 1e-9).ceil().max_element();
             if n > MAX_AIR_CELLS_PER_AXIS as f64 {

@@ -80,6 +80,32 @@ fn everything_set() -> Settings {
         start_deg: 0.0,
         fov_deg: 45.0,
     });
+    s.air.enabled = true;
+    s.air.cell_size = Some(0.12);
+    s.air.heat_diffusivity = Some(2e-5);
+    s.air.buoyancy.beta = Some(0.03);
+    s.air.boundary.max_y = FaceKind::Open;
+    s.air.inlets = vec![
+        AirInletSettings {
+            shape: InletShapeSettings::Box {
+                min: [0.1; 3],
+                max: [0.2; 3],
+            },
+            velocity: [0.0, 1.0, 0.0],
+            temperature: None,
+            relative_humidity: None,
+        },
+        AirInletSettings {
+            shape: InletShapeSettings::Disc {
+                center: [0.5; 3],
+                normal: [0.0, 1.0, 0.0],
+                radius: 0.05,
+            },
+            velocity: [0.0; 3],
+            temperature: Some(30.0),
+            relative_humidity: Some(0.9),
+        },
+    ];
     s.camera.keyframes = vec![
         Keyframe {
             time: 0.0,
@@ -134,6 +160,10 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
                 s.boundaries.resize(257, b)
             },
         ),
+        ("air.inlets", "has 257 entries, more than the 256 sphlux allows", |s| {
+            let i = s.air.inlets[0].clone();
+            s.air.inlets.resize(257, i)
+        }),
         // 259 with the two points that the opacity check below adds.
         (
             "render.volume.opacity",
@@ -479,6 +509,87 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
         ("camera.keyframes.1.target", "must differ from eye", |s| {
             s.camera.keyframes[1].target = s.camera.keyframes[1].eye
         }),
+        ("air.cell_size", "must be a positive number of metres", |s| {
+            s.air.cell_size = Some(-1.0)
+        }),
+        ("air.cells", "must lie in 4..=256", |s| s.air.cells = 2),
+        (
+            "air.temperature",
+            "must not lie below absolute zero (-273.15 °C)",
+            |s| s.air.temperature = -300.0,
+        ),
+        (
+            "air.relative_humidity",
+            "must lie in [0, 1] (a relative humidity, 1 = saturated)",
+            |s| s.air.relative_humidity = 1.5,
+        ),
+        ("air.density", "must be positive", |s| s.air.density = 0.0),
+        ("air.heat_capacity", "must be positive", |s| {
+            s.air.heat_capacity = -1.0
+        }),
+        ("air.heat_conductivity", "must not be negative", |s| {
+            s.air.heat_conductivity = -1.0
+        }),
+        ("air.heat_diffusivity", "must not be negative", |s| {
+            s.air.heat_diffusivity = Some(-1.0)
+        }),
+        ("air.vapour_diffusivity", "must not be negative", |s| {
+            s.air.vapour_diffusivity = -1.0
+        }),
+        ("air.vorticity", "must not be negative", |s| {
+            s.air.vorticity = -0.1
+        }),
+        ("air.pressure.tolerance", "must lie in (0, 1)", |s| {
+            s.air.pressure.tolerance = 0.0
+        }),
+        ("air.pressure.max_iterations", "must lie in 1..=10000", |s| {
+            s.air.pressure.max_iterations = 0
+        }),
+        (
+            "air.inlets.0.shape.max",
+            "max [0.0, 0.0, 0.0] must exceed min [0.1, 0.1, 0.1] in every axis",
+            |s| {
+                if let InletShapeSettings::Box { max, .. } = &mut s.air.inlets[0].shape {
+                    *max = [0.0; 3];
+                }
+            },
+        ),
+        (
+            "air.inlets.1.shape.radius",
+            "must be a positive number of metres",
+            |s| {
+                if let InletShapeSettings::Disc { radius, .. } = &mut s.air.inlets[1].shape {
+                    *radius = 0.0;
+                }
+            },
+        ),
+        ("air.inlets.1.shape.normal", "must be a non-zero vector", |s| {
+            if let InletShapeSettings::Disc { normal, .. } = &mut s.air.inlets[1].shape {
+                *normal = [0.0; 3];
+            }
+        }),
+        (
+            "air.inlets.1.temperature",
+            "must not lie below absolute zero (-273.15 °C)",
+            |s| s.air.inlets[1].temperature = Some(-274.0),
+        ),
+        (
+            "air.inlets.1.relative_humidity",
+            "must lie in [0, 1] (a relative humidity, 1 = saturated)",
+            |s| s.air.inlets[1].relative_humidity = Some(-0.5),
+        ),
+        // Against the scene (h = 0.04 here): only while the cell size is otherwise valid, so
+        // that the positive-size check above stays the one reported when both are broken.
+        (
+            "air.cell_size",
+            "0.05 m is less than 2h = 0.0800 m (the air cells must be at least twice the \
+             support radius, Sec. 4.2.2)",
+            |s| {
+                if s.air.cell_size.is_some_and(|d| d > 0.0) {
+                    s.air.cell_size = Some(0.05)
+                }
+            },
+        ),
     ]
 }
 

@@ -30,7 +30,11 @@ fn optional(
 ) {
     ui.horizontal(|ui| {
         let mut is_auto = v.is_none();
-        if ui.checkbox(&mut is_auto, "auto").on_hover_text(hint).changed() {
+        if ui
+            .checkbox(&mut is_auto, "auto")
+            .on_hover_text(hint)
+            .changed()
+        {
             *v = if is_auto { None } else { Some(auto) };
         }
         match v {
@@ -46,7 +50,8 @@ fn vector(ui: &mut egui::Ui, label: &str, v: &mut [f32; 3], speed: f64) {
     ui.horizontal(|ui| {
         let l = ui.label(label);
         for c in v.iter_mut() {
-            ui.add(egui::DragValue::new(c).speed(speed)).labelled_by(l.id);
+            ui.add(egui::DragValue::new(c).speed(speed))
+                .labelled_by(l.id);
         }
     });
 }
@@ -122,7 +127,12 @@ fn body(ui: &mut egui::Ui, air: &mut AirSettings, h: f32, gravity: f32, centre: 
     ui.add(egui::Slider::new(&mut air.temperature, -20.0..=60.0).text("T °C (initial, ambient)"));
     ui.add(egui::Slider::new(&mut air.relative_humidity, 0.0..=1.0).text("RH (initial)"));
     log_slider(ui, &mut air.density, 0.1..=10.0, "ρ_air kg/m³");
-    log_slider(ui, &mut air.heat_capacity, 100.0..=10_000.0, "C_air J/(kg·K)");
+    log_slider(
+        ui,
+        &mut air.heat_capacity,
+        100.0..=10_000.0,
+        "C_air J/(kg·K)",
+    );
     log_slider(ui, &mut air.heat_conductivity, 1e-3..=10.0, "κ_air W/(m·K)");
     let derived = air.heat_conductivity / (air.density * air.heat_capacity);
     optional(
@@ -147,7 +157,12 @@ fn body(ui: &mut egui::Ui, air: &mut AirSettings, h: f32, gravity: f32, centre: 
     );
     ui.add(egui::Slider::new(&mut air.vorticity, 0.0..=2.0).text("vorticity ε"));
     ui.label("pressure projection");
-    log_slider(ui, &mut air.pressure.tolerance, 1e-8..=1e-1, "tolerance ‖r‖/‖b‖");
+    log_slider(
+        ui,
+        &mut air.pressure.tolerance,
+        1e-8..=1e-1,
+        "tolerance ‖r‖/‖b‖",
+    );
     ui.add(egui::Slider::new(&mut air.pressure.max_iterations, 1..=2000).text("max CG iterations"));
     let (t, rh) = (air.temperature, air.relative_humidity);
     let mut remove = None;
