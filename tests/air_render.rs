@@ -509,7 +509,21 @@ fn rotating(g: &AirGrid, centre: DVec3, omega: f64, u0: DVec3) -> AirFields<f64>
     f
 }
 
-/// The air's stream lines (feathers.flux = "air"): uniform drift and solid-body rotation,
+/// u = (b + a x, −a y, 0): divergence free, linear, so trilinear sampling is exact.
+fn stretching(g: &AirGrid, a: f64, b: f64) -> AirFields<f64> {
+    let mut f = AirFields::uniform(g, 20.0, 0.0);
+    for axis in Axis::ALL {
+        for n in 0..g.face_count(axis) {
+            let (i, j, k) = g.face_coords(axis, n);
+            let p = g.face_centre(axis, i, j, k);
+            f.velocity[axis.index()][n] = DVec3::new(b + a * p.x, -a * p.y, 0.0)[axis.index()];
+        }
+    }
+    f
+}
+
+/// The air's stream lines (feathers.flux = "air"): uniform drift, solid-body rotation and a
+/// stretching flow,
 /// CPU tracer vs the exact path and GPU tracer vs CPU.
 #[test]
 fn air_stream_lines_follow_the_air() {
@@ -543,6 +557,19 @@ fn air_stream_lines_follow_the_air() {
                 let (s, c) = (omega * t).sin_cos();
                 let r = x0 - centre;
                 centre + DVec3::new(c * r.x - s * r.y, s * r.x + c * r.y, r.z)
+            }),
+        ),
+        (
+            // u_x grows along x: catches a component sampled at the wrong stagger.
+            "stretching",
+            stretching(&g, 0.8, 0.1),
+            Box::new(|x0: DVec3, t: f64| {
+                let (a, b) = (0.8, 0.1);
+                DVec3::new(
+                    (x0.x + b / a) * (a * t).exp() - b / a,
+                    x0.y * (-a * t).exp(),
+                    x0.z,
+                )
             }),
         ),
     ] {

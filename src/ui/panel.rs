@@ -500,6 +500,10 @@ fn rendering(ui: &mut egui::Ui, settings: &mut Settings, state: &mut PanelState)
                     ui.add(egui::Slider::new(&mut s.opacity, 0.0..=1.0).text("surface opacity"));
                 }
             }
+            // Only once the air is shown (the default panels stay as they are).
+            if r.air.quantity != crate::settings::AirQuantity::None {
+                air_rendering(ui, &mut r.air);
+            }
         });
     state.note_open("Rendering", &shown);
 }
@@ -1040,4 +1044,61 @@ fn video(ui: &mut egui::Ui, v: &mut VideoSettings) {
         ui.radio_value(&mut v.clock, VideoClock::Real, "real")
             .on_hover_text("frame n shows what the screen showed n / fps after the start");
     });
+}
+
+/// The air ray caster's settings (`render.air`, ch. 4). Drawn in the Rendering panel once a
+/// quantity is shown, so that the default panels stay as they are; an air panel (drawn when the
+/// scene has air) calls it to offer the quantity.
+pub fn air_rendering(ui: &mut egui::Ui, a: &mut crate::settings::AirRenderSettings) {
+    use crate::settings::AirQuantity;
+    egui::CollapsingHeader::new("air volume")
+        .default_open(true)
+        .show(ui, |ui| {
+            egui::ComboBox::from_label("air quantity")
+                .selected_text(a.quantity.label())
+                .show_ui(ui, |ui| {
+                    for q in AirQuantity::ALL {
+                        ui.selectable_value(&mut a.quantity, q, q.label());
+                    }
+                });
+            if a.quantity == AirQuantity::None {
+                return;
+            }
+            egui::ComboBox::from_label("air colour map")
+                .selected_text(a.colormap.clone())
+                .show_ui(ui, |ui| {
+                    for asset in crate::assets::TRANSFER_FUNCTIONS {
+                        let name = crate::assets::stem(asset.path);
+                        if ui.selectable_label(a.colormap == name, name).clicked() {
+                            a.colormap = name.to_string();
+                        }
+                    }
+                });
+            ui.horizontal(|ui| {
+                let mut manual = a.range != [0.0, 0.0];
+                if ui.checkbox(&mut manual, "air range").changed() {
+                    a.range = if manual {
+                        a.quantity.preset_range()
+                    } else {
+                        [0.0, 0.0]
+                    };
+                }
+                if manual {
+                    let speed = ((a.range[1] - a.range[0]).abs() * 0.005).max(1e-4);
+                    ui.add(egui::DragValue::new(&mut a.range[0]).speed(speed));
+                    ui.add(egui::DragValue::new(&mut a.range[1]).speed(speed));
+                    if a.range[1] < a.range[0] {
+                        a.range[1] = a.range[0];
+                    }
+                } else {
+                    let [lo, hi] = a.quantity.preset_range();
+                    ui.small(format!("preset {lo} .. {hi}"));
+                }
+            });
+            log_slider(ui, &mut a.absorption, 0.1..=1000.0, "air absorption 1/m");
+            ui.add(egui::Slider::new(&mut a.step, 0.05..=4.0).text("air step (cells)"));
+            if !a.opacity.is_empty() && ui.button("default opacity ramp").clicked() {
+                a.opacity.clear();
+            }
+        });
 }
