@@ -218,6 +218,7 @@ fn defaults() -> BTreeMap<&'static str, (Value, Vec<&'static str>)> {
         ("RenderSettings", json(RenderSettings::default())),
         ("VolumeSettings", json(VolumeSettings::default())),
         ("SurfaceSettings", json(SurfaceSettings::default())),
+        ("AirRenderSettings", json(AirRenderSettings::default())),
         ("FeatherSettings", json(FeatherSettings::default())),
         ("SeedPlane", json(SeedPlane::default())),
         ("OutputSettings", json(OutputSettings::default())),
