@@ -219,6 +219,7 @@ fn defaults() -> BTreeMap<&'static str, (Value, Vec<&'static str>)> {
         ("RenderSettings", json(RenderSettings::default())),
         ("VolumeSettings", json(VolumeSettings::default())),
         ("SurfaceSettings", json(SurfaceSettings::default())),
+        ("AirRenderSettings", json(AirRenderSettings::default())),
         ("FeatherSettings", json(FeatherSettings::default())),
         ("SeedPlane", json(SeedPlane::default())),
         ("AirSettings", json(AirSettings::default())),
