@@ -106,6 +106,9 @@ fn run_gpu(
     }
 }
 
+/// One axis's factor of an eigenmode: (θ, i) ↦ value at cell i.
+type Mode = Box<dyn Fn(f64, f64) -> f64>;
+
 fn max_abs(v: impl Iterator<Item = f64>) -> f64 {
     v.fold(0.0, |m, x| m.max(x.abs()))
 }
@@ -378,7 +381,7 @@ fn the_f64_mgpcg_solves_manufactured_problems() {
             let ks = [kx as f64, ky as f64, kz as f64];
             // Sines of period 2(n+1) cells vanish at the ghost centres i = −1 and i = n;
             // cosines of period 2n have zero slope at the walls.
-            let (theta, f): (Vec<f64>, Box<dyn Fn(f64, f64) -> f64>) = if open {
+            let (theta, f): (Vec<f64>, Mode) = if open {
                 (
                     ks.iter().map(|k| PI * k / (n as f64 + 1.0)).collect(),
                     Box::new(|t: f64, i: f64| (t * (i + 1.0)).sin()),

@@ -49,6 +49,8 @@ pub struct PressureReport {
 
 /// The neighbour of cell `(i, j, k)` one step along ±`axis`: `Ok(Some(cell))` inside the grid,
 /// `Ok(None)` outside through an open face, `Err(())` outside through a closed face.
+// The shared interface's signature (others call it); `Err(())` carries no error, only "wall".
+#[allow(clippy::result_unit_err)]
 pub fn neighbour(
     grid: &AirGrid,
     (i, j, k): (usize, usize, usize),

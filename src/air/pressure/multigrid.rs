@@ -176,10 +176,10 @@ pub fn coarsen(fine: &Level, dims: [usize; 3]) -> Level {
         let c = fine.coords(f);
         let parent = c.map(|x| x / 2);
         let p = coarse.index(parent);
-        for a in 0..3 {
+        for (a, &ca) in c.iter().enumerate() {
             // A fine coupling to +a crosses into the next aggregate when c is the last child
-            // of its aggregate along a.
-            if c[a] + 1 < fine.dims[a] && (c[a] + 1) / 2 != parent[a] {
+            // of its aggregate {2P, 2P + 1} along a (odd) and a next cell exists.
+            if ca + 1 < fine.dims[a] && ca % 2 == 1 {
                 coarse.coef[p][a] += COARSE_SCALE * fine.coef[f][a];
             }
         }
@@ -243,10 +243,10 @@ pub fn v_cycle(levels: &[Level], r: &[f64]) -> Vec<f64> {
         let level = &levels[l];
         let (fine, coarse) = z.split_at_mut(l + 1);
         let zl = &mut fine[l];
-        for f in 0..level.cell_count() {
+        for (f, zf) in zl.iter_mut().enumerate() {
             if level.coef[f][3] > 0.0 {
                 let p = levels[l + 1].index(level.coords(f).map(|x| x / 2));
-                zl[f] += coarse[0][p];
+                *zf += coarse[0][p];
             }
         }
         for _ in 0..SWEEPS {
