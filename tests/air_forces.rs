@@ -798,3 +798,93 @@ fn two_gpu_runs_are_bit_identical() {
     assert_eq!(bits(&b1), bits(&b2));
     assert_eq!(b1.kind, b2.kind);
 }
+
+/// Trilinear sample of a field stored at points `origin + (index + offset) Δx` of a
+/// `dims` lattice, clamped to it (test-local semi-Lagrangian helper).
+fn sample(g: &AirGrid, values: &[f64], dims: UVec3, offset: DVec3, p: DVec3) -> f64 {
+    let q = (p - g.origin) / g.dx - offset;
+    let max = dims.as_dvec3() - 1.0;
+    let q = q.clamp(DVec3::ZERO, max);
+    let i0 = q.floor().min(max - 1.0).max(DVec3::ZERO);
+    let t = q - i0;
+    let at = |i: usize, j: usize, k: usize| {
+        let c = [i, j, k];
+        let c: Vec<usize> = (0..3).map(|a| c[a].min(dims[a] as usize - 1)).collect();
+        values[c[0] + dims.x as usize * (c[1] + dims.y as usize * c[2])]
+    };
+    let (i, j, k) = (i0.x as usize, i0.y as usize, i0.z as usize);
+    let mut v = 0.0;
+    for (dk, wk) in [(0, 1.0 - t.z), (1, t.z)] {
+        for (dj, wj) in [(0, 1.0 - t.y), (1, t.y)] {
+            for (di, wi) in [(0, 1.0 - t.x), (1, t.x)] {
+                v += wi * wj * wk * at(i + di, j + dj, k + dk);
+            }
+        }
+    }
+    v
+}
+
+#[test]
+fn a_warm_blob_rises_and_a_humid_blob_sinks() {
+    // G7 over 0.5 s on the f64 reference: forces, projection, and a first-order
+    // semi-Lagrangian advection of T_c and ρ_c (test-local; velocity itself is not advected,
+    // which only removes the nonlinear term). The (T − T_amb)-weighted centroid climbs every
+    // step and the (ρ − ρ_amb)-weighted one falls (α > 0).
+    let params = AirParams {
+        alpha: 20.0,
+        ambient_vapour: 0.003,
+        ..AirParams::default()
+    };
+    let (g, mut f) = uniform_box(params.ambient_temperature, params.ambient_vapour);
+    for c in 0..g.cell_count() {
+        let (i, j, k) = g.cell_coords(c);
+        if (2..5).contains(&i) && (3..6).contains(&j) && (4..7).contains(&k) {
+            f.temperature[c] += 6.0;
+        }
+        if (7..10).contains(&i) && (6..9).contains(&j) && (4..7).contains(&k) {
+            f.vapour[c] += 0.01;
+        }
+    }
+    let centroid = |f: &AirFields<f64>| {
+        let (mut wt, mut yt, mut wr, mut yr) = (0.0, 0.0, 0.0, 0.0);
+        for c in 0..g.cell_count() {
+            let (i, j, k) = g.cell_coords(c);
+            let y = g.cell_centre(i, j, k).y;
+            let dt = f.temperature[c] - params.ambient_temperature;
+            let dr = f.vapour[c] - params.ambient_vapour;
+            wt += dt;
+            yt += dt * y;
+            wr += dr;
+            yr += dr * y;
+        }
+        (yt / wt, yr / wr)
+    };
+    let dt = 0.01;
+    let (mut warm, mut humid) = centroid(&f);
+    let start = (warm, humid);
+    let none = vec![DVec3::ZERO; g.cell_count()];
+    for _ in 0..50 {
+        reference::enforce_boundary(&g, &mut f);
+        reference::apply_forces(&g, &params, &none, dt, &mut f);
+        pressure::project(&g, &mut f, 1e-10, 500);
+        let uc = reference::centre_velocity(&g, &f);
+        let old = f.clone();
+        for c in 0..g.cell_count() {
+            let (i, j, k) = g.cell_coords(c);
+            let back = g.cell_centre(i, j, k) - dt * uc[c];
+            f.temperature[c] = sample(&g, &old.temperature, g.dims, DVec3::splat(0.5), back);
+            f.vapour[c] = sample(&g, &old.vapour, g.dims, DVec3::splat(0.5), back);
+        }
+        let (w, h) = centroid(&f);
+        assert!(
+            w > warm && h < humid,
+            "warm {warm} → {w}, humid {humid} → {h}"
+        );
+        (warm, humid) = (w, h);
+    }
+    eprintln!(
+        "G7 over 0.5 s: warm centroid {:.4} → {warm:.4} m, humid {:.4} → {humid:.4} m",
+        start.0, start.1
+    );
+    assert!(warm - start.0 > 0.1 * g.dx && start.1 - humid > 0.1 * g.dx);
+}

@@ -135,15 +135,15 @@ impl ForcesPass {
         )?;
         let mut boundary = Vec::new();
         let mut forces = Vec::new();
-        for a in 0..3 {
+        for (axis, velocity) in axes.iter().zip(&air.velocity) {
             boundary.push(boundary_kernel.bind(
                 ctx,
                 &[
                     ("grid", &air.grid_uniform),
-                    ("face_axis", &axes[a]),
+                    ("face_axis", axis),
                     ("kind", &air.kind),
                     ("cell_velocity", &air.cell_velocity),
-                    ("velocity", &air.velocity[a]),
+                    ("velocity", velocity),
                 ],
             )?);
             forces.push(forces_kernel.bind(
@@ -151,13 +151,13 @@ impl ForcesPass {
                 &[
                     ("grid", &air.grid_uniform),
                     ("params", &air.params),
-                    ("face_axis", &axes[a]),
+                    ("face_axis", axis),
                     ("dt", &air.dt),
                     ("kind", &air.kind),
                     ("temperature", &air.temperature),
                     ("vapour", &air.vapour),
                     ("confinement", &confinement),
-                    ("velocity", &air.velocity[a]),
+                    ("velocity", velocity),
                 ],
             )?);
         }

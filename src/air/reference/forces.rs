@@ -112,10 +112,10 @@ pub fn classify(
         sph.dims.y as usize,
         sph.dims.z as usize,
     ];
-    for c in 0..grid.cell_count() {
+    for (c, &is_solid) in solid.iter().enumerate().take(grid.cell_count()) {
         let (i, j, kk) = grid.cell_coords(c);
         fields.cell_velocity[c] = [0.0; 3];
-        if solid[c] {
+        if is_solid {
             fields.kind[c] = CellKind::Solid;
             continue;
         }
