@@ -4,6 +4,9 @@
 //! stays at rest), G7 (buoyancy signs and magnitudes), G8 (vorticity confinement on a
 //! Lamb–Oseen vortex), and two GPU runs bit-identical.
 
+// Cells index several parallel per-cell arrays at once here.
+#![allow(clippy::needless_range_loop)]
+
 use glam::{DVec3, UVec3};
 use wgpu::util::DeviceExt;
 
