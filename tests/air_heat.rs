@@ -769,6 +769,10 @@ impl sphlux::sim::gpu::StepExtension for Coupled {
         self.args.encode(&mut c);
         self.heat.encode(&mut c);
     }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
 }
 
 #[test]

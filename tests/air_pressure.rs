@@ -3,10 +3,11 @@
 //! preconditioner's effect, determinism, and the f64 solve on analytic Poisson problems.
 
 use glam::DVec3;
+use sphlux::air::gpu::projection::{next_recorded_iterations, ARGS_STRIDE};
+use sphlux::air::gpu::projection::{GpuPressureReport, Projection, ProjectionOptions};
 use sphlux::air::gpu::AirBuffers;
-use sphlux::air::pressure::gpu::{next_recorded_iterations, ARGS_STRIDE};
+use sphlux::air::pressure;
 use sphlux::air::pressure::multigrid::{self, Preconditioner};
-use sphlux::air::pressure::{self, Projection, ProjectionOptions};
 use sphlux::air::{AirFields, AirGrid, AirParams, Axis, CellKind, FaceBoundary};
 use sphlux::gpu::GpuContext;
 
@@ -79,7 +80,7 @@ fn params(tolerance: f64, max_iterations: u32) -> AirParams {
 struct GpuRun {
     fields: AirFields<f64>,
     phi: Vec<f64>,
-    report: pressure::GpuPressureReport,
+    report: GpuPressureReport,
 }
 
 fn run_gpu(

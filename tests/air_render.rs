@@ -7,9 +7,10 @@ use glam::{DVec3, Vec3};
 use sphlux::air::gpu::AirBuffers;
 use sphlux::air::{AirFields, AirGrid, AirParams, Axis, CellKind, FaceBoundary};
 use sphlux::camera::Camera;
-use sphlux::feathers::flux::{trace_air, AirFlux};
+use sphlux::feathers::flux::AirFlux;
 use sphlux::feathers::gpu::FeatherTracer;
 use sphlux::feathers::gpu_types::StreamVertex;
+use sphlux::feathers::trace::trace_air;
 use sphlux::feathers::trace::{seed_points, TraceSettings};
 use sphlux::gpu::{read_buffer, GpuContext, GpuTimer};
 use sphlux::render::air::{

@@ -28,7 +28,7 @@ fn constants_for(file: &str) -> Vec<Constant> {
     } else if name.starts_with("feathers_") {
         sphlux::feathers::gpu::wgsl_constants()
     } else if name.starts_with("air_") {
-        sphlux::air::gpu_types::wgsl_constants()
+        sphlux::air::wgsl_constants()
     } else if name == "live_args.wgsl" {
         sphlux::gpu::live::WGSL_CONSTANTS.to_vec()
     } else {
@@ -42,7 +42,7 @@ fn all_constants() -> Vec<Constant> {
     all.extend(raycast_constants(DEFAULT_BUNDLE, DEFAULT_SAMPLES));
     all.extend(sphlux::render::feathers::wgsl_constants());
     all.extend(sphlux::gpu::live::WGSL_CONSTANTS.iter().copied());
-    all.extend(sphlux::air::gpu_types::wgsl_constants());
+    all.extend(sphlux::air::wgsl_constants());
     all
 }
 
@@ -539,7 +539,7 @@ fn air_structs_match_wgsl() {
     let src = sphlux::gpu::shaders::compose_with(
         "air_layout_probe.wgsl",
         src,
-        &sphlux::air::gpu_types::wgsl_constants(),
+        &sphlux::air::wgsl_constants(),
         &|p: &str| std::fs::read_to_string(root.join(p)).ok(),
     )
     .unwrap();
@@ -601,7 +601,7 @@ fn air_structs_match_wgsl() {
 
 #[test]
 fn air_pressure_structs_match_wgsl() {
-    use sphlux::air::pressure::gpu::{CgConfigGpu, CgStateGpu, MgLevelGpu};
+    use sphlux::air::gpu::projection::{CgConfigGpu, CgStateGpu, MgLevelGpu};
     let module =
         validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/air_cg_control.wgsl"))
             .unwrap();

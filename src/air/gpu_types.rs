@@ -73,18 +73,6 @@ pub fn step_args(grid: &AirGrid) -> [u32; (args::BYTES / args::WORD) as usize] {
     out
 }
 
-/// Every constant an `air_*.wgsl` pass may use: the common ones and those of the step and
-/// pressure passes (each list owned by its module).
-pub fn wgsl_constants() -> Vec<Constant> {
-    let mut all = COMMON_CONSTANTS.to_vec();
-    all.extend_from_slice(super::gpu::classify::CONSTANTS);
-    all.extend_from_slice(super::gpu::forces::CONSTANTS);
-    all.extend_from_slice(super::gpu::heat::CONSTANTS);
-    all.extend_from_slice(super::gpu::transport::CONSTANTS);
-    all.extend_from_slice(super::pressure::GPU_CONSTANTS);
-    all
-}
-
 /// The grid's geometry for the GPU (`AirGrid` in `common/air.wgsl`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]

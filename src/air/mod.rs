@@ -11,6 +11,7 @@
 //!   the GPU solve;
 //! - [`reference`]: the f64 twin of the rest of the air step;
 //! - [`heat`]: the f64 reference of the heat exchange air ↔ particles (Eq. 4.7–4.9);
+//! - [`sample`]: trilinear sampling of the grid's fields at any point (render, feathers);
 //! - [`humidity`]: Eq. 4.4 and 4.5 (vapour pressure, saturation, relative humidity);
 //! - [`setup`]: the air grid and its initial state from the settings and the scene.
 
@@ -23,9 +24,23 @@ pub mod humidity;
 pub mod params;
 pub mod pressure;
 pub mod reference;
-pub mod sim;
+pub mod sample;
 pub mod setup;
+pub mod sim;
 
 pub use fields::AirFields;
 pub use grid::{AirGrid, Axis, CellKind, DomainFace, FaceBoundary};
 pub use params::{AirInlet, AirParams, InletShape};
+
+/// Every constant an `air_*.wgsl` pass may use: the common ones ([`gpu_types`]) and those of
+/// the step, heat and pressure passes (each list owned by its module). Here, in the parent, so
+/// that the children depend on it and not on each other.
+pub fn wgsl_constants() -> Vec<crate::gpu::Constant> {
+    let mut all = gpu_types::COMMON_CONSTANTS.to_vec();
+    all.extend_from_slice(gpu::classify::CONSTANTS);
+    all.extend_from_slice(gpu::forces::CONSTANTS);
+    all.extend_from_slice(gpu::heat::CONSTANTS);
+    all.extend_from_slice(gpu::transport::CONSTANTS);
+    all.extend_from_slice(gpu::projection::GPU_CONSTANTS);
+    all
+}

@@ -6,11 +6,11 @@
 use crate::air::gpu::classify::{ClassifyInputs, ClassifyPass};
 use crate::air::gpu::forces::ForcesPass;
 use crate::air::gpu::heat::{solver_materials, HeatCoupling, HeatSources};
-use crate::air::heat::{area_calibration, HeatParams};
+use crate::air::gpu::projection::{Projection, ProjectionOptions};
 use crate::air::gpu::step::StepArgsPass;
 use crate::air::gpu::transport::{Advection, Diffusion};
 use crate::air::gpu::AirBuffers;
-use crate::air::pressure::gpu::{Projection, ProjectionOptions};
+use crate::air::heat::{area_calibration, HeatParams};
 use crate::air::setup::AirSetup;
 use crate::gpu::{GpuContext, ShaderError};
 use crate::sim::gpu::{GpuSolver, StepExtension};

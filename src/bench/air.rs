@@ -11,8 +11,9 @@ use std::time::Instant;
 use glam::DVec3;
 use serde::Serialize;
 
+use crate::air::gpu::projection::{Projection, ProjectionOptions};
 use crate::air::gpu::AirBuffers;
-use crate::air::pressure::{Preconditioner, Projection, ProjectionOptions};
+use crate::air::pressure::Preconditioner;
 use crate::air::{AirFields, AirGrid, AirParams, Axis, FaceBoundary};
 use crate::gpu::{GpuContext, GpuOptions};
 
@@ -116,7 +117,7 @@ fn projection_phase(
     // Warm-up: the maximum recorded, then the policy (a few more than needed).
     air.upload(ctx, fields);
     let first = projection.run(ctx)?;
-    let next = crate::air::pressure::gpu::next_recorded_iterations(&first, opts.max_iterations);
+    let next = crate::air::gpu::projection::next_recorded_iterations(&first, opts.max_iterations);
     projection.set_recorded_iterations(ctx, next);
     let (mut ms, mut iterations, mut last) = (0.0, 0u64, first);
     for _ in 0..opts.steps.max(1) {

@@ -169,7 +169,7 @@ impl ParticleFluid {
 
 /// The air grid (ch. 4) as a flux for the stream feathers (`feathers.flux = "air"`): the air
 /// carries no concentration, so c = 1 and j = u, the face velocities trilinear per component
-/// (`render::air::velocity_at`, the twin of common/air_sample.wgsl). Undefined outside the grid
+/// (`air::sample::velocity_at`, the twin of common/air_sample.wgsl). Undefined outside the grid
 /// box and in solid cells.
 pub struct AirFlux<'a> {
     pub grid: &'a crate::air::AirGrid,
@@ -179,7 +179,7 @@ pub struct AirFlux<'a> {
 impl AirFlux<'_> {
     /// The air's flux at `x`, or None where the air does not reach.
     pub fn sample(&self, x: DVec3) -> Option<FluxSample> {
-        use crate::render::air::{holds, velocity_at};
+        use crate::air::sample::{holds, velocity_at};
         if !holds(self.grid, &self.fields.kind, x) {
             return None;
         }
@@ -191,23 +191,4 @@ impl AirFlux<'_> {
             diffusive: DVec3::ZERO,
         })
     }
-}
-
-/// A stream line of the air from `seed` (RK4 through [`AirFlux`]): the CPU reference of the
-/// GPU air tracer (shaders/air_render_feathers.wgsl).
-pub fn trace_air(
-    air: &AirFlux<'_>,
-    seed: DVec3,
-    s: &super::trace::TraceSettings,
-) -> (Vec<super::trace::StreamPoint>, super::trace::StreamEnd) {
-    super::trace::trace_field(
-        |x| {
-            air.sample(x).map(|f| super::decompose::Decomposed {
-                concentration: f.concentration,
-                velocity: f.velocity,
-            })
-        },
-        seed,
-        s,
-    )
 }

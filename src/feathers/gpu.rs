@@ -177,7 +177,7 @@ impl AirTraceKernels {
         let shader = Shader::new(
             ctx,
             "air_render_feathers.wgsl",
-            &crate::air::gpu_types::wgsl_constants(),
+            &crate::air::wgsl_constants(),
         )?;
         let tracing = [
             uniform("feather"),
@@ -311,7 +311,7 @@ impl FeatherTracer {
 
     /// Records the trace of every seed through the air grid's velocity (`feathers.flux =
     /// "air"`, shaders/air_render_feathers.wgsl) into `encoder`, then the same `finish` as the
-    /// particle trace. CPU reference: [`super::flux::trace_air`].
+    /// particle trace. CPU reference: [`super::trace::trace_air`].
     pub fn trace_air(
         &mut self,
         ctx: &GpuContext,

@@ -144,3 +144,22 @@ pub fn seed_points(plane: &crate::settings::SeedPlane) -> Vec<DVec3> {
     }
     seeds
 }
+
+/// A stream line of the air from `seed` (RK4 through [`super::flux::AirFlux`]): the CPU reference of the
+/// GPU air tracer (shaders/air_render_feathers.wgsl).
+pub fn trace_air(
+    air: &super::flux::AirFlux<'_>,
+    seed: DVec3,
+    s: &TraceSettings,
+) -> (Vec<StreamPoint>, StreamEnd) {
+    trace_field(
+        |x| {
+            air.sample(x).map(|f| Decomposed {
+                concentration: f.concentration,
+                velocity: f.velocity,
+            })
+        },
+        seed,
+        s,
+    )
+}

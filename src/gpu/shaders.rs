@@ -162,20 +162,104 @@ pub const FILES: &[(&str, &str)] = &[
         "common/air.wgsl",
         include_str!("../../shaders/common/air.wgsl"),
     ),
+    (
+        "air_render.wgsl",
+        include_str!("../../shaders/air_render.wgsl"),
+    ),
+    (
+        "air_render_feathers.wgsl",
+        include_str!("../../shaders/air_render_feathers.wgsl"),
+    ),
+    (
+        "common/air_sample.wgsl",
+        include_str!("../../shaders/common/air_sample.wgsl"),
+    ),
+    (
+        "common/air_cg.wgsl",
+        include_str!("../../shaders/common/air_cg.wgsl"),
+    ),
+    (
+        "air_divergence.wgsl",
+        include_str!("../../shaders/air_divergence.wgsl"),
+    ),
+    (
+        "air_cg_vector.wgsl",
+        include_str!("../../shaders/air_cg_vector.wgsl"),
+    ),
+    (
+        "air_cg_control.wgsl",
+        include_str!("../../shaders/air_cg_control.wgsl"),
+    ),
+    (
+        "air_mg_coef.wgsl",
+        include_str!("../../shaders/air_mg_coef.wgsl"),
+    ),
+    (
+        "air_mg_vcycle.wgsl",
+        include_str!("../../shaders/air_mg_vcycle.wgsl"),
+    ),
+    (
+        "air_project.wgsl",
+        include_str!("../../shaders/air_project.wgsl"),
+    ),
+    (
+        "air_boundary.wgsl",
+        include_str!("../../shaders/air_boundary.wgsl"),
+    ),
+    ("air_curl.wgsl", include_str!("../../shaders/air_curl.wgsl")),
+    (
+        "air_confine.wgsl",
+        include_str!("../../shaders/air_confine.wgsl"),
+    ),
+    (
+        "air_forces.wgsl",
+        include_str!("../../shaders/air_forces.wgsl"),
+    ),
+    (
+        "common/air_heat.wgsl",
+        include_str!("../../shaders/common/air_heat.wgsl"),
+    ),
+    (
+        "air_heat_args.wgsl",
+        include_str!("../../shaders/air_heat_args.wgsl"),
+    ),
+    (
+        "air_heat_cells.wgsl",
+        include_str!("../../shaders/air_heat_cells.wgsl"),
+    ),
+    (
+        "air_heat_particles.wgsl",
+        include_str!("../../shaders/air_heat_particles.wgsl"),
+    ),
+    (
+        "air_heat_commit.wgsl",
+        include_str!("../../shaders/air_heat_commit.wgsl"),
+    ),
+    (
+        "air_step_args.wgsl",
+        include_str!("../../shaders/air_step_args.wgsl"),
+    ),
+    (
+        "air_classify.wgsl",
+        include_str!("../../shaders/air_classify.wgsl"),
+    ),
+    (
+        "air_advect.wgsl",
+        include_str!("../../shaders/air_advect.wgsl"),
+    ),
+    (
+        "air_conserve.wgsl",
+        include_str!("../../shaders/air_conserve.wgsl"),
+    ),
+    (
+        "air_diffuse.wgsl",
+        include_str!("../../shaders/air_diffuse.wgsl"),
+    ),
 ];
 
-/// Every table of compiled-in WGSL: the core one and one per air module (ch. 4), so that each
-/// stage registers its own passes next to its code.
-pub const TABLES: &[&[(&str, &str)]] = &[
-    FILES,
-    crate::air::gpu::classify::SHADERS,
-    crate::air::gpu::forces::SHADERS,
-    crate::air::gpu::heat::SHADERS,
-    crate::air::gpu::transport::SHADERS,
-    crate::air::gpu::step::SHADERS,
-    crate::air::pressure::SHADERS,
-    crate::render::air::SHADERS,
-];
+/// Every table of compiled-in WGSL (one: `include_str!` of a pass's file here keeps `gpu`
+/// independent of the modules that own the passes).
+pub const TABLES: &[&[(&str, &str)]] = &[FILES];
 
 /// Every compiled-in WGSL file, as (path relative to `shaders/`, text).
 pub fn all_files() -> impl Iterator<Item = &'static (&'static str, &'static str)> {

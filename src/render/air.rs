@@ -27,26 +27,10 @@ use super::colormap::{opacity_at, ColorMap};
 use super::particles::CameraUniform;
 use super::transfer::{transfer_at, TF_SIZE};
 use crate::air::gpu::AirBuffers;
-use crate::air::{AirFields, AirGrid, Axis, CellKind};
+pub use crate::air::sample::{holds, sample_cells, velocity_at};
+use crate::air::{AirFields, AirGrid};
 use crate::gpu::{GpuContext, GpuTimer, Shader, ShaderError};
 use crate::settings::{AirQuantity, AirRenderSettings};
-
-/// The WGSL files of the air renderer and the air feathers (registered in
-/// `gpu::shaders::TABLES`).
-pub const SHADERS: &[(&str, &str)] = &[
-    (
-        "air_render.wgsl",
-        include_str!("../../shaders/air_render.wgsl"),
-    ),
-    (
-        "air_render_feathers.wgsl",
-        include_str!("../../shaders/air_render_feathers.wgsl"),
-    ),
-    (
-        "common/air_sample.wgsl",
-        include_str!("../../shaders/common/air_sample.wgsl"),
-    ),
-];
 
 /// Specific gas constant of water vapour R_w [J/(kg K)] (design note §1.2, Eq. 4.4).
 pub const R_W: f64 = 461.5;
@@ -139,77 +123,6 @@ pub fn air_transfer_table(colormap: &ColorMap, settings: &AirRenderSettings) -> 
             [c[0], c[1], c[2], opacity_at(curve, q)]
         })
         .collect()
-}
-
-/// The eight trilinear corners around grid coordinate `g` (in units of the sampled lattice,
-/// node 0 at 0), clamped to `[0, top]`: (node, weight).
-fn corners(g: DVec3, top: [i64; 3]) -> impl Iterator<Item = ([usize; 3], f64)> {
-    let base = g.floor();
-    let f = g - base;
-    let i0 = [base.x as i64, base.y as i64, base.z as i64];
-    (0..8u32).map(move |c| {
-        let o = [c & 1, (c >> 1) & 1, (c >> 2) & 1];
-        let mut w = 1.0;
-        let mut q = [0usize; 3];
-        for a in 0..3 {
-            w *= if o[a] == 1 { f[a] } else { 1.0 - f[a] };
-            q[a] = (i0[a] + o[a] as i64).clamp(0, top[a]) as usize;
-        }
-        (q, w)
-    })
-}
-
-/// The cell fields at `p` (`air_sample_cells` in common/air_sample.wgsl): (T_c, ρ_c, coverage),
-/// trilinear over the air and inlet cells, coverage their weight; (0, 0, 0) where none is near.
-pub fn sample_cells(grid: &AirGrid, fields: &AirFields<f64>, p: DVec3) -> (f64, f64, f64) {
-    let g = (p - grid.origin) / grid.dx - 0.5;
-    let top = [
-        grid.nx() as i64 - 1,
-        grid.ny() as i64 - 1,
-        grid.nz() as i64 - 1,
-    ];
-    let (mut t, mut rho, mut w_sum) = (0.0, 0.0, 0.0);
-    for (q, w) in corners(g, top) {
-        let c = grid.cell_index(q[0], q[1], q[2]);
-        if matches!(fields.kind[c], CellKind::Air | CellKind::Inlet) && w > 0.0 {
-            t += w * fields.temperature[c];
-            rho += w * fields.vapour[c];
-            w_sum += w;
-        }
-    }
-    if w_sum <= 0.0 {
-        return (0.0, 0.0, 0.0);
-    }
-    (t / w_sum, rho / w_sum, w_sum)
-}
-
-/// The air velocity at `p` (`air_velocity_at` in common/air_sample.wgsl): each component
-/// trilinear on its own staggered grid, clamped at the grid's edge.
-pub fn velocity_at(grid: &AirGrid, velocity: &[Vec<f64>; 3], p: DVec3) -> DVec3 {
-    let mut out = DVec3::ZERO;
-    for axis in Axis::ALL {
-        let a = axis.index();
-        let mut shift = DVec3::splat(0.5);
-        shift[a] = 0.0;
-        let g = (p - grid.origin) / grid.dx - shift;
-        let d = grid.face_dims(axis);
-        let top = [d.x as i64 - 1, d.y as i64 - 1, d.z as i64 - 1];
-        out[a] = corners(g, top)
-            .map(|(q, w)| w * velocity[a][grid.face_index(axis, q[0], q[1], q[2])])
-            .sum();
-    }
-    out
-}
-
-/// Whether `p` lies in the grid box outside solid cells (`air_holds` in air_sample.wgsl).
-pub fn holds(grid: &AirGrid, kind: &[CellKind], p: DVec3) -> bool {
-    let g = (p - grid.origin) / grid.dx;
-    let dims = grid.dims.as_dvec3();
-    if g.cmplt(DVec3::ZERO).any() || g.cmpge(dims).any() {
-        return false;
-    }
-    let c = grid.cell_index(g.x as usize, g.y as usize, g.z as usize);
-    kind[c] != CellKind::Solid
 }
 
 /// The quantity shown at `p` and the air coverage there (`quantity_at` in air_render.wgsl).
@@ -355,11 +268,7 @@ pub struct AirRenderer {
 
 impl AirRenderer {
     pub fn new(ctx: &GpuContext, color_format: wgpu::TextureFormat) -> Result<Self, ShaderError> {
-        let shader = Shader::new(
-            ctx,
-            "air_render.wgsl",
-            &crate::air::gpu_types::wgsl_constants(),
-        )?;
+        let shader = Shader::new(ctx, "air_render.wgsl", &crate::air::wgsl_constants())?;
         let used = shader.uses("fs_main")?;
         for r in used {
             if r.group != 0 || BINDINGS.get(r.binding as usize) != Some(&r.name.as_str()) {

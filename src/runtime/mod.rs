@@ -207,11 +207,12 @@ impl Runtime {
         if let Some(air) = self.source.air() {
             // Live air edits (buoyancy, vorticity, diffusivities, …): the grid, faces and
             // inlets' cells stay (what changes those restarts above).
-            let setup = crate::air::setup::AirSetup::from_settings(settings)
-                .map_err(|e| RuntimeError::InvalidSettings {
+            let setup = crate::air::setup::AirSetup::from_settings(settings).map_err(|e| {
+                RuntimeError::InvalidSettings {
                     path: e.path,
                     message: e.message,
-                })?;
+                }
+            })?;
             if let Some(setup) = setup {
                 air.buffers
                     .write_params(ctx, &setup.params, setup.inlets.len());

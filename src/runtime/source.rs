@@ -52,7 +52,8 @@ impl ParticleSource {
     /// The particle buffers the renderers read.
     /// The air phase stepping with the solver, if `air.enabled`.
     pub fn air(&self) -> Option<&crate::air::sim::AirSim> {
-        self.solver().and_then(|s| s.extension::<crate::air::sim::AirSim>())
+        self.solver()
+            .and_then(|s| s.extension::<crate::air::sim::AirSim>())
     }
 
     pub fn particles(&self) -> &ParticleBuffers {

@@ -3,7 +3,6 @@
 //! Edits marked "restarts" change the grid (its size, faces, the number of inlets:
 //! [`AirSettings::needs_restart`]); the rest apply to the running air.
 
-use super::panel::PanelState;
 use crate::settings::{
     AirInletSettings, AirSettings, FaceKind, InletShapeSettings, Settings, FACE_NAMES,
 };
@@ -57,7 +56,12 @@ fn vector(ui: &mut egui::Ui, label: &str, v: &mut [f32; 3], speed: f64) {
 }
 
 /// The Air section, when the air is on.
-pub fn panel(ui: &mut egui::Ui, settings: &mut Settings, state: &mut PanelState) {
+/// The Air section; `sections` remembers which sections are open (`PanelState::sections`).
+pub fn panel(
+    ui: &mut egui::Ui,
+    settings: &mut Settings,
+    sections: &mut std::collections::BTreeMap<String, bool>,
+) {
     if !settings.air.enabled {
         return;
     }
@@ -65,13 +69,11 @@ pub fn panel(ui: &mut egui::Ui, settings: &mut Settings, state: &mut PanelState)
     let gravity = glam::Vec3::from(settings.simulation.gravity).length();
     let (lo, hi) = crate::scene::scene_bounds(settings);
     let centre = (0.5 * (lo + hi)).to_array();
-    let open = state.sections.get(TITLE).copied().unwrap_or(false);
+    let open = sections.get(TITLE).copied().unwrap_or(false);
     let shown = egui::CollapsingHeader::new(TITLE)
         .default_open(open)
         .show(ui, |ui| body(ui, &mut settings.air, h, gravity, centre));
-    state
-        .sections
-        .insert(TITLE.to_string(), shown.openness > 0.5);
+    sections.insert(TITLE.to_string(), shown.openness > 0.5);
 }
 
 fn body(ui: &mut egui::Ui, air: &mut AirSettings, h: f32, gravity: f32, centre: [f32; 3]) {

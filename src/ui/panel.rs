@@ -160,7 +160,7 @@ pub fn ui(
                 simulation(ui, settings, state, info, &mut actions);
                 rendering(ui, settings, state);
                 feathers(ui, settings, state, info);
-                super::air::panel(ui, settings, state);
+                super::air::panel(ui, settings, &mut state.sections);
                 statistics(ui, settings, state, info, &mut actions);
                 camera(ui, settings, state, &mut actions);
                 capture(ui, settings, state, info, &mut actions);

@@ -198,7 +198,8 @@ impl AirBuffers {
     pub fn write_inlets(&self, ctx: &GpuContext, inlets: &[AirInlet]) {
         let gpu: Vec<AirInletGpu> = inlets.iter().map(AirInletGpu::new).collect();
         if !gpu.is_empty() && (std::mem::size_of_val(gpu.as_slice()) as u64) <= self.inlets.size() {
-            ctx.queue.write_buffer(&self.inlets, 0, bytemuck::cast_slice(&gpu));
+            ctx.queue
+                .write_buffer(&self.inlets, 0, bytemuck::cast_slice(&gpu));
         }
     }
 

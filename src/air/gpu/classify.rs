@@ -13,12 +13,6 @@ use crate::gpu::live::dispatch_for;
 use crate::gpu::pass::{storage_read, storage_rw, uniform};
 use crate::gpu::{BoundKernel, Constant, GpuContext, Shader, ShaderError};
 
-/// The WGSL files of these passes (registered in `gpu::shaders::TABLES`).
-pub const SHADERS: &[(&str, &str)] = &[(
-    "air_classify.wgsl",
-    include_str!("../../../shaders/air_classify.wgsl"),
-)];
-
 /// Constants of these passes (composed into every `air_*.wgsl` prelude).
 pub const CONSTANTS: &[Constant] = &[];
 
@@ -65,11 +59,7 @@ impl ClassifyPass {
                 }),
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             });
-        let shader = Shader::new(
-            ctx,
-            "air_classify.wgsl",
-            &crate::air::gpu_types::wgsl_constants(),
-        )?;
+        let shader = Shader::new(ctx, "air_classify.wgsl", &crate::air::wgsl_constants())?;
         let kernel = shader
             .compute(
                 ctx,

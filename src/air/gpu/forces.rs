@@ -23,26 +23,6 @@ use crate::gpu::live::dispatch_for;
 use crate::gpu::pass::{storage_read, storage_rw, uniform};
 use crate::gpu::{BoundKernel, Constant, GpuContext, Shader, ShaderError};
 
-/// The WGSL files of these passes (registered in `gpu::shaders::TABLES`).
-pub const SHADERS: &[(&str, &str)] = &[
-    (
-        "air_boundary.wgsl",
-        include_str!("../../../shaders/air_boundary.wgsl"),
-    ),
-    (
-        "air_curl.wgsl",
-        include_str!("../../../shaders/air_curl.wgsl"),
-    ),
-    (
-        "air_confine.wgsl",
-        include_str!("../../../shaders/air_confine.wgsl"),
-    ),
-    (
-        "air_forces.wgsl",
-        include_str!("../../../shaders/air_forces.wgsl"),
-    ),
-];
-
 /// Constants of these passes (composed into every `air_*.wgsl` prelude).
 pub const CONSTANTS: &[Constant] = &[Constant::f32(
     "FORCES_CONFINE_TINY",
@@ -104,7 +84,7 @@ impl ForcesPass {
                     usage: wgpu::BufferUsages::UNIFORM,
                 })
         });
-        let constants = crate::air::gpu_types::wgsl_constants();
+        let constants = crate::air::wgsl_constants();
         let shader = |file: &str| Shader::new(ctx, file, &constants);
 
         let boundary_kernel = shader("air_boundary.wgsl")?.compute(

@@ -17,36 +17,13 @@ use glam::{UVec3, Vec3};
 use wgpu::util::DeviceExt;
 
 use crate::air::gpu::AirBuffers;
-use crate::air::gpu_types::{args, wgsl_constants};
+use crate::air::gpu_types::args;
 use crate::air::heat::HeatParams;
+use crate::air::wgsl_constants;
 use crate::gpu::pass::{storage_read, storage_rw, uniform};
 use crate::gpu::{BoundKernel, Constant, GpuContext, Shader, ShaderError};
 use crate::sim::gpu::CouplingSources;
 use crate::sim::gpu_types::{SimParams, MAX_MATERIALS};
-
-/// The WGSL files of these passes (registered in `gpu::shaders::TABLES`).
-pub const SHADERS: &[(&str, &str)] = &[
-    (
-        "common/air_heat.wgsl",
-        include_str!("../../../shaders/common/air_heat.wgsl"),
-    ),
-    (
-        "air_heat_args.wgsl",
-        include_str!("../../../shaders/air_heat_args.wgsl"),
-    ),
-    (
-        "air_heat_cells.wgsl",
-        include_str!("../../../shaders/air_heat_cells.wgsl"),
-    ),
-    (
-        "air_heat_particles.wgsl",
-        include_str!("../../../shaders/air_heat_particles.wgsl"),
-    ),
-    (
-        "air_heat_commit.wgsl",
-        include_str!("../../../shaders/air_heat_commit.wgsl"),
-    ),
-];
 
 /// Most workgroups along x of the per-particle dispatch (then rows along y).
 pub const HEAT_MAX_GROUPS: u32 = 65_535;

@@ -7,12 +7,14 @@
 //! - [`step`]: Δτ and the dispatch arguments from the SPH step (skipped steps skip the air);
 //! - [`transport`]: semi-Lagrangian advection with the vapour correction, diffusion (lines 9–10).
 //!
-//! The projection (line 11) is [`crate::air::pressure`].
+//! - [`projection`]: the pressure projection (line 11) on the GPU: MG-preconditioned CG with a
+//!   GPU-side stop (operator and f64 twin: [`crate::air::pressure`]).
 
 pub mod buffers;
 pub mod classify;
 pub mod forces;
 pub mod heat;
+pub mod projection;
 pub mod step;
 pub mod transport;
 

@@ -3,16 +3,10 @@
 //! the SPH steps.
 
 use crate::air::gpu::AirBuffers;
-use crate::air::gpu_types::wgsl_constants;
+use crate::air::wgsl_constants;
 use crate::gpu::pass::{storage_read, storage_rw};
 use crate::gpu::{BoundKernel, GpuContext, Shader, ShaderError};
 use wgpu::util::DeviceExt;
-
-/// The WGSL files of the coupling passes (registered in `gpu::shaders::TABLES`).
-pub const SHADERS: &[(&str, &str)] = &[(
-    "air_step_args.wgsl",
-    include_str!("../../../shaders/air_step_args.wgsl"),
-)];
 
 pub struct StepArgsPass {
     kernel: BoundKernel,

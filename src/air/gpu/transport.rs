@@ -9,10 +9,11 @@
 //! The f64 twin, and the reasons for each choice: [`crate::air::reference::transport`].
 
 use crate::air::gpu::AirBuffers;
-use crate::air::gpu_types::{wgsl_constants, AIR_WORKGROUP};
+use crate::air::gpu_types::AIR_WORKGROUP;
 use crate::air::reference::transport::{
     Balance, ConservationReport, DiffusionPlan, DIFFUSE_MAX_LAMBDA, DIFFUSE_MAX_PAIRS,
 };
+use crate::air::wgsl_constants;
 use crate::air::Axis;
 use crate::gpu::live::dispatch_for;
 use crate::gpu::pass::{storage_read, storage_rw, uniform};
@@ -24,22 +25,6 @@ pub const REDUCE_WORKGROUP: u32 = 128;
 pub const TERMS: u32 = 8;
 /// Words per channel of the report (`TR_REPORT_WORDS`).
 pub const REPORT_WORDS: u32 = 8;
-
-/// The WGSL files of these passes (registered in `gpu::shaders::TABLES`).
-pub const SHADERS: &[(&str, &str)] = &[
-    (
-        "air_advect.wgsl",
-        include_str!("../../../shaders/air_advect.wgsl"),
-    ),
-    (
-        "air_conserve.wgsl",
-        include_str!("../../../shaders/air_conserve.wgsl"),
-    ),
-    (
-        "air_diffuse.wgsl",
-        include_str!("../../../shaders/air_diffuse.wgsl"),
-    ),
-];
 
 /// Constants of these passes (composed into every `air_*.wgsl` prelude).
 pub const CONSTANTS: &[Constant] = &[

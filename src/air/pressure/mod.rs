@@ -32,10 +32,8 @@
 use super::fields::AirFields;
 use super::grid::{AirGrid, Axis, CellKind, DomainFace, FaceBoundary};
 
-pub mod gpu;
 pub mod multigrid;
 
-pub use gpu::{GpuPressureReport, Projection, ProjectionOptions, GPU_CONSTANTS, SHADERS};
 pub use multigrid::Preconditioner;
 
 /// What one pressure solve did.

@@ -3,7 +3,7 @@
 //! `air_cg_control.wgsl`, multigrid V-cycle `air_mg_coef.wgsl` + `air_mg_vcycle.wgsl`), mean
 //! removal of φ in a closed grid and the gradient subtraction on free faces
 //! (`air_project.wgsl`). φ ends in [`AirBuffers::pressure`], the velocity in
-//! [`AirBuffers::velocity`]. CPU twin: [`super::project_with`].
+//! [`AirBuffers::velocity`]. CPU twin: [`crate::air::pressure::project_with`].
 //!
 //! **GPU-side stop** (as PCISPH, `sph_pcisph_control.wgsl`): [`Projection::encode`] records a
 //! fixed number of CG iterations ([`Projection::recorded_iterations`]) whose per-cell passes
@@ -21,45 +21,13 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use super::multigrid::{self, Preconditioner};
-use super::PressureReport;
 use crate::air::gpu::AirBuffers;
 use crate::air::gpu_types::AIR_WORKGROUP;
+use crate::air::pressure::multigrid::{self, Preconditioner};
+use crate::air::pressure::PressureReport;
 use crate::air::Axis;
 use crate::gpu::pass::{storage_read, storage_rw, uniform, Binding, ComputeKernel, Shader};
 use crate::gpu::{BoundKernel, Constant, GpuContext, ReadbackError, ShaderError};
-
-/// The WGSL files of the pressure solve (registered in `gpu::shaders::TABLES`).
-pub const SHADERS: &[(&str, &str)] = &[
-    (
-        "common/air_cg.wgsl",
-        include_str!("../../../shaders/common/air_cg.wgsl"),
-    ),
-    (
-        "air_divergence.wgsl",
-        include_str!("../../../shaders/air_divergence.wgsl"),
-    ),
-    (
-        "air_cg_vector.wgsl",
-        include_str!("../../../shaders/air_cg_vector.wgsl"),
-    ),
-    (
-        "air_cg_control.wgsl",
-        include_str!("../../../shaders/air_cg_control.wgsl"),
-    ),
-    (
-        "air_mg_coef.wgsl",
-        include_str!("../../../shaders/air_mg_coef.wgsl"),
-    ),
-    (
-        "air_mg_vcycle.wgsl",
-        include_str!("../../../shaders/air_mg_vcycle.wgsl"),
-    ),
-    (
-        "air_project.wgsl",
-        include_str!("../../../shaders/air_project.wgsl"),
-    ),
-];
 
 /// Threads of the one-workgroup control passes.
 pub const CONTROL_THREADS: u32 = 256;
@@ -254,7 +222,7 @@ pub struct Projection {
 }
 
 fn shader(ctx: &GpuContext, file: &str) -> Result<Shader, ShaderError> {
-    Shader::new(ctx, file, &crate::air::gpu_types::wgsl_constants())
+    Shader::new(ctx, file, &crate::air::wgsl_constants())
 }
 
 /// A kernel of `entry` bound to `(binding, buffer)` pairs (declaration and resource at once).
