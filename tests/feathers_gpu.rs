@@ -65,7 +65,8 @@ fn gpu_tracer_matches_the_cpu_reference_on_sph_data() {
     let fluid = ParticleFluid::from_snapshot(&snap);
     let mut tracer = FeatherTracer::new(&ctx);
     let mut summary = Vec::new();
-    for kind in FluxKind::ALL {
+    // The air's flux is traced through the air grid, not the particles (tests/air_render.rs).
+    for kind in FluxKind::ALL.into_iter().filter(|k| *k != FluxKind::Air) {
         let kind_name = serde_json::to_value(kind).unwrap();
         let s = settings(kind_name.as_str().unwrap());
         let f = &s.feathers;

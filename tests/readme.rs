@@ -249,6 +249,7 @@ const SUBCOMMANDS: &[&str] = &[
     "bench sph",
     "bench raycast",
     "bench feathers",
+    "bench air",
     "compare",
     "completions",
     "man",

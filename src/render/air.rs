@@ -195,7 +195,8 @@ pub fn render_reference(
             let (ta, tb) = ((lo - o) * inv, (hi - o) * inv);
             let t0 = ta.min(tb).max_element().max(0.0);
             let t1 = ta.max(tb).min_element().min(t_depth);
-            if !(t1 > t0) {
+            // Also a miss when either is NaN.
+            if t1.partial_cmp(&t0) != Some(std::cmp::Ordering::Greater) {
                 out.push(None);
                 continue;
             }
