@@ -43,6 +43,10 @@ pub struct FrameRecord {
     /// Simulation work done to reach this frame (absent when the solver is off).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub simulation: Option<AdvanceStats>,
+    /// The air (ch. 4) at this frame: vapour mass, temperatures, speed, the last pressure
+    /// solve (absent without `air.enabled`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub air: Option<crate::air::stats::AirStats>,
 }
 
 /// How a run ended, or that it is still going, in `run.json`.
@@ -756,6 +760,7 @@ pub fn run_with(
                 v.push(image.as_raw())?;
             }
             let gpu_times = runtime.timer.read(&ctx);
+            let air = runtime.air_stats(&ctx)?;
             ctx.check_errors()?;
             let file = pattern.name(index);
             write_png_atomic(&out_dir.join(&file), &image)?;
@@ -769,6 +774,7 @@ pub fn run_with(
                 wall_ms,
                 gpu: gpu_times,
                 simulation: simulation.take(),
+                air,
             });
             // The record follows the frames, at most once a second.
             if last_write.elapsed().as_secs_f64() >= 1.0 && done < frames {

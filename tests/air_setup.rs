@@ -408,7 +408,7 @@ fn bad_air_settings_name_their_field_and_line() {
 }
 
 #[test]
-fn restarts_are_needed_for_the_grid_faces_and_inlet_count_only() {
+fn restarts_are_needed_for_the_grid_faces_inlet_count_and_heat_capacity_only() {
     let a = load("warm_plume").air;
     let edit = |f: &dyn Fn(&mut AirSettings)| {
         let mut b = a.clone();
@@ -421,6 +421,9 @@ fn restarts_are_needed_for_the_grid_faces_and_inlet_count_only() {
     assert!(edit(&|b| b.boundary.max_y = FaceKind::Open));
     assert!(edit(&|b| b.inlets.clear()));
     assert!(edit(&|b| b.enabled = false));
+    assert!(edit(&|b| b.density = 1.0));
+    assert!(edit(&|b| b.heat_capacity = 700.0));
+    assert!(edit(&|b| b.heat_conductivity = 0.03));
     assert!(!edit(&|b| b.temperature = 25.0));
     assert!(!edit(&|b| b.buoyancy.alpha = 1.0));
     assert!(!edit(&|b| b.vorticity = 0.0));

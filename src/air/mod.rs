@@ -14,6 +14,7 @@
 //! - [`sample`]: trilinear sampling of the grid's fields at any point (render, feathers);
 //! - [`humidity`]: Eq. 4.4 and 4.5 (vapour pressure, saturation, relative humidity);
 //! - [`setup`]: the air grid and its initial state from the settings and the scene.
+//! - [`stats`]: what the air is doing, for `run.json` (vapour mass, temperatures, speed).
 
 pub mod fields;
 pub mod gpu;
@@ -27,6 +28,7 @@ pub mod reference;
 pub mod sample;
 pub mod setup;
 pub mod sim;
+pub mod stats;
 
 pub use fields::AirFields;
 pub use grid::{AirGrid, Axis, CellKind, DomainFace, FaceBoundary};

@@ -227,59 +227,10 @@ impl AirSetup {
         }
         let temperature = air.temperature as f64;
         let rh = air.relative_humidity as f64;
-        let ambient_vapour = humidity::vapour_density(rh, temperature);
-        let gravity = v3(sim.gravity);
-        let density = air.density as f64;
+        let (params, inlets) = Self::live_params(settings);
+        let ambient_vapour = params.ambient_vapour;
         let heat_capacity = air.heat_capacity as f64;
         let heat_conductivity = air.heat_conductivity as f64;
-        let params = AirParams {
-            gravity: gravity.to_array(),
-            ambient_temperature: temperature,
-            alpha: air.buoyancy.alpha as f64,
-            // Boussinesq: a parcel ΔT warmer is ΔT / T_amb lighter (ideal gas at constant p).
-            beta: air.buoyancy.beta.map_or_else(
-                || gravity.length() / (temperature + humidity::KELVIN),
-                |b| b as f64,
-            ),
-            ambient_vapour,
-            vorticity: air.vorticity as f64,
-            heat_diffusivity: air.heat_diffusivity.map_or_else(
-                || heat_conductivity / (density * heat_capacity),
-                |a| a as f64,
-            ),
-            vapour_diffusivity: air.vapour_diffusivity as f64,
-            density,
-            pressure_tolerance: air.pressure.tolerance as f64,
-            pressure_max_iterations: air.pressure.max_iterations,
-        };
-        let inlets: Vec<AirInlet> = air
-            .inlets
-            .iter()
-            .map(|s| {
-                let t = s.temperature.unwrap_or(air.temperature) as f64;
-                let rh = s.relative_humidity.unwrap_or(air.relative_humidity) as f64;
-                AirInlet {
-                    shape: match s.shape {
-                        InletShapeSettings::Box { min, max } => InletShape::Box {
-                            min: v3(min),
-                            max: v3(max),
-                        },
-                        InletShapeSettings::Disc {
-                            center,
-                            normal,
-                            radius,
-                        } => InletShape::Disc {
-                            centre: v3(center),
-                            normal: v3(normal).normalize_or_zero(),
-                            radius: radius as f64,
-                        },
-                    },
-                    velocity: v3(s.velocity),
-                    temperature: t,
-                    vapour: humidity::vapour_density(rh, t),
-                }
-            })
-            .collect();
         let solid = solid_cells(&grid, &settings.boundaries, spacing, h);
         let mut fields = AirFields::uniform(&grid, temperature, ambient_vapour);
         for (c, s) in solid.iter().enumerate() {
@@ -338,6 +289,70 @@ impl AirSetup {
             heat_conductivity,
             relative_humidity: rh,
         })
+    }
+
+    /// What a live edit rewrites (`Runtime::sync`): the step's constants and the inlets, from
+    /// the settings alone (no grid, no boundary sampling: those changes restart the run,
+    /// `AirSettings::needs_restart`).
+    pub fn live_params(settings: &Settings) -> (AirParams, Vec<AirInlet>) {
+        let air = &settings.air;
+        let sim = &settings.simulation;
+        let temperature = air.temperature as f64;
+        let rh = air.relative_humidity as f64;
+        let ambient_vapour = humidity::vapour_density(rh, temperature);
+        let gravity = v3(sim.gravity);
+        let density = air.density as f64;
+        let heat_capacity = air.heat_capacity as f64;
+        let heat_conductivity = air.heat_conductivity as f64;
+        let params = AirParams {
+            gravity: gravity.to_array(),
+            ambient_temperature: temperature,
+            alpha: air.buoyancy.alpha as f64,
+            // Boussinesq: a parcel ΔT warmer is ΔT / T_amb lighter (ideal gas at constant p).
+            beta: air.buoyancy.beta.map_or_else(
+                || gravity.length() / (temperature + humidity::KELVIN),
+                |b| b as f64,
+            ),
+            ambient_vapour,
+            vorticity: air.vorticity as f64,
+            heat_diffusivity: air.heat_diffusivity.map_or_else(
+                || heat_conductivity / (density * heat_capacity),
+                |a| a as f64,
+            ),
+            vapour_diffusivity: air.vapour_diffusivity as f64,
+            density,
+            pressure_tolerance: air.pressure.tolerance as f64,
+            pressure_max_iterations: air.pressure.max_iterations,
+        };
+        let inlets: Vec<AirInlet> = air
+            .inlets
+            .iter()
+            .map(|s| {
+                let t = s.temperature.unwrap_or(air.temperature) as f64;
+                let rh = s.relative_humidity.unwrap_or(air.relative_humidity) as f64;
+                AirInlet {
+                    shape: match s.shape {
+                        InletShapeSettings::Box { min, max } => InletShape::Box {
+                            min: v3(min),
+                            max: v3(max),
+                        },
+                        InletShapeSettings::Disc {
+                            center,
+                            normal,
+                            radius,
+                        } => InletShape::Disc {
+                            centre: v3(center),
+                            normal: v3(normal).normalize_or_zero(),
+                            radius: radius as f64,
+                        },
+                    },
+                    velocity: v3(s.velocity),
+                    temperature: t,
+                    vapour: humidity::vapour_density(rh, t),
+                }
+            })
+            .collect();
+        (params, inlets)
     }
 
     /// A one-line summary for logs: dims, Δx, k, faces, inlets, the initial air.

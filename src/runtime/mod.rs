@@ -205,22 +205,30 @@ impl Runtime {
             solver.update_params(ctx, &SolverParams::from_settings(settings))?;
         }
         if let Some(air) = self.source.air() {
-            // Live air edits (buoyancy, vorticity, diffusivities, …): the grid, faces and
-            // inlets' cells stay (what changes those restarts above).
-            let setup = crate::air::setup::AirSetup::from_settings(settings).map_err(|e| {
-                RuntimeError::InvalidSettings {
-                    path: e.path,
-                    message: e.message,
-                }
-            })?;
-            if let Some(setup) = setup {
-                air.buffers
-                    .write_params(ctx, &setup.params, setup.inlets.len());
-                air.buffers.write_inlets(ctx, &setup.inlets);
-            }
+            // Live air edits (buoyancy, vorticity, diffusivities, inlets, …): only the step's
+            // constants and the inlets are rewritten; the grid, the faces, the number of
+            // inlets and the air's heat capacity restart above (`AirSettings::needs_restart`).
+            let (params, inlets) = crate::air::setup::AirSetup::live_params(settings);
+            air.buffers.write_params(ctx, &params, inlets.len());
+            air.buffers.write_inlets(ctx, &inlets);
         }
         self.applied = settings.clone();
         Ok(SyncOutcome::Updated)
+    }
+
+    /// What the air is doing now (one readback of the air fields and the last pressure
+    /// solve; waits for the GPU), None without air.
+    pub fn air_stats(
+        &self,
+        ctx: &GpuContext,
+    ) -> Result<Option<crate::air::stats::AirStats>, RuntimeError> {
+        let Some(air) = self.source.air() else {
+            return Ok(None);
+        };
+        let fields = air.buffers.download(ctx)?;
+        let mut stats = crate::air::stats::AirStats::of(&air.setup.grid, &fields);
+        stats.pressure = Some(air.projection.read_report(ctx)?.into());
+        Ok(Some(stats))
     }
 
     /// The solver, when the scene is simulated.
@@ -378,6 +386,23 @@ impl Runtime {
             return Ok(false);
         }
         let tracer = self.tracer.get_or_insert_with(|| FeatherTracer::new(ctx));
+        if settings.feathers.flux == crate::settings::FluxKind::Air {
+            // The air's velocity, traced through the air grid; without air there is nothing
+            // to follow (the settings check names `air.enabled`).
+            let Some(air) = self.source.air() else {
+                return Ok(false);
+            };
+            tracer
+                .trace_air(
+                    ctx,
+                    encoder,
+                    &air.buffers,
+                    &settings.feathers,
+                    timed.then_some(&mut self.timer),
+                )
+                .map_err(RuntimeError::Feathers)?;
+            return Ok(true);
+        }
         tracer
             .trace(
                 ctx,

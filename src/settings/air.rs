@@ -458,7 +458,8 @@ impl AirSettings {
     }
 
     /// Whether going from `old` to `new` needs the air rebuilt (a restart of the scene): the
-    /// grid's size, its faces or the number of inlets change. Other edits (temperatures,
+    /// grid's size, its faces, the number of inlets or the air's heat capacity and
+    /// conductivity (ρ_air, C_air, κ_air) change. Other edits (temperatures,
     /// humidities, coefficients, an inlet's shape or velocity) apply to the running air.
     pub fn needs_restart(old: &AirSettings, new: &AirSettings) -> bool {
         old.enabled != new.enabled
@@ -466,6 +467,11 @@ impl AirSettings {
             || old.cells != new.cells
             || old.boundary != new.boundary
             || old.inlets.len() != new.inlets.len()
+            // A cell's heat capacity ρ_air C_air Δx³ and the transfer coefficient are built
+            // into the heat coupling (Eq. 4.7–4.9): a change starts the exchange afresh.
+            || old.density != new.density
+            || old.heat_capacity != new.heat_capacity
+            || old.heat_conductivity != new.heat_conductivity
     }
 }
 

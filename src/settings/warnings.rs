@@ -109,6 +109,21 @@ impl Settings {
         self.fluid_block_warnings(&mut out);
         self.time_warnings(&mut out);
         self.air.warnings(self, &mut out);
+        if !self.air.enabled {
+            if self.feathers.enabled && self.feathers.flux == super::FluxKind::Air {
+                out.push(Warning::new(
+                    "feathers.flux",
+                    "is \"air\" but air.enabled is false: there is no air to follow, so no \
+                     feathers are drawn",
+                ));
+            }
+            if self.render.air.quantity != super::AirQuantity::None {
+                out.push(Warning::new(
+                    "render.air.quantity",
+                    "is set but air.enabled is false: the air is not drawn",
+                ));
+            }
+        }
         if self.camera.file.is_some()
             && (self.camera.orbit.is_some() || !self.camera.keyframes.is_empty())
         {
@@ -296,6 +311,19 @@ mod tests {
     #[test]
     fn a_block_inside_its_tank_warns_of_nothing() {
         assert_eq!(fields(&tank()), Vec::<String>::new());
+    }
+
+    #[test]
+    fn drawing_or_following_air_without_air_is_named() {
+        let mut s = tank();
+        s.feathers.enabled = true;
+        s.feathers.flux = crate::settings::FluxKind::Air;
+        s.render.air.quantity = crate::settings::AirQuantity::Speed;
+        assert_eq!(fields(&s), ["feathers.flux", "render.air.quantity"]);
+        // The particles' fluxes need no air.
+        s.feathers.flux = crate::settings::FluxKind::Advective;
+        s.render.air.quantity = crate::settings::AirQuantity::None;
+        assert_eq!(fields(&s), Vec::<String>::new());
     }
 
     #[test]

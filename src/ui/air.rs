@@ -1,6 +1,7 @@
 //! The Air panel (dissertation ch. 4): every `air.*` setting. Drawn only while `air.enabled`
 //! (a scene's `[air]` or `--set air.enabled=true`), so scenes without air keep their panels.
-//! Edits marked "restarts" change the grid (its size, faces, the number of inlets:
+//! Edits marked "restarts" change the grid (its size, faces, the number of inlets) or the
+//! air's heat capacity (ρ_air, C_air, κ_air; see
 //! [`AirSettings::needs_restart`]); the rest apply to the running air.
 
 use crate::settings::{
@@ -55,7 +56,6 @@ fn vector(ui: &mut egui::Ui, label: &str, v: &mut [f32; 3], speed: f64) {
     });
 }
 
-/// The Air section, when the air is on.
 /// The Air section; `sections` remembers which sections are open (`PanelState::sections`).
 pub fn panel(
     ui: &mut egui::Ui,
@@ -72,7 +72,11 @@ pub fn panel(
     let open = sections.get(TITLE).copied().unwrap_or(false);
     let shown = egui::CollapsingHeader::new(TITLE)
         .default_open(open)
-        .show(ui, |ui| body(ui, &mut settings.air, h, gravity, centre));
+        .show(ui, |ui| {
+            body(ui, &mut settings.air, h, gravity, centre);
+            // How the air is drawn (`render.air`): here, beside what it simulates.
+            super::panel::air_rendering(ui, &mut settings.render.air);
+        });
     sections.insert(TITLE.to_string(), shown.openness > 0.5);
 }
 
@@ -128,14 +132,19 @@ fn body(ui: &mut egui::Ui, air: &mut AirSettings, h: f32, gravity: f32, centre: 
     ui.label("air");
     ui.add(egui::Slider::new(&mut air.temperature, -20.0..=60.0).text("T °C (initial, ambient)"));
     ui.add(egui::Slider::new(&mut air.relative_humidity, 0.0..=1.0).text("RH (initial)"));
-    log_slider(ui, &mut air.density, 0.1..=10.0, "ρ_air kg/m³");
+    log_slider(ui, &mut air.density, 0.1..=10.0, "ρ_air kg/m³ (restarts)");
     log_slider(
         ui,
         &mut air.heat_capacity,
         100.0..=10_000.0,
-        "C_air J/(kg·K)",
+        "C_air J/(kg·K) (restarts)",
     );
-    log_slider(ui, &mut air.heat_conductivity, 1e-3..=10.0, "κ_air W/(m·K)");
+    log_slider(
+        ui,
+        &mut air.heat_conductivity,
+        1e-3..=10.0,
+        "κ_air W/(m·K) (restarts)",
+    );
     let derived = air.heat_conductivity / (air.density * air.heat_capacity);
     optional(
         ui,

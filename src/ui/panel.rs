@@ -501,10 +501,6 @@ fn rendering(ui: &mut egui::Ui, settings: &mut Settings, state: &mut PanelState)
                     ui.add(egui::Slider::new(&mut s.opacity, 0.0..=1.0).text("surface opacity"));
                 }
             }
-            // Only once the air is shown (the default panels stay as they are).
-            if r.air.quantity != crate::settings::AirQuantity::None {
-                air_rendering(ui, &mut r.air);
-            }
         });
     state.note_open("Rendering", &shown);
 }
@@ -1047,9 +1043,8 @@ fn video(ui: &mut egui::Ui, v: &mut VideoSettings) {
     });
 }
 
-/// The air ray caster's settings (`render.air`, ch. 4). Drawn in the Rendering panel once a
-/// quantity is shown, so that the default panels stay as they are; an air panel (drawn when the
-/// scene has air) calls it to offer the quantity.
+/// The air ray caster's settings (`render.air`, ch. 4), drawn in the Air panel (which is shown
+/// only when the scene simulates air, so the default panels stay as they are).
 pub fn air_rendering(ui: &mut egui::Ui, a: &mut crate::settings::AirRenderSettings) {
     use crate::settings::AirQuantity;
     egui::CollapsingHeader::new("air volume")
