@@ -8,30 +8,7 @@
 // src/feathers/trace.rs (with flux.rs and decompose.rs).
 //!include common/kernels.wgsl
 //!include common/sph.wgsl
-//!include common/feathers.wgsl
-
-struct TraceParams {
-    // Seed grid: centre, the full width and height axes (u · width, v · height), resolution.
-    seed_center: vec3<f32>,
-    seed_count: u32,
-    seed_u: vec3<f32>,
-    resolution_x: u32,
-    seed_v: vec3<f32>,
-    resolution_y: u32,
-    // RK4 step (s) and number of steps; a line holds at most steps + 1 points.
-    step: f32,
-    steps: u32,
-    // FLUX_* of common/feathers.wgsl.
-    kind: u32,
-    // v_d^max (m/s).
-    max_diffusive_speed: f32,
-    // Speeds below this end a line (m/s).
-    stagnation_speed: f32,
-    // Σ V W below this counts as outside the fluid.
-    min_coverage: f32,
-    _pad0: f32,
-    _pad1: f32,
-}
+//!include common/feathers_line.wgsl
 
 // The solver's parameters, grid and its cell-ordered state of the last step (GpuSolver::
 // flux_sources).
@@ -208,20 +185,23 @@ fn store(slot: u32, x: vec3<f32>, f: Flux, t: vec4<f32>, time: f32) {
     points[slot] = p;
 }
 
-// A line is traced over several dispatches: `seed` starts every line, each `advance` takes
-// up to STEPS_PER_DISPATCH RK4 steps of every running line, `finish` appends the draw lists.
-// Splitting keeps the loop iterations of one invocation small: llvmpipe (gallivm) stops every
-// loop of an invocation after 65 535 iterations in total, which one line through dense fluid
-// exceeds (its lines ended after ~70 steps, eight lanes at once).
-// lengths[s] holds the points written, with this bit while the line still runs.
-const RUNNING: u32 = 0x80000000u;
+// common/feathers_line.wgsl's hooks: the decomposed flux the line follows (Eq. 6.8–6.14).
+fn line_velocity(x: vec3<f32>) -> vec4<f32> {
+    let f = sample_flux(x);
+    if f.inside == 0u {
+        return vec4<f32>(0.0);
+    }
+    return vec4<f32>(decompose(f).yzw, 1.0);
+}
 
-fn seed_position(s: u32) -> vec3<f32> {
-    let i = s % feather.resolution_x;
-    let j = s / feather.resolution_x;
-    let a = (f32(i) + 0.5) / f32(feather.resolution_x) - 0.5;
-    let b = (f32(j) + 0.5) / f32(feather.resolution_y) - 0.5;
-    return feather.seed_center + a * feather.seed_u + b * feather.seed_v;
+fn line_store(slot: u32, x: vec3<f32>, time: f32) -> vec4<f32> {
+    let f = sample_flux(x);
+    if f.inside == 0u {
+        return vec4<f32>(0.0);
+    }
+    let t = decompose(f);
+    store(slot, x, f, t, time);
+    return vec4<f32>(t.yzw, 1.0);
 }
 
 // Gathers each particle's lookup data (one thread per particle).
@@ -241,80 +221,14 @@ fn prepare(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
 // The first point of every line (the seed, if it lies in the fluid).
 @compute @workgroup_size(FEATHER_WG)
 fn seed(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let s = gid.x;
-    if s >= feather.seed_count {
-        return;
-    }
-    let x = seed_position(s);
-    let here = sample_flux(x);
-    var count = 0u;
-    if here.inside != 0u {
-        let t = decompose(here);
-        store(s * (feather.steps + 1u), x, here, t, 0.0);
-        count = 1u;
-        if length(t.yzw) >= feather.stagnation_speed && feather.steps > 0u {
-            count |= RUNNING;
-        }
-    }
-    lengths[s] = count;
+    seed_line(gid.x);
 }
 
-// Up to STEPS_PER_DISPATCH classic RK4 steps of every running line from its last point. A
-// stage outside the fluid ends the line; a point slower than the stagnation speed ends it
-// after that point; the last point of the duration ends it.
+// A line is traced over several dispatches: `seed` starts every line, each `advance` takes
+// up to STEPS_PER_DISPATCH RK4 steps of every running line, `finish` appends the draw lists.
 @compute @workgroup_size(FEATHER_WG)
 fn advance(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let s = gid.x;
-    if s >= feather.seed_count {
-        return;
-    }
-    var state = lengths[s];
-    if (state & RUNNING) == 0u {
-        return;
-    }
-    let base = s * (feather.steps + 1u);
-    let dt = feather.step;
-    var count = state & ~RUNNING;
-    var running = true;
-    for (var n = 0u; n < STEPS_PER_DISPATCH; n++) {
-        if running {
-            let last = points[base + count - 1u];
-            let x = last.position;
-            let k1 = last.velocity;
-            let f2 = sample_flux(x + 0.5 * dt * k1);
-            var ok = f2.inside != 0u;
-            var k2 = vec3<f32>(0.0);
-            var k3 = vec3<f32>(0.0);
-            var k4 = vec3<f32>(0.0);
-            if ok {
-                k2 = decompose(f2).yzw;
-                let f3 = sample_flux(x + 0.5 * dt * k2);
-                ok = f3.inside != 0u;
-                if ok {
-                    k3 = decompose(f3).yzw;
-                    let f4 = sample_flux(x + dt * k3);
-                    ok = f4.inside != 0u;
-                    if ok {
-                        k4 = decompose(f4).yzw;
-                    }
-                }
-            }
-            var next_t = vec4<f32>(0.0);
-            if ok {
-                let next = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-                let at_next = sample_flux(next);
-                ok = at_next.inside != 0u;
-                if ok {
-                    next_t = decompose(at_next);
-                    store(base + count, next, at_next, next_t, f32(count) * dt);
-                    count++;
-                }
-            }
-            running = ok && count < feather.steps + 1u
-                && length(next_t.yzw) >= feather.stagnation_speed;
-        }
-    }
-    lengths[s] = select(count, count | RUNNING, running);
+    advance_line(gid.x);
 }
 
 // Ends every line and appends its segments and barb points to the draw lists.

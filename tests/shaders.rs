@@ -27,6 +27,8 @@ fn constants_for(file: &str) -> Vec<Constant> {
         sphlux::render::feathers::wgsl_constants()
     } else if name.starts_with("feathers_") {
         sphlux::feathers::gpu::wgsl_constants()
+    } else if name == "air_render_feathers.wgsl" {
+        sphlux::feathers::gpu::air_trace_constants()
     } else if name.starts_with("air_") {
         sphlux::air::wgsl_constants()
     } else if name == "live_args.wgsl" {

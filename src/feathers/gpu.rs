@@ -174,11 +174,7 @@ struct AirTraceKernels {
 
 impl AirTraceKernels {
     fn new(ctx: &GpuContext) -> Result<Self, ShaderError> {
-        let shader = Shader::new(
-            ctx,
-            "air_render_feathers.wgsl",
-            &crate::air::wgsl_constants(),
-        )?;
+        let shader = Shader::new(ctx, "air_render_feathers.wgsl", &air_trace_constants())?;
         let tracing = [
             uniform("feather"),
             uniform("air_grid"),
@@ -194,6 +190,17 @@ impl AirTraceKernels {
             advance: shader.compute(ctx, "advance", &tracing)?,
         })
     }
+}
+
+/// The air trace's prelude: the air's constants and the march's steps per dispatch
+/// (common/feathers_line.wgsl).
+pub fn air_trace_constants() -> Vec<crate::gpu::Constant> {
+    let mut all = crate::air::wgsl_constants();
+    all.push(crate::gpu::Constant::u32(
+        "STEPS_PER_DISPATCH",
+        STEPS_PER_DISPATCH,
+    ));
+    all
 }
 
 /// Bytes of one particle's lookup data (`FluxParticle` in feathers_trace.wgsl).

@@ -62,6 +62,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/common/feathers.wgsl"),
     ),
     (
+        "common/feathers_line.wgsl",
+        include_str!("../../shaders/common/feathers_line.wgsl"),
+    ),
+    (
         "feathers_trace.wgsl",
         include_str!("../../shaders/feathers_trace.wgsl"),
     ),
