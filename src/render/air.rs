@@ -338,18 +338,7 @@ impl AirRenderer {
                 // out = C + T · dst (the shader returns (C, T)); the target's alpha stays.
                 targets: &[Some(wgpu::ColorTargetState {
                     format: color_format,
-                    blend: Some(wgpu::BlendState {
-                        color: wgpu::BlendComponent {
-                            src_factor: wgpu::BlendFactor::One,
-                            dst_factor: wgpu::BlendFactor::SrcAlpha,
-                            operation: wgpu::BlendOperation::Add,
-                        },
-                        alpha: wgpu::BlendComponent {
-                            src_factor: wgpu::BlendFactor::Zero,
-                            dst_factor: wgpu::BlendFactor::One,
-                            operation: wgpu::BlendOperation::Add,
-                        },
-                    }),
+                    blend: Some(crate::render::raycast::EMISSION_OVER_TRANSMITTANCE),
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
             }),

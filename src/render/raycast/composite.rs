@@ -5,6 +5,22 @@ use super::gpu_types;
 use crate::gpu::pass::{storage_read, uniform, BindGroups, PassLayout, Shader};
 use crate::gpu::{GpuContext, ShaderError};
 
+/// out = C + T · dst, the target's alpha kept: a pass that returns its emitted light C in rgb
+/// and its transmittance T in alpha lays itself over what the frame holds. The volume's
+/// composite and the air (`render::air`) both blend so.
+pub const EMISSION_OVER_TRANSMITTANCE: wgpu::BlendState = wgpu::BlendState {
+    color: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::SrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+    alpha: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::Zero,
+        dst_factor: wgpu::BlendFactor::One,
+        operation: wgpu::BlendOperation::Add,
+    },
+};
+
 /// The composite pipeline with its explicit layout (one per renderer; the bind group follows
 /// the image buffer).
 pub(super) struct CompositePipeline {
@@ -57,18 +73,7 @@ impl CompositePipeline {
                     // out = I + T · dst.
                     targets: &[Some(wgpu::ColorTargetState {
                         format: color_format,
-                        blend: Some(wgpu::BlendState {
-                            color: wgpu::BlendComponent {
-                                src_factor: wgpu::BlendFactor::One,
-                                dst_factor: wgpu::BlendFactor::SrcAlpha,
-                                operation: wgpu::BlendOperation::Add,
-                            },
-                            alpha: wgpu::BlendComponent {
-                                src_factor: wgpu::BlendFactor::Zero,
-                                dst_factor: wgpu::BlendFactor::One,
-                                operation: wgpu::BlendOperation::Add,
-                            },
-                        }),
+                        blend: Some(EMISSION_OVER_TRANSMITTANCE),
                         write_mask: wgpu::ColorWrites::ALL,
                     })],
                 }),

@@ -23,6 +23,7 @@
 pub mod adaptive;
 mod analysis;
 mod composite;
+pub use composite::EMISSION_OVER_TRANSMITTANCE;
 pub mod gpu_types;
 mod greedy;
 mod grid;
