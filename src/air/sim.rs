@@ -110,3 +110,73 @@ impl StepExtension for AirSim {
         self
     }
 }
+
+/// The phases of one air step in [`StepExtension::encode_step`]'s order, each recordable alone
+/// with [`AirSim::encode_phase`] (the bench times them one by one).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum AirPhase {
+    /// Δτ and the dispatch arguments from the SPH step state (no line of Alg. 4.1: the
+    /// coupling's bookkeeping).
+    StepArgs,
+    /// Line 7: cell classes from the particles.
+    Classify,
+    /// Line 8: boundary faces, vorticity confinement, buoyancy.
+    Forces,
+    /// Line 9 with the conservation correction.
+    Advection,
+    /// Line 10.
+    Diffusion,
+    /// Line 11: MG-PCG with the GPU-side stop.
+    Projection,
+    /// Line 13: heat exchange with the particles and thermostat walls.
+    Heat,
+}
+
+impl AirPhase {
+    pub const ALL: [AirPhase; 7] = [
+        AirPhase::StepArgs,
+        AirPhase::Classify,
+        AirPhase::Forces,
+        AirPhase::Advection,
+        AirPhase::Diffusion,
+        AirPhase::Projection,
+        AirPhase::Heat,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            AirPhase::StepArgs => "step args",
+            AirPhase::Classify => "classify",
+            AirPhase::Forces => "forces",
+            AirPhase::Advection => "advection",
+            AirPhase::Diffusion => "diffusion",
+            AirPhase::Projection => "projection",
+            AirPhase::Heat => "heat",
+        }
+    }
+}
+
+impl AirSim {
+    /// Records `phase` alone, as [`StepExtension::encode_step`] records it; recording every
+    /// phase of [`AirPhase::ALL`] in order is one air step. The phases read the dispatch
+    /// arguments [`AirPhase::StepArgs`] last wrote.
+    pub fn encode_phase(&self, phase: AirPhase, encoder: &mut wgpu::CommandEncoder) {
+        let pass = |encoder: &mut wgpu::CommandEncoder| {
+            encoder
+                .begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some(phase.name()),
+                    timestamp_writes: None,
+                })
+                .forget_lifetime()
+        };
+        match phase {
+            AirPhase::StepArgs => self.step_args.encode(&mut pass(encoder)),
+            AirPhase::Classify => self.classify.encode(&mut pass(encoder)),
+            AirPhase::Forces => self.forces.encode(&mut pass(encoder)),
+            AirPhase::Advection => self.advection.encode(encoder),
+            AirPhase::Diffusion => self.diffusion.encode(encoder),
+            AirPhase::Projection => self.projection.encode(encoder),
+            AirPhase::Heat => self.heat.encode(&mut pass(encoder)),
+        }
+    }
+}

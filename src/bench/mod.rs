@@ -1,7 +1,7 @@
 //! `sphlux bench ...`: measurements that report and never assert a time. `sph` (here) measures
 //! the GPU solver on dam breaks of several sizes; [`raycast`] adaptive ray casting against full
 //! rate (Table 5.1); [`feathers`] streamline integration and stream feather frames (Table 6.1);
-//! [`air`] the air grid's step by phase (ch. 4; today the pressure projection).
+//! [`air`] the air grid's step by phase beside the SPH step (ch. 4, Table 4.1).
 
 pub mod air;
 pub mod feathers;
@@ -78,6 +78,27 @@ pub struct SphBenchReport {
     pub scene: &'static str,
     pub dt_max_s: f32,
     pub rows: Vec<SphBenchRow>,
+}
+
+/// The median of `xs` (the mean of the middle two for an even count); 0 for none, so that a
+/// report never holds NaN (JSON has no NaN).
+pub fn median(xs: &[f64]) -> f64 {
+    let mut v: Vec<f64> = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+/// `a / b`, or 0 when `b` is not positive (a phase that did not run, a row without steps).
+pub fn ratio(a: f64, b: f64) -> f64 {
+    if b > 0.0 {
+        a / b
+    } else {
+        0.0
+    }
 }
 
 /// The Martin & Moyce dam break geometry (a column a wide, 2a high and a deep, a = 0.2 m, in a
