@@ -222,18 +222,20 @@ pub enum Bench {
     /// Stream feathers: the rows of the thesis's Table 6.1 (GPU tracer, frame rate, CPU
     /// reference tracer).
     Feathers(BenchFeathersArgs),
-    /// The air grid of ch. 4: the pressure projection's ms per solve and CG iterations, with
-    /// and without the multigrid preconditioner.
+    /// The air grid of ch. 4: ms per air step by phase beside the SPH step of the same scene
+    /// (Table 4.1), and the pressure solve's CG iterations with and without the multigrid
+    /// preconditioner.
     Air(BenchAirArgs),
 }
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct BenchAirArgs {
-    /// Cells per axis of the benchmark box, e.g. --sizes 32,64.
+    /// Air cells per axis of the plume scene and the solve's box, e.g. --sizes 32,64 (at
+    /// least 4: the scene's plate, puddle and inlet need the room).
     #[arg(long, value_delimiter = ',', num_args = 1.., value_name = "N",
-          value_parser = clap::value_parser!(u32).range(1..=512))]
+          value_parser = clap::value_parser!(u32).range(4..=256))]
     pub sizes: Vec<u32>,
-    /// Solves measured per size and preconditioner.
+    /// Steps measured per size (the medians are over these), and solves per preconditioner.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=10_000))]
     pub steps: u32,
     /// Print the report as JSON, to FILE when given.
@@ -546,6 +548,7 @@ mod tests {
         };
         assert_eq!(a.json, Some(Some(PathBuf::from("out.json"))));
         assert!(parse(&["bench", "air", "--sizes", "0"]).is_err());
+        assert!(parse(&["bench", "air", "--sizes", "3"]).is_err());
     }
 
     #[test]

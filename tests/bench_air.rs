@@ -91,6 +91,10 @@ fn a_tiny_run_times_every_phase_and_its_json_parses() {
     finite(&row["sph_step_ms"], "SPH step");
     finite(&row["air_over_sph"], "air / SPH");
     assert_eq!(r.air_over_sph, r.air_step_ms / r.sph_step_ms);
+    for g in [r.air_step_gpu_ms, r.sph_step_gpu_ms] {
+        assert_eq!(g.is_some(), report.timestamps, "{g:?}");
+        assert!(g.is_none_or(|g| g.is_finite() && g > 0.0), "{g:?}");
+    }
     // Counts: 8³ cells, 3 · 9 · 8² faces; the shared fields hold one f32 per face and five
     // f32 (T_c, ρ_c, kind, solid, φ) and one vec4 (boundary velocity) per cell, plus a few
     // small uniforms and the dispatch arguments.

@@ -34,9 +34,9 @@ use crate::air::pressure::Preconditioner;
 use crate::air::setup::AirSetup;
 use crate::air::sim::{AirPhase, AirSim};
 use crate::air::{AirFields, AirGrid, AirParams, Axis, CellKind, FaceBoundary};
-use crate::gpu::{GpuContext, GpuOptions};
+use crate::gpu::{GpuContext, GpuOptions, GpuTimer};
 use crate::settings::Settings;
-use crate::sim::gpu::{GpuSolver, StepExtension};
+use crate::sim::gpu::{GpuSolver, StepExtension, PHASES};
 
 use super::{median, ratio};
 
@@ -111,6 +111,12 @@ pub struct AirStepRow {
     pub air_step_ms: f64,
     /// One SPH step of the same solver without the air (wall to its state readback, median).
     pub sph_step_ms: f64,
+    /// GPU ms of the same (timestamps around the air step; the sum of the SPH step's timed
+    /// phases, `sim::gpu::PHASES`); `None` without timestamp queries.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub air_step_gpu_ms: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sph_step_gpu_ms: Option<f64>,
     /// `air_step_ms / sph_step_ms`.
     pub air_over_sph: f64,
     /// CG iterations of the step's projection (median) and the last step's relative residual.
@@ -125,9 +131,9 @@ pub struct AirStepRow {
 pub struct SolveTime {
     /// "CG" or "MG-PCG".
     pub variant: String,
-    /// Wall ms per solve (mean over the measured solves).
+    /// Wall ms per solve (median of the measured solves).
     pub ms: f64,
-    /// CG iterations per solve.
+    /// CG iterations per solve (median).
     pub iterations: f64,
     /// Relative residual of the last solve.
     pub relative_residual: f64,
@@ -350,16 +356,23 @@ fn step_row(
         timed(ctx, None, |e| air.encode_step(e))?;
     }
     let steps = opts.steps.max(1) as usize;
-    let mut sph = Vec::with_capacity(steps);
-    let mut whole = Vec::with_capacity(steps);
+    let (mut sph, mut sph_gpu) = (Vec::with_capacity(steps), Vec::with_capacity(steps));
+    let (mut whole, mut whole_gpu) = (Vec::with_capacity(steps), Vec::with_capacity(steps));
+    let mut timer = GpuTimer::new(ctx, PHASES.len() as u32);
     let mut wall = vec![Vec::with_capacity(steps); AirPhase::ALL.len()];
     let mut gpu = vec![Vec::with_capacity(steps); AirPhase::ALL.len()];
     let mut iterations = Vec::with_capacity(steps);
     let mut report = None;
     for s in 0..steps {
+        // The wall time to the step state's readback; the GPU phases of the same step.
+        timer.begin_frame();
         let t0 = Instant::now();
-        solver.run_batch(ctx, 1, far, None)?;
+        solver.run_batch(ctx, 1, far, timer.supported().then_some(&mut timer))?;
         sph.push(t0.elapsed().as_secs_f64() * 1e3);
+        let phases = timer.read(ctx);
+        if !phases.is_empty() {
+            sph_gpu.push(phases.iter().map(|t| t.ms).sum::<f64>());
+        }
         for (i, &phase) in AirPhase::ALL.iter().enumerate() {
             let (w, g) = timed(ctx, bracket, |e| air.encode_phase(phase, e))?;
             wall[i].push(w);
@@ -368,7 +381,9 @@ fn step_row(
         let r = air.projection.read_report(ctx)?;
         iterations.push(r.iterations as f64);
         report = Some(r);
-        whole.push(timed(ctx, None, |e| air.encode_step(e))?.0);
+        let (w, g) = timed(ctx, bracket, |e| air.encode_step(e))?;
+        whole.push(w);
+        whole_gpu.extend(g);
         if progress {
             eprintln!(
                 "bench air: {n}³ step {}: SPH {:.1} ms, air {:.1} ms",
@@ -410,6 +425,8 @@ fn step_row(
         air_step_ms,
         sph_step_ms,
         air_over_sph: ratio(air_step_ms, sph_step_ms),
+        air_step_gpu_ms: (!whole_gpu.is_empty()).then(|| median(&whole_gpu)),
+        sph_step_gpu_ms: (!sph_gpu.is_empty()).then(|| median(&sph_gpu)),
         projection_iterations: median(&iterations),
         projection_residual: report.relative_residual as f64,
         projection_recorded: report.recorded,
@@ -462,23 +479,22 @@ fn solve(
     let first = projection.run(ctx)?;
     let next = crate::air::gpu::projection::next_recorded_iterations(&first, opts.max_iterations);
     projection.set_recorded_iterations(ctx, next);
-    let (mut ms, mut iterations, mut last) = (0.0, 0u64, first);
+    let (mut ms, mut iterations, mut last) = (Vec::new(), Vec::new(), first);
     for _ in 0..opts.steps.max(1) {
         air.upload(ctx, fields);
         let t0 = Instant::now();
         last = projection.run(ctx)?;
-        ms += t0.elapsed().as_secs_f64() * 1e3;
-        iterations += last.iterations as u64;
+        ms.push(t0.elapsed().as_secs_f64() * 1e3);
+        iterations.push(last.iterations as f64);
     }
-    let steps = opts.steps.max(1) as f64;
     Ok((
         SolveTime {
             variant: match preconditioner {
                 Preconditioner::None => "CG".into(),
                 Preconditioner::Multigrid => "MG-PCG".into(),
             },
-            ms: ms / steps,
-            iterations: iterations as f64 / steps,
+            ms: median(&ms),
+            iterations: median(&iterations),
             relative_residual: last.relative_residual as f64,
             recorded: last.recorded,
         },
@@ -567,27 +583,26 @@ fn format_step_row(r: &AirStepRow) -> String {
         r.dt_ms,
         r.steps
     );
+    let gpu = |g: Option<f64>| g.map_or("-".into(), |g| format!("{g:.2}"));
     for p in &r.phases {
         s.push_str(&format!(
             "  {:<22} {:>10.2} {:>10}\n",
             p.phase,
             p.wall_ms,
-            p.gpu_ms.map_or("-".into(), |g| format!("{g:.2}"))
+            gpu(p.gpu_ms)
         ));
     }
+    let phase_gpu: Option<f64> = r.phases.iter().map(|p| p.gpu_ms).sum();
+    for (what, wall, g) in [
+        ("sum of the phases", r.phase_sum_ms, phase_gpu),
+        ("air step (one batch)", r.air_step_ms, r.air_step_gpu_ms),
+        ("SPH step", r.sph_step_ms, r.sph_step_gpu_ms),
+    ] {
+        s.push_str(&format!("  {what:<22} {wall:>10.2} {:>10}\n", gpu(g)));
+    }
     s.push_str(&format!(
-        "  {:<22} {:>10.2}\n  {:<22} {:>10.2}\n  {:<22} {:>10.2}\n  air / SPH step {:.2}; \
-         projection {} CG iterations (recorded {}), ‖r‖/‖b‖ {:.2e}\n",
-        "sum of the phases",
-        r.phase_sum_ms,
-        "air step (one batch)",
-        r.air_step_ms,
-        "SPH step",
-        r.sph_step_ms,
-        r.air_over_sph,
-        r.projection_iterations,
-        r.projection_recorded,
-        r.projection_residual
+        "  air / SPH step {:.2} (wall); projection {} CG iterations (recorded {}), ‖r‖/‖b‖ {:.2e}\n",
+        r.air_over_sph, r.projection_iterations, r.projection_recorded, r.projection_residual
     ));
     s
 }
