@@ -124,6 +124,12 @@ pub struct AirStepRow {
     pub projection_residual: f64,
     /// CG iterations recorded into each projection's command buffer.
     pub projection_recorded: u32,
+    /// The projection alone (wall, median) with the recorded iterations of the policy
+    /// (`projection::next_recorded_iterations`) over as many further steps, the iterations it
+    /// recorded (median) and the largest relative residual of those solves.
+    pub projection_policy_ms: f64,
+    pub projection_policy_recorded: f64,
+    pub projection_policy_residual: f64,
 }
 
 /// One measured solve of the benchmark box.
@@ -337,7 +343,7 @@ fn step_row(
     add_warm_blob(&mut setup);
     let grid = setup.grid;
     let air_cells = setup.fields.kind.iter().filter(|k| k.is_air()).count() as u64;
-    let air = AirSim::new(ctx, setup, &solver)?;
+    let mut air = AirSim::new(ctx, setup, &solver)?;
     if progress {
         eprintln!(
             "bench air: {n}³ plume ({}×{}×{} cells, {} particles, {} boundary), {} warm-up steps ...",
@@ -393,6 +399,34 @@ fn step_row(
             );
         }
     }
+    let report = report.context("bench air: no step measured")?;
+    // The same steps once more with the projection recorded as the policy of
+    // `projection::next_recorded_iterations` would record it (a few more iterations than the
+    // last solve needed; a capped solve records the maximum next) instead of the maximum that
+    // `AirSim` records today: the projection alone timed, the other phases untimed.
+    let max_iterations = air.setup.params.pressure_max_iterations;
+    let (mut last, mut policy, mut policy_recorded, mut policy_residual) = (
+        report,
+        Vec::with_capacity(steps),
+        Vec::with_capacity(steps),
+        0.0f64,
+    );
+    for _ in 0..steps {
+        let next = crate::air::gpu::projection::next_recorded_iterations(&last, max_iterations);
+        air.projection.set_recorded_iterations(ctx, next);
+        solver.run_batch(ctx, 1, far, None)?;
+        use AirPhase::*;
+        timed(ctx, None, |e| {
+            for p in [StepArgs, Classify, Forces, Advection, Diffusion] {
+                air.encode_phase(p, e);
+            }
+        })?;
+        policy.push(timed(ctx, None, |e| air.encode_phase(Projection, e))?.0);
+        timed(ctx, None, |e| air.encode_phase(Heat, e))?;
+        last = air.projection.read_report(ctx)?;
+        policy_recorded.push(next as f64);
+        policy_residual = policy_residual.max(last.relative_residual as f64);
+    }
     let phases: Vec<AirPhaseTime> = AirPhase::ALL
         .iter()
         .enumerate()
@@ -403,7 +437,6 @@ fn step_row(
         })
         .collect();
     let (air_step_ms, sph_step_ms) = (median(&whole), median(&sph));
-    let report = report.context("bench air: no step measured")?;
     let cells = grid.cell_count() as u64;
     let sph_dims = solver.coupling_sources().grid_dims;
     Ok(AirStepRow {
@@ -430,6 +463,9 @@ fn step_row(
         projection_iterations: median(&iterations),
         projection_residual: report.relative_residual as f64,
         projection_recorded: report.recorded,
+        projection_policy_ms: median(&policy),
+        projection_policy_recorded: median(&policy_recorded),
+        projection_policy_residual: policy_residual,
     })
 }
 
@@ -603,6 +639,10 @@ fn format_step_row(r: &AirStepRow) -> String {
     s.push_str(&format!(
         "  air / SPH step {:.2} (wall); projection {} CG iterations (recorded {}), ‖r‖/‖b‖ {:.2e}\n",
         r.air_over_sph, r.projection_iterations, r.projection_recorded, r.projection_residual
+    ));
+    s.push_str(&format!(
+        "  projection recorded as the policy ({} iterations): {:.2} ms, ‖r‖/‖b‖ ≤ {:.2e}\n",
+        r.projection_policy_recorded, r.projection_policy_ms, r.projection_policy_residual
     ));
     s
 }
