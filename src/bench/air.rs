@@ -15,6 +15,9 @@
 //! timestamp queries, each phase is also bracketed by timestamps (`gpu_ms`); llvmpipe's are
 //! wrong for some passes, so the table prints them only as a second column, never in the
 //! ratios.
+//! As many steps again time the projection alone recorded as the policy of
+//! `projection::next_recorded_iterations` would record it, beside the maximum `AirSim`
+//! records (after the GPU-side stop the rest dispatch nothing, but they are recorded).
 //!
 //! **The solve** (line 11, kept from the first version of this bench): ms per solve and CG
 //! iterations to the residual with plain CG and with MG-PCG, on a closed box of n³ cells
