@@ -49,18 +49,15 @@ fn stop(converged: bool) {
     }
 }
 
-// After `divergence`: is A singular, and the rhs mean to remove.
+// After `divergence`: the solvable cells and whether no air cell touches an open face (for
+// the report; the means removed are per closed region, air_regions.wgsl).
 @compute @workgroup_size(AIR_CG_CONTROL_THREADS)
 fn control_mean(@builtin(local_invocation_index) t: u32) {
     let s = total(t);
     if t == 0u {
         state.recorded = config.recorded;
         state.solvable = s.y;
-        let singular = s.z == 0.0;
-        state.singular = u32(singular);
-        if singular && s.y > 0.0 {
-            state.rhs_mean = s.x / s.y;
-        }
+        state.singular = u32(s.z == 0.0);
     }
 }
 
@@ -130,18 +127,5 @@ fn control_beta(@builtin(local_invocation_index) t: u32) {
             state.beta = s.x / state.rz;
         }
         state.rz = s.x;
-    }
-}
-
-// After `phi_sum` (whether or not the solve stopped): the mean of phi to remove.
-@compute @workgroup_size(AIR_CG_CONTROL_THREADS)
-fn control_phi_mean(@builtin(local_invocation_index) t: u32) {
-    let s = total(t);
-    if t == 0u {
-        if state.singular != 0u && state.solvable > 0.0 {
-            state.phi_mean = s.x / state.solvable;
-        } else {
-            state.phi_mean = 0.0;
-        }
     }
 }

@@ -17,7 +17,6 @@
 @group(0) @binding(9) var<storage, read> r_in: array<f32>;
 @group(0) @binding(10) var<storage, read> z_in: array<f32>;
 @group(0) @binding(11) var<storage, read_write> p: array<f32>;
-@group(0) @binding(12) var<storage, read> x_in: array<f32>;
 
 var<workgroup> sums: array<vec4<f32>, AIR_WG>;
 
@@ -117,33 +116,5 @@ fn update_p(
         p[i] = z_in[i];
     } else {
         p[i] = z_in[i] + state.beta * p[i];
-    }
-}
-
-// Partial sum of phi over the solvable cells (its mean, when A is singular).
-@compute @workgroup_size(AIR_WG)
-fn phi_sum(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) t: u32,
-) {
-    let i = air_cg_thread(wg, nwg, t);
-    var v = vec4<f32>(0.0);
-    if i < level.cell_count && coef[i].w > 0.0 {
-        v.x = x_in[i];
-    }
-    reduce_store(t, air_cg_group(wg, nwg), v);
-}
-
-// phi -= its mean on the solvable cells (0 unless A is singular).
-@compute @workgroup_size(AIR_WG)
-fn phi_shift(
-    @builtin(workgroup_id) wg: vec3<u32>,
-    @builtin(num_workgroups) nwg: vec3<u32>,
-    @builtin(local_invocation_index) t: u32,
-) {
-    let i = air_cg_thread(wg, nwg, t);
-    if i < level.cell_count && coef[i].w > 0.0 {
-        x[i] = x[i] - state.phi_mean;
     }
 }

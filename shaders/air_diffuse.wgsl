@@ -20,6 +20,8 @@
 @group(0) @binding(3) var<storage, read> kind: array<u32>;
 @group(0) @binding(4) var<storage, read> src_temperature: array<f32>;
 @group(0) @binding(5) var<storage, read> src_vapour: array<f32>;
+// AirBuffers::args: AIR_ARGS_ONE is zero when the SPH step is skipped (air_step_args.wgsl).
+@group(0) @binding(6) var<storage, read> air_args: array<u32>;
 @group(1) @binding(0) var<storage, read_write> dst_temperature: array<f32>;
 @group(1) @binding(1) var<storage, read_write> dst_vapour: array<f32>;
 // Words: 0 lambda T (f32 bits), 1 lambda rho (f32 bits), 2 sub-steps, 3 limited (0 / 1).
@@ -29,6 +31,13 @@
 
 @compute @workgroup_size(1)
 fn diffuse_control() {
+    // A skipped step: no sub-step runs and the plan (the last step's report) stays as it is.
+    if air_args[AIR_ARGS_ONE] == 0u {
+        for (var p = 0u; p < 3u * TR_DIFFUSE_MAX_PAIRS; p++) {
+            args[p] = 0u;
+        }
+        return;
+    }
     let scale = max(dt[0] / (grid.dx * grid.dx), 0.0);
     let lambda = max(vec2<f32>(params.heat_diffusivity, params.vapour_diffusivity) * scale,
         vec2<f32>(0.0));

@@ -2,8 +2,8 @@
 // rhs_c = -dx^2 (div u)_c on solvable air cells (diagonal > 0: at least one free face; 0
 // elsewhere), starts phi at 0 and leaves per-workgroup partial sums (rhs, solvable cells,
 // cells touching an open face) for air_cg_control.wgsl `control_mean`; `remove_mean` then
-// subtracts the mean from the solvable cells when A is singular and leaves partials of r.r.
-// CPU twin: right_hand_side.
+// subtracts from the solvable cells of each closed air region that region's mean (computed by
+// air_regions.wgsl from this rhs) and leaves partials of r.r. CPU twin: right_hand_side.
 //!include common/air.wgsl
 //!include common/air_cg.wgsl
 
@@ -15,7 +15,9 @@
 @group(0) @binding(5) var<storage, read_write> r: array<f32>;
 @group(0) @binding(6) var<storage, read_write> x: array<f32>;
 @group(0) @binding(7) var<storage, read_write> partials: array<vec4<f32>>;
-@group(0) @binding(8) var<storage, read> state: AirCgState;
+// Per cell its closed region (AIR_REGION_NONE: none), per region the mean of its rhs.
+@group(0) @binding(8) var<storage, read> region_of: array<u32>;
+@group(0) @binding(9) var<storage, read> region_mean: array<f32>;
 
 var<workgroup> sums: array<vec4<f32>, AIR_WG>;
 
@@ -79,8 +81,9 @@ fn remove_mean(
     var v = vec4<f32>(0.0);
     if c < grid.cell_count {
         var value = r[c];
-        if coef[c].w > 0.0 {
-            value -= state.rhs_mean;
+        let region = region_of[c];
+        if coef[c].w > 0.0 && region != AIR_REGION_NONE {
+            value -= region_mean[region];
             r[c] = value;
         }
         v.x = value * value;

@@ -416,3 +416,163 @@ fn the_f64_mgpcg_solves_manufactured_problems() {
         assert!(err < 1e-8, "{err:e}");
     }
 }
+
+/// Two sealed regions (a closed 12³ box split by a solid wall at i = 5), each with an inlet
+/// cell blowing into it at a different rate: each region has its own null space and its own
+/// compatibility condition, which its rhs violates by the net inflow. One mean over all
+/// cells (the old null-space handling) leaves both inconsistent and CG stalls; removed per
+/// region, the f64 twin converges and the divergence left in every cell of a region is that
+/// region's mean, known in closed form: Σ (inlet face speeds) / (N_region Δx).
+#[test]
+fn sealed_regions_each_get_their_own_null_space() {
+    let (grid, mut f) = case(12, false, false);
+    let wall = 5usize;
+    for c in 0..grid.cell_count() {
+        if grid.cell_coords(c).0 == wall {
+            f.kind[c] = CellKind::Solid;
+        }
+    }
+    // Inlets: (cell, speed out of each face, faces that blow).
+    let inlets = [((2usize, 6usize, 6usize), 0.5, 6usize), ((9, 6, 6), 0.2, 1)];
+    for &((i, j, k), _, _) in &inlets {
+        f.kind[grid.cell_index(i, j, k)] = CellKind::Inlet;
+    }
+    // Faces of solid and inlet cells: walls at rest, then the inlets' outward velocities.
+    for a in 0..3 {
+        for fi in 0..grid.face_count(Axis::ALL[a]) {
+            let (i, j, k) = grid.face_coords(Axis::ALL[a], fi);
+            let idx = [i, j, k];
+            let cell = |m: usize| {
+                let mut c = idx;
+                c[a] = m;
+                f.kind[grid.cell_index(c[0], c[1], c[2])]
+            };
+            let n_a = grid.dims[a] as usize;
+            let hi = idx[a] < n_a && cell(idx[a]) != CellKind::Air;
+            let lo = idx[a] > 0 && cell(idx[a] - 1) != CellKind::Air;
+            if hi || lo {
+                f.velocity[a][fi] = 0.0;
+            }
+        }
+    }
+    let mut inflow = Vec::new();
+    for &((i, j, k), speed, faces) in &inlets {
+        let sides = [
+            (0, true),
+            (0, false),
+            (1, true),
+            (1, false),
+            (2, true),
+            (2, false),
+        ];
+        for &(a, up) in sides.iter().take(faces) {
+            let mut idx = [i, j, k];
+            if up {
+                idx[a] += 1;
+            }
+            let fi = grid.face_index(Axis::ALL[a], idx[0], idx[1], idx[2]);
+            f.velocity[a][fi] = if up { speed } else { -speed };
+        }
+        inflow.push(speed * faces as f64);
+    }
+    let input = f.to_f32();
+    let exact = input.to_f64();
+    let regions = pressure::Regions::of_air(&grid, &exact.kind);
+    assert_eq!(regions.cells.len(), 2, "two sealed regions");
+    let solvable = |r: usize| {
+        regions.cells[r]
+            .iter()
+            .filter(|&&c| pressure::is_solvable(&grid, &exact.kind, c))
+            .count()
+    };
+    // The analytic divergence left per region (region 0 is the lower x half, with inlet 0):
+    // the inflow compresses, ∇·u < 0.
+    let expected: Vec<f64> = (0..2)
+        .map(|r| -inflow[r] / (solvable(r) as f64 * grid.dx))
+        .collect();
+    let region_of = |c: usize| regions.of_cell[c] as usize;
+    let left = |fields: &AirFields<f64>| {
+        let div = pressure::divergence(&grid, fields);
+        max_abs(
+            (0..div.len())
+                .filter(|&c| pressure::is_solvable(&grid, &fields.kind, c))
+                .map(|c| div[c] - expected[region_of(c)]),
+        ) * grid.dx
+            / max_speed(fields)
+    };
+    // f64: converges and leaves exactly the regions' means.
+    let mut cpu = exact.clone();
+    let (phi, cpu_report) =
+        pressure::project_with(&grid, &mut cpu, 1e-10, 200, Preconditioner::Multigrid);
+    let cpu_left = left(&cpu);
+    // The old handling, one mean over every solvable cell: the same solve stalls.
+    let div = pressure::divergence(&grid, &exact);
+    let mut global = vec![0.0; grid.cell_count()];
+    let all: Vec<usize> = (0..grid.cell_count())
+        .filter(|&c| pressure::is_solvable(&grid, &exact.kind, c))
+        .collect();
+    for &c in &all {
+        global[c] = -grid.dx * grid.dx * div[c];
+    }
+    let mean = all.iter().map(|&c| global[c]).sum::<f64>() / all.len() as f64;
+    for &c in &all {
+        global[c] -= mean;
+    }
+    let levels = multigrid::hierarchy(&grid, &exact.kind);
+    let (_, old) = multigrid::solve_pcg(&levels, &global, 1e-10, 200, Preconditioner::Multigrid);
+    eprintln!(
+        "two sealed regions: expected div {expected:.3?}; f64 {cpu_report:?}, left {cpu_left:.2e}; \
+         one global mean: {old:?}"
+    );
+    assert!(
+        !(old.relative_residual <= 1e-6),
+        "the one-mean solve should stall: {old:?}"
+    );
+    assert!(cpu_report.relative_residual <= 1e-10, "{cpu_report:?}");
+    assert!(
+        cpu_left < 1e-9,
+        "f64 divergence off the region means: {cpu_left:e}"
+    );
+    // GPU: the same regions (labelled from the solid cells), the twin's φ and u.
+    let ctx = gpu();
+    let tol = 1e-5;
+    let air = AirBuffers::new(&ctx, &grid, &params(tol, 100), &[], &input);
+    let projection = Projection::new(&ctx, &air, &ProjectionOptions::default()).unwrap();
+    assert_eq!(projection.region_count(), 2);
+    let report = projection.run(&ctx).unwrap();
+    let fields = air.download(&ctx).unwrap().to_f64();
+    let gpu_phi: Vec<f64> = air
+        .read_f32(&ctx, &air.pressure, grid.cell_count())
+        .unwrap()
+        .iter()
+        .map(|&x| x as f64)
+        .collect();
+    let mut cpu5 = exact.clone();
+    let (phi5, cpu5_report) =
+        pressure::project_with(&grid, &mut cpu5, tol, 100, Preconditioner::Multigrid);
+    let phi_err =
+        max_abs(gpu_phi.iter().zip(&phi5).map(|(a, b)| a - b)) / max_abs(phi.iter().copied());
+    let u_err = max_abs((0..3).flat_map(|a| {
+        fields.velocity[a]
+            .iter()
+            .zip(&cpu5.velocity[a])
+            .map(|(x, y)| x - y)
+    })) / max_speed(&cpu5);
+    let gpu_left = left(&fields);
+    eprintln!(
+        "two sealed regions: GPU {report:?}, CPU {cpu5_report:?}; φ err {phi_err:.2e}, u err \
+         {u_err:.2e}, left {gpu_left:.2e}"
+    );
+    assert!(
+        report.converged && report.relative_residual.is_finite(),
+        "{report:?}"
+    );
+    let di = report.iterations as i64 - cpu5_report.iterations as i64;
+    assert!(di.abs() <= 1, "GPU {report:?}, CPU {cpu5_report:?}");
+    assert!(phi_err < 1e-5, "φ: {phi_err:e}");
+    assert!(u_err < 1e-5, "u: {u_err:e}");
+    assert!(
+        gpu_left < 1e-4,
+        "GPU divergence off the region means: {gpu_left:e}"
+    );
+}

@@ -643,6 +643,15 @@ fn air_pressure_structs_match_wgsl() {
         MgLevelGpu,
         [dims, cell_count, fine_dims, fine_count]
     );
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/air_regions.wgsl"))
+            .unwrap();
+    assert_layout!(
+        &module,
+        "AirRegionConfig",
+        sphlux::air::gpu::projection::RegionConfigGpu,
+        [region_count, chunk_count, cell_count, _pad0]
+    );
 }
 
 #[test]

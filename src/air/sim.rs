@@ -83,6 +83,21 @@ impl AirSim {
     }
 }
 
+impl AirSim {
+    /// Every buffer besides [`Self::buffers`]' fields that an air step writes and a caller
+    /// may read (the step's reports: conservation balance, diffusion plan, CG state, heat
+    /// exchange scratch), named, for tests that check a skipped step changes nothing.
+    pub fn report_buffers(&self) -> Vec<(&'static str, &wgpu::Buffer)> {
+        vec![
+            ("advection report", self.advection.report_buffer()),
+            ("diffusion plan", self.diffusion.plan_buffer()),
+            ("cg state", self.projection.state()),
+            ("heat next T_c", &self.heat.next),
+            ("heat s_c", &self.heat.limits),
+        ]
+    }
+}
+
 impl StepExtension for AirSim {
     fn encode_step(&self, encoder: &mut wgpu::CommandEncoder) {
         {

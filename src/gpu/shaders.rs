@@ -255,6 +255,18 @@ pub const FILES: &[(&str, &str)] = &[
         "air_diffuse.wgsl",
         include_str!("../../shaders/air_diffuse.wgsl"),
     ),
+    (
+        "air_advect_commit.wgsl",
+        include_str!("../../shaders/air_advect_commit.wgsl"),
+    ),
+    (
+        "air_cg_reset.wgsl",
+        include_str!("../../shaders/air_cg_reset.wgsl"),
+    ),
+    (
+        "air_regions.wgsl",
+        include_str!("../../shaders/air_regions.wgsl"),
+    ),
 ];
 
 /// Every table of compiled-in WGSL (one: `include_str!` of a pass's file here keeps `gpu`

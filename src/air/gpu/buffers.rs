@@ -33,6 +33,8 @@ pub struct AirBuffers {
     pub kind: wgpu::Buffer,
     /// `array<u32>` per cell: 1 where a rigid body is (static, from set-up), else 0.
     pub solid: wgpu::Buffer,
+    /// The same mask on the CPU (the projection labels its closed regions from it).
+    pub solid_cells: Vec<bool>,
     /// `array<vec4<f32>>` per cell: boundary velocity of liquid and inlet cells (xyz), w unused.
     pub cell_velocity: wgpu::Buffer,
     /// `array<f32>` φ = p Δτ / ρ_air per cell (the pressure solve's result).
@@ -87,8 +89,10 @@ impl AirBuffers {
             "air inlets",
             (inlet_gpu.len().max(1) * std::mem::size_of::<AirInletGpu>()) as u64,
         );
+        let solid_cells: Vec<bool> = fields.kind.iter().map(|k| *k == CellKind::Solid).collect();
         let buffers = AirBuffers {
             grid: *grid,
+            solid_cells,
             grid_uniform,
             params: params_buf,
             inlets: inlets_buf,
@@ -122,11 +126,7 @@ impl AirBuffers {
                 .write_buffer(&buffers.inlets, 0, bytemuck::cast_slice(&inlet_gpu));
         }
         buffers.upload(ctx, fields);
-        let solid: Vec<u32> = fields
-            .kind
-            .iter()
-            .map(|k| (*k == CellKind::Solid) as u32)
-            .collect();
+        let solid: Vec<u32> = buffers.solid_cells.iter().map(|&s| s as u32).collect();
         ctx.queue
             .write_buffer(&buffers.solid, 0, bytemuck::cast_slice(&solid));
         buffers

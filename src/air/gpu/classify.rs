@@ -9,7 +9,6 @@ use wgpu::util::DeviceExt;
 
 use super::AirBuffers;
 use crate::air::gpu_types::AIR_WORKGROUP;
-use crate::gpu::live::dispatch_for;
 use crate::gpu::pass::{storage_read, storage_rw, uniform};
 use crate::gpu::{BoundKernel, Constant, GpuContext, Shader, ShaderError};
 
@@ -38,7 +37,9 @@ pub struct ClassifyParamsGpu {
 /// The classification pass, bound to one air grid and one SPH solver's buffers.
 pub struct ClassifyPass {
     kernel: BoundKernel,
-    groups: [u32; 3],
+    /// Its slot in [`AirBuffers::args`] (nothing runs when the step is skipped).
+    slot: u64,
+    args: wgpu::Buffer,
     /// [`ClassifyParamsGpu`] (uniform).
     pub params: wgpu::Buffer,
 }
@@ -96,14 +97,14 @@ impl ClassifyPass {
             )?;
         Ok(Self {
             kernel,
-            groups: dispatch_for(air.grid.cell_count() as u32, AIR_WORKGROUP),
+            slot: air.dispatch_slot_for(ctx, air.grid.cell_count() as u32, AIR_WORKGROUP),
+            args: air.args.clone(),
             params,
         })
     }
 
-    /// Records the classification of every cell.
+    /// Records the classification of every cell (indirect: none when the step is skipped).
     pub fn encode(&self, pass: &mut wgpu::ComputePass<'_>) {
-        let [x, y, z] = self.groups;
-        self.kernel.dispatch(pass, x, y, z);
+        self.kernel.dispatch_indirect(pass, &self.args, self.slot);
     }
 }

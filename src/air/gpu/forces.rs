@@ -19,7 +19,6 @@ use wgpu::util::DeviceExt;
 use super::AirBuffers;
 use crate::air::gpu_types::AIR_WORKGROUP;
 use crate::air::Axis;
-use crate::gpu::live::dispatch_for;
 use crate::gpu::pass::{storage_read, storage_rw, uniform};
 use crate::gpu::{BoundKernel, Constant, GpuContext, Shader, ShaderError};
 
@@ -46,8 +45,11 @@ pub struct ForcesPass {
     curl: BoundKernel,
     confine: BoundKernel,
     forces: [BoundKernel; 3],
-    cell_groups: [u32; 3],
-    face_groups: [[u32; 3]; 3],
+    /// Slots in [`AirBuffers::args`] of the cell and the per-axis face dispatches (zero when
+    /// the step is skipped).
+    cell_slot: u64,
+    face_slots: [u64; 3],
+    args: wgpu::Buffer,
     /// `array<vec4<f32>>` per cell: ω (xyz) [1/s] and |ω| (w), written by the curl pass.
     pub omega: wgpu::Buffer,
     /// `array<vec4<f32>>` per cell: the confinement force per unit mass (xyz) [m/s²].
@@ -192,9 +194,10 @@ impl ForcesPass {
             curl,
             confine,
             forces: three(forces),
-            cell_groups: dispatch_for(n as u32, AIR_WORKGROUP),
-            face_groups: Axis::ALL
-                .map(|a| dispatch_for(air.grid.face_count(a) as u32, AIR_WORKGROUP)),
+            cell_slot: air.dispatch_slot_for(ctx, n as u32, AIR_WORKGROUP),
+            face_slots: Axis::ALL
+                .map(|a| air.dispatch_slot_for(ctx, air.grid.face_count(a) as u32, AIR_WORKGROUP)),
+            args: air.args.clone(),
             omega,
             confinement,
             axes,
@@ -203,22 +206,23 @@ impl ForcesPass {
 
     /// Records the boundary faces of every axis.
     pub fn encode_boundary(&self, pass: &mut wgpu::ComputePass<'_>) {
-        for (k, [x, y, z]) in self.boundary.iter().zip(self.face_groups) {
-            k.dispatch(pass, x, y, z);
+        for (k, slot) in self.boundary.iter().zip(self.face_slots) {
+            k.dispatch_indirect(pass, &self.args, slot);
         }
     }
 
     /// Records ω and the confinement force at the cell centres.
     pub fn encode_vorticity(&self, pass: &mut wgpu::ComputePass<'_>) {
-        let [x, y, z] = self.cell_groups;
-        self.curl.dispatch(pass, x, y, z);
-        self.confine.dispatch(pass, x, y, z);
+        self.curl
+            .dispatch_indirect(pass, &self.args, self.cell_slot);
+        self.confine
+            .dispatch_indirect(pass, &self.args, self.cell_slot);
     }
 
     /// Records u += Δτ (a_buoy + f) on the free faces of every axis.
     pub fn encode_forces(&self, pass: &mut wgpu::ComputePass<'_>) {
-        for (k, [x, y, z]) in self.forces.iter().zip(self.face_groups) {
-            k.dispatch(pass, x, y, z);
+        for (k, slot) in self.forces.iter().zip(self.face_slots) {
+            k.dispatch_indirect(pass, &self.args, slot);
         }
     }
 

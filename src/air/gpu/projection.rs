@@ -1,7 +1,9 @@
 //! The pressure projection on the GPU (Alg. 4.1 line 11): right-hand side
 //! (`air_divergence.wgsl`), preconditioned CG over the air cells (`air_cg_vector.wgsl`,
-//! `air_cg_control.wgsl`, multigrid V-cycle `air_mg_coef.wgsl` + `air_mg_vcycle.wgsl`), mean
-//! removal of φ in a closed grid and the gradient subtraction on free faces
+//! `air_cg_control.wgsl`, multigrid V-cycle `air_mg_coef.wgsl` + `air_mg_vcycle.wgsl`), the
+//! null space per closed air region (`air_regions.wgsl`: the rhs made compatible, φ's mean
+//! removed, per region labelled at set-up from the solid cells; see
+//! [`crate::air::pressure`]) and the gradient subtraction on free faces
 //! (`air_project.wgsl`). φ ends in [`AirBuffers::pressure`], the velocity in
 //! [`AirBuffers::velocity`]. CPU twin: [`crate::air::pressure::project_with`].
 //!
@@ -18,13 +20,19 @@
 //!
 //! Reductions are per-workgroup fixed-order trees summed in a fixed order by one workgroup,
 //! the smoother writes each cell from one thread: two runs are bit-identical.
+//!
+//! **Skipped steps**: every dispatch but the first is indirect, through a slot of
+//! [`AirBuffers::args`] (zero when the SPH step is skipped) or the CG's own arguments, which
+//! `air_cg_reset.wgsl` rewrites from that step flag at the start (full, or zero when
+//! skipped); it also clears the state only for a step that runs. So a skipped step leaves φ,
+//! the velocity and the last report as they were.
 
 use bytemuck::{Pod, Zeroable};
 
 use crate::air::gpu::AirBuffers;
 use crate::air::gpu_types::AIR_WORKGROUP;
 use crate::air::pressure::multigrid::{self, Preconditioner};
-use crate::air::pressure::PressureReport;
+use crate::air::pressure::{PressureReport, Regions, REGION_NONE};
 use crate::air::Axis;
 use crate::gpu::pass::{storage_read, storage_rw, uniform, Binding, ComputeKernel, Shader};
 use crate::gpu::{BoundKernel, Constant, GpuContext, ReadbackError, ShaderError};
@@ -42,7 +50,35 @@ pub const GPU_CONSTANTS: &[Constant] = &[
     Constant::u32("AIR_CG_CONTROL_THREADS", CONTROL_THREADS),
     Constant::u32("AIR_CG_ARGS_STRIDE", ARGS_STRIDE),
     Constant::f32("AIR_MG_COARSE_SCALE", multigrid::COARSE_SCALE as f32),
+    Constant::u32("AIR_REGION_NONE", REGION_NONE),
 ];
+
+/// `AirRegionConfig` of `shaders/air_regions.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct RegionConfigGpu {
+    /// Closed air regions (static, from the solid cells).
+    pub region_count: u32,
+    /// Chunks of `AIR_WG` cells their cell lists fill.
+    pub chunk_count: u32,
+    pub cell_count: u32,
+    pub _pad0: u32,
+}
+
+/// The closed regions' cell lists for `air_regions.wgsl`: every region's cells padded with
+/// [`REGION_NONE`] to whole chunks of [`AIR_WORKGROUP`] cells, and each region's first chunk
+/// (and the end).
+pub fn region_chunks(regions: &Regions) -> (Vec<u32>, Vec<u32>) {
+    let wg = AIR_WORKGROUP as usize;
+    let mut cells = Vec::new();
+    let mut starts = vec![0u32];
+    for members in &regions.cells {
+        cells.extend(members.iter().map(|&c| c as u32));
+        cells.resize(cells.len().div_ceil(wg) * wg, REGION_NONE);
+        starts.push((cells.len() / wg) as u32);
+    }
+    (cells, starts)
+}
 
 /// `AirCgState` of `shaders/common/air_cg.wgsl`.
 #[repr(C)]
@@ -53,7 +89,9 @@ pub struct CgStateGpu {
     pub converged: u32,
     pub singular: u32,
     pub solvable: f32,
+    /// Unused (0): the means removed are per closed region ([`Projection::region_count`]).
     pub rhs_mean: f32,
+    /// Unused (0), as `rhs_mean`.
     pub phi_mean: f32,
     pub bb: f32,
     pub rr: f32,
@@ -112,7 +150,7 @@ pub struct GpuPressureReport {
     pub converged: bool,
     /// Iterations recorded into the command buffer.
     pub recorded: u32,
-    /// No air cell touches an open face (mean removal).
+    /// No air cell touches an open face (the whole grid is closed regions).
     pub singular: bool,
 }
 
@@ -190,8 +228,6 @@ struct LevelKernels {
 pub struct Projection {
     preconditioner: Preconditioner,
     recorded: u32,
-    cells: u32,
-    faces: u32,
     levels: Vec<Level>,
     kernels: Vec<LevelKernels>,
     r: wgpu::Buffer,
@@ -203,7 +239,15 @@ pub struct Projection {
     config: wgpu::Buffer,
     config_value: CgConfigGpu,
     args: wgpu::Buffer,
-    args_full: wgpu::Buffer,
+    /// `args` of a solve that runs (the reset pass's source; kept for its bind group).
+    _args_full: wgpu::Buffer,
+    /// `AirBuffers::args` and this projection's slots in it (all zero when the step is
+    /// skipped): per level the coefficient pass, all cells, all faces.
+    air_args: wgpu::Buffer,
+    level_slots: Vec<u64>,
+    cell_slot: u64,
+    face_slot: u64,
+    reset: BoundKernel,
     divergence: BoundKernel,
     remove_mean: BoundKernel,
     control_mean: BoundKernel,
@@ -211,13 +255,19 @@ pub struct Projection {
     control_alpha: BoundKernel,
     control_check: BoundKernel,
     control_beta: BoundKernel,
-    control_phi_mean: BoundKernel,
     matvec: BoundKernel,
     update: BoundKernel,
     dot_rz: BoundKernel,
     update_p: BoundKernel,
-    phi_sum: BoundKernel,
-    phi_shift: BoundKernel,
+    /// Per closed region (none: `region_count` 0): chunk sums and means of r, then of φ,
+    /// and φ's shift (`air_regions.wgsl`).
+    region_count: u32,
+    region_partials_r: BoundKernel,
+    region_partials_phi: BoundKernel,
+    region_means: BoundKernel,
+    region_shift_phi: BoundKernel,
+    chunk_slot: u64,
+    region_slot: u64,
     project: BoundKernel,
 }
 
@@ -337,6 +387,12 @@ impl Projection {
             wgpu::BufferUsages::INDIRECT,
         );
         let args_full = storage("air cg full args", full.len() as u64 * 4, none);
+        let level_slots: Vec<u64> = levels
+            .iter()
+            .map(|l| air.dispatch_slot(ctx, groups(l.cells)))
+            .collect();
+        let cell_slot = air.dispatch_slot(ctx, groups(cells));
+        let face_slot = air.dispatch_slot(ctx, groups(faces));
         ctx.queue
             .write_buffer(&args_full, 0, bytemuck::cast_slice(&full));
 
@@ -345,6 +401,104 @@ impl Projection {
             Preconditioner::None => &r,
             Preconditioner::Multigrid => &z,
         };
+
+        let reset = kernel(
+            ctx,
+            &shader(ctx, "air_cg_reset.wgsl")?,
+            "cg_reset",
+            &[
+                (uniform("config"), &config),
+                (storage_read("air_args"), &air.args),
+                (storage_read("args_full"), &args_full),
+                (storage_rw("args"), &args),
+                (storage_rw("state"), &state),
+            ],
+        )?;
+        // Closed regions, labelled once from the static solid cells (pressure module
+        // comment: liquid cells count as air here).
+        let regions = Regions::closed(grid, |c| !air.solid_cells.get(c).copied().unwrap_or(false));
+        let (region_cells, starts) = region_chunks(&regions);
+        let region_count = regions.cells.len() as u32;
+        let chunk_count = (region_cells.len() / AIR_WORKGROUP as usize) as u32;
+        let init = |label: &str, bytes: &[u8], usage: wgpu::BufferUsages| {
+            use wgpu::util::DeviceExt;
+            let mut padded = bytes.to_vec();
+            padded.resize(bytes.len().max(16), 0);
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: &padded,
+                usage,
+            })
+        };
+        let st = wgpu::BufferUsages::STORAGE;
+        let region_config = init(
+            "air region config",
+            bytemuck::bytes_of(&RegionConfigGpu {
+                region_count,
+                chunk_count,
+                cell_count: cells,
+                _pad0: 0,
+            }),
+            wgpu::BufferUsages::UNIFORM,
+        );
+        let region_of = init(
+            "air region of cell",
+            bytemuck::cast_slice(&regions.of_cell),
+            st,
+        );
+        let region_list = init("air region cells", bytemuck::cast_slice(&region_cells), st);
+        let region_starts = init("air region chunks", bytemuck::cast_slice(&starts), st);
+        let chunk_sums = storage("air region chunk sums", chunk_count as u64 * 8, none);
+        let region_mean = storage("air region means", region_count as u64 * 4, none);
+        let reg = shader(ctx, "air_regions.wgsl")?;
+        let partials_of = |values: &wgpu::Buffer| {
+            kernel(
+                ctx,
+                &reg,
+                "region_partials",
+                &[
+                    (uniform("regions"), &region_config),
+                    (storage_read("coef"), &levels[0].coef),
+                    (storage_rw("values"), values),
+                    (storage_read("region_cells"), &region_list),
+                    (storage_rw("chunk_sums"), &chunk_sums),
+                ],
+            )
+        };
+        let region_partials_r = partials_of(&r)?;
+        let region_partials_phi = partials_of(&air.pressure)?;
+        let region_means = kernel(
+            ctx,
+            &reg,
+            "region_means",
+            &[
+                (uniform("regions"), &region_config),
+                (storage_rw("chunk_sums"), &chunk_sums),
+                (storage_read("region_chunks"), &region_starts),
+                (storage_rw("region_mean"), &region_mean),
+            ],
+        )?;
+        let region_shift_phi = kernel(
+            ctx,
+            &reg,
+            "region_shift",
+            &[
+                (uniform("regions"), &region_config),
+                (storage_read("coef"), &levels[0].coef),
+                (storage_rw("values"), &air.pressure),
+                (storage_rw("region_mean"), &region_mean),
+                (storage_read("region_of"), &region_of),
+            ],
+        )?;
+        let chunk_slot = air.dispatch_slot(ctx, groups(chunk_count * AIR_WORKGROUP));
+        let region_slot = air.dispatch_slot(
+            ctx,
+            [
+                region_count.clamp(1, MAX_GROUPS_PER_DIMENSION),
+                region_count.div_ceil(MAX_GROUPS_PER_DIMENSION).max(1),
+                1,
+            ],
+        );
 
         let div = shader(ctx, "air_divergence.wgsl")?;
         let divergence = kernel(
@@ -369,7 +523,8 @@ impl Projection {
             &[
                 (uniform("grid"), &air.grid_uniform),
                 (storage_read("coef"), &l0.coef),
-                (storage_read("state"), &state),
+                (storage_read("region_of"), &region_of),
+                (storage_read("region_mean"), &region_mean),
                 (storage_rw("r"), &r),
                 (storage_rw("partials"), &partials),
             ],
@@ -399,7 +554,6 @@ impl Projection {
         let control_alpha = kernel(ctx, &ctl, "control_alpha", &stopping)?;
         let control_check = kernel(ctx, &ctl, "control_check", &stopping_params)?;
         let control_beta = kernel(ctx, &ctl, "control_beta", &scalar)?;
-        let control_phi_mean = kernel(ctx, &ctl, "control_phi_mean", &scalar)?;
 
         let vec = shader(ctx, "air_cg_vector.wgsl")?;
         let lv = (uniform("level"), &l0.uniform);
@@ -451,29 +605,6 @@ impl Projection {
                 (storage_rw("p"), &p),
             ],
         )?;
-        let phi_sum = kernel(
-            ctx,
-            &vec,
-            "phi_sum",
-            &[
-                lv,
-                (storage_read("coef"), &l0.coef),
-                (storage_read("x_in"), &air.pressure),
-                (storage_rw("partials"), &partials),
-            ],
-        )?;
-        let phi_shift = kernel(
-            ctx,
-            &vec,
-            "phi_shift",
-            &[
-                lv,
-                (storage_read("coef"), &l0.coef),
-                (storage_read("state"), &state),
-                (storage_rw("x"), &air.pressure),
-            ],
-        )?;
-
         let proj = shader(ctx, "air_project.wgsl")?;
         let project = kernel(
             ctx,
@@ -561,8 +692,6 @@ impl Projection {
         Ok(Projection {
             preconditioner: options.preconditioner,
             recorded: options.recorded_iterations,
-            cells,
-            faces,
             levels,
             kernels,
             r,
@@ -574,7 +703,12 @@ impl Projection {
             config,
             config_value,
             args,
-            args_full,
+            _args_full: args_full,
+            air_args: air.args.clone(),
+            level_slots,
+            cell_slot,
+            face_slot,
+            reset,
             divergence,
             remove_mean,
             control_mean,
@@ -582,19 +716,29 @@ impl Projection {
             control_alpha,
             control_check,
             control_beta,
-            control_phi_mean,
             matvec,
             update,
             dot_rz,
             update_p,
-            phi_sum,
-            phi_shift,
+            region_count,
+            region_partials_r,
+            region_partials_phi,
+            region_means,
+            region_shift_phi,
+            chunk_slot,
+            region_slot,
             project,
         })
     }
 
     pub fn preconditioner(&self) -> Preconditioner {
         self.preconditioner
+    }
+
+    /// Closed air regions (labelled at set-up from the solid cells), each with its own mean
+    /// removal.
+    pub fn region_count(&self) -> usize {
+        self.region_count as usize
     }
 
     /// Multigrid levels (1 without the preconditioner).
@@ -654,8 +798,9 @@ impl Projection {
         Ok(GpuPressureReport::from_state(&self.read_state(ctx)?))
     }
 
-    fn direct(k: &BoundKernel, c: &mut wgpu::ComputePass<'_>, g: [u32; 3]) {
-        k.dispatch(c, g[0], g[1], g[2]);
+    /// Through a slot of `AirBuffers::args` (nothing when the step is skipped).
+    fn stepped(&self, k: &BoundKernel, c: &mut wgpu::ComputePass<'_>, slot: u64) {
+        k.dispatch_indirect(c, &self.air_args, slot);
     }
 
     fn indirect(&self, k: &BoundKernel, c: &mut wgpu::ComputePass<'_>, level: usize) {
@@ -704,39 +849,48 @@ impl Projection {
     /// Records one whole projection: level operators, right-hand side, the recorded CG
     /// iterations (those after the stop dispatch nothing), φ's mean and the gradient.
     pub fn encode(&self, encoder: &mut wgpu::CommandEncoder) {
-        encoder.copy_buffer_to_buffer(&self.args_full, 0, &self.args, 0, self.args.size());
-        encoder.clear_buffer(&self.state, 0, None);
         let mut c = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("air pressure projection"),
             timestamp_writes: None,
         });
-        let g0 = groups(self.cells);
-        for (l, k) in self.kernels.iter().enumerate() {
-            Self::direct(&k.coef, &mut c, groups(self.levels[l].cells));
+        // The CG's own arguments from the step flag (zero when the step is skipped), then
+        // everything else indirect, so a skipped step changes neither φ, u nor the report.
+        self.reset.dispatch(&mut c, 1, 1, 1);
+        let one = crate::air::gpu_types::args::ONE;
+        for (k, &slot) in self.kernels.iter().zip(&self.level_slots) {
+            self.stepped(&k.coef, &mut c, slot);
         }
-        Self::direct(&self.divergence, &mut c, g0);
-        self.control_mean.dispatch(&mut c, 1, 1, 1);
-        Self::direct(&self.remove_mean, &mut c, g0);
-        self.control_start.dispatch(&mut c, 1, 1, 1);
+        self.stepped(&self.divergence, &mut c, self.cell_slot);
+        self.stepped(&self.control_mean, &mut c, one);
+        // The compatibility condition per closed region: rhs minus its region's mean.
+        if self.region_count > 0 {
+            self.stepped(&self.region_partials_r, &mut c, self.chunk_slot);
+            self.stepped(&self.region_means, &mut c, self.region_slot);
+        }
+        self.stepped(&self.remove_mean, &mut c, self.cell_slot);
+        self.stepped(&self.control_start, &mut c, one);
         // The first direction p = M⁻¹ b.
         self.encode_v_cycle(&mut c);
         self.indirect(&self.dot_rz, &mut c, 0);
-        self.control_beta.dispatch(&mut c, 1, 1, 1);
+        self.stepped(&self.control_beta, &mut c, one);
         self.indirect(&self.update_p, &mut c, 0);
         for _ in 0..self.recorded {
             self.indirect(&self.matvec, &mut c, 0);
-            self.control_alpha.dispatch(&mut c, 1, 1, 1);
+            self.stepped(&self.control_alpha, &mut c, one);
             self.indirect(&self.update, &mut c, 0);
-            self.control_check.dispatch(&mut c, 1, 1, 1);
+            self.stepped(&self.control_check, &mut c, one);
             self.encode_v_cycle(&mut c);
             self.indirect(&self.dot_rz, &mut c, 0);
-            self.control_beta.dispatch(&mut c, 1, 1, 1);
+            self.stepped(&self.control_beta, &mut c, one);
             self.indirect(&self.update_p, &mut c, 0);
         }
-        Self::direct(&self.phi_sum, &mut c, g0);
-        self.control_phi_mean.dispatch(&mut c, 1, 1, 1);
-        Self::direct(&self.phi_shift, &mut c, g0);
-        Self::direct(&self.project, &mut c, groups(self.faces));
+        // φ's constant per closed region: its mean there removed.
+        if self.region_count > 0 {
+            self.stepped(&self.region_partials_phi, &mut c, self.chunk_slot);
+            self.stepped(&self.region_means, &mut c, self.region_slot);
+            self.stepped(&self.region_shift_phi, &mut c, self.cell_slot);
+        }
+        self.stepped(&self.project, &mut c, self.face_slot);
     }
 
     /// Encodes, submits and waits for one projection, then reads its report (tests, bench).

@@ -9,13 +9,13 @@
 //! The f64 twin, and the reasons for each choice: [`crate::air::reference::transport`].
 
 use crate::air::gpu::AirBuffers;
+use crate::air::gpu_types::args::ONE;
 use crate::air::gpu_types::AIR_WORKGROUP;
 use crate::air::reference::transport::{
     Balance, ConservationReport, DiffusionPlan, DIFFUSE_MAX_LAMBDA, DIFFUSE_MAX_PAIRS,
 };
 use crate::air::wgsl_constants;
 use crate::air::Axis;
-use crate::gpu::live::dispatch_for;
 use crate::gpu::pass::{storage_read, storage_rw, uniform};
 use crate::gpu::{BoundKernel, Constant, GpuContext, ReadbackError, Shader, ShaderError};
 
@@ -56,13 +56,6 @@ fn join<'a>(
     [a, b].concat()
 }
 
-fn dispatch(kernel: &BoundKernel, pass: &mut wgpu::ComputePass<'_>, n: u32, workgroup: u32) {
-    let [x, y, z] = dispatch_for(n, workgroup);
-    if x > 0 {
-        kernel.dispatch(pass, x, y, z);
-    }
-}
-
 /// Alg. 4.1 line 9: semi-Lagrangian advection with the vapour (and heat) correction.
 pub struct Advection {
     faces: BoundKernel,
@@ -70,15 +63,19 @@ pub struct Advection {
     partials: BoundKernel,
     total: BoundKernel,
     apply: BoundKernel,
+    /// Copies the advected velocities back into `AirBuffers::velocity` (a kernel, not an
+    /// encoder copy: it must do nothing when the step is skipped).
+    commit: BoundKernel,
     /// Advected face velocities (x, y, z), copied back into `AirBuffers::velocity`.
-    new_velocity: [wgpu::Buffer; 3],
-    /// `AirBuffers::velocity` (the same buffers, cloned handles).
-    velocity: [wgpu::Buffer; 3],
+    pub new_velocity: [wgpu::Buffer; 3],
+    /// Slots in `AirBuffers::args`: all faces, cells, reduction partials, one group.
+    face_slot: u64,
+    cell_slot: u64,
+    partial_slot: u64,
+    air_args: wgpu::Buffer,
     /// `array<f32>`, 2 × [`REPORT_WORDS`]: per channel (ρ_c, T_c) before, after, inflow,
     /// outflow, target, correction, k, mode, in units of one cell's value (×Δx³: kg, °C·m³).
     report: wgpu::Buffer,
-    face_counts: [u64; 3],
-    cell_count: u32,
 }
 
 impl Advection {
@@ -251,45 +248,71 @@ impl Advection {
                     ("report", &report),
                 ],
             )?;
+        let commit = Shader::new(ctx, "air_advect_commit.wgsl", &constants)?
+            .compute(
+                ctx,
+                "commit_faces",
+                &[
+                    uniform("grid"),
+                    storage_read("new_vel_x"),
+                    storage_read("new_vel_y"),
+                    storage_read("new_vel_z"),
+                    storage_rw("vel_x"),
+                    storage_rw("vel_y"),
+                    storage_rw("vel_z"),
+                ],
+            )?
+            .bind(
+                ctx,
+                &[
+                    ("grid", &b.grid_uniform),
+                    ("new_vel_x", &new_velocity[0]),
+                    ("new_vel_y", &new_velocity[1]),
+                    ("new_vel_z", &new_velocity[2]),
+                    ("vel_x", &b.velocity[0]),
+                    ("vel_y", &b.velocity[1]),
+                    ("vel_z", &b.velocity[2]),
+                ],
+            )?;
+        let face_total: u64 = face_counts.iter().sum();
         Ok(Advection {
             faces,
             cells,
             partials: partials_kernel,
             total,
             apply,
+            commit,
             new_velocity,
-            velocity: b.velocity.clone(),
+            face_slot: b.dispatch_slot_for(ctx, face_total as u32, AIR_WORKGROUP),
+            cell_slot: b.dispatch_slot_for(ctx, n as u32, AIR_WORKGROUP),
+            partial_slot: b.dispatch_slot_for(ctx, n as u32, REDUCE_WORKGROUP),
+            air_args: b.args.clone(),
             report,
-            face_counts,
-            cell_count: n as u32,
         })
     }
 
-    /// Records the advection step: advect into scratch, reduce, correct and write back.
+    /// Records the advection step: advect into scratch, reduce, correct and write back. Every
+    /// dispatch is indirect through `AirBuffers::args`, so a skipped step changes nothing
+    /// (not even the report).
     pub fn encode(&self, encoder: &mut wgpu::CommandEncoder) {
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("air advect"),
-                timestamp_writes: None,
-            });
-            let faces: u64 = self.face_counts.iter().sum();
-            dispatch(&self.faces, &mut pass, faces as u32, AIR_WORKGROUP);
-            dispatch(&self.cells, &mut pass, self.cell_count, AIR_WORKGROUP);
-            // The correction reads the old scalars and velocities, so it runs before the
-            // velocities are copied back.
-            dispatch(&self.partials, &mut pass, self.cell_count, REDUCE_WORKGROUP);
-            self.total.dispatch(&mut pass, 1, 1, 1);
-            dispatch(&self.apply, &mut pass, self.cell_count, AIR_WORKGROUP);
-        }
-        for (a, buffer) in self.velocity.iter().enumerate() {
-            encoder.copy_buffer_to_buffer(
-                &self.new_velocity[a],
-                0,
-                buffer,
-                0,
-                self.face_counts[a] * 4,
-            );
-        }
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("air advect"),
+            timestamp_writes: None,
+        });
+        let args = &self.air_args;
+        self.faces
+            .dispatch_indirect(&mut pass, args, self.face_slot);
+        self.cells
+            .dispatch_indirect(&mut pass, args, self.cell_slot);
+        // The correction reads the old scalars and velocities, so it runs before the
+        // velocities are copied back.
+        self.partials
+            .dispatch_indirect(&mut pass, args, self.partial_slot);
+        self.total.dispatch_indirect(&mut pass, args, ONE);
+        self.apply
+            .dispatch_indirect(&mut pass, args, self.cell_slot);
+        self.commit
+            .dispatch_indirect(&mut pass, args, self.face_slot);
     }
 
     /// The per-step balance buffer (see the field's comment), for the lead's bookkeeping.
@@ -351,6 +374,7 @@ impl Diffusion {
                     uniform("grid"),
                     uniform("params"),
                     storage_read("dt"),
+                    storage_read("air_args"),
                     storage_rw("plan"),
                     storage_rw("args"),
                 ],
@@ -361,6 +385,7 @@ impl Diffusion {
                     ("grid", &b.grid_uniform),
                     ("params", &b.params),
                     ("dt", &b.dt),
+                    ("air_args", &b.args),
                     ("plan", &plan),
                     ("args", &args),
                 ],
@@ -404,7 +429,9 @@ impl Diffusion {
     }
 
     /// Records the diffusion step: the plan, then [`DIFFUSE_MAX_PAIRS`] pairs of indirect
-    /// sub-steps of which only those the plan needs have workgroups.
+    /// sub-steps of which only those the plan needs have workgroups. The control pass runs
+    /// every step (it must rewrite the sub-steps' arguments): when the step is skipped
+    /// (`AirBuffers::args` zero) it zeroes them and leaves the plan as it was.
     pub fn encode(&self, encoder: &mut wgpu::CommandEncoder) {
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -423,6 +450,11 @@ impl Diffusion {
             self.backward
                 .dispatch_indirect(&mut pass, &self.args, p * 12);
         }
+    }
+
+    /// The last step's plan (words: λ_T, λ_ρ as f32 bits, sub-steps, limited).
+    pub fn plan_buffer(&self) -> &wgpu::Buffer {
+        &self.plan
     }
 
     /// Reads the last step's plan back (blocks until the GPU is done).

@@ -20,14 +20,27 @@
 //! - an air cell without a free face (walled in on all six sides) cannot change its
 //!   divergence: its row of A is zero, so its right-hand side is set to 0 (it would make the
 //!   system inconsistent) and its φ is 0;
-//! - the null space is handled per grid, not per connected air region: when no air cell
-//!   touches an open face, the mean of the right-hand side over the solvable cells (air cells
-//!   with a free face) is removed, and so is the mean of the solution (φ is defined up to a
-//!   constant; removing it keeps f32 precision for the gradient). A closed pocket of air
-//!   inside a grid that is open elsewhere (air walled in by liquid, say) is still singular and
-//!   its right-hand side not mean-free: CG then reduces the residual only down to that
-//!   pocket's inconsistent part (a known limitation; labelling connected regions on the GPU
-//!   every step would cost more than the solve).
+//! - the null space is handled per connected air region ([`Regions`]): air cells joined
+//!   through free faces between air cells form a region; a region that reaches an open face
+//!   has φ = 0 beyond it (no null space), while a *closed* region (walled in by closed domain
+//!   faces, solid, liquid or inlet cells) has its own constant null space and its own
+//!   compatibility condition Σ_region rhs = 0 (the net flux through its walls must vanish).
+//!   Before the solve the mean of the right-hand side over each closed region's solvable cells
+//!   is removed from them (the projection onto the compatible space: the component of rhs in
+//!   the null space of A is its per-region mean), and after it the mean of φ per closed region
+//!   (φ is defined up to one constant per region; removing it keeps f32 precision for the
+//!   gradient). With one mean over all closed cells instead, two sealed regions of different
+//!   net divergence leave an inconsistent system on which CG stalls or breaks down (NaN).
+//!
+//! The GPU ([`crate::air::gpu::projection`]) labels the regions once at set-up, from the
+//! static solid cells (every other cell counted as air: [`Regions::closed`] with
+//! `passable = not solid`), and sums per closed region in a fixed order over the cells sorted
+//! by region. Liquid cells change every step; a liquid body that splits one static region into
+//! several, or seals one off from an open face, is not seen there (its parts share one mean or
+//! none): the rhs of each part is then not mean-free. Labelling on the GPU each step would
+//! need one propagation pass per cell of the longest path through the air (or a union-find
+//! with atomics), more than the solve itself; the static labels cost nothing per step. This
+//! twin labels the current air cells exactly (they agree whenever the liquid splits no region).
 
 use super::fields::AirFields;
 use super::grid::{AirGrid, Axis, CellKind, DomainFace, FaceBoundary};
@@ -167,7 +180,72 @@ pub fn is_solvable(grid: &AirGrid, kind: &[CellKind], c: usize) -> bool {
         })
 }
 
-/// Right-hand side `−Δx² ∇·u` on solvable air cells, its mean removed when A is singular
+/// Marks a cell outside every closed region in [`Regions::of_cell`] (`u32::MAX`, the GPU's
+/// `AIR_REGION_NONE`).
+pub const REGION_NONE: u32 = u32::MAX;
+
+/// The closed connected regions of a set of cells (module comment).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Regions {
+    /// Per cell: the index of its closed region, or [`REGION_NONE`] (not passable, or in a
+    /// region that reaches an open face).
+    pub of_cell: Vec<u32>,
+    /// The cells of each closed region, in ascending cell order; regions numbered in the
+    /// order of their lowest cell.
+    pub cells: Vec<Vec<usize>>,
+}
+
+impl Regions {
+    /// The closed regions of the cells where `passable`, connected through the faces between
+    /// two passable cells (breadth-first from the lowest unlabelled cell, so the numbering is
+    /// deterministic). A region with a passable cell on an open domain face is not closed.
+    pub fn closed(grid: &AirGrid, passable: impl Fn(usize) -> bool) -> Regions {
+        let n = grid.cell_count();
+        let mut seen = vec![false; n];
+        let mut of_cell = vec![REGION_NONE; n];
+        let mut cells = Vec::new();
+        let mut queue = std::collections::VecDeque::new();
+        for start in 0..n {
+            if seen[start] || !passable(start) {
+                continue;
+            }
+            seen[start] = true;
+            queue.push_back(start);
+            let mut members = Vec::new();
+            let mut open = false;
+            while let Some(c) = queue.pop_front() {
+                members.push(c);
+                for axis in Axis::ALL {
+                    for up in [false, true] {
+                        match neighbour(grid, grid.cell_coords(c), axis, up) {
+                            Ok(Some(m)) if !seen[m] && passable(m) => {
+                                seen[m] = true;
+                                queue.push_back(m);
+                            }
+                            Ok(None) => open = true,
+                            _ => {}
+                        }
+                    }
+                }
+            }
+            if !open {
+                members.sort_unstable();
+                for &c in &members {
+                    of_cell[c] = cells.len() as u32;
+                }
+                cells.push(members);
+            }
+        }
+        Regions { of_cell, cells }
+    }
+
+    /// The closed regions of the air cells of `kind` (the exact labelling of this step).
+    pub fn of_air(grid: &AirGrid, kind: &[CellKind]) -> Regions {
+        Regions::closed(grid, |c| kind[c].is_air())
+    }
+}
+
+/// Right-hand side `−Δx² ∇·u` on solvable air cells, its mean removed per closed region
 /// (module comment).
 pub fn right_hand_side(grid: &AirGrid, fields: &AirFields<f64>) -> Vec<f64> {
     let kind = &fields.kind;
@@ -182,21 +260,36 @@ pub fn right_hand_side(grid: &AirGrid, fields: &AirFields<f64>) -> Vec<f64> {
             }
         })
         .collect();
-    if !has_dirichlet(grid, kind) {
-        remove_mean(grid, kind, &mut rhs);
-    }
+    remove_mean(grid, kind, &mut rhs);
     rhs
 }
 
-/// Subtracts the mean over the solvable cells from them (the null space of a closed grid).
+/// Subtracts from the solvable cells of each closed air region their mean over that region
+/// (the null space of A, one constant per closed region; regions reaching an open face keep
+/// their values).
 pub fn remove_mean(grid: &AirGrid, kind: &[CellKind], values: &mut [f64]) {
-    let cells: Vec<usize> = (0..values.len())
-        .filter(|&c| is_solvable(grid, kind, c))
-        .collect();
-    if !cells.is_empty() {
-        let mean = cells.iter().map(|&c| values[c]).sum::<f64>() / cells.len() as f64;
-        for &c in &cells {
-            values[c] -= mean;
+    remove_region_means(grid, kind, &Regions::of_air(grid, kind), values);
+}
+
+/// [`remove_mean`] over given regions (the GPU's static ones, say); cells outside them and
+/// cells that are not solvable keep their values.
+pub fn remove_region_means(
+    grid: &AirGrid,
+    kind: &[CellKind],
+    regions: &Regions,
+    values: &mut [f64],
+) {
+    for members in &regions.cells {
+        let cells: Vec<usize> = members
+            .iter()
+            .copied()
+            .filter(|&c| is_solvable(grid, kind, c))
+            .collect();
+        if !cells.is_empty() {
+            let mean = cells.iter().map(|&c| values[c]).sum::<f64>() / cells.len() as f64;
+            for &c in &cells {
+                values[c] -= mean;
+            }
         }
     }
 }
@@ -299,7 +392,7 @@ pub fn project(
 }
 
 /// The projection with the chosen preconditioner (the f64 twin of [`gpu::Projection`]):
-/// right-hand side, (MG-)PCG, mean removal of φ in a closed grid, gradient. Returns φ.
+/// right-hand side, (MG-)PCG, mean removal of φ per closed region, gradient. Returns φ.
 pub fn project_with(
     grid: &AirGrid,
     fields: &mut AirFields<f64>,
@@ -314,9 +407,7 @@ pub fn project_with(
     };
     let (mut phi, report) =
         multigrid::solve_pcg(&levels, &rhs, tolerance, max_iterations, preconditioner);
-    if !has_dirichlet(grid, &fields.kind) {
-        remove_mean(grid, &fields.kind, &mut phi);
-    }
+    remove_mean(grid, &fields.kind, &mut phi);
     subtract_gradient(grid, fields, &phi);
     (phi, report)
 }
