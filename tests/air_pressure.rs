@@ -525,7 +525,7 @@ fn sealed_regions_each_get_their_own_null_space() {
          one global mean: {old:?}"
     );
     assert!(
-        !(old.relative_residual <= 1e-6),
+        old.relative_residual.is_nan() || old.relative_residual > 1e-6,
         "the one-mean solve should stall: {old:?}"
     );
     assert!(cpu_report.relative_residual <= 1e-10, "{cpu_report:?}");

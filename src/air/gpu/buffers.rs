@@ -46,6 +46,9 @@ pub struct AirBuffers {
     /// The arguments of a step that runs, per slot (what `args` holds unless a skipped step
     /// zeroed it).
     slots: std::sync::Mutex<Vec<[u32; 3]>>,
+    /// Set once [`Self::args_template`] was taken (by `StepArgsPass`): a slot registered
+    /// later would be missing from the template and never run in a coupled step.
+    template_taken: std::sync::atomic::AtomicBool,
 }
 
 fn storage(ctx: &GpuContext, label: &str, bytes: u64) -> wgpu::Buffer {
@@ -120,6 +123,7 @@ impl AirBuffers {
                     .map(|c| [c[0], c[1], c[2]])
                     .collect(),
             ),
+            template_taken: std::sync::atomic::AtomicBool::new(false),
         };
         if !inlet_gpu.is_empty() {
             ctx.queue
@@ -140,6 +144,13 @@ impl AirBuffers {
         if let Some(i) = slots.iter().position(|g| *g == groups) {
             return i as u64 * args::SLOT;
         }
+        debug_assert!(
+            !self
+                .template_taken
+                .load(std::sync::atomic::Ordering::Relaxed),
+            "an air dispatch slot registered after StepArgsPass took the template: build \
+             StepArgsPass last"
+        );
         assert!(
             (slots.len() as u64) < args::SLOTS,
             "more than {} air dispatch sizes: raise air::gpu_types::args::SLOTS",
@@ -160,6 +171,8 @@ impl AirBuffers {
     /// Every slot's arguments for a step that runs, as words (the template of
     /// `air_step_args.wgsl`; take it after every pass has registered its slots).
     pub fn args_template(&self) -> Vec<u32> {
+        self.template_taken
+            .store(true, std::sync::atomic::Ordering::Relaxed);
         let slots = self.slots.lock().unwrap_or_else(|p| p.into_inner());
         let mut words = vec![0u32; (args::BYTES / args::WORD) as usize];
         for (i, g) in slots.iter().enumerate() {

@@ -67,7 +67,7 @@ pub struct Advection {
     /// encoder copy: it must do nothing when the step is skipped).
     commit: BoundKernel,
     /// Advected face velocities (x, y, z), copied back into `AirBuffers::velocity`.
-    pub new_velocity: [wgpu::Buffer; 3],
+    new_velocity: [wgpu::Buffer; 3],
     /// Slots in `AirBuffers::args`: all faces, cells, reduction partials, one group.
     face_slot: u64,
     cell_slot: u64,
