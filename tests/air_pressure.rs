@@ -417,23 +417,50 @@ fn the_f64_mgpcg_solves_manufactured_problems() {
     }
 }
 
-/// Two sealed regions (a closed 12³ box split by a solid wall at i = 5), each with an inlet
-/// cell blowing into it at a different rate: each region has its own null space and its own
-/// compatibility condition, which its rhs violates by the net inflow. One mean over all
-/// cells (the old null-space handling) leaves both inconsistent and CG stalls; removed per
-/// region, the f64 twin converges and the divergence left in every cell of a region is that
-/// region's mean, known in closed form: Σ (inlet face speeds) / (N_region Δx).
+/// Sealed air regions: each has its own null space and its own compatibility condition, which
+/// its rhs violates by the net inflow of an inlet cell inside it. Two scenes on 12³: (1) a
+/// closed box split by a solid wall at i = 5 into two sealed regions, each with an inlet of a
+/// different rate; (2) an open-topped box with a hollow solid box in it (a sealed pocket, the
+/// air under a container), an inlet in the pocket and one in the open air. One mean over all
+/// cells (scene 1) or none (scene 2: an open face elsewhere), the old handling, leaves the
+/// system inconsistent and CG stalls; removed per closed region, the f64 twin converges and
+/// the divergence left in every cell of a closed region is that region's mean, known in closed
+/// form: −Σ (inlet face speeds) / (N_region Δx) (the inflow compresses), and 0 elsewhere.
 #[test]
 fn sealed_regions_each_get_their_own_null_space() {
-    let (grid, mut f) = case(12, false, false);
-    let wall = 5usize;
+    for pocket in [false, true] {
+        sealed_regions(pocket);
+    }
+}
+
+fn sealed_regions(pocket: bool) {
+    let (grid, mut f) = case(12, pocket, false);
     for c in 0..grid.cell_count() {
-        if grid.cell_coords(c).0 == wall {
+        let (i, j, k) = grid.cell_coords(c);
+        let solid = if pocket {
+            // The shell of the box [3, 9] x [2, 8] x [3, 9] (cells).
+            let inside = |v: usize, lo: usize, hi: usize| (lo..=hi).contains(&v);
+            let on = |v: usize, lo: usize, hi: usize| v == lo || v == hi;
+            inside(i, 3, 9)
+                && inside(j, 2, 8)
+                && inside(k, 3, 9)
+                && (on(i, 3, 9) || on(j, 2, 8) || on(k, 3, 9))
+        } else {
+            i == 5
+        };
+        if solid {
             f.kind[c] = CellKind::Solid;
         }
     }
-    // Inlets: (cell, speed out of each face, faces that blow).
-    let inlets = [((2usize, 6usize, 6usize), 0.5, 6usize), ((9, 6, 6), 0.2, 1)];
+    // Inlets: (cell, speed out of each face, faces that blow); the first in closed region 0.
+    let inlets = if pocket {
+        [
+            ((6usize, 5usize, 6usize), 0.5, 6usize),
+            ((1, 10, 1), 0.2, 1),
+        ]
+    } else {
+        [((2, 6, 6), 0.5, 6), ((9, 6, 6), 0.2, 1)]
+    };
     for &((i, j, k), _, _) in &inlets {
         f.kind[grid.cell_index(i, j, k)] = CellKind::Inlet;
     }
@@ -478,7 +505,8 @@ fn sealed_regions_each_get_their_own_null_space() {
     let input = f.to_f32();
     let exact = input.to_f64();
     let regions = pressure::Regions::of_air(&grid, &exact.kind);
-    assert_eq!(regions.cells.len(), 2, "two sealed regions");
+    let closed = if pocket { 1 } else { 2 };
+    assert_eq!(regions.cells.len(), closed, "sealed regions");
     let solvable = |r: usize| {
         regions.cells[r]
             .iter()
@@ -487,16 +515,21 @@ fn sealed_regions_each_get_their_own_null_space() {
     };
     // The analytic divergence left per region (region 0 is the lower x half, with inlet 0):
     // the inflow compresses, ∇·u < 0.
-    let expected: Vec<f64> = (0..2)
+    let expected: Vec<f64> = (0..closed)
         .map(|r| -inflow[r] / (solvable(r) as f64 * grid.dx))
         .collect();
-    let region_of = |c: usize| regions.of_cell[c] as usize;
+    let expected_at = |c: usize| {
+        expected
+            .get(regions.of_cell[c] as usize)
+            .copied()
+            .unwrap_or(0.0)
+    };
     let left = |fields: &AirFields<f64>| {
         let div = pressure::divergence(&grid, fields);
         max_abs(
             (0..div.len())
                 .filter(|&c| pressure::is_solvable(&grid, &fields.kind, c))
-                .map(|c| div[c] - expected[region_of(c)]),
+                .map(|c| div[c] - expected_at(c)),
         ) * grid.dx
             / max_speed(fields)
     };
@@ -505,7 +538,8 @@ fn sealed_regions_each_get_their_own_null_space() {
     let (phi, cpu_report) =
         pressure::project_with(&grid, &mut cpu, 1e-10, 200, Preconditioner::Multigrid);
     let cpu_left = left(&cpu);
-    // The old handling, one mean over every solvable cell: the same solve stalls.
+    // The old handling (one mean over every solvable cell of a closed grid, none when an open
+    // face exists): the same solve stalls.
     let div = pressure::divergence(&grid, &exact);
     let mut global = vec![0.0; grid.cell_count()];
     let all: Vec<usize> = (0..grid.cell_count())
@@ -514,15 +548,17 @@ fn sealed_regions_each_get_their_own_null_space() {
     for &c in &all {
         global[c] = -grid.dx * grid.dx * div[c];
     }
-    let mean = all.iter().map(|&c| global[c]).sum::<f64>() / all.len() as f64;
-    for &c in &all {
-        global[c] -= mean;
+    if !pocket {
+        let mean = all.iter().map(|&c| global[c]).sum::<f64>() / all.len() as f64;
+        for &c in &all {
+            global[c] -= mean;
+        }
     }
     let levels = multigrid::hierarchy(&grid, &exact.kind);
     let (_, old) = multigrid::solve_pcg(&levels, &global, 1e-10, 200, Preconditioner::Multigrid);
     eprintln!(
-        "two sealed regions: expected div {expected:.3?}; f64 {cpu_report:?}, left {cpu_left:.2e}; \
-         one global mean: {old:?}"
+        "sealed regions (pocket {pocket}): expected div {expected:.3?}; f64 {cpu_report:?}, left {cpu_left:.2e}; \
+         old handling: {old:?}"
     );
     assert!(
         old.relative_residual.is_nan() || old.relative_residual > 1e-6,
@@ -538,7 +574,7 @@ fn sealed_regions_each_get_their_own_null_space() {
     let tol = 1e-5;
     let air = AirBuffers::new(&ctx, &grid, &params(tol, 100), &[], &input);
     let projection = Projection::new(&ctx, &air, &ProjectionOptions::default()).unwrap();
-    assert_eq!(projection.region_count(), 2);
+    assert_eq!(projection.region_count(), closed);
     let report = projection.run(&ctx).unwrap();
     let fields = air.download(&ctx).unwrap().to_f64();
     let gpu_phi: Vec<f64> = air
@@ -560,7 +596,7 @@ fn sealed_regions_each_get_their_own_null_space() {
     })) / max_speed(&cpu5);
     let gpu_left = left(&fields);
     eprintln!(
-        "two sealed regions: GPU {report:?}, CPU {cpu5_report:?}; φ err {phi_err:.2e}, u err \
+        "sealed regions (pocket {pocket}): GPU {report:?}, CPU {cpu5_report:?}; φ err {phi_err:.2e}, u err \
          {u_err:.2e}, left {gpu_left:.2e}"
     );
     assert!(
