@@ -66,8 +66,6 @@ pub struct Advection {
     /// Copies the advected velocities back into `AirBuffers::velocity` (a kernel, not an
     /// encoder copy: it must do nothing when the step is skipped).
     commit: BoundKernel,
-    /// Advected face velocities (x, y, z), copied back into `AirBuffers::velocity`.
-    new_velocity: [wgpu::Buffer; 3],
     /// Slots in `AirBuffers::args`: all faces, cells, reduction partials, one group.
     face_slot: u64,
     cell_slot: u64,
@@ -282,7 +280,6 @@ impl Advection {
             total,
             apply,
             commit,
-            new_velocity,
             face_slot: b.dispatch_slot_for(ctx, face_total as u32, AIR_WORKGROUP),
             cell_slot: b.dispatch_slot_for(ctx, n as u32, AIR_WORKGROUP),
             partial_slot: b.dispatch_slot_for(ctx, n as u32, REDUCE_WORKGROUP),
