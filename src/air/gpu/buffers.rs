@@ -33,6 +33,8 @@ pub struct AirBuffers {
     pub kind: wgpu::Buffer,
     /// `array<u32>` per cell: 1 where a rigid body is (static, from set-up), else 0.
     pub solid: wgpu::Buffer,
+    /// The same mask on the CPU (the projection labels its closed regions from it).
+    pub solid_cells: Vec<bool>,
     /// `array<vec4<f32>>` per cell: boundary velocity of liquid and inlet cells (xyz), w unused.
     pub cell_velocity: wgpu::Buffer,
     /// `array<f32>` φ = p Δτ / ρ_air per cell (the pressure solve's result).
@@ -44,6 +46,9 @@ pub struct AirBuffers {
     /// The arguments of a step that runs, per slot (what `args` holds unless a skipped step
     /// zeroed it).
     slots: std::sync::Mutex<Vec<[u32; 3]>>,
+    /// Set once [`Self::args_template`] was taken (by `StepArgsPass`): a slot registered
+    /// later would be missing from the template and never run in a coupled step.
+    template_taken: std::sync::atomic::AtomicBool,
 }
 
 fn storage(ctx: &GpuContext, label: &str, bytes: u64) -> wgpu::Buffer {
@@ -87,8 +92,10 @@ impl AirBuffers {
             "air inlets",
             (inlet_gpu.len().max(1) * std::mem::size_of::<AirInletGpu>()) as u64,
         );
+        let solid_cells: Vec<bool> = fields.kind.iter().map(|k| *k == CellKind::Solid).collect();
         let buffers = AirBuffers {
             grid: *grid,
+            solid_cells,
             grid_uniform,
             params: params_buf,
             inlets: inlets_buf,
@@ -116,17 +123,14 @@ impl AirBuffers {
                     .map(|c| [c[0], c[1], c[2]])
                     .collect(),
             ),
+            template_taken: std::sync::atomic::AtomicBool::new(false),
         };
         if !inlet_gpu.is_empty() {
             ctx.queue
                 .write_buffer(&buffers.inlets, 0, bytemuck::cast_slice(&inlet_gpu));
         }
         buffers.upload(ctx, fields);
-        let solid: Vec<u32> = fields
-            .kind
-            .iter()
-            .map(|k| (*k == CellKind::Solid) as u32)
-            .collect();
+        let solid: Vec<u32> = buffers.solid_cells.iter().map(|&s| s as u32).collect();
         ctx.queue
             .write_buffer(&buffers.solid, 0, bytemuck::cast_slice(&solid));
         buffers
@@ -140,6 +144,13 @@ impl AirBuffers {
         if let Some(i) = slots.iter().position(|g| *g == groups) {
             return i as u64 * args::SLOT;
         }
+        debug_assert!(
+            !self
+                .template_taken
+                .load(std::sync::atomic::Ordering::Relaxed),
+            "an air dispatch slot registered after StepArgsPass took the template: build \
+             StepArgsPass last"
+        );
         assert!(
             (slots.len() as u64) < args::SLOTS,
             "more than {} air dispatch sizes: raise air::gpu_types::args::SLOTS",
@@ -160,6 +171,8 @@ impl AirBuffers {
     /// Every slot's arguments for a step that runs, as words (the template of
     /// `air_step_args.wgsl`; take it after every pass has registered its slots).
     pub fn args_template(&self) -> Vec<u32> {
+        self.template_taken
+            .store(true, std::sync::atomic::Ordering::Relaxed);
         let slots = self.slots.lock().unwrap_or_else(|p| p.into_inner());
         let mut words = vec![0u32; (args::BYTES / args::WORD) as usize];
         for (i, g) in slots.iter().enumerate() {
