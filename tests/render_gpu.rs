@@ -204,6 +204,9 @@ fn boundary_outlines_land_where_the_edges_project() {
         open_top: false,
         temperature: None,
         heat_conductivity: 1.0,
+        thermal: Default::default(),
+        density: 2500.0,
+        heat_capacity: 840.0,
     }];
     let settings = RenderSettings {
         boundary_color: [1.0, 1.0, 1.0],

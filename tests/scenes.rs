@@ -357,6 +357,9 @@ fn every_enum_field_lists_its_valid_values() {
         radius: 0.01,
         temperature: None,
         heat_conductivity: 1.0,
+        thermal: Default::default(),
+        density: 2500.0,
+        heat_capacity: 840.0,
     });
     let tree = toml::Value::try_from(&base).unwrap();
     let mut strings = Vec::new();

@@ -15,34 +15,67 @@ pub enum Boundary {
         /// Leave the +y face open. Default false.
         #[serde(default)]
         open_top: bool,
-        /// Fixed wall temperature in °C (a thermostat); absent = adiabatic. Default absent.
+        /// Wall temperature in °C: held fixed (a thermostat), or the initial one with `thermal =
+        /// "dynamic"`; absent = adiabatic (fixed only). Default absent.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         temperature: Option<f32>,
         /// Wall heat conductivity in W/(m·K), used with a temperature. Default 1.0.
         #[serde(default = "default_wall_conductivity")]
         heat_conductivity: f32,
+        /// `fixed`: the temperature is held (a thermostat); `dynamic`: the solid has its own
+        /// temperature, starting at `temperature` (Eq. 3.20, 4.8). Default "fixed".
+        #[serde(default)]
+        thermal: Thermal,
+        /// Density of the solid in kg/m³ (dynamic only). Default 2500.0.
+        #[serde(default = "default_solid_density")]
+        density: f32,
+        /// Specific heat capacity of the solid in J/(kg·K) (dynamic only). Default 840.0.
+        #[serde(default = "default_solid_heat_capacity")]
+        heat_capacity: f32,
     },
     /// A solid box obstacle.
     Box {
         min: [f32; 3],
         max: [f32; 3],
-        /// Fixed wall temperature in °C (a thermostat); absent = adiabatic. Default absent.
+        /// Wall temperature in °C: held fixed (a thermostat), or the initial one with `thermal =
+        /// "dynamic"`; absent = adiabatic (fixed only). Default absent.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         temperature: Option<f32>,
         /// Wall heat conductivity in W/(m·K), used with a temperature. Default 1.0.
         #[serde(default = "default_wall_conductivity")]
         heat_conductivity: f32,
+        /// `fixed`: the temperature is held (a thermostat); `dynamic`: the solid has its own
+        /// temperature, starting at `temperature` (Eq. 3.20, 4.8). Default "fixed".
+        #[serde(default)]
+        thermal: Thermal,
+        /// Density of the solid in kg/m³ (dynamic only). Default 2500.0.
+        #[serde(default = "default_solid_density")]
+        density: f32,
+        /// Specific heat capacity of the solid in J/(kg·K) (dynamic only). Default 840.0.
+        #[serde(default = "default_solid_heat_capacity")]
+        heat_capacity: f32,
     },
     /// A solid sphere obstacle.
     Sphere {
         center: [f32; 3],
         radius: f32,
-        /// Fixed wall temperature in °C (a thermostat); absent = adiabatic. Default absent.
+        /// Wall temperature in °C: held fixed (a thermostat), or the initial one with `thermal =
+        /// "dynamic"`; absent = adiabatic (fixed only). Default absent.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         temperature: Option<f32>,
         /// Wall heat conductivity in W/(m·K), used with a temperature. Default 1.0.
         #[serde(default = "default_wall_conductivity")]
         heat_conductivity: f32,
+        /// `fixed`: the temperature is held (a thermostat); `dynamic`: the solid has its own
+        /// temperature, starting at `temperature` (Eq. 3.20, 4.8). Default "fixed".
+        #[serde(default)]
+        thermal: Thermal,
+        /// Density of the solid in kg/m³ (dynamic only). Default 2500.0.
+        #[serde(default = "default_solid_density")]
+        density: f32,
+        /// Specific heat capacity of the solid in J/(kg·K) (dynamic only). Default 840.0.
+        #[serde(default = "default_solid_heat_capacity")]
+        heat_capacity: f32,
     },
 }
 
@@ -51,6 +84,46 @@ pub(crate) const ABSOLUTE_ZERO_C: f32 = -273.15;
 
 fn default_wall_conductivity() -> f32 {
     1.0
+}
+
+/// Glass (design note §4 sketch: 2500 kg/m³, 840 J/(kg K)).
+fn default_solid_density() -> f32 {
+    2500.0
+}
+
+fn default_solid_heat_capacity() -> f32 {
+    840.0
+}
+
+/// How a boundary's temperature behaves (design note §2.3).
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Thermal {
+    /// Held at `temperature` (a thermostat), or adiabatic without one: today's walls.
+    #[default]
+    Fixed,
+    /// A solid with its own temperature T_k and heat capacity m_k C_k = ρ_s V_k C_s per
+    /// boundary particle, exchanging with the fluid, other solids and the air.
+    Dynamic,
+}
+
+/// A boundary's heat properties ([`Boundary::thermal`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoundaryThermal {
+    /// Fixed or initial temperature in °C; None = adiabatic (fixed walls only).
+    pub temperature: Option<f32>,
+    pub conductivity: f32,
+    pub mode: Thermal,
+    /// ρ_s in kg/m³ and C_s in J/(kg·K) (used when dynamic).
+    pub density: f32,
+    pub heat_capacity: f32,
+}
+
+impl BoundaryThermal {
+    /// ρ_s C_s in J/(m³ K) when the temperature is dynamic, None for fixed walls.
+    pub fn dynamic_capacity(&self) -> Option<f64> {
+        (self.mode == Thermal::Dynamic).then(|| self.density as f64 * self.heat_capacity as f64)
+    }
 }
 
 impl Boundary {
@@ -76,9 +149,66 @@ impl Boundary {
         }
     }
 
+    /// The boundary's heat properties (fixed or dynamic temperature, design note §2.3).
+    pub fn thermal(&self) -> BoundaryThermal {
+        match self {
+            Boundary::Container {
+                temperature,
+                heat_conductivity,
+                thermal,
+                density,
+                heat_capacity,
+                ..
+            }
+            | Boundary::Box {
+                temperature,
+                heat_conductivity,
+                thermal,
+                density,
+                heat_capacity,
+                ..
+            }
+            | Boundary::Sphere {
+                temperature,
+                heat_conductivity,
+                thermal,
+                density,
+                heat_capacity,
+                ..
+            } => BoundaryThermal {
+                temperature: *temperature,
+                conductivity: *heat_conductivity,
+                mode: *thermal,
+                density: *density,
+                heat_capacity: *heat_capacity,
+            },
+        }
+    }
+
+    /// True when the boundary's temperature is dynamic.
+    pub fn is_dynamic(&self) -> bool {
+        self.thermal().mode == Thermal::Dynamic
+    }
+
     /// Checks the boundary at `path` (`boundaries.0`).
     pub fn validate(&self, path: &str) -> Result<(), Invalid> {
         let (temperature, conductivity) = self.heat();
+        let th = self.thermal();
+        if th.mode == Thermal::Dynamic {
+            if temperature.is_none() {
+                return Err(Invalid::at(
+                    path,
+                    "temperature",
+                    "is required with thermal = \"dynamic\" (the initial temperature in °C)",
+                ));
+            }
+            if !positive(th.density) {
+                return Err(Invalid::at(path, "density", "must be positive"));
+            }
+            if !positive(th.heat_capacity) {
+                return Err(Invalid::at(path, "heat_capacity", "must be positive"));
+            }
+        }
         if temperature.is_some_and(|t| t < ABSOLUTE_ZERO_C) {
             return Err(Invalid::at(
                 path,

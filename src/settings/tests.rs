@@ -57,18 +57,27 @@ fn everything_set() -> Settings {
             open_top: false,
             temperature: None,
             heat_conductivity: 1.0,
+            thermal: Default::default(),
+            density: 2500.0,
+            heat_capacity: 840.0,
         },
         Boundary::Box {
             min: [0.2; 3],
             max: [0.3; 3],
             temperature: Some(40.0),
             heat_conductivity: 1.0,
+            thermal: Default::default(),
+            density: 2500.0,
+            heat_capacity: 840.0,
         },
         Boundary::Sphere {
             center: [0.7; 3],
             radius: 0.1,
             temperature: None,
             heat_conductivity: 1.0,
+            thermal: Default::default(),
+            density: 2500.0,
+            heat_capacity: 840.0,
         },
     ];
     s.camera.orbit = Some(Orbit {
@@ -333,6 +342,32 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
                 }
             },
         ),
+        (
+            "boundaries.1.temperature",
+            "is required with thermal = \"dynamic\" (the initial temperature in °C)",
+            |s| {
+                if let Boundary::Box {
+                    thermal,
+                    temperature,
+                    ..
+                } = &mut s.boundaries[1]
+                {
+                    *thermal = crate::settings::Thermal::Dynamic;
+                    *temperature = None;
+                }
+            },
+        ),
+        ("boundaries.1.heat_capacity", "must be positive", |s| {
+            if let Boundary::Box {
+                thermal,
+                heat_capacity,
+                ..
+            } = &mut s.boundaries[1]
+            {
+                *thermal = crate::settings::Thermal::Dynamic;
+                *heat_capacity = -1.0;
+            }
+        }),
         ("boundaries.1.heat_conductivity", "must not be negative", |s| {
             if let Boundary::Box {
                 heat_conductivity, ..
@@ -737,4 +772,28 @@ fn video_settings_are_checked_and_spelled_as_documented() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("output.video.codec"), "{e}");
+}
+
+#[test]
+fn a_dynamic_boundary_reads_and_round_trips() {
+    let text = "kind = \"box\"\nmin = [0, 0, 0]\nmax = [1, 1, 1]\ntemperature = 80.0\n\
+                thermal = \"dynamic\"\ndensity = 7800.0\nheat_capacity = 450.0\n";
+    let b: Boundary = toml::from_str(text).unwrap();
+    let th = b.thermal();
+    assert_eq!(th.mode, crate::settings::Thermal::Dynamic);
+    assert_eq!((th.temperature, th.density, th.heat_capacity), (Some(80.0), 7800.0, 450.0));
+    assert_eq!(th.dynamic_capacity(), Some(7800.0 * 450.0));
+    let again: Boundary = toml::from_str(&toml::to_string(&b).unwrap()).unwrap();
+    assert_eq!(again, b);
+    // Without the keys: a fixed wall, as before.
+    let fixed: Boundary = toml::from_str("kind = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n").unwrap();
+    assert!(!fixed.is_dynamic());
+    assert_eq!(fixed.thermal().dynamic_capacity(), None);
+    assert!(toml::from_str::<Boundary>(&format!("{text}thermal2 = 1\n")).is_err());
+    let mut light = b.clone();
+    if let Boundary::Box { density, .. } = &mut light {
+        *density = 0.0;
+    }
+    let e = light.validate("boundaries.3").unwrap_err();
+    assert_eq!((e.path.as_str(), e.message.as_str()), ("boundaries.3.density", "must be positive"));
 }

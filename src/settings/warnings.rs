@@ -276,6 +276,9 @@ mod tests {
             open_top: true,
             temperature: None,
             heat_conductivity: 1.0,
+            thermal: Default::default(),
+            density: 2500.0,
+            heat_capacity: 840.0,
         }
     }
 
@@ -341,6 +344,9 @@ mod tests {
             radius: 0.5,
             temperature: None,
             heat_conductivity: 1.0,
+            thermal: Default::default(),
+            density: 2500.0,
+            heat_capacity: 840.0,
         });
         assert_eq!(fields(&s), ["fluids.0.shape"]);
         assert!(s.warnings()[0]
@@ -351,6 +357,9 @@ mod tests {
             max: [0.3, 0.1, 0.1],
             temperature: None,
             heat_conductivity: 1.0,
+            thermal: Default::default(),
+            density: 2500.0,
+            heat_capacity: 840.0,
         };
         assert!(s.warnings()[0]
             .message
@@ -361,6 +370,9 @@ mod tests {
             max: [0.3, 0.1, 0.1],
             temperature: None,
             heat_conductivity: 1.0,
+            thermal: Default::default(),
+            density: 2500.0,
+            heat_capacity: 840.0,
         };
         assert_eq!(fields(&s), Vec::<String>::new());
     }
