@@ -32,6 +32,9 @@
 @group(0) @binding(16) var<storage, read> boundary_volume: array<f32>;
 // The live particle count (first word of ParticleBuffers::live): the bound of this pass.
 @group(0) @binding(17) var<storage, read> live: array<u32>;
+// (m_k C_k, air-facing) per boundary particle, capacity 0 for fixed walls; read only when
+// some solid's temperature is dynamic (params.rigid_stable_dt > 0).
+@group(0) @binding(18) var<storage, read> boundary_rigid: array<vec2<f32>>;
 
 //!include common/sph_grid.wgsl
 //!include common/sph_boundary_grid.wgsl
@@ -104,14 +107,21 @@ fn forces(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
                 if mi.adhesion != 0.0 {
                     a -= (mi.adhesion * mi.rest_density * vb * w_adhesion(r, h) / r) * xib;
                 }
-                // Heat exchange with a wall at a fixed temperature (Eq. 3.20).
+                // Heat exchange with a wall at a fixed temperature, or with a dynamic solid at
+                // its start-of-step T_k (Eq. 3.20; sph_rigid_rates.wgsl evaluates the same
+                // pair flow with the opposite sign, so the pair is exactly antisymmetric).
                 var th = vec2<f32>(0.0);
                 if params.boundary_conducts != 0u {
                     th = boundary_thermal[b];
                 }
                 if th.y > 0.0 {
                     let lap = vol_i * vb * grad_spiky_norm(r, h) / r;
-                    flux_t += 2.0 * harmonic(mi.heat_conductivity, th.y) * (th.x - ti) * lap;
+                    var flow = 2.0 * harmonic(mi.heat_conductivity, th.y) * (th.x - ti) * lap;
+                    if params.rigid_stable_dt > 0.0 && boundary_rigid[b].x > 0.0 {
+                        // The stability clamp of setup::rigid_stable_dt (1 while dt <= tau).
+                        flow = flow * min(1.0, params.rigid_stable_dt / state.dt);
+                    }
+                    flux_t += flow;
                 }
             }
         }

@@ -112,4 +112,11 @@ fn time_step() {
     set_args(ARGS_ONE, 1u, 1u);
     set_args(ARGS_PREDICT, particles.x, particles.y);
     set_args(ARGS_ACCEL, particles.x, particles.y);
+    // The dynamic solids' heat passes (sph_rigid_rates, sph_rigid_commit): one thread per
+    // boundary particle, none without a dynamic solid.
+    var rigid = vec2<u32>(0u, 0u);
+    if params.rigid_stable_dt > 0.0 {
+        rigid = particle_groups(params.boundary_count);
+    }
+    set_args(ARGS_RIGID, rigid.x, rigid.y);
 }

@@ -325,7 +325,7 @@ fn gpu_structs_match_wgsl() {
             central_softening,
             dye_value,
             body_flags,
-            _pad_body,
+            rigid_stable_dt,
             materials
         ]
     );

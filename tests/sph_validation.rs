@@ -808,3 +808,261 @@ fn the_time_step_follows_eq_2_13_where_each_cfl_limit_binds() {
         );
     }
 }
+
+/// A resting fluid block on dynamic solid slabs (design note §2.3): fluid 20 °C, slab `a`
+/// (dynamic, 60 °C) below it, slab `b` (dynamic, 0 °C, other κ and C) beside `a`, and an
+/// optional thermostat `c` at 80 °C beside `b`. Every pair kind of Eq. 3.20 meets: fluid ↔
+/// dynamic, dynamic ↔ dynamic across boundaries, dynamic ↔ fixed.
+fn rigid_scene(thermostat: bool, fixed_dt: f32) -> String {
+    let c = if thermostat {
+        "[[boundaries]]\nkind = \"box\"\nmin = [0.1, -0.03, 0.0]\nmax = [0.14, 0.0, 0.04]\ntemperature = 80.0\nheat_conductivity = 800.0\n"
+    } else {
+        ""
+    };
+    format!(
+        r#"
+[simulation]
+particle_spacing = 0.01
+gravity = [0, 0, 0]
+time_step = {{ max = {fixed_dt}, min = {fixed_dt} }}
+[[materials]]
+name = "water"
+surface_tension = 0.0
+heat_conductivity = 1000.0
+heat_capacity = 1000.0
+[[fluids]]
+shape = {{ kind = "box", min = [0, 0, 0], max = [0.04, 0.04, 0.04] }}
+temperature = {{ kind = "constant", value = 20.0 }}
+[[boundaries]]
+kind = "box"
+min = [0.0, -0.03, 0.0]
+max = [0.06, 0.0, 0.04]
+thermal = "dynamic"
+temperature = 60.0
+heat_conductivity = 1000.0
+density = 1000.0
+heat_capacity = 2000.0
+[[boundaries]]
+kind = "box"
+min = [0.06, -0.03, 0.0]
+max = [0.1, 0.0, 0.04]
+thermal = "dynamic"
+temperature = 0.0
+heat_conductivity = 500.0
+density = 2000.0
+heat_capacity = 500.0
+{c}"#
+    )
+}
+
+/// Σ m C T [J] of the fluid (m = w ρ0 v, one material) and of the dynamic solids (m_k C_k T_k).
+fn fluid_and_rigid_heat(setup: &SolverSetup, snap: &Snapshot, rigid_t: &[f32]) -> (f64, f64) {
+    let m = &setup.params.materials[0];
+    let v = setup.params.rest_volume();
+    let fluid = snap
+        .position
+        .iter()
+        .zip(&snap.temperature)
+        .map(|(p, &t)| p.w as f64 * m.rest_density * v * m.heat_capacity * t as f64)
+        .sum();
+    let rigid = setup
+        .boundary
+        .rigid
+        .iter()
+        .zip(rigid_t)
+        .map(|(r, &t)| r[0] as f64 * t as f64)
+        .sum();
+    (fluid, rigid)
+}
+
+#[test]
+fn dynamic_solid_rates_match_the_cpu_twin_and_repeat_bit_for_bit() {
+    use sphlux::sim::reference::CpuSolver;
+    let dt = 0.002f32;
+    let setup = setup(&rigid_scene(true, dt));
+    assert!(setup.boundary.has_dynamic());
+    let ctx = gpu();
+    let run = || {
+        let mut gpu = GpuSolver::new(&ctx, &setup).unwrap();
+        gpu.advance_to(&ctx, dt).unwrap();
+        (
+            gpu.boundary_temperatures(&ctx).unwrap(),
+            gpu.snapshot(&ctx).unwrap(),
+        )
+    };
+    let (t_gpu, snap) = run();
+    let (again, _) = run();
+    assert!(
+        t_gpu
+            .iter()
+            .zip(&again)
+            .all(|(a, b)| a.to_bits() == b.to_bits()),
+        "two GPU runs differ"
+    );
+    let t0: Vec<f64> = setup.boundary.thermal.iter().map(|t| t[0] as f64).collect();
+    let mut cpu = CpuSolver::new(&setup);
+    let stats = cpu.step(dt as f64);
+    assert!((stats.dt - dt as f64).abs() < 1e-9);
+    // dT_k over the step, GPU against CPU, relative to the largest change.
+    let mut worst = 0.0f64;
+    let mut largest = 0.0f64;
+    let mut moved = 0;
+    for k in 0..t0.len() {
+        let d_cpu = cpu.boundary_thermal[k][0] - t0[k];
+        let d_gpu = t_gpu[k] as f64 - t0[k];
+        largest = largest.max(d_cpu.abs());
+        worst = worst.max((d_gpu - d_cpu).abs());
+        if setup.boundary.rigid[k][0] == 0.0 {
+            assert_eq!(t_gpu[k] as f64, t0[k], "a thermostat particle changed");
+        } else if d_cpu.abs() > 1e-3 {
+            moved += 1;
+        }
+    }
+    // The fluid's side of the same pairs.
+    let mut worst_fluid = 0.0f64;
+    for (p, &t) in snap.position.iter().zip(&snap.temperature) {
+        let i = (0..cpu.state.x.len())
+            .min_by(|&a, &b| {
+                let da = (cpu.state.x[a] - p.truncate().as_dvec3()).length();
+                let db = (cpu.state.x[b] - p.truncate().as_dvec3()).length();
+                da.total_cmp(&db)
+            })
+            .unwrap();
+        worst_fluid = worst_fluid.max((t as f64 - cpu.state.t[i]).abs());
+    }
+    eprintln!(
+        "dynamic solids, one step: {moved} particles changed by > 1 mK, largest |dT| {largest:.3} K, \
+         GPU − CPU max {worst:.2e} K ({:.1e} rel); fluid T max |GPU − CPU| {worst_fluid:.2e} K",
+        worst / largest
+    );
+    assert!(moved > 50, "only {moved} solid particles changed");
+    assert!(worst / largest < 1e-3, "GPU − CPU {worst} of {largest}");
+    assert!(worst_fluid < 1e-3 * 40.0, "fluid GPU − CPU {worst_fluid}");
+}
+
+#[test]
+fn h1_heat_of_fluid_and_dynamic_solids_is_conserved_over_1000_steps() {
+    use sphlux::sim::reference::CpuSolver;
+    let dt = 0.002f32;
+    let setup = setup(&rigid_scene(false, dt));
+    // CPU twin (f64): 100 steps.
+    let mut cpu = CpuSolver::new(&setup);
+    let q_cpu0 = cpu.total_heat();
+    for _ in 0..100 {
+        cpu.step(dt as f64);
+    }
+    let drift_cpu = (cpu.total_heat() - q_cpu0).abs() / q_cpu0;
+    // GPU: 1000 steps.
+    let ctx = gpu();
+    let mut gpu = GpuSolver::new(&ctx, &setup).unwrap();
+    let (f0, r0) = fluid_and_rigid_heat(
+        &setup,
+        &gpu.snapshot(&ctx).unwrap(),
+        &gpu.boundary_temperatures(&ctx).unwrap(),
+    );
+    let stats = gpu.advance_to(&ctx, 1000.0 * dt).unwrap();
+    let snap = gpu.snapshot(&ctx).unwrap();
+    let (f1, r1) = fluid_and_rigid_heat(&setup, &snap, &gpu.boundary_temperatures(&ctx).unwrap());
+    let drift = ((f1 + r1) - (f0 + r0)).abs() / (f0 + r0);
+    let mean_fluid =
+        snap.temperature.iter().map(|&t| t as f64).sum::<f64>() / snap.temperature.len() as f64;
+    eprintln!(
+        "H1 (fluid + dynamic solids): {} GPU steps, fluid mean {mean_fluid:.2} °C, heat moved {:.1} J \
+         of {:.1} J; drift {drift:.1e} (GPU f32), {drift_cpu:.1e} after 100 CPU steps (f64)",
+        stats.steps,
+        f1 - f0,
+        f0 + r0
+    );
+    assert!(stats.steps >= 1000);
+    assert!(mean_fluid > 25.0, "the fluid barely warmed: {mean_fluid}");
+    assert!(drift < 1e-5, "Σ m C T drifts by {drift}");
+    assert!(drift_cpu < 1e-12, "CPU Σ m C T drifts by {drift_cpu}");
+}
+
+#[test]
+fn h6_a_dynamic_slab_warms_the_fluid_like_two_semi_infinite_bodies() {
+    // The heated-wall test with a dynamic solid slab instead of the thermostat: fluid
+    // (κ ρ C = 1e9) at 20 °C on a slab (κ = 1000, ρ = 1000, C = 4000: e_s = 2 e_f) at 60 °C.
+    // Two semi-infinite bodies in contact: Q/A = 2 ΔT e_f e_s / (e_f + e_s) √(t/π). The slab is
+    // 10 layers (10 cm) thick, ~9 diffusion lengths √(κ t / ρC) = 1.1 cm at t = 0.5 s, and the
+    // fluid 20 cm tall (√(D t) = 2.2 cm), so both stay semi-infinite over the test.
+    let (kappa, c, rho) = (1000.0f64, 1000.0f64, 1000.0f64);
+    let (kappa_s, c_s, rho_s) = (1000.0f64, 4000.0f64, 1000.0f64);
+    let text = format!(
+        r#"
+[simulation]
+particle_spacing = 0.01
+gravity = [0, 0, 0]
+[[materials]]
+name = "water"
+surface_tension = 0.0
+heat_conductivity = {kappa}
+heat_capacity = {c}
+[[fluids]]
+shape = {{ kind = "box", min = [0, 0, 0], max = [0.1, 0.2, 0.1] }}
+temperature = {{ kind = "constant", value = 20.0 }}
+[[boundaries]]
+kind = "box"
+min = [-0.05, -0.1, -0.05]
+max = [0.15, 0.0, 0.15]
+thermal = "dynamic"
+temperature = 60.0
+heat_conductivity = {kappa_s}
+density = {rho_s}
+heat_capacity = {c_s}
+"#
+    );
+    let ctx = gpu();
+    let setup = setup(&text);
+    let mut solver = GpuSolver::new(&ctx, &setup).unwrap();
+    let t = 0.5f64;
+    solver.advance_to(&ctx, t as f32).unwrap();
+    let snap = solver.snapshot(&ctx).unwrap();
+    let rigid_t = solver.boundary_temperatures(&ctx).unwrap();
+    let v = setup.params.rest_volume();
+    let q: f64 = snap
+        .temperature
+        .iter()
+        .zip(&snap.position)
+        .map(|(&temp, p)| p.w as f64 * v * rho * c * (temp as f64 - 20.0))
+        .sum();
+    let lost: f64 = setup
+        .boundary
+        .rigid
+        .iter()
+        .zip(&rigid_t)
+        .map(|(r, &temp)| r[0] as f64 * (60.0 - temp as f64))
+        .sum();
+    let (e_f, e_s) = ((kappa * rho * c).sqrt(), (kappa_s * rho_s * c_s).sqrt());
+    let area = 0.1 * 0.1;
+    let exact = 2.0 * 40.0 * e_f * e_s / (e_f + e_s) * (t / std::f64::consts::PI).sqrt() * area;
+    // The slab's top layer under the fluid: near the contact temperature
+    // (e_f T_f + e_s T_s) / (e_f + e_s) = 46.7 °C, the bottom layer still at 60 °C.
+    let layer_mean = |y: f32| {
+        let (mut s, mut n) = (0.0, 0);
+        for (p, &temp) in setup.boundary.position.iter().zip(&rigid_t) {
+            if (p.y - y).abs() < 1e-3 && (0.02..0.08).contains(&p.x) && (0.02..0.08).contains(&p.z)
+            {
+                s += temp as f64;
+                n += 1;
+            }
+        }
+        s / n as f64
+    };
+    let (top, bottom) = (layer_mean(-0.005), layer_mean(-0.095));
+    eprintln!(
+        "H6 dynamic slab: fluid took up {q:.1} J, slab lost {lost:.1} J, analytic {exact:.1} J \
+         ({:+.1} %); slab top layer {top:.2} °C (contact 46.67), bottom {bottom:.3} °C",
+        100.0 * (q / exact - 1.0)
+    );
+    assert!(
+        (q / exact - 1.0).abs() < 0.25,
+        "heat taken up {q} vs {exact}"
+    );
+    assert!(
+        (lost - q).abs() < 1e-4 * q,
+        "slab lost {lost}, fluid gained {q}"
+    );
+    assert!(top > 40.0 && top < 55.0, "slab top {top}");
+    assert!(bottom > 59.9, "the slab's far side warmed: {bottom}");
+}

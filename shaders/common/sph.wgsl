@@ -88,7 +88,9 @@ struct SimParams {
     central_softening: f32,
     dye_value: f32,
     body_flags: u32,
-    _pad_body: u32,
+    // tau of setup::rigid_stable_dt: pair flows of dynamic solid particles are scaled by
+    // min(1, tau / dt); 0 when no boundary's temperature is dynamic.
+    rigid_stable_dt: f32,
     materials: array<Material, MAX_MATERIALS>,
 }
 

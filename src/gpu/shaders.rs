@@ -107,6 +107,14 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/sph_forces.wgsl"),
     ),
     (
+        "sph_rigid_rates.wgsl",
+        include_str!("../../shaders/sph_rigid_rates.wgsl"),
+    ),
+    (
+        "sph_rigid_commit.wgsl",
+        include_str!("../../shaders/sph_rigid_commit.wgsl"),
+    ),
+    (
         "sph_pcisph_predict.wgsl",
         include_str!("../../shaders/sph_pcisph_predict.wgsl"),
     ),

@@ -781,12 +781,16 @@ fn a_dynamic_boundary_reads_and_round_trips() {
     let b: Boundary = toml::from_str(text).unwrap();
     let th = b.thermal();
     assert_eq!(th.mode, crate::settings::Thermal::Dynamic);
-    assert_eq!((th.temperature, th.density, th.heat_capacity), (Some(80.0), 7800.0, 450.0));
+    assert_eq!(
+        (th.temperature, th.density, th.heat_capacity),
+        (Some(80.0), 7800.0, 450.0)
+    );
     assert_eq!(th.dynamic_capacity(), Some(7800.0 * 450.0));
     let again: Boundary = toml::from_str(&toml::to_string(&b).unwrap()).unwrap();
     assert_eq!(again, b);
     // Without the keys: a fixed wall, as before.
-    let fixed: Boundary = toml::from_str("kind = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n").unwrap();
+    let fixed: Boundary =
+        toml::from_str("kind = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n").unwrap();
     assert!(!fixed.is_dynamic());
     assert_eq!(fixed.thermal().dynamic_capacity(), None);
     assert!(toml::from_str::<Boundary>(&format!("{text}thermal2 = 1\n")).is_err());
@@ -795,5 +799,8 @@ fn a_dynamic_boundary_reads_and_round_trips() {
         *density = 0.0;
     }
     let e = light.validate("boundaries.3").unwrap_err();
-    assert_eq!((e.path.as_str(), e.message.as_str()), ("boundaries.3.density", "must be positive"));
+    assert_eq!(
+        (e.path.as_str(), e.message.as_str()),
+        ("boundaries.3.density", "must be positive")
+    );
 }

@@ -61,14 +61,28 @@ pub fn estimate_boundary_count(boundaries: &[Boundary], spacing: f64, h: f64) ->
             }
             Boundary::Box { min, max, .. } => {
                 let n = (axis(*min, *max) + 1e-3).floor();
-                let core = (n - 2.0 * layers - 2.0).max(DVec3::ZERO);
+                // A dynamic solid is filled (see `setup::sample_boundaries`).
+                let core = if b.is_dynamic() {
+                    DVec3::ZERO
+                } else {
+                    (n - 2.0 * layers - 2.0).max(DVec3::ZERO)
+                };
                 product(count(n)).saturating_sub(product(count(core)))
             }
-            Boundary::Sphere { radius, .. } => (0..layers as usize)
+            Boundary::Sphere { radius, .. } => (0..sphere_layers(b, *radius as f64, s, layers))
                 .map(|l| *radius as f64 - (l as f64 + 0.5) * s)
                 .take_while(|r| *r > 0.0)
                 .map(|r| (4.0 * PI * r * r / (s * s)).round().max(1.0) as u64)
                 .sum(),
         })
         .fold(0u64, u64::saturating_add)
+}
+
+/// Shells of a sampled sphere: ⌈h/s⌉, or all down to the centre for a dynamic solid.
+fn sphere_layers(b: &Boundary, radius: f64, s: f64, layers: f64) -> usize {
+    if b.is_dynamic() {
+        (radius / s).ceil().max(1.0) as usize
+    } else {
+        layers as usize
+    }
 }

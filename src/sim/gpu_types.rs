@@ -21,7 +21,10 @@ pub mod args {
     pub const ONE: u64 = 36;
     pub const PREDICT: u64 = 48;
     pub const ACCEL: u64 = 60;
-    pub const BYTES: u64 = 72;
+    /// One thread per boundary particle when some solid's temperature is dynamic (design
+    /// note §2.3), else none.
+    pub const RIGID: u64 = 72;
+    pub const BYTES: u64 = 84;
     /// `u32` words of the arguments (WGSL indexes them as words).
     pub const WORDS: u32 = (BYTES / WORD) as u32;
     /// Bytes per argument word.
@@ -90,6 +93,7 @@ pub const WGSL_CONSTANTS: &[Constant] = &[
     Constant::u32("ARGS_CELLS", (args::CELLS / args::WORD) as u32),
     Constant::u32("ARGS_SCAN", (args::SCAN / args::WORD) as u32),
     Constant::u32("ARGS_ONE", (args::ONE / args::WORD) as u32),
+    Constant::u32("ARGS_RIGID", (args::RIGID / args::WORD) as u32),
     Constant::u32("ARGS_PREDICT", (args::PREDICT / args::WORD) as u32),
     Constant::u32("ARGS_ACCEL", (args::ACCEL / args::WORD) as u32),
     Constant::u32("ARGS_WORDS", args::WORDS),
@@ -162,7 +166,9 @@ pub struct SimParams {
     pub dye_value: f32,
     /// `body_flags` bits ([`body`]): which body forces and the dye inlet are on.
     pub body_flags: u32,
-    pub _pad_body: u32,
+    /// τ of `setup::rigid_stable_dt` [s]: pair flows of dynamic solid particles are scaled by
+    /// min(1, τ/Δτ); 0 when no boundary's temperature is dynamic.
+    pub rigid_stable_dt: f32,
     pub materials: [MaterialGpu; MAX_MATERIALS],
 }
 

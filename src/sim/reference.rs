@@ -71,8 +71,14 @@ pub struct CpuSolver {
     pub params: SolverParams,
     pub boundary_x: Vec<DVec3>,
     pub boundary_v: Vec<f64>,
-    /// (wall temperature, conductivity); conductivity 0 = adiabatic.
+    /// (wall temperature, conductivity); conductivity 0 = adiabatic. The temperature of a
+    /// dynamic solid's particle changes (design note §2.3).
     pub boundary_thermal: Vec<[f64; 2]>,
+    /// m_k C_k [J/K] per boundary particle: 0 for fixed walls (thermostats, adiabatic), empty
+    /// when no boundary is dynamic.
+    pub boundary_capacity: Vec<f64>,
+    /// The stability bound τ of `setup::rigid_stable_dt` (0: no dynamic solid).
+    pub rigid_stable_dt: f64,
     boundary_grid: Grid,
     pub state: CpuState,
     /// PCISPH scaling δ·Δt² (Δt-independent), per material.
@@ -120,6 +126,8 @@ impl CpuSolver {
                 .iter()
                 .map(|t| [t[0] as f64, t[1] as f64])
                 .collect(),
+            boundary_capacity: setup.boundary.rigid.iter().map(|r| r[0] as f64).collect(),
+            rigid_stable_dt: setup.boundary.rigid_stable_dt,
             boundary_grid: Grid::build(&setup.boundary.position, p.h),
             state,
             delta_dt2,
@@ -223,6 +231,18 @@ impl CpuSolver {
         let mut dc = vec![0.0; n];
         let mut dtemp = vec![0.0; n];
         let mut a_np = vec![DVec3::ZERO; n];
+        // Heat gained by each dynamic solid particle [W] (Eq. 3.20, design note §2.3): the
+        // negative of the fluid's wall term pair by pair, then the solid ↔ solid term below.
+        let capacity = &self.boundary_capacity;
+        let dynamic = |b: usize| capacity.get(b).is_some_and(|&c| c > 0.0);
+        // The stability clamp of `setup::rigid_stable_dt` on every pair flow of a dynamic
+        // particle (1 while Δτ ≤ τ).
+        let clamp = if self.rigid_stable_dt > 0.0 {
+            (self.rigid_stable_dt / dt).min(1.0)
+        } else {
+            1.0
+        };
+        let mut rigid_gain = vec![0.0; capacity.len()];
         for i in 0..n {
             let mi = mat(i);
             let (xi, vi, rho_i) = (st.x[i], st.v[i], st.density[i]);
@@ -283,11 +303,18 @@ impl CpuSolver {
                     a += k_visc * mi.viscosity * vb * vx / (r * r + 0.01 * h * h) * grad;
                 }
                 a -= mi.adhesion * mi.rest_density * vb * w_adhesion(r, h) * xib / r;
-                // Heat exchange with a wall at a fixed temperature (Eq. 3.20).
+                // Heat exchange with a wall at a fixed temperature, or with a dynamic solid
+                // from its start-of-step temperature (Eq. 3.20).
                 let [t_b, kappa_b] = self.boundary_thermal[b];
                 if kappa_b > 0.0 {
                     let lap = st.volume[i] * vb * grad_spiky_norm(r, h) / r;
-                    flux_t += 2.0 * harmonic(mi.heat_conductivity, kappa_b) * (t_b - st.t[i]) * lap;
+                    let mut flow =
+                        2.0 * harmonic(mi.heat_conductivity, kappa_b) * (t_b - st.t[i]) * lap;
+                    if dynamic(b) {
+                        flow *= clamp;
+                        rigid_gain[b] -= flow;
+                    }
+                    flux_t += flow;
                 }
             });
             a_np[i] = a;
@@ -296,6 +323,31 @@ impl CpuSolver {
             dtemp[i] = flux_t / (mass_i * mi.heat_capacity);
             st.jd[i] = jd_scale * jd;
         }
+
+        // Solid ↔ solid (Eq. 3.20 over the static boundary grid, harmonic mean of the
+        // conductivities, also between particles of different boundaries; a fixed partner
+        // is a reservoir).
+        for b in (0..capacity.len()).filter(|&b| dynamic(b)) {
+            let [t_b, kappa_b] = self.boundary_thermal[b];
+            let xb = self.boundary_x[b];
+            let pb = xb.as_vec3();
+            let vb = self.boundary_v[b];
+            self.boundary_grid.for_neighbours(pb, |l| {
+                let xbl = xb - self.boundary_x[l];
+                let r = xbl.length();
+                let [t_l, kappa_l] = self.boundary_thermal[l];
+                if l == b || r >= h || r <= 0.0 || kappa_l <= 0.0 {
+                    return;
+                }
+                let lap = vb * self.boundary_v[l] * grad_spiky_norm(r, h) / r;
+                rigid_gain[b] += clamp * 2.0 * harmonic(kappa_b, kappa_l) * (t_l - t_b) * lap;
+            });
+        }
+        let rigid_rate: Vec<f64> = rigid_gain
+            .iter()
+            .zip(capacity)
+            .map(|(&q, &c)| if c > 0.0 { q / c } else { 0.0 })
+            .collect();
 
         // 4. PCISPH from zero pressure (Solenthaler & Pajarola 2009). (A warm start from the
         // last step's pressures was tried: it halved the mean compression of a resting tank
@@ -402,9 +454,34 @@ impl CpuSolver {
             st.c[i] = p.body.dye(x, st.c[i] + dt * dc[i]);
             st.t[i] += dt * dtemp[i];
         }
+        // Explicit Euler of the dynamic solids (design note §2.3), after both sides read the
+        // start-of-step temperatures.
+        for (th, &rate) in self.boundary_thermal.iter_mut().zip(&rigid_rate) {
+            th[0] += dt * rate;
+        }
         st.a_max = a_max;
         st.time += dt;
         stats
+    }
+
+    /// Σ m C T [J relative to 0 °C] over the fluid (m = w ρ0 v) and the dynamic solid
+    /// particles (H1 of the design note).
+    pub fn total_heat(&self) -> f64 {
+        let p = &self.params;
+        let st = &self.state;
+        let fluid: f64 = (0..st.x.len())
+            .map(|i| {
+                let m = &p.materials[st.material[i] as usize];
+                st.w[i] * m.rest_density * p.rest_volume() * m.heat_capacity * st.t[i]
+            })
+            .sum();
+        let rigid: f64 = self
+            .boundary_capacity
+            .iter()
+            .zip(&self.boundary_thermal)
+            .map(|(&c, th)| c * th[0])
+            .sum();
+        fluid + rigid
     }
 
     /// Number density n_i = Σ_j v_j W_ij + Σ_b V_b W_ib; V_i = v_i / n_i; ρ_i = ρ0 n_i.

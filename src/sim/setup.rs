@@ -266,8 +266,88 @@ pub fn rest_volume(spacing: f64, h: f64) -> f64 {
 pub struct BoundaryParticles {
     pub position: Vec<Vec3>,
     pub volume: Vec<f32>,
-    /// (wall temperature, conductivity) per particle; conductivity 0 = adiabatic.
+    /// (wall temperature, conductivity) per particle; conductivity 0 = adiabatic. For a
+    /// dynamic solid (design note §2.3) the temperature is the initial one.
     pub thermal: Vec<[f32; 2]>,
+    /// Per particle (m_k C_k = ρ_s V_k C_s in J/K, air-facing 1/0) of dynamic solids; empty
+    /// when no boundary is dynamic, capacity 0 for fixed walls (thermostats and adiabatic).
+    pub rigid: Vec<[f32; 2]>,
+    /// The explicit-Euler bound τ of the dynamic solids' heat exchange (Eq. 3.20, see
+    /// [`rigid_stable_dt`]); 0 when no boundary is dynamic.
+    pub rigid_stable_dt: f64,
+}
+
+impl BoundaryParticles {
+    /// True when some boundary has a dynamic temperature.
+    pub fn has_dynamic(&self) -> bool {
+        self.rigid.iter().any(|r| r[0] > 0.0)
+    }
+}
+
+/// Σ_j |∇W_j| / r_j over the rest lattice within h (the Laplacian weight of Eq. 3.20 summed
+/// over a full neighbourhood).
+fn lattice_laplacian_weight(spacing: f64, h: f64) -> f64 {
+    let n = (h / spacing).ceil() as i64;
+    let mut sum = 0.0;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let r = ((i * i + j * j + k * k) as f64).sqrt() * spacing;
+                if r > 0.0 && r < h {
+                    sum += super::kernels::grad_spiky_norm(r, h) / r;
+                }
+            }
+        }
+    }
+    sum
+}
+
+/// The time step up to which explicit Euler of a dynamic solid's temperature is stable with
+/// margin: τ = ½ ρ_s C_s / (2 κ̄ v L), with κ̄ the harmonic mean of its conductivity and the
+/// largest conductivity anywhere (fluid or boundary), v the rest volume (Akinci volumes are
+/// capped at it) and L = Σ |∇W|/r over a full rest-lattice neighbourhood: then Δτ Σ_j G_kj /
+/// (m_k C_k) ≤ ½ for every particle. Steps longer than τ scale every pair flow of a dynamic
+/// particle by τ/Δτ (both sides alike, so heat stays conserved): a stability clamp that only
+/// binds for tiny ρ_s C_s or huge κ (glass next to water: τ ≈ 80 s at s = 1 cm). The minimum
+/// over the dynamic boundaries; 0 when there is none.
+pub fn rigid_stable_dt(settings: &Settings, spacing: f64, h: f64) -> f64 {
+    let kappa_max = settings
+        .materials
+        .iter()
+        .map(|m| m.heat_conductivity as f64)
+        .chain(
+            settings
+                .boundaries
+                .iter()
+                .map(|b| b.thermal().conductivity as f64),
+        )
+        .fold(0.0, f64::max);
+    let l = lattice_laplacian_weight(spacing, h);
+    let v = rest_volume(spacing, h);
+    settings
+        .boundaries
+        .iter()
+        .filter_map(|b| {
+            let th = b.thermal();
+            let rho_c = th.dynamic_capacity()?;
+            let k = harmonic(th.conductivity as f64, kappa_max);
+            Some(if k > 0.0 {
+                0.5 * rho_c / (2.0 * k * v * l)
+            } else {
+                f64::INFINITY
+            })
+        })
+        .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.min(t))))
+        .map_or(0.0, |t| t.min(f32::MAX as f64))
+}
+
+/// 2ab / (a + b), 0 when both are 0.
+fn harmonic(a: f64, b: f64) -> f64 {
+    if a + b > 0.0 {
+        2.0 * a * b / (a + b)
+    } else {
+        0.0
+    }
 }
 
 /// Everything a solver starts from.
@@ -284,12 +364,29 @@ fn boundary_layers(spacing: f64, h: f64) -> usize {
     (h / spacing).ceil().max(1.0) as usize
 }
 
-/// Samples boundary particles on lattices just outside each wall / inside each solid.
+/// Samples boundary particles on lattices just outside each wall / inside each solid. A solid
+/// with a dynamic temperature (design note §2.3) is filled (a box's whole lattice, a sphere's
+/// shells down to the centre), so that it holds the heat of its whole volume; a container's
+/// walls stay ⌈h/s⌉ layers thick.
 pub fn sample_boundaries(boundaries: &[Boundary], spacing: f64, h: f64) -> Vec<Vec3> {
+    sample_boundaries_marked(boundaries, spacing, h)
+        .into_iter()
+        .map(|(p, _)| p)
+        .collect()
+}
+
+/// [`sample_boundaries`] with, per particle, whether it lies in the outer ⌈h/s⌉ layers (the
+/// ones that face the outside: design note A33).
+pub fn sample_boundaries_marked(
+    boundaries: &[Boundary],
+    spacing: f64,
+    h: f64,
+) -> Vec<(Vec3, bool)> {
     let s = spacing;
     let layers = boundary_layers(s, h);
     let mut out = Vec::new();
     for b in boundaries {
+        let filled = b.is_dynamic();
         match b {
             Boundary::Container {
                 min, max, open_top, ..
@@ -316,7 +413,7 @@ pub fn sample_boundaries(boundaries: &[Boundary], spacing: f64, h: f64) -> Vec<V
                             if *open_top && p.y > hi.y {
                                 continue;
                             }
-                            out.push(p.as_vec3());
+                            out.push((p.as_vec3(), true));
                         }
                     }
                 }
@@ -330,8 +427,9 @@ pub fn sample_boundaries(boundaries: &[Boundary], spacing: f64, h: f64) -> Vec<V
                         for i in 0..n.x {
                             let p = lo + s * (DVec3::new(i as f64, j as f64, k as f64) + 0.5);
                             let depth = (p - lo).min(hi - p).min_element();
-                            if depth < layers as f64 * s {
-                                out.push(p.as_vec3());
+                            let outer = depth < layers as f64 * s;
+                            if outer || filled {
+                                out.push((p.as_vec3(), outer));
                             }
                         }
                     }
@@ -339,7 +437,12 @@ pub fn sample_boundaries(boundaries: &[Boundary], spacing: f64, h: f64) -> Vec<V
             }
             Boundary::Sphere { center, radius, .. } => {
                 let c = Vec3::from(*center).as_dvec3();
-                for layer in 0..layers {
+                let shells = if filled {
+                    (*radius as f64 / s).ceil().max(1.0) as usize
+                } else {
+                    layers
+                };
+                for layer in 0..shells {
                     let r = *radius as f64 - (layer as f64 + 0.5) * s;
                     if r <= 0.0 {
                         break;
@@ -353,7 +456,8 @@ pub fn sample_boundaries(boundaries: &[Boundary], spacing: f64, h: f64) -> Vec<V
                         let y = 1.0 - 2.0 * (i as f64 + 0.5) / count as f64;
                         let rr = (1.0 - y * y).sqrt();
                         let a = golden * i as f64;
-                        out.push((c + r * DVec3::new(rr * a.cos(), y, rr * a.sin())).as_vec3());
+                        let p = c + r * DVec3::new(rr * a.cos(), y, rr * a.sin());
+                        out.push((p.as_vec3(), layer < layers));
                     }
                 }
             }
@@ -477,14 +581,18 @@ impl SolverSetup {
         }
         let mut boundary_position = Vec::new();
         let mut thermal = Vec::new();
+        // (ρ_s C_s, air-facing) per particle; the capacity becomes m_k C_k below.
+        let mut rigid = Vec::new();
         for b in &settings.boundaries {
-            let points = sample_boundaries(std::slice::from_ref(b), spacing, h);
+            let points = sample_boundaries_marked(std::slice::from_ref(b), spacing, h);
             let th = match b.heat() {
                 (Some(t), k) => [t, k],
                 (None, _) => [0.0, 0.0],
             };
+            let rho_c = b.thermal().dynamic_capacity().unwrap_or(0.0);
             thermal.extend(std::iter::repeat_n(th, points.len()));
-            boundary_position.extend(points);
+            rigid.extend(points.iter().map(|&(_, outer)| (rho_c, outer)));
+            boundary_position.extend(points.into_iter().map(|(p, _)| p));
         }
         if large {
             log::info!(
@@ -493,10 +601,24 @@ impl SolverSetup {
                 progress.elapsed()
             );
         }
+        let volume = boundary_volumes(&boundary_position, spacing, h);
+        let dynamic = rigid.iter().any(|&(c, _)| c > 0.0);
+        // m_k C_k = ρ_s V_k C_s with the Akinci volume V_k (design note §2.3).
+        let rigid = if dynamic {
+            rigid
+                .iter()
+                .zip(&volume)
+                .map(|(&(rho_c, outer), &v)| [(rho_c * v as f64) as f32, outer as u8 as f32])
+                .collect()
+        } else {
+            Vec::new()
+        };
         let boundary = BoundaryParticles {
-            volume: boundary_volumes(&boundary_position, spacing, h),
+            volume,
             position: boundary_position,
             thermal,
+            rigid,
+            rigid_stable_dt: rigid_stable_dt(settings, spacing, h),
         };
         if large {
             log::info!(

@@ -68,6 +68,12 @@ pub struct SortedBoundary {
     /// one placeholder (adiabatic scenes, most, save 8 bytes per boundary particle).
     pub conducts: bool,
     pub thermal: Vec<[f32; 2]>,
+    /// Whether some boundary's temperature is dynamic (design note §2.3); then `rigid` holds
+    /// (m_k C_k, air-facing) per particle and `order` the set-up index of each sorted one,
+    /// otherwise `rigid` is one placeholder and `order` empty.
+    pub dynamic: bool,
+    pub rigid: Vec<[f32; 2]>,
+    pub order: Vec<u32>,
 }
 
 impl SortedBoundary {
@@ -78,14 +84,16 @@ impl SortedBoundary {
         cell_count: u32,
         cell_of: impl Fn(Vec3) -> u32,
     ) -> Self {
-        let mut border: Vec<(u32, Vec3, f32, [f32; 2])> = boundary
+        let mut border: Vec<(u32, Vec3, f32, [f32; 2], u32)> = boundary
             .position
             .iter()
             .zip(&boundary.volume)
             .zip(&boundary.thermal)
-            .map(|((&q, &v), &t)| (cell_of(q), q, v, t))
+            .enumerate()
+            .map(|(k, ((&q, &v), &t))| (cell_of(q), q, v, t, k as u32))
             .collect();
         border.sort_by_key(|(c, ..)| *c);
+        let dynamic = boundary.has_dynamic();
         let mut cells = vec![0u32; cell_count as usize];
         for (c, ..) in &border {
             cells[*c as usize] += 1;
@@ -97,17 +105,32 @@ impl SortedBoundary {
         }
         let points: Vec<Vec3> = border.iter().map(|(_, q, ..)| *q).collect();
         let packing = BoundaryPacking::fit(&points);
-        let conducts = border.iter().any(|(.., t)| t[1] > 0.0);
+        // A dynamic solid keeps its temperature in `thermal` even when nothing conducts.
+        let conducts = dynamic || border.iter().any(|(.., t, _)| t[1] > 0.0);
         Self {
             packed: points.iter().map(|&q| packing.encode(q)).collect(),
             packing,
-            volume: border.iter().map(|(_, _, v, _)| *v).collect(),
+            volume: border.iter().map(|(_, _, v, ..)| *v).collect(),
             cells,
             conducts,
             thermal: if conducts {
-                border.iter().map(|(.., t)| *t).collect()
+                border.iter().map(|(.., t, _)| *t).collect()
             } else {
                 vec![[0.0; 2]]
+            },
+            dynamic,
+            rigid: if dynamic {
+                border
+                    .iter()
+                    .map(|b| boundary.rigid[b.4 as usize])
+                    .collect()
+            } else {
+                vec![[0.0; 2]]
+            },
+            order: if dynamic {
+                border.iter().map(|b| b.4).collect()
+            } else {
+                Vec::new()
             },
         }
     }
@@ -132,6 +155,13 @@ impl SortedBoundary {
             volume: upload("sph boundary volume", bytemuck::cast_slice(&self.volume)),
             cells: upload("sph boundary cells", bytemuck::cast_slice(&self.cells)),
             thermal: upload("sph boundary thermal", bytemuck::cast_slice(&self.thermal)),
+            rigid: upload("sph boundary rigid", bytemuck::cast_slice(&self.rigid)),
+            rate: storage_buffer(
+                ctx,
+                "sph boundary dT/dt",
+                4 * self.rigid.len() as u64,
+                wgpu::BufferUsages::empty(),
+            ),
         }
     }
 }
@@ -146,14 +176,24 @@ pub struct BoundaryBuffers {
     /// cells[c] = end of cell c in the boundary's sorted order (`u32`).
     pub cells: wgpu::Buffer,
     /// (wall temperature, conductivity) per particle, or one placeholder when no wall
-    /// conducts (`vec2<f32>`).
+    /// conducts (`vec2<f32>`). The temperature of a dynamic solid's particle is its T_k,
+    /// updated by sph_rigid_commit.wgsl after every step (read-write).
     pub thermal: wgpu::Buffer,
+    /// (m_k C_k [J/K], air-facing 1/0) per particle (0 capacity: fixed), or one placeholder
+    /// when no boundary is dynamic (`vec2<f32>`).
+    pub rigid: wgpu::Buffer,
+    /// dT_k/dt of the step (`f32`, as many entries as `rigid`).
+    pub rate: wgpu::Buffer,
 }
 
 impl BoundaryBuffers {
     /// Bytes of the particles themselves (positions, volumes, thermal data).
     pub fn particle_bytes(&self) -> u64 {
-        self.packed.size() + self.volume.size() + self.thermal.size()
+        self.packed.size()
+            + self.volume.size()
+            + self.thermal.size()
+            + self.rigid.size()
+            + self.rate.size()
     }
 }
 
@@ -190,6 +230,7 @@ mod tests {
             ],
             volume: vec![3.0, 1.0, 2.0],
             thermal: vec![[0.0; 2]; 3],
+            ..Default::default()
         };
         let sorted = SortedBoundary::sort(&boundary, 4, |q| q.x.floor() as u32);
         assert_eq!(sorted.cells, [1, 1, 3, 3]);

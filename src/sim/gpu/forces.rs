@@ -44,6 +44,7 @@ impl ForcesPass {
                     storage_read("boundary_thermal"),
                     storage_read("boundary_volume"),
                     storage_read("live"),
+                    storage_read("boundary_rigid"),
                 ],
             )?
             // State A's buffers are scratch during the step: the normals (from the surface
@@ -70,6 +71,7 @@ impl ForcesPass {
                     ("boundary_thermal", &b.boundary.thermal),
                     ("boundary_volume", &b.boundary.volume),
                     ("live", &a.live),
+                    ("boundary_rigid", &b.boundary.rigid),
                 ],
             )?;
         Ok(Self { forces })

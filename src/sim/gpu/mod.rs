@@ -35,6 +35,7 @@ pub mod guard;
 pub mod integrate;
 pub mod params;
 pub mod pcisph;
+pub mod rigid;
 pub mod stepping;
 pub mod surface;
 
@@ -212,6 +213,9 @@ pub struct CouplingSources<'a> {
     pub boundary: &'a boundary::BoundaryBuffers,
     /// Whether some wall conducts heat (else `boundary.thermal` is a placeholder).
     pub boundary_conducts: bool,
+    /// Whether some solid's temperature is dynamic (design note §2.3): then `boundary.thermal`
+    /// holds T_k (updated every step) and `boundary.rigid` (m_k C_k, air-facing) per particle.
+    pub boundary_dynamic: bool,
     /// Unpacking of the boundary positions: origin + q · step.
     pub boundary_origin: glam::Vec3,
     pub boundary_step: f32,
@@ -230,6 +234,7 @@ struct StepPasses {
     density: density::DensityPass,
     surface: surface::SurfacePasses,
     forces: forces::ForcesPass,
+    rigid: Option<rigid::RigidHeatPasses>,
     pressure: pcisph::PressureSolve,
     integrate: integrate::IntegratePass,
 }
@@ -251,6 +256,9 @@ pub struct GpuSolver {
     body_acceleration: f32,
     /// Recorded after every step ([`Self::attach`]).
     extensions: Vec<std::sync::Arc<dyn StepExtension>>,
+    /// The set-up index of each sorted boundary particle when some solid is dynamic
+    /// ([`Self::boundary_temperatures`]), else empty.
+    boundary_order: Vec<u32>,
 }
 
 /// A storage buffer (at least 16 bytes) that can be written and copied from.
@@ -363,6 +371,11 @@ impl GpuSolver {
             density: density::DensityPass::new(ctx, b, a)?,
             surface: surface::SurfacePasses::new(ctx, b, a)?,
             forces: forces::ForcesPass::new(ctx, b, a)?,
+            rigid: if boundary.dynamic {
+                Some(rigid::RigidHeatPasses::new(ctx, b)?)
+            } else {
+                None
+            },
             pressure: pcisph::PressureSolve::new(ctx, b, a)?,
             integrate: integrate::IntegratePass::new(ctx, b, a)?,
         };
@@ -378,6 +391,7 @@ impl GpuSolver {
             v0_max: params::max_initial_speed(setup),
             body_acceleration: setup.params.max_body_acceleration() as f32,
             extensions: Vec::new(),
+            boundary_order: boundary.order.clone(),
         };
         if large {
             log::info!(
@@ -441,6 +455,7 @@ impl GpuSolver {
             live: &self.particles.live,
             boundary: &b.boundary,
             boundary_conducts: self.params.boundary_conducts != 0,
+            boundary_dynamic: self.params.rigid_stable_dt > 0.0,
             boundary_origin: glam::Vec3::from_array(self.params.boundary_origin),
             boundary_step: self.params.boundary_step,
             spacing: self.params.spacing,
@@ -510,6 +525,22 @@ impl GpuSolver {
 
     pub fn boundary_count(&self) -> u32 {
         self.params.boundary_count
+    }
+
+    /// The boundary particles' temperatures now (T_k of dynamic solids, the fixed value of the
+    /// others), in the set-up order of `SolverSetup::boundary`; empty when no solid is dynamic.
+    pub fn boundary_temperatures(&self, ctx: &GpuContext) -> Result<Vec<f32>, SimError> {
+        if self.boundary_order.is_empty() {
+            return Ok(Vec::new());
+        }
+        let n = self.boundary_order.len() as u32;
+        let sorted =
+            read_elements::<[f32; 2]>(ctx, &[&self.buffers.boundary.thermal], n)?.remove(0);
+        let mut out = vec![0.0; sorted.len()];
+        for (th, &k) in sorted.iter().zip(&self.boundary_order) {
+            out[k as usize] = th[0];
+        }
+        Ok(out)
     }
 
     /// All GPU memory the solver holds (state, working copy, grid, boundary), in bytes.
@@ -589,7 +620,13 @@ impl GpuSolver {
                 p.density.encode(&mut c, args);
                 p.surface.encode(&mut c, args);
             }
-            p.forces.encode(&mut phase(2), args);
+            {
+                let mut c = phase(2);
+                p.forces.encode(&mut c, args);
+                if let Some(rigid) = &p.rigid {
+                    rigid.encode(&mut c, args);
+                }
+            }
             p.pressure.encode(&mut phase(3), args, iterations);
             p.integrate.encode(&mut phase(4), args);
             for extension in &self.extensions {

@@ -141,6 +141,11 @@ pub fn sim_params(
         boundary_conducts: boundary.conducts as u32,
         boundary_origin: boundary.packing.origin.to_array(),
         boundary_step: boundary.packing.step,
+        rigid_stable_dt: if boundary.dynamic {
+            setup.boundary.rigid_stable_dt as f32
+        } else {
+            0.0
+        },
         materials: gpu_materials(p),
         ..SimParams::zeroed()
     };
