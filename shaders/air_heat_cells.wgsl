@@ -25,6 +25,9 @@
 @group(0) @binding(13) var<storage, read> boundary_cells: array<u32>;
 @group(0) @binding(14) var<storage, read> boundary: array<vec2<u32>>;
 @group(0) @binding(15) var<storage, read> boundary_thermal: array<vec2<f32>>;
+// (m_k C_k, air-facing) per boundary particle when some solid is dynamic (heat.rigid_count >
+// 0, design note 2.3): capacity 0 = a thermostat.
+@group(0) @binding(16) var<storage, read> boundary_rigid: array<vec2<f32>>;
 
 //!include common/air_heat.wgsl
 
@@ -65,6 +68,19 @@ fn rigid_row(lo: i32, hi: i32, y: i32, z: i32) -> vec2<u32> {
         begin = boundary_cells[a - 1u];
     }
     return vec2<u32>(begin, boundary_cells[b]);
+}
+
+// U_b A_b of boundary particle b (A = rigid_area, times the air-facing flag of a dynamic
+// solid's particle: A33) and its capacity (0: a thermostat, infinite).
+fn rigid_ua(b: u32) -> vec2<f32> {
+    var area = heat.rigid_area;
+    var capacity = 0.0;
+    if heat.rigid_count > 0u {
+        let r = boundary_rigid[b];
+        area = heat.rigid_area * r.y;
+        capacity = r.x;
+    }
+    return vec2<f32>(heat_u(boundary_thermal[b].y) * area, capacity);
 }
 
 // alpha_jc of particle j's stencil for cell cc (0 when cc is not in it).
@@ -110,7 +126,7 @@ fn heat_cells(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
                 let st = heat_stencil(heat_boundary_position(b));
                 let w = heat_weight_for(st, cc);
                 if w > 0.0 && st.air_sum > 0.0 {
-                    rate += heat_u(boundary_thermal[b].y) * heat.rigid_area * (w / st.air_sum);
+                    rate += rigid_ua(b).x * (w / st.air_sum);
                 }
             }
         }
@@ -129,15 +145,21 @@ fn heat_cells(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
                     gain -= heat_pair_flow(ua, w, st.air_sum, s, tc, temperature[j]);
                 }
             }
-            // Thermostats: s_b = 1 (infinite capacity), so s = s_c.
+            // Thermostats: s_b = 1 (infinite capacity), so s = s_c; a dynamic solid's
+            // particle has its own bound (as air_heat_rigid.wgsl computes it).
             let rb = rigid_row(lo.x, hi.x, y, z);
             for (var b = rb.x; b < rb.y; b++) {
                 let st = heat_stencil(heat_boundary_position(b));
                 let w = heat_weight_for(st, cc);
                 let th = boundary_thermal[b];
-                let ua = heat_u(th.y) * heat.rigid_area;
+                let uc = rigid_ua(b);
+                let ua = uc.x;
                 if w > 0.0 && st.air_sum > 0.0 && ua > 0.0 {
-                    gain -= heat_pair_flow(ua, w, st.air_sum, s_c, tc, th.x);
+                    var s = s_c;
+                    if uc.y > 0.0 {
+                        s = min(heat_limit(uc.y, ua, step), s_c);
+                    }
+                    gain -= heat_pair_flow(ua, w, st.air_sum, s, tc, th.x);
                 }
             }
         }

@@ -244,6 +244,7 @@ fn upload_with(
                 origin: Vec3::ZERO,
                 step: p.step,
                 area: p.area as f32,
+                dynamic: None,
             }),
         ..sources
     };

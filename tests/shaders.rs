@@ -749,7 +749,7 @@ fn air_heat_structs_match_wgsl() {
             rigid_area,
             boundary_step,
             rigid,
-            _pad0,
+            rigid_count,
             _pad1,
             materials
         ]

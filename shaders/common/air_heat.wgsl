@@ -25,7 +25,9 @@ struct HeatParams {
     rigid_area: f32,
     boundary_step: f32,
     rigid: u32,
-    _pad0: u32,
+    // Boundary particles when some solid's temperature is dynamic (boundary_rigid holds
+    // (m_k C_k, air-facing) per particle, design note 2.3), else 0.
+    rigid_count: u32,
     _pad1: u32,
     // Per material: (rho0 v [kg per unit mass weight], C [J/(kg K)], kappa [W/(m K)], 0).
     materials: array<vec4<f32>, HEAT_MAX_MATERIALS>,

@@ -115,6 +115,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/sph_rigid_commit.wgsl"),
     ),
     (
+        "air_heat_rigid.wgsl",
+        include_str!("../../shaders/air_heat_rigid.wgsl"),
+    ),
+    (
         "sph_pcisph_predict.wgsl",
         include_str!("../../shaders/sph_pcisph_predict.wgsl"),
     ),

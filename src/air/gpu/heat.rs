@@ -6,6 +6,8 @@
 //!    particles near it in the SPH grid's sorted order, and over the rigid particles of walls at
 //!    a fixed temperature, which are thermostats; no float atomics, deterministic);
 //! 3. `air_heat_particles`: per particle, the new T_i from the old T_c (state A, in place);
+//!    `air_heat_rigid`: the same for the particles of dynamic solids (design note §2.3; their
+//!    T_k in the solver's `boundary_thermal`, in place), only when there are some;
 //! 4. `air_heat_commit`: the new T_c becomes the air's.
 //!
 //! Both sides evaluate the same pair flow (`heat_pair_flow` in `shaders/common/air_heat.wgsl`)
@@ -27,6 +29,9 @@ use crate::sim::gpu_types::{SimParams, MAX_MATERIALS};
 
 /// Most workgroups along x of the per-particle dispatch (then rows along y).
 pub const HEAT_MAX_GROUPS: u32 = 65_535;
+
+/// Byte offset of the dynamic solids' dispatch in the exchange's argument buffer.
+const RIGID_ARGS: u64 = 16;
 
 /// Constants of these passes (composed into every `air_*.wgsl` prelude).
 pub const CONSTANTS: &[Constant] = &[
@@ -51,7 +56,10 @@ pub struct HeatParamsGpu {
     pub boundary_step: f32,
     /// 1 when rigid particles take part.
     pub rigid: u32,
-    pub _pad0: u32,
+    /// Boundary particles when some solid's temperature is dynamic (design note §2.3): then
+    /// `boundary_rigid` holds (m_k C_k, air-facing) per particle and `air_heat_rigid` updates
+    /// their T_k; 0 otherwise (thermostats only).
+    pub rigid_count: u32,
     pub _pad1: u32,
     /// Per material: (ρ0 v, C, κ, 0).
     pub materials: [[f32; 4]; MAX_MATERIALS],
@@ -94,6 +102,10 @@ pub struct RigidSources<'a> {
     pub step: f32,
     /// A of one rigid particle [m²] (see [`rigid_area`]).
     pub area: f32,
+    /// Dynamic solids (design note §2.3): (m_k C_k [J/K], air-facing 1/0) per particle
+    /// (`vec2<f32>`, capacity 0 for fixed walls) and the particle count; `thermal`'s T is then
+    /// updated in place for them.
+    pub dynamic: Option<(&'a wgpu::Buffer, u32)>,
 }
 
 /// A of a rigid particle (design note A33, A37): s² spread over the ⌈h/s⌉ sampled layers, so
@@ -148,6 +160,9 @@ impl<'a> HeatSources<'a> {
                 origin: s.boundary_origin,
                 step: s.boundary_step,
                 area: rigid_area(s.spacing as f64, s.h as f64) as f32,
+                dynamic: s
+                    .boundary_dynamic
+                    .then_some((&s.boundary.rigid, s.boundary_count)),
             }),
         }
     }
@@ -158,6 +173,8 @@ pub struct HeatCoupling {
     args_pass: BoundKernel,
     cells_pass: BoundKernel,
     particles_pass: BoundKernel,
+    /// The dynamic solids' side (`air_heat_rigid`), when there are some.
+    rigid_pass: Option<BoundKernel>,
     commit_pass: BoundKernel,
     /// The per-particle dispatch arguments (written by `air_heat_args`).
     heat_args: wgpu::Buffer,
@@ -205,14 +222,22 @@ impl HeatCoupling {
             Some(r) => (r.cells, r.packed, r.thermal),
             None => (&placeholder, &placeholder, &placeholder),
         };
+        let dynamic = sources.rigid.as_ref().and_then(|r| r.dynamic);
+        let rigid_capacity = dynamic.map_or(&placeholder, |(b, _)| b);
         let next = scratch("air heat next T_c");
         let limits = scratch("air heat s_c");
         let heat_args = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("air heat particle args"),
-            contents: bytemuck::cast_slice(&[0u32; 4]),
+            // Particles at word 0, dynamic solid particles at word 4 (`RIGID_ARGS`).
+            contents: bytemuck::cast_slice(&[0u32; 8]),
             usage: wgpu::BufferUsages::STORAGE
                 | wgpu::BufferUsages::INDIRECT
                 | wgpu::BufferUsages::COPY_SRC,
+        });
+        let rigid_count = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("air heat rigid count"),
+            contents: bytemuck::cast_slice(&[gpu.rigid_count, 0, 0, 0]),
+            usage: wgpu::BufferUsages::STORAGE,
         });
         let constants = wgsl_constants();
         let shader = |file: &str| Shader::new(ctx, file, &constants);
@@ -224,6 +249,7 @@ impl HeatCoupling {
                     storage_read("air_args"),
                     storage_read("live"),
                     storage_rw("heat_args"),
+                    storage_read("rigid_count"),
                 ],
             )?
             .bind(
@@ -232,6 +258,7 @@ impl HeatCoupling {
                     ("air_args", &air.args),
                     ("live", sources.live),
                     ("heat_args", &heat_args),
+                    ("rigid_count", &rigid_count),
                 ],
             )?;
         let cells_pass = shader("air_heat_cells.wgsl")?
@@ -255,6 +282,7 @@ impl HeatCoupling {
                     storage_read("boundary_cells"),
                     storage_read("boundary"),
                     storage_read("boundary_thermal"),
+                    storage_read("boundary_rigid"),
                 ],
             )?
             .bind(
@@ -268,6 +296,7 @@ impl HeatCoupling {
                     ("boundary_cells", rigid_cells),
                     ("boundary", rigid_packed),
                     ("boundary_thermal", rigid_thermal),
+                    ("boundary_rigid", rigid_capacity),
                     ("next", &next),
                     ("limits", &limits),
                     ("cells", sources.cells),
@@ -312,6 +341,41 @@ impl HeatCoupling {
                     ("live", sources.live),
                 ],
             )?;
+        let rigid_pass = match dynamic {
+            Some((capacity, _)) => Some(
+                shader("air_heat_rigid.wgsl")?
+                    .compute(
+                        ctx,
+                        "heat_rigid",
+                        &[
+                            uniform("grid"),
+                            uniform("heat"),
+                            storage_read("dt"),
+                            storage_read("kind"),
+                            storage_read("air_temperature"),
+                            storage_read("limits"),
+                            storage_read("boundary"),
+                            storage_read("boundary_rigid"),
+                            storage_rw("boundary_thermal"),
+                        ],
+                    )?
+                    .bind(
+                        ctx,
+                        &[
+                            ("grid", &air.grid_uniform),
+                            ("heat", &params_buf),
+                            ("dt", &air.dt),
+                            ("kind", &air.kind),
+                            ("air_temperature", &air.temperature),
+                            ("limits", &limits),
+                            ("boundary", rigid_packed),
+                            ("boundary_rigid", capacity),
+                            ("boundary_thermal", rigid_thermal),
+                        ],
+                    )?,
+            ),
+            None => None,
+        };
         let commit_pass = shader("air_heat_commit.wgsl")?
             .compute(
                 ctx,
@@ -334,6 +398,7 @@ impl HeatCoupling {
             args_pass,
             cells_pass,
             particles_pass,
+            rigid_pass,
             commit_pass,
             heat_args,
             params: params_buf,
@@ -376,7 +441,11 @@ impl HeatCoupling {
             rigid_area: sources.rigid.as_ref().map_or(0.0, |r| r.area),
             boundary_step: sources.rigid.as_ref().map_or(0.0, |r| r.step),
             rigid: sources.rigid.is_some() as u32,
-            _pad0: 0,
+            rigid_count: sources
+                .rigid
+                .as_ref()
+                .and_then(|r| r.dynamic)
+                .map_or(0, |(_, n)| n),
             _pad1: 0,
             materials: table,
         }
@@ -389,6 +458,10 @@ impl HeatCoupling {
         self.cells_pass
             .dispatch_indirect(c, &self.air_args, args::CELLS);
         self.particles_pass.dispatch_indirect(c, &self.heat_args, 0);
+        // The dynamic solids' side reads the old T_c too (before the commit).
+        if let Some(rigid) = &self.rigid_pass {
+            rigid.dispatch_indirect(c, &self.heat_args, RIGID_ARGS);
+        }
         self.commit_pass
             .dispatch_indirect(c, &self.air_args, args::CELLS);
     }

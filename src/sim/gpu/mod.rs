@@ -216,6 +216,8 @@ pub struct CouplingSources<'a> {
     /// Whether some solid's temperature is dynamic (design note §2.3): then `boundary.thermal`
     /// holds T_k (updated every step) and `boundary.rigid` (m_k C_k, air-facing) per particle.
     pub boundary_dynamic: bool,
+    /// Boundary particles.
+    pub boundary_count: u32,
     /// Unpacking of the boundary positions: origin + q · step.
     pub boundary_origin: glam::Vec3,
     pub boundary_step: f32,
@@ -456,6 +458,7 @@ impl GpuSolver {
             boundary: &b.boundary,
             boundary_conducts: self.params.boundary_conducts != 0,
             boundary_dynamic: self.params.rigid_stable_dt > 0.0,
+            boundary_count: self.params.boundary_count,
             boundary_origin: glam::Vec3::from_array(self.params.boundary_origin),
             boundary_step: self.params.boundary_step,
             spacing: self.params.spacing,
