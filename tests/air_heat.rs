@@ -199,6 +199,20 @@ fn upload_with(
     dt: f32,
     plate: Option<&Plate>,
 ) -> Gpu {
+    upload_full(ctx, sc, t_particles, air, dt, plate, None).0
+}
+
+/// [`upload_with`] whose plate may be a dynamic solid (`rigid`: (m_k C_k, air-facing) per
+/// plate particle); also returns the plate's (T, κ) buffer, which the exchange updates.
+fn upload_full(
+    ctx: &GpuContext,
+    sc: &Scene,
+    t_particles: &[f32],
+    air: &AirFields<f64>,
+    dt: f32,
+    plate: Option<&Plate>,
+    rigid: Option<&[[f32; 2]]>,
+) -> (Gpu, Option<wgpu::Buffer>) {
     let n = sc.position.len();
     let velocity = vec![[0.0f32; 4]; n]; // material 0 in w
     let fields: Vec<[f32; 4]> = sc.area_raw.iter().map(|&a| [1000.0, 0.0, 0.0, a]).collect();
@@ -232,6 +246,7 @@ fn upload_with(
             storage(ctx, "boundary cells", bytemuck::cast_slice(&p.cells)),
             storage(ctx, "boundary", bytemuck::cast_slice(&p.packed)),
             storage(ctx, "boundary thermal", bytemuck::cast_slice(&p.thermal)),
+            rigid.map(|r| storage(ctx, "boundary rigid", bytemuck::cast_slice(r))),
         )
     });
     let sources = HeatSources {
@@ -244,7 +259,7 @@ fn upload_with(
                 origin: Vec3::ZERO,
                 step: p.step,
                 area: p.area as f32,
-                dynamic: None,
+                dynamic: b.3.as_ref().map(|r| (r, p.x.len() as u32)),
             }),
         ..sources
     };
@@ -257,13 +272,16 @@ fn upload_with(
         1.0 / sc.c_a,
     )
     .unwrap();
-    // The bind groups hold the buffers; keep the temperature handle to read it back.
-    Gpu {
-        air: air_buffers,
-        coupling,
-        temperature,
-        n,
-    }
+    // The bind groups hold the buffers; keep the temperature handles to read them back.
+    (
+        Gpu {
+            air: air_buffers,
+            coupling,
+            temperature,
+            n,
+        },
+        rigid_buffers.map(|b| b.2),
+    )
 }
 
 impl Gpu {
@@ -848,4 +866,115 @@ heat_conductivity = 1.0
         hi > T_AIR as f32 + 1e-3 && lo < T_AIR as f32 - 1e-3,
         "[{lo}, {hi}]"
     );
+}
+
+#[test]
+fn dynamic_solids_exchange_with_the_air_like_the_cpu_twin_and_conserve_heat() {
+    // The plate of `thermostat_walls_exchange_with_the_air` as a dynamic solid (design note
+    // §2.2, §2.3) at 0 °C with a small capacity, so that it warms visibly; only its top two
+    // layers face the air (A33: A = 0 below). Liquid block, plate and air against the f64 twin
+    // over 20 steps, then Σ m C T of all three (H1) over 1000 steps.
+    let mut sc = scene();
+    let pl = plate(&sc);
+    for (c, k) in sc.kind.iter_mut().enumerate() {
+        if sc.grid.cell_coords(c).1 == 0 {
+            *k = CellKind::Solid;
+        }
+    }
+    let t0 = sc.block_temperatures();
+    let cap = 0.02; // J/K per plate particle
+    let rigid: Vec<[f32; 2]> = pl
+        .packed
+        .iter()
+        .map(|w| {
+            let y = (w[0] >> 21) | ((w[1] & 0x3ff) << 11);
+            [cap as f32, if (y - 4) / 8 >= 2 { 1.0 } else { 0.0 }]
+        })
+        .collect();
+    let particles = |t: &[f32], t_plate: &[f32]| {
+        let mut parts = sc.particles(t);
+        parts.extend(pl.x.iter().zip(&rigid).zip(t_plate).map(|((&x, r), &t)| HeatParticle {
+            x,
+            capacity: r[0] as f64,
+            conductivity: KAPPA_WALL as f64,
+            area: pl.area * r[1] as f64,
+            t: t as f64,
+            fixed: false,
+        }));
+        parts
+    };
+    let plate_t0 = vec![T_WALL; pl.x.len()];
+    let dt = 0.5;
+    let mut parts = particles(&t0, &plate_t0);
+    let mut air = sc.air(T_AIR);
+    for _ in 0..20 {
+        exchange(&sc.grid, &mut air, &mut parts, &sc.params, dt);
+    }
+    let ctx = gpu();
+    let (g, plate_buf) = upload_full(&ctx, &sc, &t0, &sc.air(T_AIR), dt as f32, Some(&pl), Some(&rigid));
+    let plate_buf = plate_buf.unwrap();
+    let read_plate = || -> Vec<f32> {
+        let th: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(
+            &read_buffer(&ctx, &plate_buf, pl.x.len() as u64 * 8).unwrap(),
+        );
+        th.iter().map(|t| t[0]).collect()
+    };
+    g.run(&ctx, 20);
+    let (tp, tc) = g.read(&ctx);
+    let tplate = read_plate();
+    let n = sc.position.len();
+    let warmed = parts[n..].iter().map(|q| q.t - T_WALL as f64).fold(0.0, f64::max);
+    let worst_plate = parts[n..]
+        .iter()
+        .zip(&tplate)
+        .map(|(q, &t)| (q.t - t as f64).abs())
+        .fold(0.0, f64::max);
+    let worst_c = air
+        .temperature
+        .iter()
+        .zip(&tc)
+        .map(|(a, &b)| (a - b as f64).abs())
+        .fold(0.0, f64::max);
+    let worst_p = parts[..n]
+        .iter()
+        .zip(&tp)
+        .map(|(q, &t)| (q.t - t as f64).abs())
+        .fold(0.0, f64::max);
+    let deep_moved = parts[n..]
+        .iter()
+        .zip(&rigid)
+        .any(|(q, r)| r[1] == 0.0 && q.t != T_WALL as f64);
+    println!(
+        "dynamic plate: warmed up to {warmed:.2} K in 20 steps; GPU vs CPU plate {worst_plate:.1e} K, \
+         cells {worst_c:.1e} K, liquid {worst_p:.1e} K"
+    );
+    assert!(warmed > 0.5, "the plate barely warmed: {warmed}");
+    assert!(!deep_moved, "a plate particle without air-facing area exchanged");
+    assert!(worst_plate < 1e-3 * warmed && worst_c < 1e-3 * warmed && worst_p < 1e-3 * warmed);
+
+    // H1 with the dynamic solid: Σ m C T over liquid, plate and cells.
+    let (g, plate_buf2) = upload_full(&ctx, &sc, &t0, &sc.air(T_AIR), dt as f32, Some(&pl), Some(&rigid));
+    let plate_buf2 = plate_buf2.unwrap();
+    let total = |tp: &[f32], tc: &[f32], tplate: &[f32]| {
+        let mut a = sc.air(0.0);
+        a.temperature = tc.iter().map(|&t| t as f64).collect();
+        total_heat(&sc.grid, &a, &particles(tp, tplate), &sc.params)
+    };
+    let read2 = || -> Vec<f32> {
+        let th: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(
+            &read_buffer(&ctx, &plate_buf2, pl.x.len() as u64 * 8).unwrap(),
+        );
+        th.iter().map(|t| t[0]).collect()
+    };
+    let (tp0, tc0) = g.read(&ctx);
+    let e0 = total(&tp0, &tc0, &read2());
+    g.run(&ctx, 1000);
+    let (tp1, tc1) = g.read(&ctx);
+    let tplate1 = read2();
+    let e1 = total(&tp1, &tc1, &tplate1);
+    let drift = (e1 - e0).abs() / e0.abs();
+    let plate_mean = tplate1.iter().map(|&t| t as f64).sum::<f64>() / tplate1.len() as f64;
+    println!("H1 GPU with a dynamic solid: drift {drift:.1e} over 1000 steps, plate mean {plate_mean:.2} °C");
+    assert!(plate_mean > T_WALL as f64 + 1.0);
+    assert!(drift < 1e-5, "GPU f32 drift {drift:e}");
 }
