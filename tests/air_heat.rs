@@ -893,14 +893,19 @@ fn dynamic_solids_exchange_with_the_air_like_the_cpu_twin_and_conserve_heat() {
         .collect();
     let particles = |t: &[f32], t_plate: &[f32]| {
         let mut parts = sc.particles(t);
-        parts.extend(pl.x.iter().zip(&rigid).zip(t_plate).map(|((&x, r), &t)| HeatParticle {
-            x,
-            capacity: r[0] as f64,
-            conductivity: KAPPA_WALL as f64,
-            area: pl.area * r[1] as f64,
-            t: t as f64,
-            fixed: false,
-        }));
+        parts.extend(
+            pl.x.iter()
+                .zip(&rigid)
+                .zip(t_plate)
+                .map(|((&x, r), &t)| HeatParticle {
+                    x,
+                    capacity: r[0] as f64,
+                    conductivity: KAPPA_WALL as f64,
+                    area: pl.area * r[1] as f64,
+                    t: t as f64,
+                    fixed: false,
+                }),
+        );
         parts
     };
     let plate_t0 = vec![T_WALL; pl.x.len()];
@@ -911,7 +916,15 @@ fn dynamic_solids_exchange_with_the_air_like_the_cpu_twin_and_conserve_heat() {
         exchange(&sc.grid, &mut air, &mut parts, &sc.params, dt);
     }
     let ctx = gpu();
-    let (g, plate_buf) = upload_full(&ctx, &sc, &t0, &sc.air(T_AIR), dt as f32, Some(&pl), Some(&rigid));
+    let (g, plate_buf) = upload_full(
+        &ctx,
+        &sc,
+        &t0,
+        &sc.air(T_AIR),
+        dt as f32,
+        Some(&pl),
+        Some(&rigid),
+    );
     let plate_buf = plate_buf.unwrap();
     let read_plate = || -> Vec<f32> {
         let th: Vec<[f32; 2]> = bytemuck::pod_collect_to_vec(
@@ -923,7 +936,10 @@ fn dynamic_solids_exchange_with_the_air_like_the_cpu_twin_and_conserve_heat() {
     let (tp, tc) = g.read(&ctx);
     let tplate = read_plate();
     let n = sc.position.len();
-    let warmed = parts[n..].iter().map(|q| q.t - T_WALL as f64).fold(0.0, f64::max);
+    let warmed = parts[n..]
+        .iter()
+        .map(|q| q.t - T_WALL as f64)
+        .fold(0.0, f64::max);
     let worst_plate = parts[n..]
         .iter()
         .zip(&tplate)
@@ -949,11 +965,22 @@ fn dynamic_solids_exchange_with_the_air_like_the_cpu_twin_and_conserve_heat() {
          cells {worst_c:.1e} K, liquid {worst_p:.1e} K"
     );
     assert!(warmed > 0.5, "the plate barely warmed: {warmed}");
-    assert!(!deep_moved, "a plate particle without air-facing area exchanged");
+    assert!(
+        !deep_moved,
+        "a plate particle without air-facing area exchanged"
+    );
     assert!(worst_plate < 1e-3 * warmed && worst_c < 1e-3 * warmed && worst_p < 1e-3 * warmed);
 
     // H1 with the dynamic solid: Σ m C T over liquid, plate and cells.
-    let (g, plate_buf2) = upload_full(&ctx, &sc, &t0, &sc.air(T_AIR), dt as f32, Some(&pl), Some(&rigid));
+    let (g, plate_buf2) = upload_full(
+        &ctx,
+        &sc,
+        &t0,
+        &sc.air(T_AIR),
+        dt as f32,
+        Some(&pl),
+        Some(&rigid),
+    );
     let plate_buf2 = plate_buf2.unwrap();
     let total = |tp: &[f32], tc: &[f32], tplate: &[f32]| {
         let mut a = sc.air(0.0);

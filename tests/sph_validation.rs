@@ -814,6 +814,11 @@ fn the_time_step_follows_eq_2_13_where_each_cfl_limit_binds() {
 /// optional thermostat `c` at 80 °C beside `b`. Every pair kind of Eq. 3.20 meets: fluid ↔
 /// dynamic, dynamic ↔ dynamic across boundaries, dynamic ↔ fixed.
 fn rigid_scene(thermostat: bool, fixed_dt: f32) -> String {
+    rigid_scene_with(thermostat, fixed_dt, 2000.0)
+}
+
+/// [`rigid_scene`] with slab `a`'s heat capacity `c_a` [J/(kg K)].
+fn rigid_scene_with(thermostat: bool, fixed_dt: f32, c_a: f64) -> String {
     let c = if thermostat {
         "[[boundaries]]\nkind = \"box\"\nmin = [0.1, -0.03, 0.0]\nmax = [0.14, 0.0, 0.04]\ntemperature = 80.0\nheat_conductivity = 800.0\n"
     } else {
@@ -841,7 +846,7 @@ thermal = "dynamic"
 temperature = 60.0
 heat_conductivity = 1000.0
 density = 1000.0
-heat_capacity = 2000.0
+heat_capacity = {c_a}
 [[boundaries]]
 kind = "box"
 min = [0.06, -0.03, 0.0]
@@ -1065,4 +1070,51 @@ heat_capacity = {c_s}
     );
     assert!(top > 40.0 && top < 55.0, "slab top {top}");
     assert!(bottom > 59.9, "the slab's far side warmed: {bottom}");
+}
+
+#[test]
+fn a_solid_of_tiny_heat_capacity_stays_bounded_under_the_stability_clamp() {
+    // Slab a with C = 0.01 J/(kg K): explicit Euler at Δt = 2 ms would multiply its deviations
+    // by ~10³ per step; the clamp (setup::rigid_stable_dt) scales its pair flows by τ/Δt.
+    let dt = 0.002f32;
+    let setup = setup(&rigid_scene_with(false, dt, 0.01));
+    let tau = setup.boundary.rigid_stable_dt;
+    assert!(tau > 0.0 && tau < 0.01 * dt as f64, "τ = {tau}");
+    let ctx = gpu();
+    let mut gpu = GpuSolver::new(&ctx, &setup).unwrap();
+    let (f0, r0) = fluid_and_rigid_heat(
+        &setup,
+        &gpu.snapshot(&ctx).unwrap(),
+        &gpu.boundary_temperatures(&ctx).unwrap(),
+    );
+    gpu.advance_to(&ctx, 100.0 * dt).unwrap();
+    let t = gpu.boundary_temperatures(&ctx).unwrap();
+    let snap = gpu.snapshot(&ctx).unwrap();
+    let (f1, r1) = fluid_and_rigid_heat(&setup, &snap, &t);
+    let drift = ((f1 + r1) - (f0 + r0)).abs() / (f0 + r0);
+    let (lo, hi) = t
+        .iter()
+        .chain(&snap.temperature)
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    let slab_a: Vec<f32> = setup
+        .boundary
+        .position
+        .iter()
+        .zip(&t)
+        .filter(|(p, _)| p.x < 0.06)
+        .map(|(_, &t)| t)
+        .collect();
+    let moved = slab_a.iter().map(|&t| (60.0 - t).abs()).fold(0.0, f32::max);
+    eprintln!(
+        "clamp: τ = {tau:.1e} s at Δt = {dt} s; after 100 steps T in [{lo:.3}, {hi:.3}] °C, slab a moved up to {moved:.2} K, \
+         Σ m C T drift {drift:.1e}"
+    );
+    assert!(
+        lo >= -1e-3 && hi <= 60.0 + 1e-3,
+        "T left [0, 60]: [{lo}, {hi}]"
+    );
+    assert!(moved > 1.0, "slab a did not move: {moved}");
+    assert!(drift < 1e-5, "Σ m C T drifts by {drift}");
 }

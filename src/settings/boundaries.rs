@@ -96,7 +96,7 @@ fn default_solid_heat_capacity() -> f32 {
 }
 
 /// How a boundary's temperature behaves (design note §2.3).
-#[derive(Serialize, Deserialize, Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Serialize, Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum Thermal {
     /// Held at `temperature` (a thermostat), or adiabatic without one: today's walls.
@@ -105,6 +105,33 @@ pub enum Thermal {
     /// A solid with its own temperature T_k and heat capacity m_k C_k = ρ_s V_k C_s per
     /// boundary particle, exchanging with the fluid, other solids and the air.
     Dynamic,
+}
+
+impl Thermal {
+    const NAMES: &'static [&'static str] = &["fixed", "dynamic"];
+}
+
+/// By hand, so that a wrong type names the valid values: inside the internally tagged
+/// [`Boundary`] the error's position is the whole `[[boundaries]]` table, where the settings
+/// parser's own lookup of the valid values (`source::with_valid_values`) cannot reach.
+impl<'de> Deserialize<'de> for Thermal {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Names;
+        impl serde::de::Visitor<'_> for Names {
+            type Value = Thermal;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("one of `fixed`, `dynamic`")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Thermal, E> {
+                match v {
+                    "fixed" => Ok(Thermal::Fixed),
+                    "dynamic" => Ok(Thermal::Dynamic),
+                    _ => Err(E::unknown_variant(v, Thermal::NAMES)),
+                }
+            }
+        }
+        d.deserialize_str(Names)
+    }
 }
 
 /// A boundary's heat properties ([`Boundary::thermal`]).

@@ -308,7 +308,7 @@ fn lattice_laplacian_weight(spacing: f64, h: f64) -> f64 {
 /// capped at it) and L = Σ |∇W|/r over a full rest-lattice neighbourhood: then Δτ Σ_j G_kj /
 /// (m_k C_k) ≤ ½ for every particle. Steps longer than τ scale every pair flow of a dynamic
 /// particle by τ/Δτ (both sides alike, so heat stays conserved): a stability clamp that only
-/// binds for tiny ρ_s C_s or huge κ (glass next to water: τ ≈ 80 s at s = 1 cm). The minimum
+/// binds for tiny ρ_s C_s or huge κ (glass next to water: τ ≈ 26 s at s = 1 cm). The minimum
 /// over the dynamic boundaries; 0 when there is none.
 pub fn rigid_stable_dt(settings: &Settings, spacing: f64, h: f64) -> f64 {
     let kappa_max = settings
