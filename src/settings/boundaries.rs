@@ -96,8 +96,7 @@ fn default_solid_heat_capacity() -> f32 {
 }
 
 /// How a boundary's temperature behaves (design note §2.3).
-#[derive(Serialize, Clone, Copy, Debug, Default, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub enum Thermal {
     /// Held at `temperature` (a thermostat), or adiabatic without one: today's walls.
     #[default]
@@ -105,15 +104,33 @@ pub enum Thermal {
     /// A solid with its own temperature T_k and heat capacity m_k C_k = ρ_s V_k C_s per
     /// boundary particle, exchanging with the fluid, other solids and the air.
     Dynamic,
+    /// A name that is neither: refused by [`Boundary::validate`] at `boundaries.N.thermal`.
+    /// (Read instead of refused at once: inside the internally tagged [`Boundary`] a serde
+    /// error would point at the whole `[[boundaries]]` table, not at the field.)
+    #[doc(hidden)]
+    Unknown(String),
 }
 
 impl Thermal {
     const NAMES: &'static [&'static str] = &["fixed", "dynamic"];
+
+    fn name(&self) -> &str {
+        match self {
+            Thermal::Fixed => "fixed",
+            Thermal::Dynamic => "dynamic",
+            Thermal::Unknown(s) => s,
+        }
+    }
 }
 
-/// By hand, so that a wrong type names the valid values: inside the internally tagged
-/// [`Boundary`] the error's position is the whole `[[boundaries]]` table, where the settings
-/// parser's own lookup of the valid values (`source::with_valid_values`) cannot reach.
+impl Serialize for Thermal {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+/// By hand: a name is read as given (see [`Thermal::Unknown`]), a value of another type
+/// names the valid values.
 impl<'de> Deserialize<'de> for Thermal {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         struct Names;
@@ -123,11 +140,11 @@ impl<'de> Deserialize<'de> for Thermal {
                 f.write_str("one of `fixed`, `dynamic`")
             }
             fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Thermal, E> {
-                match v {
-                    "fixed" => Ok(Thermal::Fixed),
-                    "dynamic" => Ok(Thermal::Dynamic),
-                    _ => Err(E::unknown_variant(v, Thermal::NAMES)),
-                }
+                Ok(match v {
+                    "fixed" => Thermal::Fixed,
+                    "dynamic" => Thermal::Dynamic,
+                    _ => Thermal::Unknown(v.to_string()),
+                })
             }
         }
         d.deserialize_str(Names)
@@ -135,7 +152,7 @@ impl<'de> Deserialize<'de> for Thermal {
 }
 
 /// A boundary's heat properties ([`Boundary::thermal`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct BoundaryThermal {
     /// Fixed or initial temperature in °C; None = adiabatic (fixed walls only).
     pub temperature: Option<f32>,
@@ -205,7 +222,7 @@ impl Boundary {
             } => BoundaryThermal {
                 temperature: *temperature,
                 conductivity: *heat_conductivity,
-                mode: *thermal,
+                mode: thermal.clone(),
                 density: *density,
                 heat_capacity: *heat_capacity,
             },
@@ -221,6 +238,18 @@ impl Boundary {
     pub fn validate(&self, path: &str) -> Result<(), Invalid> {
         let (temperature, conductivity) = self.heat();
         let th = self.thermal();
+        if let Thermal::Unknown(name) = &th.mode {
+            let valid = Thermal::NAMES
+                .iter()
+                .map(|n| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(" or ");
+            return Err(Invalid::at(
+                path,
+                "thermal",
+                &format!("unknown variant `{name}`, expected {valid}"),
+            ));
+        }
         if th.mode == Thermal::Dynamic {
             if temperature.is_none() {
                 return Err(Invalid::at(
