@@ -166,7 +166,7 @@ pub struct BoundaryThermal {
 impl BoundaryThermal {
     /// ρ_s C_s in J/(m³ K) when the temperature is dynamic, None for fixed walls.
     pub fn dynamic_capacity(&self) -> Option<f64> {
-        (self.mode == Thermal::Dynamic).then(|| self.density as f64 * self.heat_capacity as f64)
+        (self.mode == Thermal::Dynamic).then_some(self.density as f64 * self.heat_capacity as f64)
     }
 }
 
@@ -247,7 +247,7 @@ impl Boundary {
             return Err(Invalid::at(
                 path,
                 "thermal",
-                &format!("unknown variant `{name}`, expected {valid}"),
+                format!("unknown variant `{name}`, expected {valid}"),
             ));
         }
         if th.mode == Thermal::Dynamic {
