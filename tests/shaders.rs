@@ -327,7 +327,7 @@ fn gpu_structs_match_wgsl() {
             central_softening,
             dye_value,
             body_flags,
-            _pad_body,
+            rigid_stable_dt,
             materials
         ]
     );
@@ -760,7 +760,7 @@ fn air_heat_structs_match_wgsl() {
             rigid_area,
             boundary_step,
             rigid,
-            _pad0,
+            rigid_count,
             _pad1,
             materials
         ]
