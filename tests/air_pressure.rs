@@ -286,7 +286,7 @@ fn the_control_pass_stops_on_the_gpu() {
     let input = f.to_f32();
     let p = params(1e-5, 60);
     let air = AirBuffers::new(&ctx, &grid, &p, &[], &input);
-    let mut projection = Projection::new(
+    let projection = Projection::new(
         &ctx,
         &air,
         &ProjectionOptions {

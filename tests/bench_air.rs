@@ -111,14 +111,15 @@ fn a_tiny_run_times_every_phase_and_its_json_parses() {
     // The scene's step converges: the projection stops under the tolerance.
     assert!(r.projection_residual < AirBenchOptions::default().tolerance);
     assert!(r.projection_iterations > 0.0);
-    // The recording policy: a few more than the last solve needed, at most the maximum.
-    assert!(r.projection_policy_ms.is_finite() && r.projection_policy_ms > 0.0);
+    // The recording policy: a few more than the last solve needed, at most the maximum (the
+    // extra row records the maximum).
+    assert!(r.projection_max_recorded_ms.is_finite() && r.projection_max_recorded_ms > 0.0);
     assert!(
-        r.projection_policy_recorded >= r.projection_iterations
-            && r.projection_policy_recorded <= r.projection_recorded as f64,
+        r.projection_recorded as f64 >= r.projection_iterations
+            && r.projection_recorded as f64 <= r.projection_max_recorded,
         "{} {}",
-        r.projection_policy_recorded,
-        r.projection_recorded
+        r.projection_recorded,
+        r.projection_max_recorded
     );
     // The solve table keeps both preconditioners.
     let variants: Vec<&str> = report.solves[0]

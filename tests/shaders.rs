@@ -646,8 +646,7 @@ fn air_pressure_structs_match_wgsl() {
         [dims, cell_count, fine_dims, fine_count]
     );
     let module =
-        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/air_regions.wgsl"))
-            .unwrap();
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/air_regions.wgsl")).unwrap();
     assert_layout!(
         &module,
         "AirRegionConfig",

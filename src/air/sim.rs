@@ -6,7 +6,7 @@
 use crate::air::gpu::classify::{ClassifyInputs, ClassifyPass};
 use crate::air::gpu::forces::ForcesPass;
 use crate::air::gpu::heat::{solver_materials, HeatCoupling, HeatSources};
-use crate::air::gpu::projection::{Projection, ProjectionOptions};
+use crate::air::gpu::projection::{next_recorded_iterations, Projection, ProjectionOptions};
 use crate::air::gpu::step::StepArgsPass;
 use crate::air::gpu::transport::{Advection, Diffusion};
 use crate::air::gpu::AirBuffers;
@@ -26,6 +26,8 @@ pub struct AirSim {
     pub projection: Projection,
     /// Line 13: heat exchange air ↔ liquid particles and thermostat walls.
     heat: HeatCoupling,
+    /// `air.pressure.max_iterations` now (live edits change it).
+    max_iterations: std::sync::atomic::AtomicU32,
 }
 
 impl AirSim {
@@ -70,6 +72,7 @@ impl AirSim {
         // Last: its template holds the dispatch slots the passes above registered.
         let step_args = StepArgsPass::new(ctx, &buffers, sources.state)?;
         Ok(AirSim {
+            max_iterations: setup.params.pressure_max_iterations.into(),
             setup,
             buffers,
             step_args,
@@ -80,6 +83,14 @@ impl AirSim {
             projection,
             heat,
         })
+    }
+
+    /// A live edit of `air.pressure.max_iterations`: the next batch records that many.
+    pub fn set_max_iterations(&self, ctx: &GpuContext, n: u32) {
+        use std::sync::atomic::Ordering;
+        if self.max_iterations.swap(n, Ordering::Relaxed) != n {
+            self.projection.set_recorded_iterations(ctx, n);
+        }
     }
 }
 
@@ -123,6 +134,23 @@ impl StepExtension for AirSim {
 
     fn as_any(&self) -> &dyn std::any::Any {
         self
+    }
+
+    /// Records only as many CG iterations as the last solve needed and a margin
+    /// ([`next_recorded_iterations`]): the GPU stops the solve itself, but each recorded
+    /// iteration after the stop still costs its empty dispatches (about 190 of the 200 by
+    /// default: 462 → 132 ms per projection at 32³ on llvmpipe, `sphlux bench air`). A solve that
+    /// runs out of recorded iterations gets the maximum again in the next batch.
+    fn after_batch(&self, ctx: &GpuContext) -> Result<(), crate::gpu::ReadbackError> {
+        let report = self.projection.read_report(ctx)?;
+        let max = self
+            .max_iterations
+            .load(std::sync::atomic::Ordering::Relaxed);
+        let next = next_recorded_iterations(&report, max);
+        if next != self.projection.recorded_iterations() {
+            self.projection.set_recorded_iterations(ctx, next);
+        }
+        Ok(())
     }
 }
 

@@ -10,14 +10,16 @@
 //! solver alone, submitted and waited for), then the air step phase by phase, each phase
 //! recorded alone ([`AirSim::encode_phase`]), submitted and waited for, then one whole air
 //! step ([`crate::sim::gpu::StepExtension::encode_step`], one command buffer). A time is
-//! wall-clock from recording to the end of the wait (recording 200 CG iterations is part of
-//! the cost); the figures are medians over the measured steps. Where the device has
+//! wall-clock from recording to the end of the wait (recording is part of the cost); the
+//! figures are medians over the measured steps. Between steps the air adapts the CG iterations
+//! it records as a coupled run does after each batch (`StepExtension::after_batch`: a few more
+//! than the last solve needed). Where the device has
 //! timestamp queries, each phase is also bracketed by timestamps (`gpu_ms`); llvmpipe's are
 //! wrong for some passes, so the table prints them only as a second column, never in the
 //! ratios.
-//! As many steps again time the projection alone recorded as the policy of
-//! `projection::next_recorded_iterations` would record it, beside the maximum `AirSim`
-//! records (after the GPU-side stop the rest dispatch nothing, but they are recorded).
+//! As many steps again time the projection alone with the maximum recorded (what every step
+//! recorded before that policy: after the GPU-side stop the rest dispatch nothing, but they
+//! are recorded and cost their empty dispatches).
 //!
 //! **The solve** (line 11, kept from the first version of this bench): ms per solve and CG
 //! iterations to the residual with plain CG and with MG-PCG, on a closed box of n³ cells
@@ -127,12 +129,11 @@ pub struct AirStepRow {
     pub projection_residual: f64,
     /// CG iterations recorded into each projection's command buffer.
     pub projection_recorded: u32,
-    /// The projection alone (wall, median) with the recorded iterations of the policy
-    /// (`projection::next_recorded_iterations`) over as many further steps, the iterations it
-    /// recorded (median) and the largest relative residual of those solves.
-    pub projection_policy_ms: f64,
-    pub projection_policy_recorded: f64,
-    pub projection_policy_residual: f64,
+    /// The projection alone (wall, median) with the maximum of CG iterations recorded over as
+    /// many further steps, that maximum and the largest relative residual of those solves.
+    pub projection_max_recorded_ms: f64,
+    pub projection_max_recorded: f64,
+    pub projection_max_recorded_residual: f64,
 }
 
 /// One measured solve of the benchmark box.
@@ -346,7 +347,7 @@ fn step_row(
     add_warm_blob(&mut setup);
     let grid = setup.grid;
     let air_cells = setup.fields.kind.iter().filter(|k| k.is_air()).count() as u64;
-    let mut air = AirSim::new(ctx, setup, &solver)?;
+    let air = AirSim::new(ctx, setup, &solver)?;
     if progress {
         eprintln!(
             "bench air: {n}³ plume ({}×{}×{} cells, {} particles, {} boundary), {} warm-up steps ...",
@@ -363,6 +364,7 @@ fn step_row(
     for _ in 0..opts.warmup_steps {
         solver.run_batch(ctx, 1, far, None)?;
         timed(ctx, None, |e| air.encode_step(e))?;
+        air.after_batch(ctx)?;
     }
     let steps = opts.steps.max(1) as usize;
     let (mut sph, mut sph_gpu) = (Vec::with_capacity(steps), Vec::with_capacity(steps));
@@ -393,6 +395,7 @@ fn step_row(
         let (w, g) = timed(ctx, bracket, |e| air.encode_step(e))?;
         whole.push(w);
         whole_gpu.extend(g);
+        air.after_batch(ctx)?;
         if progress {
             eprintln!(
                 "bench air: {n}³ step {}: SPH {:.1} ms, air {:.1} ms",
@@ -403,19 +406,14 @@ fn step_row(
         }
     }
     let report = report.context("bench air: no step measured")?;
-    // The same steps once more with the projection recorded as the policy of
-    // `projection::next_recorded_iterations` would record it (a few more iterations than the
-    // last solve needed; a capped solve records the maximum next) instead of the maximum that
-    // `AirSim` records today: the projection alone timed, the other phases untimed.
+    // The same steps once more with the maximum of CG iterations recorded (what every step
+    // recorded before `AirSim::after_batch` adapted it): the projection alone timed, the
+    // other phases untimed.
     let max_iterations = air.setup.params.pressure_max_iterations;
-    let (mut last, mut policy, mut policy_recorded, mut policy_residual) = (
-        report,
-        Vec::with_capacity(steps),
-        Vec::with_capacity(steps),
-        0.0f64,
-    );
+    let (mut policy, mut policy_recorded, mut policy_residual) =
+        (Vec::with_capacity(steps), Vec::with_capacity(steps), 0.0f64);
     for _ in 0..steps {
-        let next = crate::air::gpu::projection::next_recorded_iterations(&last, max_iterations);
+        let next = max_iterations;
         air.projection.set_recorded_iterations(ctx, next);
         solver.run_batch(ctx, 1, far, None)?;
         use AirPhase::*;
@@ -426,7 +424,7 @@ fn step_row(
         })?;
         policy.push(timed(ctx, None, |e| air.encode_phase(Projection, e))?.0);
         timed(ctx, None, |e| air.encode_phase(Heat, e))?;
-        last = air.projection.read_report(ctx)?;
+        let last = air.projection.read_report(ctx)?;
         policy_recorded.push(next as f64);
         policy_residual = policy_residual.max(last.relative_residual as f64);
     }
@@ -466,9 +464,9 @@ fn step_row(
         projection_iterations: median(&iterations),
         projection_residual: report.relative_residual as f64,
         projection_recorded: report.recorded,
-        projection_policy_ms: median(&policy),
-        projection_policy_recorded: median(&policy_recorded),
-        projection_policy_residual: policy_residual,
+        projection_max_recorded_ms: median(&policy),
+        projection_max_recorded: median(&policy_recorded),
+        projection_max_recorded_residual: policy_residual,
     })
 }
 
@@ -505,7 +503,7 @@ fn solve(
     opts: &AirBenchOptions,
     preconditioner: Preconditioner,
 ) -> anyhow::Result<(SolveTime, usize)> {
-    let mut projection = Projection::new(
+    let projection = Projection::new(
         ctx,
         air,
         &ProjectionOptions {
@@ -644,8 +642,8 @@ fn format_step_row(r: &AirStepRow) -> String {
         r.air_over_sph, r.projection_iterations, r.projection_recorded, r.projection_residual
     ));
     s.push_str(&format!(
-        "  projection recorded as the policy ({} iterations): {:.2} ms, ‖r‖/‖b‖ ≤ {:.2e}\n",
-        r.projection_policy_recorded, r.projection_policy_ms, r.projection_policy_residual
+        "  projection with all {} iterations recorded: {:.2} ms, ‖r‖/‖b‖ ≤ {:.2e}\n",
+        r.projection_max_recorded, r.projection_max_recorded_ms, r.projection_max_recorded_residual
     ));
     s
 }

@@ -211,6 +211,7 @@ impl Runtime {
             let (params, inlets) = crate::air::setup::AirSetup::live_params(settings);
             air.buffers.write_params(ctx, &params, inlets.len());
             air.buffers.write_inlets(ctx, &inlets);
+            air.set_max_iterations(ctx, params.pressure_max_iterations);
         }
         self.applied = settings.clone();
         Ok(SyncOutcome::Updated)

@@ -227,7 +227,9 @@ struct LevelKernels {
 /// The GPU pressure projection of one [`AirBuffers`].
 pub struct Projection {
     preconditioner: Preconditioner,
-    recorded: u32,
+    /// CG iterations [`Self::encode`] records; atomic so that the owner of a shared
+    /// (`Arc`) air step may adapt it between batches ([`next_recorded_iterations`]).
+    recorded: std::sync::atomic::AtomicU32,
     levels: Vec<Level>,
     kernels: Vec<LevelKernels>,
     r: wgpu::Buffer,
@@ -691,7 +693,7 @@ impl Projection {
 
         Ok(Projection {
             preconditioner: options.preconditioner,
-            recorded: options.recorded_iterations,
+            recorded: options.recorded_iterations.into(),
             levels,
             kernels,
             r,
@@ -748,16 +750,19 @@ impl Projection {
 
     /// CG iterations the next [`Self::encode`] records.
     pub fn recorded_iterations(&self) -> u32 {
-        self.recorded
+        self.recorded.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// Sets the iterations recorded per solve (see [`next_recorded_iterations`]); takes effect
-    /// with the next submission.
-    pub fn set_recorded_iterations(&mut self, ctx: &GpuContext, n: u32) {
-        self.recorded = n;
-        self.config_value.recorded = n;
+    /// with the next recording (the control pass's copy with the next submission).
+    pub fn set_recorded_iterations(&self, ctx: &GpuContext, n: u32) {
+        self.recorded.store(n, std::sync::atomic::Ordering::Relaxed);
+        let config = CgConfigGpu {
+            recorded: n,
+            ..self.config_value
+        };
         ctx.queue
-            .write_buffer(&self.config, 0, bytemuck::bytes_of(&self.config_value));
+            .write_buffer(&self.config, 0, bytemuck::bytes_of(&config));
     }
 
     /// The solve's state buffer ([`CgStateGpu`]), for a readback once per frame.
@@ -874,7 +879,7 @@ impl Projection {
         self.indirect(&self.dot_rz, &mut c, 0);
         self.stepped(&self.control_beta, &mut c, one);
         self.indirect(&self.update_p, &mut c, 0);
-        for _ in 0..self.recorded {
+        for _ in 0..self.recorded_iterations() {
             self.indirect(&self.matvec, &mut c, 0);
             self.stepped(&self.control_alpha, &mut c, one);
             self.indirect(&self.update, &mut c, 0);

@@ -186,6 +186,12 @@ pub trait StepExtension: std::any::Any + Send + Sync {
     fn encode_step(&self, encoder: &mut wgpu::CommandEncoder);
     /// The extension as `Any`, so its owner finds it again ([`GpuSolver::extension`]).
     fn as_any(&self) -> &dyn std::any::Any;
+    /// After each blocking batch of steps, once the GPU is idle (the step state was just
+    /// read): a place to read a small report and adapt what the next batch records. Batches
+    /// are the same in every run of a scene, so what this decides is too. Default: nothing.
+    fn after_batch(&self, _ctx: &GpuContext) -> Result<(), crate::gpu::ReadbackError> {
+        Ok(())
+    }
 }
 
 /// The solver buffers a [`StepExtension`] binds (see [`GpuSolver::coupling_sources`]).
@@ -670,6 +676,9 @@ impl GpuSolver {
         let read = self.read_state(ctx)?;
         ctx.check_errors()?;
         self.stepping.accept(read, &self.params)?;
+        for e in &self.extensions {
+            e.after_batch(ctx)?;
+        }
         Ok(read)
     }
 
