@@ -9,7 +9,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 rows=()
 for scene in warm_plume moist_inlet; do
-    "$bin" "$scene" --headless --out "$tmp/$scene" --size 256x192 --frame-step 30 --frame-end 90
+    "$bin" "$scene" --headless --out "$tmp/$scene" --size 256x192 --frames 91 --frame-step 30 --frame-end 90
     ffmpeg -loglevel error -y \
         -i "$tmp/$scene/frame_00000.png" -i "$tmp/$scene/frame_00030.png" \
         -i "$tmp/$scene/frame_00060.png" -i "$tmp/$scene/frame_00090.png" \
