@@ -163,6 +163,15 @@ pub struct BoundaryThermal {
     pub heat_capacity: f32,
 }
 
+/// The thermal fields of one boundary, borrowed for editing ([`Boundary::thermal_mut`]).
+pub struct ThermalMut<'a> {
+    pub temperature: &'a mut Option<f32>,
+    pub conductivity: &'a mut f32,
+    pub mode: &'a mut Thermal,
+    pub density: &'a mut f32,
+    pub heat_capacity: &'a mut f32,
+}
+
 impl BoundaryThermal {
     /// ρ_s C_s in J/(m³ K) when the temperature is dynamic, None for fixed walls.
     pub fn dynamic_capacity(&self) -> Option<f64> {
@@ -226,6 +235,52 @@ impl Boundary {
                 density: *density,
                 heat_capacity: *heat_capacity,
             },
+        }
+    }
+
+    /// The thermal settings for an editor (the Boundaries panel): temperature, conductivity,
+    /// fixed or dynamic, ρ_s, C_s.
+    pub fn thermal_mut(&mut self) -> ThermalMut<'_> {
+        match self {
+            Boundary::Container {
+                temperature,
+                heat_conductivity,
+                thermal,
+                density,
+                heat_capacity,
+                ..
+            }
+            | Boundary::Box {
+                temperature,
+                heat_conductivity,
+                thermal,
+                density,
+                heat_capacity,
+                ..
+            }
+            | Boundary::Sphere {
+                temperature,
+                heat_conductivity,
+                thermal,
+                density,
+                heat_capacity,
+                ..
+            } => ThermalMut {
+                temperature,
+                conductivity: heat_conductivity,
+                mode: thermal,
+                density,
+                heat_capacity,
+            },
+        }
+    }
+
+    /// The kind's name as scene files spell it.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Boundary::Container { .. } => "container",
+            Boundary::Box { .. } => "box",
+            Boundary::Sphere { .. } => "sphere",
         }
     }
 

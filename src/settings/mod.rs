@@ -37,7 +37,7 @@ pub use air::{
     AirFaces, AirInletSettings, AirPressureSettings, AirSettings, BuoyancySettings, FaceKind,
     InletShapeSettings, FACE_NAMES, MAX_AIR_CELLS_PER_AXIS,
 };
-pub use boundaries::{Boundary, BoundaryThermal, Thermal};
+pub use boundaries::{Boundary, BoundaryThermal, Thermal, ThermalMut};
 pub use camera::CameraSettings;
 pub use error::{SettingsError, SourcePos, Warning};
 pub use feathers::{FeatherSettings, FluxKind, SeedPlane};

@@ -3,6 +3,7 @@
 //! window draw the same panels; nothing here knows about winit.
 
 pub mod air;
+pub mod heat;
 pub mod history;
 pub mod overlay;
 pub mod panel;
