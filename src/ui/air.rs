@@ -75,7 +75,7 @@ pub fn panel(
         .show(ui, |ui| {
             body(ui, &mut settings.air, h, gravity, centre);
             // How the air is drawn (`render.air`): here, beside what it simulates.
-            super::panel::air_rendering(ui, &mut settings.render.air);
+            air_rendering(ui, &mut settings.render.air);
         });
     sections.insert(TITLE.to_string(), shown.openness > 0.5);
 }
@@ -260,4 +260,60 @@ fn inlet_ui(ui: &mut egui::Ui, inlet: &mut AirInletSettings, t: f32, rh: f32) {
             }
         }
     });
+}
+
+/// The air ray caster's settings (`render.air`, ch. 4), drawn in the Air panel (which is shown
+/// only when the scene simulates air, so the default panels stay as they are).
+fn air_rendering(ui: &mut egui::Ui, a: &mut crate::settings::AirRenderSettings) {
+    use crate::settings::AirQuantity;
+    egui::CollapsingHeader::new("air volume")
+        .default_open(true)
+        .show(ui, |ui| {
+            egui::ComboBox::from_label("air quantity")
+                .selected_text(a.quantity.label())
+                .show_ui(ui, |ui| {
+                    for q in AirQuantity::ALL {
+                        ui.selectable_value(&mut a.quantity, q, q.label());
+                    }
+                });
+            if a.quantity == AirQuantity::None {
+                return;
+            }
+            egui::ComboBox::from_label("air colour map")
+                .selected_text(a.colormap.clone())
+                .show_ui(ui, |ui| {
+                    for asset in crate::assets::TRANSFER_FUNCTIONS {
+                        let name = crate::assets::stem(asset.path);
+                        if ui.selectable_label(a.colormap == name, name).clicked() {
+                            a.colormap = name.to_string();
+                        }
+                    }
+                });
+            ui.horizontal(|ui| {
+                let mut manual = a.range != [0.0, 0.0];
+                if ui.checkbox(&mut manual, "air range").changed() {
+                    a.range = if manual {
+                        a.quantity.preset_range()
+                    } else {
+                        [0.0, 0.0]
+                    };
+                }
+                if manual {
+                    let speed = ((a.range[1] - a.range[0]).abs() * 0.005).max(1e-4);
+                    ui.add(egui::DragValue::new(&mut a.range[0]).speed(speed));
+                    ui.add(egui::DragValue::new(&mut a.range[1]).speed(speed));
+                    if a.range[1] < a.range[0] {
+                        a.range[1] = a.range[0];
+                    }
+                } else {
+                    let [lo, hi] = a.quantity.preset_range();
+                    ui.small(format!("preset {lo} .. {hi}"));
+                }
+            });
+            log_slider(ui, &mut a.absorption, 0.1..=1000.0, "air absorption 1/m");
+            ui.add(egui::Slider::new(&mut a.step, 0.05..=4.0).text("air step (cells)"));
+            if !a.opacity.is_empty() && ui.button("default opacity ramp").clicked() {
+                a.opacity.clear();
+            }
+        });
 }
