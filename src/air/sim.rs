@@ -6,7 +6,9 @@
 use crate::air::gpu::classify::{ClassifyInputs, ClassifyPass};
 use crate::air::gpu::forces::ForcesPass;
 use crate::air::gpu::heat::{solver_materials, HeatCoupling, HeatSources};
-use crate::air::gpu::projection::{next_recorded_iterations, Projection, ProjectionOptions};
+use crate::air::gpu::projection::{
+    next_recorded_iterations, GpuPressureReport, Projection, ProjectionOptions,
+};
 use crate::air::gpu::step::StepArgsPass;
 use crate::air::gpu::transport::{Advection, Diffusion};
 use crate::air::gpu::AirBuffers;
@@ -85,6 +87,17 @@ impl AirSim {
         })
     }
 
+    /// The recording policy ([`next_recorded_iterations`]) after the solve `report`.
+    pub fn adapt_recorded_iterations(&self, ctx: &GpuContext, report: &GpuPressureReport) {
+        let max = self
+            .max_iterations
+            .load(std::sync::atomic::Ordering::Relaxed);
+        let next = next_recorded_iterations(report, max);
+        if next != self.projection.recorded_iterations() {
+            self.projection.set_recorded_iterations(ctx, next);
+        }
+    }
+
     /// A live edit of `air.pressure.max_iterations`: the next batch records that many.
     pub fn set_max_iterations(&self, ctx: &GpuContext, n: u32) {
         use std::sync::atomic::Ordering;
@@ -143,13 +156,7 @@ impl StepExtension for AirSim {
     /// runs out of recorded iterations gets the maximum again in the next batch.
     fn after_batch(&self, ctx: &GpuContext) -> Result<(), crate::gpu::ReadbackError> {
         let report = self.projection.read_report(ctx)?;
-        let max = self
-            .max_iterations
-            .load(std::sync::atomic::Ordering::Relaxed);
-        let next = next_recorded_iterations(&report, max);
-        if next != self.projection.recorded_iterations() {
-            self.projection.set_recorded_iterations(ctx, next);
-        }
+        self.adapt_recorded_iterations(ctx, &report);
         Ok(())
     }
 }

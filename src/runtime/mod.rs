@@ -90,10 +90,15 @@ fn needs_rebuild(a: &Settings, b: &Settings) -> bool {
             .any(|(m, n)| m.name != n.name)
 }
 
+/// Bytes of the air projection's state (`CgStateGpu`).
+const AIR_SOLVE_BYTES: u64 = std::mem::size_of::<crate::air::gpu::projection::CgStateGpu>() as u64;
+
 /// The window's asynchronous readbacks: step state, ray-caster counters, pass times.
 struct LiveReadbacks {
     state: AsyncReadback,
     counters: AsyncReadback,
+    /// The air's last pressure solve (`CgStateGpu`), for the recording policy.
+    air_solve: AsyncReadback,
     timer: AsyncReadback,
     timer_labels: Vec<&'static str>,
 }
@@ -153,6 +158,7 @@ impl Runtime {
             live: LiveReadbacks {
                 state: AsyncReadback::for_buffers(ctx, "live step state", 256),
                 counters: AsyncReadback::for_buffers(ctx, "live raycast counters", 32),
+                air_solve: AsyncReadback::for_buffers(ctx, "live air solve", AIR_SOLVE_BYTES),
                 timer: AsyncReadback::for_buffers(ctx, "live pass times", 24 * 8),
                 timer_labels: Vec::new(),
             },
@@ -433,6 +439,11 @@ impl Runtime {
                 self.live.counters.encode_buffers(encoder, &[(c, 32)]);
             }
         }
+        if let Some(air) = self.source.air() {
+            self.live
+                .air_solve
+                .encode_buffers(encoder, &[(air.projection.state(), AIR_SOLVE_BYTES)]);
+        }
     }
 
     /// After the window frame's submission: starts the readbacks and takes those that
@@ -442,6 +453,7 @@ impl Runtime {
         let live = &mut self.live;
         live.state.submitted();
         live.counters.submitted();
+        live.air_solve.submitted();
         live.timer.submitted();
         if let Some(bytes) = live.state.try_take(ctx) {
             let bytes = bytes?;
@@ -465,6 +477,19 @@ impl Runtime {
                     }
                     Err(e) => self.status.failure = Some(e.to_string()),
                 }
+            }
+        }
+        if let Some(bytes) = live.air_solve.try_take(ctx) {
+            // The window's batches are not read back blocking (no `after_batch`): the same
+            // recording policy from the solve read with the frame.
+            let bytes = bytes?;
+            if let Some(air) = self.source.air() {
+                let state: crate::air::gpu::projection::CgStateGpu =
+                    bytemuck::pod_read_unaligned(&bytes[..AIR_SOLVE_BYTES as usize]);
+                air.adapt_recorded_iterations(
+                    ctx,
+                    &crate::air::gpu::projection::GpuPressureReport::from_state(&state),
+                );
             }
         }
         if let Some(bytes) = live.timer.try_take(ctx) {
