@@ -1,5 +1,7 @@
 // Neighbour grid, step 1 of the counting sort: clear the cell counters, then count the
-// particles per cell (atomic increments). Followed by sph_scan.wgsl and sph_grid_scatter.wgsl.
+// particles per cell (atomic increments). Dead particles (position.w <= 0, design note §2.11)
+// are not counted: the grid, and after sph_grid_live.wgsl the live count, hold the survivors
+// only. Followed by sph_scan.wgsl and sph_grid_scatter.wgsl.
 //!include common/sph.wgsl
 
 @group(0) @binding(0) var<uniform> params: SimParams;
@@ -22,6 +24,10 @@ fn count(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
     if i >= live[0] {
         return;
     }
-    let c = cell_index(cell_coord(position[i].xyz, params.grid_origin, params.h, params.grid_dims), params.grid_dims);
+    let p = position[i];
+    if p.w <= 0.0 {
+        return;
+    }
+    let c = cell_index(cell_coord(p.xyz, params.grid_origin, params.h, params.grid_dims), params.grid_dims);
     atomicAdd(&cells[c], 1u);
 }

@@ -1,6 +1,7 @@
 // Neighbour grid, step 3: each particle takes a slot in its cell (cells[c] starts as the
 // cell's first slot and ends as its end), then each cell sorts its slots by particle index so
-// that the order, and every sum over neighbours, is the same from run to run.
+// that the order, and every sum over neighbours, is the same from run to run. Dead particles
+// (position.w <= 0) take no slot, as in the count pass.
 //!include common/sph.wgsl
 
 @group(0) @binding(0) var<uniform> params: SimParams;
@@ -16,7 +17,11 @@ fn scatter(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
     if i >= live[0] {
         return;
     }
-    let c = cell_index(cell_coord(position[i].xyz, params.grid_origin, params.h, params.grid_dims), params.grid_dims);
+    let p = position[i];
+    if p.w <= 0.0 {
+        return;
+    }
+    let c = cell_index(cell_coord(p.xyz, params.grid_origin, params.h, params.grid_dims), params.grid_dims);
     let slot = atomicAdd(&cells[c], 1u);
     sorted_index[slot] = i;
 }

@@ -14,7 +14,8 @@
 @group(0) @binding(7) var<storage, read_write> b_velocity: array<vec4<f32>>;
 @group(0) @binding(8) var<storage, read_write> b_concentration: array<f32>;
 @group(0) @binding(9) var<storage, read_write> b_temperature: array<f32>;
-// The live particle count (first word of ParticleBuffers::live): the bound of this pass.
+// The live particle count (first word of ParticleBuffers::live): the bound of this pass, the
+// survivors' count since sph_grid_live.wgsl (dead particles are left behind here).
 @group(0) @binding(10) var<storage, read> live: array<u32>;
 
 @compute @workgroup_size(WG)

@@ -91,6 +91,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/sph_grid_sort_cells.wgsl"),
     ),
     (
+        "sph_grid_live.wgsl",
+        include_str!("../../shaders/sph_grid_live.wgsl"),
+    ),
+    (
         "sph_reorder.wgsl",
         include_str!("../../shaders/sph_reorder.wgsl"),
     ),

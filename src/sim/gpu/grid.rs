@@ -1,7 +1,15 @@
 //! The neighbour grid (Alg. 3.1: the neighbourhood search): a uniform grid of cell size h
 //! over the domain, rebuilt each step by a counting sort. `sph_grid_count` (clear, count),
 //! `sph_scan` (exclusive prefix sum), `sph_grid_scatter`, `sph_grid_sort_cells`
-//! (deterministic in-cell order), `sph_reorder` (state A → cell-ordered working copy B).
+//! (deterministic in-cell order), `sph_grid_live` (the new live count), `sph_reorder`
+//! (state A → cell-ordered working copy B).
+//!
+//! Dead particles (`position.w <= 0`: merged away, fully evaporated; design note §2.11) are
+//! dropped here: the count and scatter passes skip them, so the survivors fill slots
+//! 0 .. survivors (by cell, then by index within a cell), `sph_grid_live` writes their number as
+//! the live count and the per-particle dispatch arguments of the rest of the step, and the
+//! reorder gathers only them. The integrate pass writes state A back in this order, so after
+//! the step A holds the compacted set (what renderers, snapshots and the exporter read).
 
 use glam::{IVec3, UVec3, Vec3};
 
@@ -69,6 +77,7 @@ pub struct GridPasses {
     scan_blocks: BoundKernel,
     scatter: BoundKernel,
     sort_cells: BoundKernel,
+    live_count: BoundKernel,
     reorder: BoundKernel,
 }
 
@@ -168,6 +177,28 @@ impl GridPasses {
                     ("sorted_index", &b.jd),
                 ],
             )?;
+        let live_count = shader(ctx, "sph_grid_live.wgsl")?
+            .compute(
+                ctx,
+                "live_count",
+                &[
+                    uniform("params"),
+                    storage_read("cells"),
+                    storage_rw("live"),
+                    storage_rw("args"),
+                    storage_read("state"),
+                ],
+            )?
+            .bind(
+                ctx,
+                &[
+                    ("params", &b.params),
+                    ("cells", &b.cells),
+                    ("live", &a.live),
+                    ("args", &b.args),
+                    ("state", &b.state),
+                ],
+            )?;
         let s = &b.sorted;
         let reorder = shader(ctx, "sph_reorder.wgsl")?
             .compute(
@@ -209,12 +240,13 @@ impl GridPasses {
             scan_blocks,
             scatter,
             sort_cells,
+            live_count,
             reorder,
         })
     }
 
     /// Records the grid build and the reorder; dispatch sizes come from `indirect` (the
-    /// time-step pass's arguments).
+    /// time-step pass's arguments, which `sph_grid_live` updates to the survivors' count).
     pub fn encode(&self, c: &mut wgpu::ComputePass<'_>, indirect: &wgpu::Buffer) {
         self.clear.dispatch_indirect(c, indirect, args::CELLS);
         self.count.dispatch_indirect(c, indirect, args::PARTICLES);
@@ -223,6 +255,8 @@ impl GridPasses {
         self.scan_blocks.dispatch_indirect(c, indirect, args::SCAN);
         self.scatter.dispatch_indirect(c, indirect, args::PARTICLES);
         self.sort_cells.dispatch_indirect(c, indirect, args::CELLS);
+        // Direct: it writes `indirect` (and reads the step flag itself).
+        self.live_count.dispatch(c, 1, 1, 1);
         self.reorder.dispatch_indirect(c, indirect, args::PARTICLES);
     }
 }
