@@ -6,6 +6,7 @@ use glam::Vec4;
 use sphlux::gpu::GpuContext;
 use sphlux::scene::ParticleSet;
 use sphlux::settings::parse_settings;
+use sphlux::sim::gpu::append::{AppendCounters, AppendPass, AppendRequest};
 use sphlux::sim::gpu::{GpuSolver, Snapshot};
 use sphlux::sim::setup::SolverSetup;
 
@@ -172,4 +173,113 @@ fn a_skipped_step_keeps_the_count() {
         solver.read_live_count(&ctx).unwrap(),
         setup.fluid.len() as u32 - 1
     );
+}
+
+fn request(k: usize) -> AppendRequest {
+    let k = k as f32;
+    AppendRequest {
+        position: [0.05 + 0.01 * k, 0.2, 0.1, 0.25 + 0.1 * k],
+        velocity: [0.1 * k, -0.5, 0.0],
+        material: (k as u32) % 2,
+        temperature: 30.0 + k,
+        concentration: 0.5 / (1.0 + k),
+        ..Default::default()
+    }
+}
+
+fn run_append(ctx: &GpuContext, pass: &AppendPass) {
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    pass.encode(&mut encoder);
+    ctx.queue.submit([encoder.finish()]);
+}
+
+#[test]
+fn appended_particles_follow_the_live_ones_in_request_order() {
+    let ctx = gpu();
+    let setup = scene();
+    let n = setup.fluid.len();
+    let mut solver = GpuSolver::with_capacity(&ctx, &setup, n + 10).unwrap();
+    solver.advance_to(&ctx, 0.004).unwrap();
+    let before = solver.snapshot(&ctx).unwrap();
+    let pass = AppendPass::new(&ctx, &solver, 8).unwrap();
+    let requests: Vec<AppendRequest> = (0..4).map(request).collect();
+    pass.write_requests(&ctx, &requests);
+    run_append(&ctx, &pass);
+    assert_eq!(solver.read_live_count(&ctx).unwrap(), n as u32 + 4);
+    let c = pass.read_counters(&ctx).unwrap();
+    assert_eq!(
+        c,
+        AppendCounters {
+            base: n as u32,
+            accepted: 4,
+            appended_total: 4,
+            dropped_total: 0
+        }
+    );
+    let after = solver.snapshot(&ctx).unwrap();
+    assert_eq!(after.position.len(), n + 4);
+    // The live particles are untouched.
+    assert_eq!(after.position[..n], before.position[..]);
+    assert_eq!(after.velocity[..n], before.velocity[..]);
+    assert_eq!(after.temperature[..n], before.temperature[..]);
+    // The new ones hold their requests, in order.
+    for (k, r) in requests.iter().enumerate() {
+        let i = n + k;
+        assert_eq!(after.position[i].to_array(), r.position, "request {k}");
+        assert_eq!(after.velocity[i].truncate().to_array(), r.velocity);
+        assert_eq!(after.material[i], r.material);
+        assert_eq!(after.temperature[i], r.temperature);
+        assert_eq!(after.concentration[i], r.concentration);
+        assert_eq!(after.fields[i].x, 1000.0, "rest density until the next step");
+    }
+    // Taken once: running the pass again appends nothing.
+    run_append(&ctx, &pass);
+    assert_eq!(solver.read_live_count(&ctx).unwrap(), n as u32 + 4);
+    // The next steps simulate them (sorted in by the grid build).
+    solver.advance_to(&ctx, 0.012).unwrap();
+    assert_eq!(solver.particle_count(), n as u32 + 4);
+    let s = solver.snapshot(&ctx).unwrap();
+    assert_finite(&s);
+    let w: f64 = s.position.iter().map(|p| p.w as f64).sum();
+    let w0 = n as f64 + requests.iter().map(|r| r.position[3] as f64).sum::<f64>();
+    assert!((w - w0).abs() < 1e-4, "Σw {w} vs {w0}");
+}
+
+#[test]
+fn requests_beyond_the_capacity_are_dropped_and_counted() {
+    let ctx = gpu();
+    let setup = scene();
+    let n = setup.fluid.len() as u32;
+    let solver = GpuSolver::with_capacity(&ctx, &setup, n as usize + 3).unwrap();
+    let pass = AppendPass::new(&ctx, &solver, 4).unwrap();
+    pass.write_requests(&ctx, &(0..5).map(request).collect::<Vec<_>>());
+    run_append(&ctx, &pass);
+    assert_eq!(solver.read_live_count(&ctx).unwrap(), n + 3);
+    let c = pass.read_counters(&ctx).unwrap();
+    // 5 requests: one beyond the request buffer, one beyond the capacity.
+    assert_eq!((c.base, c.accepted, c.appended_total, c.dropped_total), (n, 3, 3, 2));
+    let s = solver.snapshot(&ctx).unwrap();
+    assert_eq!(s.position[n as usize + 2].to_array(), request(2).position);
+    // Full: everything more is dropped.
+    pass.write_requests(&ctx, &[request(7), request(8)]);
+    run_append(&ctx, &pass);
+    let c = pass.read_counters(&ctx).unwrap();
+    assert_eq!((c.accepted, c.appended_total, c.dropped_total), (0, 3, 4));
+    assert_eq!(solver.read_live_count(&ctx).unwrap(), n + 3);
+}
+
+#[test]
+fn an_attached_append_pass_takes_each_request_once() {
+    let ctx = gpu();
+    let setup = scene();
+    let n = setup.fluid.len() as u32;
+    let mut solver = GpuSolver::with_capacity(&ctx, &setup, n as usize + 8).unwrap();
+    let pass = std::sync::Arc::new(AppendPass::new(&ctx, &solver, 8).unwrap());
+    pass.write_requests(&ctx, &[request(0), request(1)]);
+    solver.attach(pass.clone());
+    solver.advance_to(&ctx, 0.012).unwrap();
+    assert!(solver.last_state().step >= 3);
+    assert_eq!(solver.read_live_count(&ctx).unwrap(), n + 2);
+    assert_eq!(pass.read_counters(&ctx).unwrap().appended_total, 2);
+    assert_finite(&solver.snapshot(&ctx).unwrap());
 }

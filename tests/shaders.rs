@@ -765,3 +765,29 @@ fn air_heat_structs_match_wgsl() {
         ]
     );
 }
+
+#[test]
+fn append_structs_match_wgsl() {
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/sph_append.wgsl")).unwrap();
+    assert_layout!(
+        &module,
+        "AppendRequest",
+        sphlux::sim::gpu::append::AppendRequest,
+        [
+            position,
+            velocity,
+            material,
+            temperature,
+            concentration,
+            _pad0,
+            _pad1
+        ]
+    );
+    assert_layout!(
+        &module,
+        "AppendCounters",
+        sphlux::sim::gpu::append::AppendCounters,
+        [base, accepted, appended_total, dropped_total]
+    );
+}

@@ -95,6 +95,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/sph_grid_live.wgsl"),
     ),
     (
+        "sph_append.wgsl",
+        include_str!("../../shaders/sph_append.wgsl"),
+    ),
+    (
         "sph_reorder.wgsl",
         include_str!("../../shaders/sph_reorder.wgsl"),
     ),

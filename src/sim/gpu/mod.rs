@@ -17,6 +17,9 @@
 //!    dispatches.
 //! 6. [`integrate`] (`sph_integrate`): B + rates → A, maxima and blow-up flags.
 //!
+//! Between steps, [`append`] (`sph_append`) adds particles after the live ones; the grid build
+//! of step 2 drops dead ones (`position.w <= 0`), so the live count changes on the GPU.
+//!
 //! [`params`] builds the uniform ([`SimParams`]) from the set-up, [`boundary`] packs the
 //! boundary particles, [`buffers`] holds the solver's buffers. Every pass bounds its threads
 //! by the live particle count on the GPU (`ParticleBuffers::live`), so a later pass can change
@@ -26,6 +29,7 @@
 //! scratch (normals and pressure accelerations in `position`, v* in `velocity`, rates in
 //! `concentration`/`temperature`), which keeps the solver at about 120 bytes per particle.
 
+pub mod append;
 pub mod boundary;
 pub mod buffers;
 pub mod density;
