@@ -6,6 +6,8 @@
 //! - [`scene`]: built-in scenes and sampling of fluid blocks into particles;
 //! - [`camera`]: cameras, camera paths (keyframes, orbit) and the mouse orbit controller;
 //! - [`gpu`]: adapter/device creation, readback, timing queries, shader loading;
+//! - [`phase`]: the particle side of evaporation and condensation (ch. 4): particle
+//!   adjustment (merging, redistribution);
 //! - [`sim`]: the SPH solver of ch. 3 on the GPU, its CPU reference and set-up;
 //! - [`bench`]: `sphlux bench ...` measurements;
 //! - [`feathers`]: stream feathers of ch. 6 (flux fields, decompositions, streamlines);
@@ -27,6 +29,7 @@ pub mod gpu;
 pub mod headless;
 pub mod interrupt;
 pub mod output;
+pub mod phase;
 pub mod progress;
 pub mod render;
 pub mod runtime;

@@ -57,15 +57,22 @@ open_top = true
 /// survivors keep their relative order).
 fn without(set: &ParticleSet, dead: &[usize]) -> ParticleSet {
     let keep = |i: &usize| !dead.contains(i);
-    let pick = |v: &[f32]| -> Vec<f32> {
-        (0..v.len()).filter(keep).map(|i| v[i]).collect()
-    };
+    let pick = |v: &[f32]| -> Vec<f32> { (0..v.len()).filter(keep).map(|i| v[i]).collect() };
     ParticleSet {
-        position: (0..set.len()).filter(keep).map(|i| set.position[i]).collect(),
-        velocity: (0..set.len()).filter(keep).map(|i| set.velocity[i]).collect(),
+        position: (0..set.len())
+            .filter(keep)
+            .map(|i| set.position[i])
+            .collect(),
+        velocity: (0..set.len())
+            .filter(keep)
+            .map(|i| set.velocity[i])
+            .collect(),
         concentration: pick(&set.concentration),
         temperature: pick(&set.temperature),
-        material: (0..set.len()).filter(keep).map(|i| set.material[i]).collect(),
+        material: (0..set.len())
+            .filter(keep)
+            .map(|i| set.material[i])
+            .collect(),
     }
 }
 
@@ -92,9 +99,7 @@ fn assert_finite(s: &Snapshot) {
 fn assert_same(a: &Snapshot, b: &Snapshot) {
     assert_eq!(a.position.len(), b.position.len());
     let bits = |v: &[Vec4]| -> Vec<[u32; 4]> {
-        v.iter()
-            .map(|q| q.to_array().map(f32::to_bits))
-            .collect()
+        v.iter().map(|q| q.to_array().map(f32::to_bits)).collect()
     };
     assert_eq!(bits(&a.position), bits(&b.position), "positions");
     assert_eq!(bits(&a.velocity), bits(&b.velocity), "velocities");
@@ -131,7 +136,10 @@ fn dead_particles_are_dropped_by_the_next_step() {
         let expected = (n - dead.len()) as u32;
         assert_eq!(solver.read_live_count(&ctx).unwrap(), expected);
         assert_eq!(solver.particle_count(), expected, "live count read back");
-        let (a, b) = (solver.snapshot(&ctx).unwrap(), reference.snapshot(&ctx).unwrap());
+        let (a, b) = (
+            solver.snapshot(&ctx).unwrap(),
+            reference.snapshot(&ctx).unwrap(),
+        );
         assert_eq!(a.position.len(), expected as usize);
         assert_finite(&a);
         assert_same(&a, &b);
@@ -167,7 +175,10 @@ fn a_skipped_step_keeps_the_count() {
     set_weight(&ctx, &solver, 0, 0.0);
     // Steps past the target do nothing, the grid build included: the dead particle stays.
     solver.run_batch(&ctx, 3, 0.004, None).unwrap();
-    assert_eq!(solver.read_live_count(&ctx).unwrap(), setup.fluid.len() as u32);
+    assert_eq!(
+        solver.read_live_count(&ctx).unwrap(),
+        setup.fluid.len() as u32
+    );
     solver.advance_to(&ctx, 0.008).unwrap();
     assert_eq!(
         solver.read_live_count(&ctx).unwrap(),
@@ -230,7 +241,10 @@ fn appended_particles_follow_the_live_ones_in_request_order() {
         assert_eq!(after.material[i], r.material);
         assert_eq!(after.temperature[i], r.temperature);
         assert_eq!(after.concentration[i], r.concentration);
-        assert_eq!(after.fields[i].x, 1000.0, "rest density until the next step");
+        assert_eq!(
+            after.fields[i].x, 1000.0,
+            "rest density until the next step"
+        );
     }
     // Taken once: running the pass again appends nothing.
     run_append(&ctx, &pass);
@@ -257,7 +271,10 @@ fn requests_beyond_the_capacity_are_dropped_and_counted() {
     assert_eq!(solver.read_live_count(&ctx).unwrap(), n + 3);
     let c = pass.read_counters(&ctx).unwrap();
     // 5 requests: one beyond the request buffer, one beyond the capacity.
-    assert_eq!((c.base, c.accepted, c.appended_total, c.dropped_total), (n, 3, 3, 2));
+    assert_eq!(
+        (c.base, c.accepted, c.appended_total, c.dropped_total),
+        (n, 3, 3, 2)
+    );
     let s = solver.snapshot(&ctx).unwrap();
     assert_eq!(s.position[n as usize + 2].to_array(), request(2).position);
     // Full: everything more is dropped.

@@ -31,6 +31,8 @@ fn constants_for(file: &str) -> Vec<Constant> {
         sphlux::feathers::gpu::air_trace_constants()
     } else if name.starts_with("air_") {
         sphlux::air::wgsl_constants()
+    } else if name.starts_with("phase_adjust") {
+        sphlux::phase::adjust::wgsl_constants()
     } else if name == "live_args.wgsl" {
         sphlux::gpu::live::WGSL_CONSTANTS.to_vec()
     } else {
@@ -45,6 +47,7 @@ fn all_constants() -> Vec<Constant> {
     all.extend(sphlux::render::feathers::wgsl_constants());
     all.extend(sphlux::gpu::live::WGSL_CONSTANTS.iter().copied());
     all.extend(sphlux::air::wgsl_constants());
+    all.extend(sphlux::phase::adjust::wgsl_constants());
     all
 }
 
@@ -789,5 +792,27 @@ fn append_structs_match_wgsl() {
         "AppendCounters",
         sphlux::sim::gpu::append::AppendCounters,
         [base, accepted, appended_total, dropped_total]
+    );
+}
+
+#[test]
+fn phase_adjust_structs_match_wgsl() {
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/phase_adjust_propose.wgsl"))
+            .unwrap();
+    assert_layout!(
+        &module,
+        "AdjustParams",
+        sphlux::phase::adjust::gpu::AdjustParamsGpu,
+        [
+            grid_origin,
+            h,
+            grid_dims,
+            cell_count,
+            radius,
+            threshold,
+            enabled,
+            _pad
+        ]
     );
 }

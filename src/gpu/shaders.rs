@@ -99,6 +99,22 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/sph_append.wgsl"),
     ),
     (
+        "common/phase_adjust.wgsl",
+        include_str!("../../shaders/common/phase_adjust.wgsl"),
+    ),
+    (
+        "phase_adjust_propose.wgsl",
+        include_str!("../../shaders/phase_adjust_propose.wgsl"),
+    ),
+    (
+        "phase_adjust_accept.wgsl",
+        include_str!("../../shaders/phase_adjust_accept.wgsl"),
+    ),
+    (
+        "phase_adjust_apply.wgsl",
+        include_str!("../../shaders/phase_adjust_apply.wgsl"),
+    ),
+    (
         "sph_reorder.wgsl",
         include_str!("../../shaders/sph_reorder.wgsl"),
     ),
