@@ -27,6 +27,7 @@ pub mod gpu;
 pub mod headless;
 pub mod interrupt;
 pub mod output;
+pub mod phase;
 pub mod progress;
 pub mod render;
 pub mod runtime;

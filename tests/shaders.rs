@@ -602,6 +602,31 @@ fn air_structs_match_wgsl() {
 }
 
 #[test]
+fn phase_chart_struct_matches_wgsl() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let src = "//!include common/phase_chart.wgsl\n\
+        @group(0) @binding(0) var<storage, read> charts: array<Chart>;\n\
+        @compute @workgroup_size(1) fn main() {\n\
+            _ = chart_point(charts[0], vec2<f32>(0.5)) + chart_normal(charts[0], vec2<f32>(0.5));\n\
+            _ = chart_texel(charts[0], vec2<f32>(0.5));\n\
+        }\n";
+    let src = sphlux::gpu::shaders::compose_with(
+        "phase_chart_layout_probe.wgsl",
+        src,
+        &[],
+        &|p: &str| std::fs::read_to_string(root.join(p)).ok(),
+    )
+    .unwrap();
+    let module = validate_source(&src).unwrap();
+    assert_layout!(
+        &module,
+        "Chart",
+        sphlux::phase::chart::GpuChart,
+        [a, kind, b, nu, c, nv, d, offset, r0, r1, outward, boundary]
+    );
+}
+
+#[test]
 fn air_pressure_structs_match_wgsl() {
     use sphlux::air::gpu::projection::{CgConfigGpu, CgStateGpu, MgLevelGpu};
     let module =

@@ -179,6 +179,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/common/air.wgsl"),
     ),
     (
+        "common/phase_chart.wgsl",
+        include_str!("../../shaders/common/phase_chart.wgsl"),
+    ),
+    (
         "air_render.wgsl",
         include_str!("../../shaders/air_render.wgsl"),
     ),
