@@ -7,7 +7,7 @@
 
 //!
 //! One file per branch of the tree, each with the branch's types, defaults and checks:
-//! `simulation` (with `materials`), `fluids`, `boundaries`, `render`, `feathers`, `air`,
+//! `simulation` (with `materials`), `fluids`, `boundaries`, `render`, `feathers`, `air`, `phase`,
 //! `output` (with `output.video` in `video`), `view` and `camera`. This module imports nothing from
 //! the solver or the renderers (they read the settings, not the other way round): what a
 //! value means to the renderer, such as the opacity curve a colour map brings, lives in the
@@ -24,6 +24,7 @@ mod finite;
 mod fluids;
 mod output;
 mod overrides;
+mod phase;
 mod render;
 mod simulation;
 mod source;
@@ -44,6 +45,7 @@ pub use feathers::{FeatherSettings, FluxKind, SeedPlane};
 pub use fluids::{FieldInit, FluidBlock, Shape};
 pub use output::{FramePattern, FrameRange, OutputSettings, DEFAULT_PATTERN};
 pub use overrides::{apply_override, apply_overrides, parse_override};
+pub use phase::PhaseSettings;
 pub use render::{
     valid_opacity_curve, AirQuantity, AirRenderSettings, Quantity, RenderMode, RenderSettings,
     SurfaceSettings, VolumeDiagnostic, VolumeSettings, DEFAULT_OPACITY,
@@ -80,6 +82,8 @@ pub struct Settings {
     pub feathers: FeatherSettings,
     /// The air phase (dissertation ch. 4): a grid of air temperature and water vapour.
     pub air: AirSettings,
+    /// Evaporation and condensation (dissertation ch. 4, Sec. 4.4).
+    pub phase: PhaseSettings,
     pub output: OutputSettings,
     pub camera: CameraSettings,
     /// The interactive window: pace of the simulation, vsync, panels.
@@ -98,6 +102,7 @@ impl Default for Settings {
             render: RenderSettings::default(),
             feathers: FeatherSettings::default(),
             air: AirSettings::default(),
+            phase: PhaseSettings::default(),
             output: OutputSettings::default(),
             camera: CameraSettings::default(),
             view: ViewSettings::default(),
@@ -203,7 +208,8 @@ impl Settings {
         self.render.volume.validate_adaptive("render.volume")?;
         self.output.validate("output")?;
         self.camera.validate("camera")?;
-        self.air.validate("air", self)
+        self.air.validate("air", self)?;
+        self.phase.validate("phase")
     }
 
     /// Every list of the tree within its cap.

@@ -109,6 +109,7 @@ impl Settings {
         self.fluid_block_warnings(&mut out);
         self.time_warnings(&mut out);
         self.air.warnings(self, &mut out);
+        self.phase.warnings(self, &mut out);
         if !self.air.enabled {
             if self.feathers.enabled && self.feathers.flux == super::FluxKind::Air {
                 out.push(Warning::new(

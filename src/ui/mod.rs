@@ -7,6 +7,7 @@ pub mod heat;
 pub mod history;
 pub mod overlay;
 pub mod panel;
+pub mod phase;
 pub mod plots;
 pub mod remembered;
 pub mod status;

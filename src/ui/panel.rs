@@ -161,6 +161,7 @@ pub fn ui(
                 rendering(ui, settings, state);
                 feathers(ui, settings, state, info);
                 super::air::panel(ui, settings, &mut state.sections);
+                super::phase::panel(ui, settings, &mut state.sections);
                 super::heat::panel(ui, settings, &mut state.sections);
                 statistics(ui, settings, state, info, &mut actions);
                 camera(ui, settings, state, &mut actions);
