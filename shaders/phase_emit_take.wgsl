@@ -1,7 +1,6 @@
 // Particle condensation, step 4 of 4: every texel of an emitting footprint gives its share,
 // m_t <- m_t * keep (keep = 1 - w m0 / M, or 0 when the footprint gave all it held), so the
 // footprint loses exactly the emitted particle's mass and no texel goes below 0.
-//!include common/sph.wgsl
 //!include common/phase_emit.wgsl
 
 @group(0) @binding(0) var<uniform> emit: EmitParams;
@@ -11,8 +10,8 @@
 @group(0) @binding(3) var<storage, read_write> texel_mass: array<f32>;
 
 @compute @workgroup_size(WG)
-fn take_mass(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let t = linear_id(gid, groups);
+fn take_mass(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let t = gid.x;
     if t >= emit.texel_count {
         return;
     }

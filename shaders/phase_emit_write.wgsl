@@ -3,7 +3,6 @@
 // end of the step); a seed without room keeps its water for a later step (decision.w = 0, so
 // phase_emit_take leaves its texels alone and no water is lost). The last seed's thread
 // writes the request count.
-//!include common/sph.wgsl
 //!include common/phase_emit.wgsl
 
 // Kept in sync with AppendRequest in src/sim/gpu/append.rs (sph_append.wgsl).
@@ -27,8 +26,8 @@ struct AppendRequest {
 @group(0) @binding(6) var<storage, read_write> request_count: array<u32>;
 
 @compute @workgroup_size(WG)
-fn write_requests(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let s = linear_id(gid, groups);
+fn write_requests(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let s = gid.x;
     if s >= emit.seed_count {
         return;
     }

@@ -31,6 +31,8 @@ fn constants_for(file: &str) -> Vec<Constant> {
         sphlux::feathers::gpu::air_trace_constants()
     } else if name.starts_with("air_") {
         sphlux::air::wgsl_constants()
+    } else if name.starts_with("phase_emit") {
+        sphlux::phase::gpu::emit::wgsl_constants()
     } else if name.starts_with("phase_adjust") {
         sphlux::phase::adjust::wgsl_constants()
     } else if name == "live_args.wgsl" {

@@ -207,6 +207,26 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/common/phase_chart.wgsl"),
     ),
     (
+        "common/phase_emit.wgsl",
+        include_str!("../../shaders/common/phase_emit.wgsl"),
+    ),
+    (
+        "phase_emit_select.wgsl",
+        include_str!("../../shaders/phase_emit_select.wgsl"),
+    ),
+    (
+        "phase_emit_scan.wgsl",
+        include_str!("../../shaders/phase_emit_scan.wgsl"),
+    ),
+    (
+        "phase_emit_write.wgsl",
+        include_str!("../../shaders/phase_emit_write.wgsl"),
+    ),
+    (
+        "phase_emit_take.wgsl",
+        include_str!("../../shaders/phase_emit_take.wgsl"),
+    ),
+    (
         "air_render.wgsl",
         include_str!("../../shaders/air_render.wgsl"),
     ),
