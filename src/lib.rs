@@ -8,6 +8,7 @@
 //! - [`gpu`]: adapter/device creation, readback, timing queries, shader loading;
 //! - [`sim`]: the SPH solver of ch. 3 on the GPU, its CPU reference and set-up;
 //! - [`bench`]: `sphlux bench ...` measurements;
+//! - [`phase`]: evaporation and condensation of ch. 4 (texels, particles ↔ the air's vapour);
 //! - [`feathers`]: stream feathers of ch. 6 (flux fields, decompositions, streamlines);
 //! - [`render`]: the render seam `FrameRenderer::render(target, ...)` and its passes;
 //! - [`headless`]: camera path → frames → PNG files + `run.json`;
@@ -27,6 +28,7 @@ pub mod gpu;
 pub mod headless;
 pub mod interrupt;
 pub mod output;
+pub mod phase;
 pub mod progress;
 pub mod render;
 pub mod runtime;

@@ -31,6 +31,8 @@ fn constants_for(file: &str) -> Vec<Constant> {
         sphlux::feathers::gpu::air_trace_constants()
     } else if name.starts_with("air_") {
         sphlux::air::wgsl_constants()
+    } else if name.starts_with("phase_") {
+        sphlux::phase::wgsl_constants()
     } else if name == "live_args.wgsl" {
         sphlux::gpu::live::WGSL_CONSTANTS.to_vec()
     } else {
@@ -45,6 +47,7 @@ fn all_constants() -> Vec<Constant> {
     all.extend(sphlux::render::feathers::wgsl_constants());
     all.extend(sphlux::gpu::live::WGSL_CONSTANTS.iter().copied());
     all.extend(sphlux::air::wgsl_constants());
+    all.extend(sphlux::phase::gpu::CONSTANTS.iter().copied());
     all
 }
 
@@ -763,5 +766,33 @@ fn air_heat_structs_match_wgsl() {
             _pad1,
             materials
         ]
+    );
+}
+
+#[test]
+fn phase_structs_match_wgsl() {
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/phase_evap_cells.wgsl"))
+            .unwrap();
+    assert_layout!(
+        &module,
+        "PhaseParams",
+        sphlux::phase::gpu::texels::PhaseParamsGpu,
+        [
+            a,
+            b,
+            cell_volume,
+            min_weight,
+            texel_count,
+            compensate,
+            particle_mass,
+            area_scale
+        ]
+    );
+    assert_layout!(
+        &module,
+        "PhaseSphGrid",
+        sphlux::phase::gpu::particles::PhaseSphGridGpu,
+        [origin, h, dims, _pad0]
     );
 }

@@ -6,24 +6,17 @@
 // CPU twin: src/render/air.rs (sample_cells, velocity_at, relative_humidity).
 //!include common/air.wgsl
 
-// Eq. 4.4 and 4.5 with the design note's constants (§1.2; kept in sync with src/render/air.rs).
-// Specific gas constant of water vapour R_w [J/(kg K)].
-const AIR_RS_R_W: f32 = 461.5;
-// Magnus formula (Sonntag/WMO over water): 611.2 Pa · exp(17.62 T / (243.12 °C + T)).
-const AIR_RS_MAGNUS_P: f32 = 611.2;
-const AIR_RS_MAGNUS_A: f32 = 17.62;
-const AIR_RS_MAGNUS_B: f32 = 243.12;
-const AIR_RS_KELVIN: f32 = 273.15;
+//!include common/phase.wgsl
 
-// Saturation vapour pressure p_sat(T) [Pa], T in °C (Eq. 4.5).
+// Saturation vapour pressure p_sat(T) [Pa], T in °C (Eq. 4.5, common/phase.wgsl).
 fn air_saturation_pressure(t: f32) -> f32 {
-    return AIR_RS_MAGNUS_P * exp(AIR_RS_MAGNUS_A * t / (AIR_RS_MAGNUS_B + t));
+    return phase_saturation_pressure(t);
 }
 
 // Relative humidity p_c / p_sat(T_c): the ideal gas p_c = ρ_c R_w T_K (Eq. 4.4 with kelvin,
 // design note A1) over Eq. 4.5.
 fn air_relative_humidity(rho: f32, t: f32) -> f32 {
-    return rho * AIR_RS_R_W * (t + AIR_RS_KELVIN) / air_saturation_pressure(t);
+    return phase_vapour_pressure(rho, t) / phase_saturation_pressure(t);
 }
 
 // The cell fields at p, trilinear between cell centres (clamped at the grid's edge), over the

@@ -283,6 +283,34 @@ pub const FILES: &[(&str, &str)] = &[
         "air_regions.wgsl",
         include_str!("../../shaders/air_regions.wgsl"),
     ),
+    (
+        "common/phase.wgsl",
+        include_str!("../../shaders/common/phase.wgsl"),
+    ),
+    (
+        "phase_texel_estimate.wgsl",
+        include_str!("../../shaders/phase_texel_estimate.wgsl"),
+    ),
+    (
+        "phase_texel_cell_balance.wgsl",
+        include_str!("../../shaders/phase_texel_cell_balance.wgsl"),
+    ),
+    (
+        "phase_texel_update.wgsl",
+        include_str!("../../shaders/phase_texel_update.wgsl"),
+    ),
+    (
+        "phase_texel_cell_update.wgsl",
+        include_str!("../../shaders/phase_texel_cell_update.wgsl"),
+    ),
+    (
+        "phase_evap_particles.wgsl",
+        include_str!("../../shaders/phase_evap_particles.wgsl"),
+    ),
+    (
+        "phase_evap_cells.wgsl",
+        include_str!("../../shaders/phase_evap_cells.wgsl"),
+    ),
 ];
 
 /// Every table of compiled-in WGSL (one: `include_str!` of a pass's file here keeps `gpu`

@@ -1,0 +1,17 @@
+//! The phase coupling's passes on the GPU (one struct per pass, WGSL in `shaders/phase_*.wgsl`).
+//!
+//! - [`texels`]: Alg. 4.2, texels ↔ cells (`phase_texel_estimate`, `_cell_balance`,
+//!   `_update`, `_cell_update`), twin of [`crate::phase::exchange`];
+//! - [`particles`]: particle evaporation (`phase_evap_particles`, `phase_evap_cells`), twin of
+//!   [`crate::phase::particles`].
+
+pub mod particles;
+pub mod texels;
+
+use crate::gpu::Constant;
+
+/// Threads per workgroup of the per-texel and per-particle phase passes (`PHASE_WG`).
+pub const PHASE_WORKGROUP: u32 = 64;
+
+/// Constants of the phase passes (composed into every `phase_*.wgsl` prelude).
+pub const CONSTANTS: &[Constant] = &[Constant::u32("PHASE_WG", PHASE_WORKGROUP)];
