@@ -337,3 +337,64 @@ fn gpu_matches_the_reference_and_conserves_mass() {
     eprintln!("particles GPU: Ê worst rel vs f64 {worst:.1e}; drift over 50 steps {drift:.2e}; {dead} dead of {n}");
     assert!(drift < 1e-6, "{drift}");
 }
+
+/// E6 (design note §3.4) with the f64 reference: a drop (one particle whose air-exposed area
+/// is its sphere's, 4πR², R from its mass) in dry still air at fixed T. The model gives
+/// dR/dt = −k Δp/ρ (an "r-law"): M^{1/3} linear in t with slope −(4πρ/3)^{1/3} k Δp/ρ,
+/// k = a·exaggeration. The air is kept dry (its vapour removed every step, an open domain).
+#[test]
+fn e6_a_drop_in_dry_air_follows_the_r_law() {
+    let p = params();
+    let rho_w: f64 = 1000.0;
+    let t = 60.0;
+    let r0: f64 = 5e-3;
+    let m0 = 4.0 / 3.0 * std::f64::consts::PI * r0.powi(3) * rho_w;
+    let grid = AirGrid::new(
+        DVec3::ZERO,
+        DVec3::splat(0.08),
+        H,
+        2,
+        [FaceBoundary::Closed; 6],
+    );
+    let air = AirFields::uniform(&grid, t, 0.0);
+    let mut drop = [EvapParticle {
+        x: DVec3::splat(0.04),
+        v: DVec3::ZERO,
+        w: 1.0,
+        t,
+        area: 0.0,
+    }];
+    let dt = 1e-3;
+    let (mut ts, mut ys) = (Vec::new(), Vec::new());
+    for step in 0..5000 {
+        let m = drop[0].w * m0;
+        let r = (3.0 * m / (4.0 * std::f64::consts::PI * rho_w)).cbrt();
+        drop[0].area = 4.0 * std::f64::consts::PI * r * r;
+        if step % 100 == 0 {
+            ts.push(step as f64 * dt);
+            ys.push(m.cbrt());
+        }
+        let mut vapour = vec![0.0; grid.cell_count()];
+        let mut ea = ExchangeAir {
+            grid: &grid,
+            vapour_mass: &mut vapour,
+            temperature: &air.temperature,
+            velocity: &air.velocity,
+        };
+        evaporate_particles(&mut ea, &mut drop, &p, m0, dt);
+    }
+    // Least squares y = c + s t.
+    let n = ts.len() as f64;
+    let (mt, my) = (ts.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let sxy: f64 = ts.iter().zip(&ys).map(|(t, y)| (t - mt) * (y - my)).sum();
+    let sxx: f64 = ts.iter().map(|t| (t - mt).powi(2)).sum();
+    let syy: f64 = ys.iter().map(|y| (y - my).powi(2)).sum();
+    let slope = sxy / sxx;
+    let r2 = sxy * sxy / (sxx * syy);
+    let want =
+        -(4.0 * std::f64::consts::PI * rho_w / 3.0).cbrt() * p.a_eff() * saturation_pressure(t)
+            / rho_w;
+    eprintln!("E6: slope {slope:.4e} (analytic {want:.4e}), R² {r2:.6}");
+    assert!(r2 > 0.99, "{r2}");
+    assert!((slope / want - 1.0).abs() < 0.1, "{slope} for {want}");
+}
