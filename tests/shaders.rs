@@ -35,6 +35,8 @@ fn constants_for(file: &str) -> Vec<Constant> {
         sphlux::phase::gpu::emit::wgsl_constants()
     } else if name.starts_with("phase_adjust") {
         sphlux::phase::adjust::wgsl_constants()
+    } else if name.starts_with("phase_") {
+        sphlux::phase::wgsl_constants()
     } else if name == "live_args.wgsl" {
         sphlux::gpu::live::WGSL_CONSTANTS.to_vec()
     } else {
@@ -50,6 +52,7 @@ fn all_constants() -> Vec<Constant> {
     all.extend(sphlux::gpu::live::WGSL_CONSTANTS.iter().copied());
     all.extend(sphlux::air::wgsl_constants());
     all.extend(sphlux::phase::adjust::wgsl_constants());
+    all.extend(sphlux::phase::gpu::CONSTANTS.iter().copied());
     all
 }
 
@@ -841,5 +844,30 @@ fn phase_adjust_structs_match_wgsl() {
             enabled,
             _pad
         ]
+    );
+fn phase_structs_match_wgsl() {
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/phase_evap_cells.wgsl"))
+            .unwrap();
+    assert_layout!(
+        &module,
+        "PhaseParams",
+        sphlux::phase::gpu::texels::PhaseParamsGpu,
+        [
+            a,
+            b,
+            cell_volume,
+            min_weight,
+            texel_count,
+            compensate,
+            particle_mass,
+            area_scale
+        ]
+    );
+    assert_layout!(
+        &module,
+        "PhaseSphGrid",
+        sphlux::phase::gpu::particles::PhaseSphGridGpu,
+        [origin, h, dims, _pad0]
     );
 }
