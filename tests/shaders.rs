@@ -845,6 +845,31 @@ fn phase_adjust_structs_match_wgsl() {
             _pad
         ]
     );
+}
+
+#[test]
+fn phase_emit_struct_matches_wgsl() {
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/phase_emit_select.wgsl"))
+            .unwrap();
+    assert_layout!(
+        &module,
+        "EmitParams",
+        sphlux::phase::gpu::emit::EmitParamsGpu,
+        [
+            particle_mass,
+            emit_weight,
+            wetting_time,
+            contact_radius,
+            seed_count,
+            texel_count,
+            material,
+            scan_blocks
+        ]
+    );
+}
+
+#[test]
 fn phase_structs_match_wgsl() {
     let module =
         validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/phase_evap_cells.wgsl"))
