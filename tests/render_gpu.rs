@@ -207,6 +207,7 @@ fn boundary_outlines_land_where_the_edges_project() {
         thermal: Default::default(),
         density: 2500.0,
         heat_capacity: 840.0,
+        texture: None,
     }];
     let settings = RenderSettings {
         boundary_color: [1.0, 1.0, 1.0],

@@ -360,6 +360,7 @@ fn every_enum_field_lists_its_valid_values() {
         thermal: Default::default(),
         density: 2500.0,
         heat_capacity: 840.0,
+        texture: None,
     });
     let tree = toml::Value::try_from(&base).unwrap();
     let mut strings = Vec::new();

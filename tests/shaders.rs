@@ -31,6 +31,8 @@ fn constants_for(file: &str) -> Vec<Constant> {
         sphlux::feathers::gpu::air_trace_constants()
     } else if name.starts_with("air_") {
         sphlux::air::wgsl_constants()
+    } else if name.starts_with("phase_") {
+        sphlux::phase::gpu::wgsl_constants()
     } else if name == "live_args.wgsl" {
         sphlux::gpu::live::WGSL_CONSTANTS.to_vec()
     } else {
@@ -45,6 +47,7 @@ fn all_constants() -> Vec<Constant> {
     all.extend(sphlux::render::feathers::wgsl_constants());
     all.extend(sphlux::gpu::live::WGSL_CONSTANTS.iter().copied());
     all.extend(sphlux::air::wgsl_constants());
+    all.extend(sphlux::phase::gpu::wgsl_constants());
     all
 }
 
@@ -623,6 +626,20 @@ fn phase_chart_struct_matches_wgsl() {
         "Chart",
         sphlux::phase::chart::GpuChart,
         [a, kind, b, nu, c, nv, d, offset, r0, r1, outward, boundary]
+    );
+}
+
+#[test]
+fn phase_texel_temperature_params_match_wgsl() {
+    let module = validate(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/phase_texel_temperature.wgsl"),
+    )
+    .unwrap();
+    assert_layout!(
+        &module,
+        "TexelTemperatureParams",
+        sphlux::phase::gpu::texel_temperature::TexelTemperatureParams,
+        [texel_count, _pad0, _pad1, _pad2]
     );
 }
 

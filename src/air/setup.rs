@@ -140,6 +140,20 @@ pub fn solid_cells(grid: &AirGrid, boundaries: &[Boundary], spacing: f64, h: f64
                     }
                 }
             }
+            Boundary::Cup {
+                bottom,
+                radius,
+                height,
+                wall,
+                ..
+            } => {
+                let cup = crate::scene::CupShape::new(bottom, radius, height, wall);
+                for (c, p) in centres.iter().enumerate() {
+                    if cup.contains(*p) {
+                        solid[c] = true;
+                    }
+                }
+            }
             Boundary::Container { .. } => {}
         }
         // Cells holding the boundary's particles.

@@ -183,6 +183,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/common/phase_chart.wgsl"),
     ),
     (
+        "phase_texel_temperature.wgsl",
+        include_str!("../../shaders/phase_texel_temperature.wgsl"),
+    ),
+    (
         "air_render.wgsl",
         include_str!("../../shaders/air_render.wgsl"),
     ),

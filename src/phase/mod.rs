@@ -3,5 +3,10 @@
 //! films, and the particles that appear, shrink, merge and vanish.
 //!
 //! - [`chart`]: the texel atlas's charts, the analytic maps of rigid surfaces onto texels.
+//! - [`atlas`]: the texel atlas of a scene's textured boundaries (texels, seeds, footprints,
+//!   the texel → rigid neighbourhood).
+//! - [`gpu`]: the phase passes on the GPU (texel temperature).
 
+pub mod atlas;
 pub mod chart;
+pub mod gpu;

@@ -20,7 +20,7 @@ pub struct BoundsParams {
 const CIRCLE_SEGMENTS: usize = 48;
 
 /// Line-list vertices (pairs) outlining `boundaries`: the 12 edges of each box and container,
-/// three great circles of each sphere.
+/// three great circles of each sphere, the rims and sides of each cup.
 pub fn boundary_lines(boundaries: &[Boundary]) -> Vec<[Vec3; 2]> {
     let mut lines = Vec::new();
     for b in boundaries {
@@ -52,6 +52,36 @@ pub fn boundary_lines(boundaries: &[Boundary]) -> Vec<[Vec3; 2]> {
                     for k in 0..CIRCLE_SEGMENTS {
                         lines.push([p(k), p(k + 1)]);
                     }
+                }
+            }
+            Boundary::Cup {
+                bottom,
+                radius,
+                height,
+                wall,
+                ..
+            } => {
+                // Circles at the inner floor, the outer bottom and the rim (inside and
+                // outside), and four vertical lines on each side.
+                let c = Vec3::from(*bottom);
+                let circle = |r: f32, y: f32, k: usize| {
+                    let a = k as f32 / CIRCLE_SEGMENTS as f32 * std::f32::consts::TAU;
+                    c + Vec3::new(r * a.cos(), y, r * a.sin())
+                };
+                let (inner, outer) = (*radius, radius + wall);
+                for (r, y) in [
+                    (inner, 0.0),
+                    (inner, *height),
+                    (outer, -wall),
+                    (outer, *height),
+                ] {
+                    for k in 0..CIRCLE_SEGMENTS {
+                        lines.push([circle(r, y, k), circle(r, y, k + 1)]);
+                    }
+                }
+                for k in (0..CIRCLE_SEGMENTS).step_by(CIRCLE_SEGMENTS / 4) {
+                    lines.push([circle(inner, 0.0, k), circle(inner, *height, k)]);
+                    lines.push([circle(outer, -wall, k), circle(outer, *height, k)]);
                 }
             }
         }

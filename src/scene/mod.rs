@@ -1,9 +1,11 @@
 //! Scene files: finding them (built-in name or path), resolving their camera path and sampling
 //! their fluid blocks into particles.
 
+mod cup;
 pub mod replay;
 mod sampling;
 
+pub use cup::CupShape;
 pub use sampling::{sample_particles, ParticleSet};
 
 use std::path::{Path, PathBuf};
@@ -217,6 +219,16 @@ pub fn scene_bounds(settings: &Settings) -> (Vec3, Vec3) {
             }
             Boundary::Sphere { center, radius, .. } => {
                 add(Vec3::from(*center) - *radius, Vec3::from(*center) + *radius)
+            }
+            Boundary::Cup {
+                bottom,
+                radius,
+                height,
+                wall,
+                ..
+            } => {
+                let (c, r) = (Vec3::from(*bottom), radius + wall);
+                add(c - Vec3::new(r, *wall, r), c + Vec3::new(r, *height, r))
             }
         }
     }

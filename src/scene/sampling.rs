@@ -114,6 +114,14 @@ fn inside_obstacle(settings: &Settings, p: Vec3) -> bool {
             p.cmpge(Vec3::from(*min)).all() && p.cmple(Vec3::from(*max)).all()
         }
         Boundary::Sphere { center, radius, .. } => p.distance(Vec3::from(*center)) <= *radius,
+        // The wall and the bottom; fluid may fill the inside.
+        Boundary::Cup {
+            bottom,
+            radius,
+            height,
+            wall,
+            ..
+        } => super::CupShape::new(*bottom, *radius, *height, *wall).contains(p.as_dvec3()),
         Boundary::Container { .. } => false,
     })
 }

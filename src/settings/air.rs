@@ -277,6 +277,19 @@ fn scene_bounds(settings: &Settings) -> (glam::DVec3, glam::DVec3) {
             super::Boundary::Sphere { center, radius, .. } => {
                 (center.map(|c| c - radius), center.map(|c| c + radius))
             }
+            super::Boundary::Cup {
+                bottom,
+                radius,
+                height,
+                wall,
+                ..
+            } => {
+                let r = radius + wall;
+                (
+                    [bottom[0] - r, bottom[1] - wall, bottom[2] - r],
+                    [bottom[0] + r, bottom[1] + height, bottom[2] + r],
+                )
+            }
         }));
     let (lo, hi) = boxes.fold(
         (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),

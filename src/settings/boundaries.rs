@@ -32,6 +32,10 @@ pub enum Boundary {
         /// Specific heat capacity of the solid in J/(kg·K) (dynamic only). Default 840.0.
         #[serde(default = "default_solid_heat_capacity")]
         heat_capacity: f32,
+        /// A texture of water film on the surface (ch. 4 Sec. 4.2.3, docs/phase.md). Default
+        /// absent (untextured).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        texture: Option<TextureSettings>,
     },
     /// A solid box obstacle.
     Box {
@@ -54,6 +58,10 @@ pub enum Boundary {
         /// Specific heat capacity of the solid in J/(kg·K) (dynamic only). Default 840.0.
         #[serde(default = "default_solid_heat_capacity")]
         heat_capacity: f32,
+        /// A texture of water film on the surface (ch. 4 Sec. 4.2.3, docs/phase.md). Default
+        /// absent (untextured).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        texture: Option<TextureSettings>,
     },
     /// A solid sphere obstacle.
     Sphere {
@@ -76,6 +84,44 @@ pub enum Boundary {
         /// Specific heat capacity of the solid in J/(kg·K) (dynamic only). Default 840.0.
         #[serde(default = "default_solid_heat_capacity")]
         heat_capacity: f32,
+        /// A texture of water film on the surface (ch. 4 Sec. 4.2.3, docs/phase.md). Default
+        /// absent (untextured).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        texture: Option<TextureSettings>,
+    },
+    /// A cup (the glass of Fig. 4.8): a hollow cylinder about +y with a bottom and an open
+    /// top; fluid may fill its inside.
+    Cup {
+        /// Centre of the inner bottom (the floor the fluid rests on), m.
+        bottom: [f32; 3],
+        /// Inner radius, m.
+        radius: f32,
+        /// Inner height from the floor to the rim, m.
+        height: f32,
+        /// Thickness of the side wall and of the bottom, m: at least ⌈h/s⌉·s (the sampled
+        /// boundary layers).
+        wall: f32,
+        /// Wall temperature in °C: held fixed (a thermostat), or the initial one with `thermal =
+        /// "dynamic"`; absent = adiabatic (fixed only). Default absent.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        temperature: Option<f32>,
+        /// Wall heat conductivity in W/(m·K), used with a temperature. Default 1.0.
+        #[serde(default = "default_wall_conductivity")]
+        heat_conductivity: f32,
+        /// `fixed`: the temperature is held (a thermostat); `dynamic`: the solid has its own
+        /// temperature, starting at `temperature` (Eq. 3.20, 4.8). Default "fixed".
+        #[serde(default)]
+        thermal: Thermal,
+        /// Density of the solid in kg/m³ (dynamic only). Default 2500.0.
+        #[serde(default = "default_solid_density")]
+        density: f32,
+        /// Specific heat capacity of the solid in J/(kg·K) (dynamic only). Default 840.0.
+        #[serde(default = "default_solid_heat_capacity")]
+        heat_capacity: f32,
+        /// A texture of water film on the surface (ch. 4 Sec. 4.2.3, docs/phase.md). Default
+        /// absent (untextured).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        texture: Option<TextureSettings>,
     },
 }
 
@@ -198,6 +244,11 @@ impl Boundary {
                 temperature,
                 heat_conductivity,
                 ..
+            }
+            | Boundary::Cup {
+                temperature,
+                heat_conductivity,
+                ..
             } => (*temperature, *heat_conductivity),
         }
     }
@@ -222,6 +273,14 @@ impl Boundary {
                 ..
             }
             | Boundary::Sphere {
+                temperature,
+                heat_conductivity,
+                thermal,
+                density,
+                heat_capacity,
+                ..
+            }
+            | Boundary::Cup {
                 temperature,
                 heat_conductivity,
                 thermal,
@@ -265,6 +324,14 @@ impl Boundary {
                 density,
                 heat_capacity,
                 ..
+            }
+            | Boundary::Cup {
+                temperature,
+                heat_conductivity,
+                thermal,
+                density,
+                heat_capacity,
+                ..
             } => ThermalMut {
                 temperature,
                 conductivity: heat_conductivity,
@@ -281,6 +348,7 @@ impl Boundary {
             Boundary::Container { .. } => "container",
             Boundary::Box { .. } => "box",
             Boundary::Sphere { .. } => "sphere",
+            Boundary::Cup { .. } => "cup",
         }
     }
 
@@ -342,6 +410,126 @@ impl Boundary {
                 Err(Invalid::at(path, "radius", "must be positive"))
             }
             Boundary::Sphere { .. } => Ok(()),
+            Boundary::Cup {
+                radius,
+                height,
+                wall,
+                ..
+            } => {
+                for (name, v) in [("radius", radius), ("height", height), ("wall", wall)] {
+                    if !positive(*v) {
+                        return Err(Invalid::at(path, name, "must be positive"));
+                    }
+                }
+                Ok(())
+            }
+        }?;
+        match self.texture() {
+            Some(t) => t.validate(&format!("{path}.texture")),
+            None => Ok(()),
         }
+    }
+
+    /// The water-film texture settings (ch. 4 Sec. 4.2.3); None = untextured.
+    pub fn texture(&self) -> Option<&TextureSettings> {
+        match self {
+            Boundary::Container { texture, .. }
+            | Boundary::Box { texture, .. }
+            | Boundary::Sphere { texture, .. }
+            | Boundary::Cup { texture, .. } => texture.as_ref(),
+        }
+    }
+
+    /// The smallest wall thickness the boundary needs at spacing `s` with `layers` boundary
+    /// layers, and the field it applies to (a cup's `wall`: at least `layers`·s thick, so that
+    /// its sampled layers fit inside the solid).
+    pub fn check_thickness(&self, path: &str, spacing: f64, layers: usize) -> Result<(), Invalid> {
+        if let Boundary::Cup { wall, .. } = self {
+            let need = layers as f64 * spacing;
+            if (*wall as f64) < need * (1.0 - 1e-6) {
+                return Err(Invalid::at(
+                    path,
+                    "wall",
+                    format!(
+                        "must be at least {layers} boundary layers thick ({layers} × particle \
+                         spacing = {need} m)"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `boundaries.N.texture`: a water film held in texels on the boundary's surface (ch. 4
+/// Sec. 4.2.3; design note §2.5): the atlas of `phase::atlas`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(default, deny_unknown_fields)]
+pub struct TextureSettings {
+    /// Edge of a texel in m; 0 = a sixth of the particle spacing (the thesis's ~6 texels per
+    /// spacing). Default 0.0.
+    pub texel_size: f32,
+    /// δ_max, the thickest film a texel holds, in m: m^max_t = ρ_w A_t δ_max · mask. Default
+    /// 0.0001.
+    pub film_thickness: f32,
+    /// A greyscale PNG (path relative to the scene file) scaling the film a texel may hold:
+    /// white = 1, black = 0 (an "impregnated" logo stays clear, design note A34); stretched
+    /// over each masked chart. Default absent (no mask).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mask: Option<String>,
+    /// The mask lies on the charts whose outward normal is this direction ([0, 0, 1]: a
+    /// mirror's front); elsewhere the mask is 1. Default absent (every chart).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mask_normal: Option<[f32; 3]>,
+    /// r_P, the Poisson-disk radius of the particle seeds on the surface (Bridson), in m; 0 =
+    /// the particle spacing. Default 0.0.
+    pub seed_radius: f32,
+}
+
+impl Default for TextureSettings {
+    fn default() -> Self {
+        Self {
+            texel_size: 0.0,
+            film_thickness: 1e-4,
+            mask: None,
+            mask_normal: None,
+            seed_radius: 0.0,
+        }
+    }
+}
+
+impl TextureSettings {
+    /// Checks the table at `path` (`boundaries.0.texture`).
+    pub fn validate(&self, path: &str) -> Result<(), Invalid> {
+        if self.texel_size < 0.0 {
+            return Err(Invalid::at(
+                path,
+                "texel_size",
+                "must not be negative (0 = auto)",
+            ));
+        }
+        if !positive(self.film_thickness) {
+            return Err(Invalid::at(path, "film_thickness", "must be positive"));
+        }
+        if self.seed_radius < 0.0 {
+            return Err(Invalid::at(
+                path,
+                "seed_radius",
+                "must not be negative (0 = auto)",
+            ));
+        }
+        if let Some(n) = self.mask_normal {
+            if n.iter().all(|c| *c == 0.0) {
+                return Err(Invalid::at(
+                    path,
+                    "mask_normal",
+                    "must not be the zero vector",
+                ));
+            }
+        }
+        if self.mask.as_deref() == Some("") {
+            return Err(Invalid::at(path, "mask", "must name a PNG file"));
+        }
+        Ok(())
     }
 }

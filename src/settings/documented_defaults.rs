@@ -249,6 +249,11 @@ fn defaults() -> BTreeMap<&'static str, (Value, Vec<&'static str>)> {
             vec!["kind", "center", "radius"],
         ),
         (
+            "Boundary::Cup",
+            boundary("kind = \"cup\"\nbottom = [0, 0, 0]\nradius = 1\nheight = 1\nwall = 0.5\n"),
+            vec!["kind", "bottom", "radius", "height", "wall"],
+        ),
+        (
             "FieldInit::Checker",
             json(
                 toml::from_str::<FieldInit>("kind = \"checker\"\ncell = 1\nlow = 0\nhigh = 1\n")

@@ -37,7 +37,7 @@ pub use air::{
     AirFaces, AirInletSettings, AirPressureSettings, AirSettings, BuoyancySettings, FaceKind,
     InletShapeSettings, FACE_NAMES, MAX_AIR_CELLS_PER_AXIS,
 };
-pub use boundaries::{Boundary, BoundaryThermal, Thermal, ThermalMut};
+pub use boundaries::{Boundary, BoundaryThermal, TextureSettings, Thermal, ThermalMut};
 pub use camera::CameraSettings;
 pub use error::{SettingsError, SourcePos, Warning};
 pub use feathers::{FeatherSettings, FluxKind, SeedPlane};
@@ -193,6 +193,11 @@ impl Settings {
         }
         for (i, b) in self.boundaries.iter().enumerate() {
             b.validate(&format!("boundaries.{i}"))?;
+            let s = self.simulation.particle_spacing as f64;
+            let layers = (s * self.simulation.smoothing_ratio as f64 / s)
+                .ceil()
+                .max(1.0) as usize;
+            b.check_thickness(&format!("boundaries.{i}"), s, layers)?;
         }
         self.validate_particle_count()?;
         self.render.validate("render")?;

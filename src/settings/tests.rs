@@ -60,6 +60,7 @@ fn everything_set() -> Settings {
             thermal: Default::default(),
             density: 2500.0,
             heat_capacity: 840.0,
+            texture: None,
         },
         Boundary::Box {
             min: [0.2; 3],
@@ -69,6 +70,7 @@ fn everything_set() -> Settings {
             thermal: Default::default(),
             density: 2500.0,
             heat_capacity: 840.0,
+            texture: None,
         },
         Boundary::Sphere {
             center: [0.7; 3],
@@ -78,6 +80,7 @@ fn everything_set() -> Settings {
             thermal: Default::default(),
             density: 2500.0,
             heat_capacity: 840.0,
+            texture: None,
         },
     ];
     s.camera.orbit = Some(Orbit {

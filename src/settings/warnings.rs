@@ -171,7 +171,8 @@ impl Settings {
                         radius: *radius,
                     },
                 )),
-                Boundary::Container { .. } => None,
+                // Fluid may fill a cup: its inside is not an obstacle.
+                Boundary::Container { .. } | Boundary::Cup { .. } => None,
             })
             .collect();
         let blocks: Vec<Region> = self
@@ -294,6 +295,7 @@ mod tests {
             thermal: Default::default(),
             density: 2500.0,
             heat_capacity: 840.0,
+            texture: None,
         }
     }
 
@@ -375,6 +377,7 @@ mod tests {
             thermal: Default::default(),
             density: 2500.0,
             heat_capacity: 840.0,
+            texture: None,
         });
         assert_eq!(fields(&s), ["fluids.0.shape"]);
         assert!(s.warnings()[0]
@@ -388,6 +391,7 @@ mod tests {
             thermal: Default::default(),
             density: 2500.0,
             heat_capacity: 840.0,
+            texture: None,
         };
         assert!(s.warnings()[0]
             .message
@@ -401,6 +405,7 @@ mod tests {
             thermal: Default::default(),
             density: 2500.0,
             heat_capacity: 840.0,
+            texture: None,
         };
         assert_eq!(fields(&s), Vec::<String>::new());
     }

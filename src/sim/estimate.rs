@@ -74,6 +74,19 @@ pub fn estimate_boundary_count(boundaries: &[Boundary], spacing: f64, h: f64) ->
                 .take_while(|r| *r > 0.0)
                 .map(|r| (4.0 * PI * r * r / (s * s)).round().max(1.0) as u64)
                 .sum(),
+            // The whole lattice (an upper bound when the wall is thicker than its layers).
+            Boundary::Cup {
+                bottom,
+                radius,
+                height,
+                wall,
+                ..
+            } => {
+                let mut n = 0u64;
+                crate::scene::CupShape::new(*bottom, *radius, *height, *wall)
+                    .lattice(s, |_| n += 1);
+                n
+            }
         })
         .fold(0u64, u64::saturating_add)
 }

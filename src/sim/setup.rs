@@ -275,6 +275,8 @@ pub struct BoundaryParticles {
     /// The explicit-Euler bound τ of the dynamic solids' heat exchange (Eq. 3.20, see
     /// [`rigid_stable_dt`]); 0 when no boundary is dynamic.
     pub rigid_stable_dt: f64,
+    /// The index of the boundary (`settings.boundaries[...]`) each particle belongs to.
+    pub boundary: Vec<u32>,
 }
 
 impl BoundaryParticles {
@@ -461,6 +463,21 @@ pub fn sample_boundaries_marked(
                     }
                 }
             }
+            Boundary::Cup {
+                bottom,
+                radius,
+                height,
+                wall,
+                ..
+            } => {
+                let cup = crate::scene::CupShape::new(*bottom, *radius, *height, *wall);
+                cup.lattice(s, |p| {
+                    let outer = cup.depth(p) < layers as f64 * s;
+                    if outer || filled {
+                        out.push((p.as_vec3(), outer));
+                    }
+                });
+            }
         }
     }
     out
@@ -583,7 +600,8 @@ impl SolverSetup {
         let mut thermal = Vec::new();
         // (ρ_s C_s, air-facing) per particle; the capacity becomes m_k C_k below.
         let mut rigid = Vec::new();
-        for b in &settings.boundaries {
+        let mut owner = Vec::new();
+        for (index, b) in settings.boundaries.iter().enumerate() {
             let points = sample_boundaries_marked(std::slice::from_ref(b), spacing, h);
             let th = match b.heat() {
                 (Some(t), k) => [t, k],
@@ -591,6 +609,7 @@ impl SolverSetup {
             };
             let rho_c = b.thermal().dynamic_capacity().unwrap_or(0.0);
             thermal.extend(std::iter::repeat_n(th, points.len()));
+            owner.extend(std::iter::repeat_n(index as u32, points.len()));
             rigid.extend(points.iter().map(|&(_, outer)| (rho_c, outer)));
             boundary_position.extend(points.into_iter().map(|(p, _)| p));
         }
@@ -619,6 +638,7 @@ impl SolverSetup {
             thermal,
             rigid,
             rigid_stable_dt: rigid_stable_dt(settings, spacing, h),
+            boundary: owner,
         };
         if large {
             log::info!(
