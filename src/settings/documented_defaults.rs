@@ -223,6 +223,7 @@ fn defaults() -> BTreeMap<&'static str, (Value, Vec<&'static str>)> {
         ("FeatherSettings", json(FeatherSettings::default())),
         ("SeedPlane", json(SeedPlane::default())),
         ("AirSettings", json(AirSettings::default())),
+        ("TextureSettings", json(TextureSettings::default())),
         ("BuoyancySettings", json(BuoyancySettings::default())),
         ("AirPressureSettings", json(AirPressureSettings::default())),
         ("OutputSettings", json(OutputSettings::default())),
