@@ -35,6 +35,8 @@ fn constants_for(file: &str) -> Vec<Constant> {
         sphlux::phase::gpu::emit::wgsl_constants()
     } else if name.starts_with("phase_adjust") {
         sphlux::phase::adjust::wgsl_constants()
+    } else if name == "phase_texel_temperature.wgsl" {
+        sphlux::phase::gpu::texel_temperature::CONSTANTS.to_vec()
     } else if name.starts_with("phase_") {
         sphlux::phase::wgsl_constants()
     } else if name == "live_args.wgsl" {
@@ -53,6 +55,7 @@ fn all_constants() -> Vec<Constant> {
     all.extend(sphlux::air::wgsl_constants());
     all.extend(sphlux::phase::adjust::wgsl_constants());
     all.extend(sphlux::phase::gpu::CONSTANTS.iter().copied());
+    all.extend(sphlux::phase::gpu::texel_temperature::CONSTANTS.iter().copied());
     all
 }
 
@@ -631,6 +634,20 @@ fn phase_chart_struct_matches_wgsl() {
         "Chart",
         sphlux::phase::chart::GpuChart,
         [a, kind, b, nu, c, nv, d, offset, r0, r1, outward, boundary]
+    );
+}
+
+#[test]
+fn phase_texel_temperature_params_match_wgsl() {
+    let module = validate(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/phase_texel_temperature.wgsl"),
+    )
+    .unwrap();
+    assert_layout!(
+        &module,
+        "TexelTemperatureParams",
+        sphlux::phase::gpu::texel_temperature::TexelTemperatureParams,
+        [texel_count, _pad0, _pad1, _pad2]
     );
 }
 

@@ -12,9 +12,12 @@
 //! - [`adjust`]: dynamic particle adjustment (Sec. 4.4.4, Eq. 4.12): merging small particles
 //!   and redistributing mass between unequal ones;
 //! - [`chart`]: the texel atlas's charts, the analytic maps of rigid surfaces onto texels;
+//! - [`atlas`]: the texel atlas of a scene's textured boundaries (texels, seeds, footprints,
+//!   the texel → rigid neighbourhood);
 //! - [`gpu`]: the passes on the GPU.
 
 pub mod adjust;
+pub mod atlas;
 pub mod chart;
 pub mod emit;
 pub mod exchange;

@@ -225,6 +225,7 @@ fn defaults() -> BTreeMap<&'static str, (Value, Vec<&'static str>)> {
         ("SeedPlane", json(SeedPlane::default())),
         ("AirSettings", json(AirSettings::default())),
         ("PhaseSettings", json(PhaseSettings::default())),
+        ("TextureSettings", json(TextureSettings::default())),
         ("BuoyancySettings", json(BuoyancySettings::default())),
         ("AirPressureSettings", json(AirPressureSettings::default())),
         ("OutputSettings", json(OutputSettings::default())),
@@ -249,6 +250,11 @@ fn defaults() -> BTreeMap<&'static str, (Value, Vec<&'static str>)> {
             "Boundary::Sphere",
             boundary("kind = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n"),
             vec!["kind", "center", "radius"],
+        ),
+        (
+            "Boundary::Cup",
+            boundary("kind = \"cup\"\nbottom = [0, 0, 0]\nradius = 1\nheight = 1\nwall = 0.5\n"),
+            vec!["kind", "bottom", "radius", "height", "wall"],
         ),
         (
             "FieldInit::Checker",

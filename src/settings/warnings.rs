@@ -172,7 +172,8 @@ impl Settings {
                         radius: *radius,
                     },
                 )),
-                Boundary::Container { .. } => None,
+                // Fluid may fill a cup: its inside is not an obstacle.
+                Boundary::Container { .. } | Boundary::Cup { .. } => None,
             })
             .collect();
         let blocks: Vec<Region> = self
@@ -295,6 +296,7 @@ mod tests {
             thermal: Default::default(),
             density: 2500.0,
             heat_capacity: 840.0,
+            texture: None,
         }
     }
 
@@ -376,6 +378,7 @@ mod tests {
             thermal: Default::default(),
             density: 2500.0,
             heat_capacity: 840.0,
+            texture: None,
         });
         assert_eq!(fields(&s), ["fluids.0.shape"]);
         assert!(s.warnings()[0]
@@ -389,6 +392,7 @@ mod tests {
             thermal: Default::default(),
             density: 2500.0,
             heat_capacity: 840.0,
+            texture: None,
         };
         assert!(s.warnings()[0]
             .message
@@ -402,6 +406,7 @@ mod tests {
             thermal: Default::default(),
             density: 2500.0,
             heat_capacity: 840.0,
+            texture: None,
         };
         assert_eq!(fields(&s), Vec::<String>::new());
     }

@@ -5,10 +5,13 @@
 //! - [`particles`]: particle evaporation (`phase_evap_particles`, `phase_evap_cells`), twin of
 //!   [`crate::phase::particles`];
 //! - [`emit`]: particle condensation, films → particles (`phase_emit_*`), twin of
-//!   [`crate::phase::emit`].
+//!   [`crate::phase::emit`];
+//! - [`texel_temperature`]: T_t of every texel from the rigid particles (Eq. 3.12), twin of
+//!   [`crate::phase::atlas::TexelAtlas::texel_temperatures`].
 
 pub mod emit;
 pub mod particles;
+pub mod texel_temperature;
 pub mod texels;
 
 use crate::gpu::Constant;
