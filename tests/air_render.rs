@@ -477,6 +477,7 @@ fn quantity_none_draws_nothing() {
             fields: None,
             feathers: None,
             air: with_air.then(|| AirView::new(&air)),
+            rigid: None,
         };
         renderer
             .render_offscreen_unread(&ctx, &target, &inputs, &mut timer)

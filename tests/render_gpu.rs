@@ -71,6 +71,7 @@ fn render_both(quantity: Quantity, width: u32, height: u32) -> (Vec<u8>, Vec<u8>
             fields: None,
             feathers: None,
             air: None,
+            rigid: None,
         },
         &mut timer,
     );
@@ -208,11 +209,13 @@ fn boundary_outlines_land_where_the_edges_project() {
         density: 2500.0,
         heat_capacity: 840.0,
     }];
-    let settings = RenderSettings {
+    let mut settings = RenderSettings {
         boundary_color: [1.0, 1.0, 1.0],
         background: [0.0, 0.0, 0.0],
         ..Default::default()
     };
+    // The outlines alone (not the walls' surfaces).
+    settings.rigid.show = false;
     let camera = Camera {
         eye: Vec3::new(1.2, 0.9, 1.6),
         target: Vec3::ZERO,
@@ -238,6 +241,7 @@ fn boundary_outlines_land_where_the_edges_project() {
             fields: None,
             feathers: None,
             air: None,
+            rigid: None,
         },
         &mut timer,
     );
@@ -304,6 +308,7 @@ fn frame_of(ctx: &GpuContext, buffers: &ParticleBuffers, settings: &RenderSettin
         fields: None,
         feathers: None,
         air: None,
+        rigid: None,
     };
     renderer
         .render_offscreen_unread(ctx, &target, &inputs, &mut timer)

@@ -31,6 +31,8 @@ fn constants_for(file: &str) -> Vec<Constant> {
         sphlux::feathers::gpu::air_trace_constants()
     } else if name.starts_with("air_") {
         sphlux::air::wgsl_constants()
+    } else if name == "rigid.wgsl" {
+        sphlux::render::rigid::wgsl_constants()
     } else if name == "live_args.wgsl" {
         sphlux::gpu::live::WGSL_CONSTANTS.to_vec()
     } else {
@@ -45,6 +47,7 @@ fn all_constants() -> Vec<Constant> {
     all.extend(sphlux::render::feathers::wgsl_constants());
     all.extend(sphlux::gpu::live::WGSL_CONSTANTS.iter().copied());
     all.extend(sphlux::air::wgsl_constants());
+    all.extend(sphlux::render::rigid::wgsl_constants());
     all
 }
 
@@ -618,6 +621,47 @@ fn phase_chart_struct_matches_wgsl() {
     )
     .unwrap();
     let module = validate_source(&src).unwrap();
+    assert_layout!(
+        &module,
+        "Chart",
+        sphlux::phase::chart::GpuChart,
+        [a, kind, b, nu, c, nv, d, offset, r0, r1, outward, boundary]
+    );
+}
+
+#[test]
+fn rigid_structs_match_wgsl() {
+    use sphlux::render::rigid::{RigidChartDraw, RigidParams, RigidStyle};
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/rigid.wgsl")).unwrap();
+    assert_layout!(
+        &module,
+        "RigidParams",
+        RigidParams,
+        [
+            view,
+            proj,
+            light,
+            ambient,
+            fog_color,
+            specular,
+            roughness,
+            trail_look,
+            time,
+            trail_time,
+            reference_film,
+            flags,
+            size,
+            _pad
+        ]
+    );
+    assert_layout!(
+        &module,
+        "RigidStyle",
+        RigidStyle,
+        [color, flags, centre, _pad]
+    );
+    assert_layout!(&module, "RigidChartDraw", RigidChartDraw, [tess, _pad]);
     assert_layout!(
         &module,
         "Chart",

@@ -214,6 +214,7 @@ pub fn run(
                             None
                         },
                         air: None,
+                        rigid: None,
                     };
                     let started = Instant::now();
                     renderer.render_offscreen_unread(&ctx, &target, &inputs, &mut timer)?;

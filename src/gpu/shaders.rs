@@ -183,6 +183,11 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/common/phase_chart.wgsl"),
     ),
     (
+        "common/rigid_film.wgsl",
+        include_str!("../../shaders/common/rigid_film.wgsl"),
+    ),
+    ("rigid.wgsl", include_str!("../../shaders/rigid.wgsl")),
+    (
         "air_render.wgsl",
         include_str!("../../shaders/air_render.wgsl"),
     ),

@@ -6,6 +6,7 @@ use super::bounds::BoundsRenderer;
 use super::feathers::{FeatherDraw, FeatherRenderer};
 use super::particles::{CameraUniform, ParticleParams, ParticleRenderer};
 use super::raycast::VolumeRenderer;
+use super::rigid::{RigidRenderer, RigidView};
 use crate::camera::Camera;
 use crate::gpu::{GpuContext, GpuTimer};
 use crate::render::raycast::support_radius;
@@ -31,6 +32,10 @@ pub struct FrameInputs<'a> {
     /// The air grid (ch. 4), ray cast over the rest when `settings.air.quantity` is not
     /// "none" (drawn last, its rays ending at the depth buffer).
     pub air: Option<AirView<'a>>,
+    /// The texel atlas's charts and films (ch. 4), drawn as lit surfaces with
+    /// `settings.rigid.show`; `None`: the surfaces of `boundaries`, dry
+    /// (`rigid::surface_charts`).
+    pub rigid: Option<RigidView<'a>>,
 }
 
 /// Owns every pass and the depth buffer; composes them in a fixed order.
@@ -41,8 +46,12 @@ pub struct FrameRenderer {
     bounds: BoundsRenderer,
     feathers: FeatherRenderer,
     air: AirRenderer,
+    rigid: RigidRenderer,
+    /// The charts of frames without an atlas, and the boundaries they were made from.
+    boundary_charts: (Vec<Boundary>, Vec<crate::phase::chart::Chart>),
     depth: Option<(wgpu::TextureView, (u32, u32))>,
-    /// Per pixel the nearest feather's view depth (inverted f32 bits, 0 = none).
+    /// Per pixel the nearest feather's or rigid surface's view depth (inverted f32 bits,
+    /// 0 = none): the volume ray casting's clip depth.
     tube_depth: Option<(wgpu::Buffer, (u32, u32))>,
 }
 
@@ -56,6 +65,8 @@ impl FrameRenderer {
             feathers: FeatherRenderer::new(ctx, color_format, DEPTH_FORMAT),
             air: AirRenderer::new(ctx, color_format)
                 .unwrap_or_else(|e| panic!("air renderer pass: {e}")),
+            rigid: RigidRenderer::new(ctx, color_format, DEPTH_FORMAT),
+            boundary_charts: (Vec::new(), Vec::new()),
             depth: None,
             tube_depth: None,
         }
@@ -142,6 +153,32 @@ impl FrameRenderer {
         self.depth.as_ref().expect("created above").0.clone()
     }
 
+    /// The charts, films and time the rigid pass draws this frame: the atlas's, or the
+    /// boundaries' own surfaces (dry); `None` when there is nothing to draw.
+    #[allow(clippy::type_complexity)]
+    fn rigid_inputs<'f>(
+        &mut self,
+        frame: &FrameInputs<'f>,
+    ) -> Option<(
+        Vec<crate::phase::chart::Chart>,
+        Option<super::rigid::RigidTexels<'f>>,
+        f32,
+    )> {
+        let (charts, texels, time) = match &frame.rigid {
+            Some(view) => (view.charts.to_vec(), view.texels, view.time),
+            None => {
+                if self.boundary_charts.0 != frame.boundaries {
+                    self.boundary_charts = (
+                        frame.boundaries.to_vec(),
+                        super::rigid::surface_charts(frame.boundaries),
+                    );
+                }
+                (self.boundary_charts.1.clone(), None, 0.0)
+            }
+        };
+        (!charts.is_empty()).then_some((charts, texels, time))
+    }
+
     fn tube_depth(&mut self, ctx: &GpuContext, size: (u32, u32)) -> wgpu::Buffer {
         if self.tube_depth.as_ref().is_none_or(|(_, s)| *s != size) {
             let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
@@ -178,15 +215,33 @@ impl FrameRenderer {
             b: bg[2],
             a: 1.0,
         };
-        // Stream feathers first, into colour and depth, recording their depth for the volume.
+        // Stream feathers and rigid surfaces first, into colour and depth, recording their depth
+        // for the volume.
         let feathers = frame.feathers.as_ref().filter(|f| f.lines.shape.seeds > 0);
-        let clip = feathers.map(|lines| {
+        let rigid = s.rigid.show.then(|| self.rigid_inputs(frame)).flatten();
+        let clip = (feathers.is_some() || rigid.is_some()).then(|| {
             let tube_depth = self.tube_depth(ctx, size);
             encoder.clear_buffer(&tube_depth, 0, None);
-            self.feathers
-                .prepare(ctx, &camera, size, s, lines, &tube_depth);
+            if let Some(lines) = feathers {
+                self.feathers
+                    .prepare(ctx, &camera, size, s, lines, &tube_depth);
+            }
+            if let Some((charts, texels, time)) = &rigid {
+                let styles = super::rigid::styles(s, frame.boundaries);
+                self.rigid.prepare(
+                    ctx,
+                    &camera,
+                    size,
+                    s,
+                    charts,
+                    styles,
+                    *texels,
+                    *time,
+                    &tube_depth,
+                );
+            }
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("feathers"),
+                label: Some("feathers and rigid surfaces"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
                     view: target,
                     depth_slice: None,
@@ -204,11 +259,20 @@ impl FrameRenderer {
                     }),
                     stencil_ops: None,
                 }),
-                timestamp_writes: timer.render_pass_writes("feathers"),
+                timestamp_writes: timer.render_pass_writes(if feathers.is_some() {
+                    "feathers"
+                } else {
+                    "rigid"
+                }),
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            self.feathers.draw(&mut pass);
+            if feathers.is_some() {
+                self.feathers.draw(&mut pass);
+            }
+            if rigid.is_some() {
+                self.rigid.draw(&mut pass);
+            }
             tube_depth
         });
         match s.mode {
@@ -245,7 +309,7 @@ impl FrameRenderer {
                 frame.boundaries,
             );
         }
-        // After the feathers, keep what they drew.
+        // After the feathers and rigid surfaces, keep what they drew.
         let (color_load, depth_load) = if clip.is_some() {
             (wgpu::LoadOp::Load, wgpu::LoadOp::Load)
         } else {

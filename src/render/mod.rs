@@ -9,6 +9,7 @@ mod frame;
 pub mod particles;
 pub mod raycast;
 pub mod reference;
+pub mod rigid;
 mod target;
 pub mod transfer;
 

@@ -565,5 +565,6 @@ fn frame_inputs<'a>(
         air: source
             .air()
             .map(|a| crate::render::air::AirView::new(&a.buffers)),
+        rigid: None,
     }
 }

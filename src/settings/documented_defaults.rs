@@ -220,6 +220,7 @@ fn defaults() -> BTreeMap<&'static str, (Value, Vec<&'static str>)> {
         ("VolumeSettings", json(VolumeSettings::default())),
         ("SurfaceSettings", json(SurfaceSettings::default())),
         ("AirRenderSettings", json(AirRenderSettings::default())),
+        ("RigidRenderSettings", json(RigidRenderSettings::default())),
         ("FeatherSettings", json(FeatherSettings::default())),
         ("SeedPlane", json(SeedPlane::default())),
         ("AirSettings", json(AirSettings::default())),

@@ -46,7 +46,7 @@ pub use output::{FramePattern, FrameRange, OutputSettings, DEFAULT_PATTERN};
 pub use overrides::{apply_override, apply_overrides, parse_override};
 pub use render::{
     valid_opacity_curve, AirQuantity, AirRenderSettings, Quantity, RenderMode, RenderSettings,
-    SurfaceSettings, VolumeDiagnostic, VolumeSettings, DEFAULT_OPACITY,
+    RigidRenderSettings, SurfaceSettings, VolumeDiagnostic, VolumeSettings, DEFAULT_OPACITY,
 };
 pub use simulation::{
     CentralGravity, DyeSource, Material, PressureSettings, SimulationSettings, Stirrer,
@@ -201,6 +201,7 @@ impl Settings {
         self.render.volume.validate("render.volume")?;
         self.view.validate("view")?;
         self.render.volume.validate_adaptive("render.volume")?;
+        self.render.rigid.validate("render.rigid")?;
         self.output.validate("output")?;
         self.camera.validate("camera")?;
         self.air.validate("air", self)

@@ -105,6 +105,8 @@ pub struct RenderSettings {
     pub surface: SurfaceSettings,
     /// The air grid's quantities ray cast over the frame (ch. 4; any mode).
     pub air: AirRenderSettings,
+    /// The rigid boundaries drawn as lit surfaces with their water films (ch. 4, any mode).
+    pub rigid: RigidRenderSettings,
 }
 
 impl Default for RenderSettings {
@@ -124,7 +126,102 @@ impl Default for RenderSettings {
             volume: VolumeSettings::default(),
             surface: SurfaceSettings::default(),
             air: AirRenderSettings::default(),
+            rigid: RigidRenderSettings::default(),
         }
+    }
+}
+
+/// The rigid boundaries drawn as lit surfaces (`render::rigid`, dissertation Sec. 4.2.3 and
+/// Fig. 4.6): a condensed water film fogs a surface, blending it towards `fog_color` and
+/// roughening it, and the paths of recent particle contacts show as darker, glossier trails.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct RigidRenderSettings {
+    /// Draw the boundaries as surfaces. Default true.
+    pub show: bool,
+    /// Dry surface colour (sRGB, 0..1). Default [0.62, 0.64, 0.68].
+    pub color: [f32; 3],
+    /// Dry colours per boundary (sRGB), by the boundary's index in `boundaries`; boundaries
+    /// past the list's end take `color`. Default [].
+    pub colors: Vec<[f32; 3]>,
+    /// Colour of a fully fogged surface (sRGB, 0..1): the film's diffuse scattering.
+    /// Default [0.86, 0.88, 0.9].
+    pub fog_color: [f32; 3],
+    /// Roughness [dry, wet] in (0, 1] (Blinn highlight of exponent 2/r² − 2): the film fraction
+    /// blends between them (the thesis's roughness controlled by the mass texture).
+    /// Default [0.15, 0.6].
+    pub roughness: [f32; 2],
+    /// Seconds after a particle's last contact that a texel shows as a wet trail (design note
+    /// §2.10); 0 = no trails. Default 2.0.
+    pub trail_time: f32,
+    /// Film mass per area (kg/m²) that fogs a surface fully where a texel's maximum mass is
+    /// 0 or absent. Default 0.05.
+    pub reference_film: f32,
+    /// Container walls cut away: only the walls on the far side of a container's inside are
+    /// drawn, so the fluid in it stays in view (boxes and spheres are always opaque).
+    /// Default true.
+    pub cutaway: bool,
+}
+
+impl Default for RigidRenderSettings {
+    fn default() -> Self {
+        Self {
+            show: true,
+            color: [0.62, 0.64, 0.68],
+            colors: Vec::new(),
+            fog_color: [0.86, 0.88, 0.9],
+            roughness: [0.15, 0.6],
+            trail_time: 2.0,
+            reference_film: 0.05,
+            cutaway: true,
+        }
+    }
+}
+
+impl RigidRenderSettings {
+    /// The dry colour (sRGB) of boundary `index`.
+    pub fn color_of(&self, index: usize) -> [f32; 3] {
+        self.colors.get(index).copied().unwrap_or(self.color)
+    }
+
+    /// Checks `render.rigid` at `path`.
+    pub fn validate(&self, path: &str) -> Result<(), Invalid> {
+        let srgb = |c: &[f32; 3]| c.iter().all(|x| (0.0..=1.0).contains(x));
+        if !srgb(&self.color) {
+            return Err(Invalid::at(path, "color", "components must lie in [0, 1]"));
+        }
+        if let Some(i) = self.colors.iter().position(|c| !srgb(c)) {
+            return Err(Invalid::at(
+                path,
+                "colors",
+                format!("entry {i}: components must lie in [0, 1]"),
+            ));
+        }
+        if !srgb(&self.fog_color) {
+            return Err(Invalid::at(
+                path,
+                "fog_color",
+                "components must lie in [0, 1]",
+            ));
+        }
+        if !self.roughness.iter().all(|r| *r > 0.0 && *r <= 1.0) {
+            return Err(Invalid::at(path, "roughness", "needs [dry, wet] in (0, 1]"));
+        }
+        if !(self.trail_time.is_finite() && self.trail_time >= 0.0) {
+            return Err(Invalid::at(
+                path,
+                "trail_time",
+                "must be a finite number of seconds >= 0",
+            ));
+        }
+        if !(self.reference_film.is_finite() && self.reference_film > 0.0) {
+            return Err(Invalid::at(
+                path,
+                "reference_film",
+                "must be a finite mass per area > 0 (kg/m²)",
+            ));
+        }
+        Ok(())
     }
 }
 

@@ -528,6 +528,21 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
             "must lie in [1, 4096]",
             |s| s.render.volume.max_depth_cells = 0,
         ),
+        ("render.rigid.color", "components must lie in [0, 1]", |s| {
+            s.render.rigid.color[2] = 1.5
+        }),
+        ("render.rigid.colors", "entry 1: components must lie in [0, 1]", |s| {
+            s.render.rigid.colors = vec![[0.5; 3], [0.5, -0.1, 0.5]]
+        }),
+        ("render.rigid.roughness", "needs [dry, wet] in (0, 1]", |s| {
+            s.render.rigid.roughness = [0.0, 0.5]
+        }),
+        ("render.rigid.trail_time", "must be a finite number of seconds >= 0", |s| {
+            s.render.rigid.trail_time = f32::NAN
+        }),
+        ("render.rigid.reference_film", "must be a finite mass per area > 0 (kg/m²)", |s| {
+            s.render.rigid.reference_film = 0.0
+        }),
         ("output.fps", "must lie in (0, 1000]", |s| s.output.fps = 0.0),
         ("output.width", "must lie in 8..=8192 pixels", |s| {
             s.output.width = 4

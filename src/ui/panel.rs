@@ -439,6 +439,7 @@ fn rendering(ui: &mut egui::Ui, settings: &mut Settings, state: &mut PanelState)
                 ui.label("background");
                 ui.checkbox(&mut r.show_boundaries, "boundaries");
             });
+            rigid_surfaces(ui, &mut r.rigid);
             if r.mode.ray_cast() {
                 let v = &mut r.volume;
                 egui::CollapsingHeader::new("adaptive ray casting")
@@ -504,6 +505,37 @@ fn rendering(ui: &mut egui::Ui, settings: &mut Settings, state: &mut PanelState)
             }
         });
     state.note_open("Rendering", &shown);
+}
+
+/// The rigid surfaces' look (`render.rigid`): shown or not, dry and fog colours, roughness,
+/// trails, the reference film and the containers' cut-away.
+fn rigid_surfaces(ui: &mut egui::Ui, g: &mut crate::settings::RigidRenderSettings) {
+    egui::CollapsingHeader::new("rigid surfaces")
+        .default_open(false)
+        .show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.checkbox(&mut g.show, "surfaces");
+                ui.checkbox(&mut g.cutaway, "cut containers away");
+            });
+            if !g.show {
+                return;
+            }
+            ui.horizontal(|ui| {
+                ui.color_edit_button_rgb(&mut g.color);
+                ui.label("dry");
+                ui.color_edit_button_rgb(&mut g.fog_color);
+                ui.label("fogged");
+            });
+            ui.add(egui::Slider::new(&mut g.roughness[0], 0.02..=1.0).text("roughness dry"));
+            ui.add(egui::Slider::new(&mut g.roughness[1], 0.02..=1.0).text("roughness wet"));
+            ui.add(egui::Slider::new(&mut g.trail_time, 0.0..=20.0).text("trail time s"));
+            log_slider(
+                ui,
+                &mut g.reference_film,
+                1e-4..=1.0,
+                "reference film kg/m²",
+            );
+        });
 }
 
 /// The colour map preset and an opacity curve editor over it: drag points, double-click to add
