@@ -818,3 +818,100 @@ fn surface_charts_follow_the_boundaries() {
     let sphere_area: f64 = charts[12..].iter().map(Chart::area).sum();
     assert!((sphere_area / (4.0 * std::f64::consts::PI * 0.0625) - 1.0).abs() < 1e-9);
 }
+
+/// The charts of `boundaries` at `n × n` texels each, laid out one after another.
+fn textured(boundaries: &[Boundary], n: u32) -> Vec<Chart> {
+    let mut offset = 0;
+    sphlux::render::rigid::surface_charts(boundaries)
+        .into_iter()
+        .map(|mut c| {
+            (c.nu, c.nv, c.offset) = (n, n, offset);
+            offset += n * n;
+            c
+        })
+        .collect()
+}
+
+/// Pictures for a look (not a check): a box and a sphere, dry, and with a synthetic film — the
+/// box's faces steamed up except for a masked disc (the "logo" of Fig. 4.6), a wet band around
+/// the sphere and a fresh trail down the box. `cargo test --test render_rigid -- --ignored`
+/// writes them to `$SPHLUX_RIGID_OUT` (default `out-rigid/`).
+#[test]
+#[ignore]
+fn pictures_of_a_dry_and_a_steamed_scene() {
+    let ctx = gpu();
+    let dir = std::env::var("SPHLUX_RIGID_OUT").unwrap_or_else(|_| "out-rigid".into());
+    std::fs::create_dir_all(&dir).unwrap();
+    let boundaries = vec![
+        box_boundary([-0.55, -0.3, -0.3], [0.05, 0.3, 0.3]),
+        sphere([0.4, 0.0, 0.0], 0.22),
+    ];
+    let n = 64;
+    let charts = textured(&boundaries, n);
+    let total = (charts.len() as u32 * n * n) as usize;
+    let (mut mass, mut max, mut contact) =
+        (vec![0.0f32; total], vec![1e-6f32; total], vec![-1e30f32; total]);
+    let time = 5.0;
+    for c in &charts {
+        for j in 0..n {
+            for i in 0..n {
+                let t = (c.offset + j * n + i) as usize;
+                let (u, v) = c.texel_centre(i, j);
+                if c.boundary == 0 {
+                    // Steamed up, but a disc where no film may form.
+                    let logo = (u - 0.5).powi(2) + (v - 0.5).powi(2) < 0.09;
+                    max[t] = if logo { 0.0 } else { 1e-6 };
+                    mass[t] = if logo { 0.0 } else { 1e-6 };
+                    // A trail running down the face.
+                    if (u - 0.8).abs() < 0.04 {
+                        contact[t] = time - 2.0 * v as f32;
+                        mass[t] = 0.0;
+                    }
+                } else {
+                    let x = c.point(u, v);
+                    mass[t] = if x.y.abs() < 0.08 { 1e-6 } else { 0.0 };
+                }
+            }
+        }
+    }
+    let (m, mx, ct) = (
+        storage(&ctx, &mass),
+        storage(&ctx, &max),
+        storage(&ctx, &contact),
+    );
+    let mut settings = RenderSettings::default();
+    settings.rigid.colors = vec![[0.55, 0.6, 0.68], [0.75, 0.45, 0.3]];
+    let camera = Camera {
+        eye: Vec3::new(0.5, 0.9, 1.9),
+        target: Vec3::new(-0.05, 0.0, 0.0),
+        up: Vec3::Y,
+        fov_deg: 45.0,
+    };
+    for (name, texels) in [
+        ("rigid_dry.png", None),
+        (
+            "rigid_film.png",
+            Some(RigidTexels {
+                film_mass: &m,
+                max_mass: &mx,
+                last_contact: &ct,
+            }),
+        ),
+    ] {
+        let scene = Scene {
+            camera,
+            settings: settings.clone(),
+            boundaries: boundaries.clone(),
+            particles: ParticleSet::default(),
+            rigid: Some(RigidView {
+                charts: &charts,
+                texels,
+                time,
+            }),
+            size: (480, 320),
+        };
+        let path = std::path::Path::new(&dir).join(name);
+        render(&ctx, &scene).save(&path).unwrap();
+        println!("wrote {}", path.display());
+    }
+}
