@@ -849,8 +849,11 @@ fn pictures_of_a_dry_and_a_steamed_scene() {
     let n = 64;
     let charts = textured(&boundaries, n);
     let total = (charts.len() as u32 * n * n) as usize;
-    let (mut mass, mut max, mut contact) =
-        (vec![0.0f32; total], vec![1e-6f32; total], vec![-1e30f32; total]);
+    let (mut mass, mut max, mut contact) = (
+        vec![0.0f32; total],
+        vec![1e-6f32; total],
+        vec![-1e30f32; total],
+    );
     let time = 5.0;
     for c in &charts {
         for j in 0..n {
