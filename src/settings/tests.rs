@@ -538,7 +538,7 @@ fn checks_in_order() -> Vec<(&'static str, &'static str, Break)> {
             s.render.rigid.roughness = [0.0, 0.5]
         }),
         ("render.rigid.trail_time", "must be a finite number of seconds >= 0", |s| {
-            s.render.rigid.trail_time = f32::NAN
+            s.render.rigid.trail_time = -1.0
         }),
         ("render.rigid.reference_film", "must be a finite mass per area > 0 (kg/m²)", |s| {
             s.render.rigid.reference_film = 0.0
