@@ -31,6 +31,8 @@ fn constants_for(file: &str) -> Vec<Constant> {
         sphlux::feathers::gpu::air_trace_constants()
     } else if name.starts_with("air_") {
         sphlux::air::wgsl_constants()
+    } else if name == "rigid.wgsl" {
+        sphlux::render::rigid::wgsl_constants()
     } else if name.starts_with("phase_emit") {
         sphlux::phase::gpu::emit::wgsl_constants()
     } else if name.starts_with("phase_adjust") {
@@ -56,6 +58,7 @@ fn all_constants() -> Vec<Constant> {
     all.extend(sphlux::phase::adjust::wgsl_constants());
     all.extend(sphlux::phase::gpu::CONSTANTS.iter().copied());
     all.extend(sphlux::phase::gpu::texel_temperature::CONSTANTS.iter().copied());
+    all.extend(sphlux::render::rigid::wgsl_constants());
     all
 }
 
@@ -648,6 +651,47 @@ fn phase_texel_temperature_params_match_wgsl() {
         "TexelTemperatureParams",
         sphlux::phase::gpu::texel_temperature::TexelTemperatureParams,
         [texel_count, _pad0, _pad1, _pad2]
+    );
+}
+
+#[test]
+fn rigid_structs_match_wgsl() {
+    use sphlux::render::rigid::{RigidChartDraw, RigidParams, RigidStyle};
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/rigid.wgsl")).unwrap();
+    assert_layout!(
+        &module,
+        "RigidParams",
+        RigidParams,
+        [
+            view,
+            proj,
+            light,
+            ambient,
+            fog_color,
+            specular,
+            roughness,
+            trail_look,
+            time,
+            trail_time,
+            reference_film,
+            flags,
+            size,
+            _pad
+        ]
+    );
+    assert_layout!(
+        &module,
+        "RigidStyle",
+        RigidStyle,
+        [color, flags, centre, _pad]
+    );
+    assert_layout!(&module, "RigidChartDraw", RigidChartDraw, [tess, _pad]);
+    assert_layout!(
+        &module,
+        "Chart",
+        sphlux::phase::chart::GpuChart,
+        [a, kind, b, nu, c, nv, d, offset, r0, r1, outward, boundary]
     );
 }
 

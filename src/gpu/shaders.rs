@@ -231,6 +231,11 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/phase_texel_temperature.wgsl"),
     ),
     (
+        "common/rigid_film.wgsl",
+        include_str!("../../shaders/common/rigid_film.wgsl"),
+    ),
+    ("rigid.wgsl", include_str!("../../shaders/rigid.wgsl")),
+    (
         "air_render.wgsl",
         include_str!("../../shaders/air_render.wgsl"),
     ),

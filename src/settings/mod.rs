@@ -48,7 +48,7 @@ pub use overrides::{apply_override, apply_overrides, parse_override};
 pub use phase::PhaseSettings;
 pub use render::{
     valid_opacity_curve, AirQuantity, AirRenderSettings, Quantity, RenderMode, RenderSettings,
-    SurfaceSettings, VolumeDiagnostic, VolumeSettings, DEFAULT_OPACITY,
+    RigidRenderSettings, SurfaceSettings, VolumeDiagnostic, VolumeSettings, DEFAULT_OPACITY,
 };
 pub use simulation::{
     CentralGravity, DyeSource, Material, PressureSettings, SimulationSettings, Stirrer,
@@ -211,6 +211,7 @@ impl Settings {
         self.render.volume.validate("render.volume")?;
         self.view.validate("view")?;
         self.render.volume.validate_adaptive("render.volume")?;
+        self.render.rigid.validate("render.rigid")?;
         self.output.validate("output")?;
         self.camera.validate("camera")?;
         self.air.validate("air", self)?;
