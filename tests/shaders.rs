@@ -57,7 +57,11 @@ fn all_constants() -> Vec<Constant> {
     all.extend(sphlux::air::wgsl_constants());
     all.extend(sphlux::phase::adjust::wgsl_constants());
     all.extend(sphlux::phase::gpu::CONSTANTS.iter().copied());
-    all.extend(sphlux::phase::gpu::texel_temperature::CONSTANTS.iter().copied());
+    all.extend(
+        sphlux::phase::gpu::texel_temperature::CONSTANTS
+            .iter()
+            .copied(),
+    );
     all.extend(sphlux::render::rigid::wgsl_constants());
     all
 }

@@ -433,7 +433,9 @@ fn resolve(scene_dir: Option<&Path>, file: &str) -> PathBuf {
 }
 
 /// The charts of one boundary with their `outward` signs (see the module documentation).
-fn chart_shapes(b: &Boundary, spacing: f64, layers: usize) -> Vec<(ChartShape, f64)> {
+/// The charts' shapes of boundary `b` with their `outward` signs (a container's outer faces lie
+/// `layers`·`spacing` outside its inner ones).
+pub fn chart_shapes(b: &Boundary, spacing: f64, layers: usize) -> Vec<(ChartShape, f64)> {
     let v = |a: [f32; 3]| Vec3::from(a).as_dvec3();
     match b {
         Boundary::Box { min, max, .. } => box_faces(v(*min), v(*max), 1.0, false),

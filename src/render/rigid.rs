@@ -104,7 +104,8 @@ pub fn tessellation(chart: &Chart) -> (u32, u32) {
 /// The surfaces of `boundaries` as charts of one texel each, for frames without a texel atlas
 /// (`FrameInputs::rigid` absent): the six faces of a box (normals out of the box), the inner
 /// faces of a container (normals into it, the +y face left out when it is open) and the six
-/// cube-sphere faces of a sphere. With one texel per chart nothing is wet.
+/// cube-sphere faces of a sphere, a cup's sides, floor, bottom and rim. With one texel per
+/// chart nothing is wet.
 pub fn surface_charts(boundaries: &[Boundary]) -> Vec<Chart> {
     let mut charts = Vec::new();
     for (index, b) in boundaries.iter().enumerate() {
@@ -169,6 +170,15 @@ pub fn surface_charts(boundaries: &[Boundary]) -> Vec<Chart> {
                         axis_u,
                         axis_v: face.cross(axis_u),
                     }));
+                }
+            }
+            // The cup's five surfaces as the atlas charts them (they do not depend on the
+            // spacing).
+            Boundary::Cup { .. } => {
+                for (shape, outward) in crate::phase::atlas::chart_shapes(b, 0.0, 0) {
+                    let mut c = chart(shape);
+                    c.outward = outward;
+                    charts.push(c);
                 }
             }
         }
