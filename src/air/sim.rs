@@ -71,7 +71,6 @@ impl AirSim {
             },
             1.0 / area_calibration(sources.spacing as f64, h),
         )?;
-        // Last: its template holds the dispatch slots the passes above registered.
         let step_args = StepArgsPass::new(ctx, &buffers, sources.state)?;
         Ok(AirSim {
             max_iterations: setup.params.pressure_max_iterations.into(),

@@ -46,9 +46,10 @@ pub struct AirBuffers {
     /// The arguments of a step that runs, per slot (what `args` holds unless a skipped step
     /// zeroed it).
     slots: std::sync::Mutex<Vec<[u32; 3]>>,
-    /// Set once [`Self::args_template`] was taken (by `StepArgsPass`): a slot registered
-    /// later would be missing from the template and never run in a coupled step.
-    template_taken: std::sync::atomic::AtomicBool,
+    /// The same per slot on the GPU: `air_step_args.wgsl` copies it into `args` when the step
+    /// runs. Every registration writes its slot here too, so passes may be built in any order
+    /// (the phase coupling registers its slots after the air's step-args pass exists).
+    pub args_template: wgpu::Buffer,
 }
 
 fn storage(ctx: &GpuContext, label: &str, bytes: u64) -> wgpu::Buffer {
@@ -93,6 +94,11 @@ impl AirBuffers {
             (inlet_gpu.len().max(1) * std::mem::size_of::<AirInletGpu>()) as u64,
         );
         let solid_cells: Vec<bool> = fields.kind.iter().map(|k| *k == CellKind::Solid).collect();
+        let fixed_slots: Vec<[u32; 3]> = step_args(grid)
+            .chunks(3)
+            .take(FIXED_SLOTS)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
         let buffers = AirBuffers {
             grid: *grid,
             solid_cells,
@@ -116,14 +122,12 @@ impl AirBuffers {
                     | wgpu::BufferUsages::COPY_DST
                     | wgpu::BufferUsages::COPY_SRC,
             }),
-            slots: std::sync::Mutex::new(
-                step_args(grid)
-                    .chunks(3)
-                    .take(FIXED_SLOTS)
-                    .map(|c| [c[0], c[1], c[2]])
-                    .collect(),
-            ),
-            template_taken: std::sync::atomic::AtomicBool::new(false),
+            args_template: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("air dispatch args template"),
+                contents: bytemuck::cast_slice(&template_words(&fixed_slots)),
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            }),
+            slots: std::sync::Mutex::new(fixed_slots),
         };
         if !inlet_gpu.is_empty() {
             ctx.queue
@@ -144,13 +148,6 @@ impl AirBuffers {
         if let Some(i) = slots.iter().position(|g| *g == groups) {
             return i as u64 * args::SLOT;
         }
-        debug_assert!(
-            !self
-                .template_taken
-                .load(std::sync::atomic::Ordering::Relaxed),
-            "an air dispatch slot registered after StepArgsPass took the template: build \
-             StepArgsPass last"
-        );
         assert!(
             (slots.len() as u64) < args::SLOTS,
             "more than {} air dispatch sizes: raise air::gpu_types::args::SLOTS",
@@ -160,6 +157,8 @@ impl AirBuffers {
         slots.push(groups);
         ctx.queue
             .write_buffer(&self.args, offset, bytemuck::cast_slice(&groups));
+        ctx.queue
+            .write_buffer(&self.args_template, offset, bytemuck::cast_slice(&groups));
         offset
     }
 
@@ -168,17 +167,10 @@ impl AirBuffers {
         self.dispatch_slot(ctx, crate::gpu::live::dispatch_for(threads, workgroup))
     }
 
-    /// Every slot's arguments for a step that runs, as words (the template of
-    /// `air_step_args.wgsl`; take it after every pass has registered its slots).
-    pub fn args_template(&self) -> Vec<u32> {
-        self.template_taken
-            .store(true, std::sync::atomic::Ordering::Relaxed);
-        let slots = self.slots.lock().unwrap_or_else(|p| p.into_inner());
-        let mut words = vec![0u32; (args::BYTES / args::WORD) as usize];
-        for (i, g) in slots.iter().enumerate() {
-            words[i * 3..i * 3 + 3].copy_from_slice(g);
-        }
-        words
+    /// Every slot's arguments for a step that runs, as words (what [`Self::args_template`]
+    /// holds).
+    pub fn template(&self) -> Vec<u32> {
+        template_words(&self.slots.lock().unwrap_or_else(|p| p.into_inner()))
     }
 
     /// Sets `kernel` and dispatches it through slot `slot` (a byte offset in [`Self::args`]).
@@ -290,4 +282,13 @@ impl AirBuffers {
         v.truncate(len);
         Ok(v)
     }
+}
+
+/// The words of a template holding `slots`, the rest zero.
+fn template_words(slots: &[[u32; 3]]) -> Vec<u32> {
+    let mut words = vec![0u32; (args::BYTES / args::WORD) as usize];
+    for (i, g) in slots.iter().enumerate() {
+        words[i * 3..i * 3 + 3].copy_from_slice(g);
+    }
+    words
 }

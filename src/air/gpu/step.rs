@@ -6,29 +6,19 @@ use crate::air::gpu::AirBuffers;
 use crate::air::wgsl_constants;
 use crate::gpu::pass::{storage_read, storage_rw};
 use crate::gpu::{BoundKernel, GpuContext, Shader, ShaderError};
-use wgpu::util::DeviceExt;
 
 pub struct StepArgsPass {
     kernel: BoundKernel,
-    /// Keeps the template alive for the bind group.
-    _template: wgpu::Buffer,
 }
 
 impl StepArgsPass {
-    /// The pass reading `step_state` (the SPH solver's `StepState` buffer) into `air`. Build it
-    /// after every other air pass: its template holds the slots they registered.
+    /// The pass reading `step_state` (the SPH solver's `StepState` buffer) into `air`. Passes
+    /// may register dispatch slots before or after it is built ([`AirBuffers::args_template`]).
     pub fn new(
         ctx: &GpuContext,
         air: &AirBuffers,
         step_state: &wgpu::Buffer,
     ) -> Result<Self, ShaderError> {
-        let template = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("air dispatch args template"),
-                contents: bytemuck::cast_slice(&air.args_template()),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
         let kernel = Shader::new(ctx, "air_step_args.wgsl", &wgsl_constants())?
             .compute(
                 ctx,
@@ -44,15 +34,12 @@ impl StepArgsPass {
                 ctx,
                 &[
                     ("step_state", step_state),
-                    ("template_args", &template),
+                    ("template_args", &air.args_template),
                     ("args", &air.args),
                     ("dt", &air.dt),
                 ],
             )?;
-        Ok(StepArgsPass {
-            kernel,
-            _template: template,
-        })
+        Ok(StepArgsPass { kernel })
     }
 
     pub fn encode(&self, c: &mut wgpu::ComputePass<'_>) {

@@ -438,8 +438,8 @@ impl TexelCellUpdatePass {
 }
 
 impl TexelExchange {
-    /// The passes for `air` and the atlas's `texels` (build before the air's `StepArgsPass`:
-    /// the per-texel dispatch registers a slot).
+    /// The passes for `air` and the atlas's `texels` (the per-texel dispatch registers an air
+    /// dispatch slot).
     pub fn new(
         ctx: &GpuContext,
         air: &AirBuffers,
