@@ -47,6 +47,10 @@ pub struct FrameRecord {
     /// solve (absent without `air.enabled`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub air: Option<crate::air::stats::AirStats>,
+    /// Where the water is (ch. 4): liquid particles, vapour, films and their sum (absent
+    /// without `phase.enabled`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub water: Option<crate::phase::sim::WaterRecord>,
 }
 
 /// How a run ended, or that it is still going, in `run.json`.
@@ -761,6 +765,7 @@ pub fn run_with(
             }
             let gpu_times = runtime.timer.read(&ctx);
             let air = runtime.air_stats(&ctx)?;
+            let water = runtime.water_record(&ctx)?;
             ctx.check_errors()?;
             let file = pattern.name(index);
             write_png_atomic(&out_dir.join(&file), &image)?;
@@ -775,6 +780,7 @@ pub fn run_with(
                 gpu: gpu_times,
                 simulation: simulation.take(),
                 air,
+                water,
             });
             // The record follows the frames, at most once a second.
             if last_write.elapsed().as_secs_f64() >= 1.0 && done < frames {

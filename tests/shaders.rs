@@ -33,7 +33,7 @@ fn constants_for(file: &str) -> Vec<Constant> {
         sphlux::air::wgsl_constants()
     } else if name == "rigid.wgsl" {
         sphlux::render::rigid::wgsl_constants()
-    } else if name.starts_with("phase_emit") {
+    } else if name.starts_with("phase_emit") || name == "phase_texel_contact.wgsl" {
         sphlux::phase::gpu::emit::wgsl_constants()
     } else if name.starts_with("phase_adjust") {
         sphlux::phase::adjust::wgsl_constants()

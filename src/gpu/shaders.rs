@@ -227,6 +227,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/phase_emit_take.wgsl"),
     ),
     (
+        "phase_texel_contact.wgsl",
+        include_str!("../../shaders/phase_texel_contact.wgsl"),
+    ),
+    (
         "phase_texel_temperature.wgsl",
         include_str!("../../shaders/phase_texel_temperature.wgsl"),
     ),

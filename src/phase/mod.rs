@@ -14,16 +14,22 @@
 //! - [`chart`]: the texel atlas's charts, the analytic maps of rigid surfaces onto texels;
 //! - [`atlas`]: the texel atlas of a scene's textured boundaries (texels, seeds, footprints,
 //!   the texel → rigid neighbourhood);
-//! - [`gpu`]: the passes on the GPU.
+//! - [`contact`]: the wetting history (texels touched by liquid), the f64 reference of
+//!   `phase_texel_contact`;
+//! - [`gpu`]: the passes on the GPU;
+//! - [`sim`]: [`sim::PhaseSim`], all of it coupled to the solver and the air, one step after
+//!   every SPH step.
 
 pub mod adjust;
 pub mod atlas;
 pub mod chart;
+pub mod contact;
 pub mod emit;
 pub mod exchange;
 pub mod gpu;
 pub mod model;
 pub mod particles;
+pub mod sim;
 
 pub use model::PhaseParams;
 

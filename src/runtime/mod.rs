@@ -238,6 +238,18 @@ impl Runtime {
         Ok(Some(stats))
     }
 
+    /// Where the water is now (one readback; waits for the GPU), None without the phase
+    /// coupling.
+    pub fn water_record(
+        &self,
+        ctx: &GpuContext,
+    ) -> Result<Option<crate::phase::sim::WaterRecord>, RuntimeError> {
+        match (self.source.phase(), self.source.solver()) {
+            (Some(phase), Some(solver)) => Ok(Some(phase.water_record(ctx, solver)?)),
+            _ => Ok(None),
+        }
+    }
+
     /// The solver, when the scene is simulated.
     pub fn solver(&self) -> Option<&crate::sim::gpu::GpuSolver> {
         self.source.solver()

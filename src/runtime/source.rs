@@ -26,20 +26,16 @@ impl ParticleSource {
     /// particles.
     pub fn new(ctx: &GpuContext, settings: &Settings) -> Result<Self, SimError> {
         if settings.simulation.enabled {
-            // Size, forces and frame time are checked before anything is sampled.
-            let mut solver = GpuSolver::from_settings(ctx, settings)?;
-            // The air phase of ch. 4 steps after every SPH step, on the solver's buffers.
-            let air = crate::air::setup::AirSetup::from_settings(settings)
-                .map_err(|e| SimError::Setup(format!("{}: {}", e.path, e.message)))?;
-            if let Some(setup) = air {
-                log::info!("air: {}", setup.describe());
-                let air = crate::air::sim::AirSim::new(ctx, setup, &solver)?;
-                solver.attach(std::sync::Arc::new(air));
-            }
-            return Ok(Self::Simulated(solver));
+            return Ok(Self::Simulated(simulated(ctx, settings)?));
         }
         crate::sim::guard::check_size(settings, &ctx.device.limits())?;
         Ok(Self::still(ctx, settings)?)
+    }
+
+    /// The phase coupling stepping with the solver, if `phase.enabled` (and air).
+    pub fn phase(&self) -> Option<&crate::phase::sim::PhaseSim> {
+        self.solver()
+            .and_then(|s| s.extension::<crate::phase::sim::PhaseSim>())
     }
 
     fn still(ctx: &GpuContext, settings: &Settings) -> Result<Self, GpuError> {
@@ -97,4 +93,79 @@ impl ParticleSource {
     pub fn time(&self) -> f32 {
         self.solver().map_or(0.0, |s| s.time())
     }
+}
+
+/// The solver of `settings` with the air of ch. 4 (`air.enabled`) and the phase coupling
+/// (`phase.enabled`) attached: each steps after every SPH step, on the solver's buffers.
+fn simulated(ctx: &GpuContext, settings: &Settings) -> Result<GpuSolver, SimError> {
+    use crate::phase::atlas::TexelAtlas;
+    let setup_error = |path: &str, message: &str| SimError::Setup(format!("{path}: {message}"));
+    let air = crate::air::setup::AirSetup::from_settings(settings)
+        .map_err(|e| setup_error(&e.path, &e.message))?;
+    let phase_on = settings.phase.enabled && air.is_some();
+    // The atlas needs the sampled boundary particles; the solver's capacity needs the atlas's
+    // seeds (one emitted particle per seed at a time, or `phase.extra_particles`).
+    let mut atlas: Option<TexelAtlas> = None;
+    let mut particle_mass = 0.0;
+    let material = water_material(settings);
+    let mut solver = GpuSolver::from_settings_with_room(ctx, settings, |setup| {
+        if !phase_on {
+            return Ok(0);
+        }
+        let p = &setup.params;
+        particle_mass = p.rest_volume()
+            * p.materials
+                .get(material as usize)
+                .map_or(1000.0, |m| m.rest_density);
+        let built = TexelAtlas::build(&settings.boundaries, p.spacing, p.h, None, &setup.boundary)
+            .map_err(|e| setup_error(&e.path, &e.message))?;
+        let room = match settings.phase.extra_particles {
+            0 => built.seeds.len(),
+            n => n as usize,
+        };
+        atlas = Some(built);
+        Ok(room)
+    })?;
+    let Some(setup) = air else {
+        return Ok(solver);
+    };
+    log::info!("air: {}", setup.describe());
+    let air = std::sync::Arc::new(crate::air::sim::AirSim::new(ctx, setup, &solver)?);
+    solver.attach(air.clone());
+    if let Some(atlas) = atlas {
+        if settings.phase.emission {
+            let threshold = settings.phase.emit_weight as f64 * particle_mass;
+            for w in atlas.emission_warnings(threshold) {
+                let (field, message) = w.split_once(": ").unwrap_or(("phase", &w));
+                solver.add_warning(crate::settings::Warning::new(field, message));
+            }
+        }
+        log::info!(
+            "phase: {} texels on {} charts, {} seeds, room for {} particles",
+            atlas.texel_count(),
+            atlas.charts.len(),
+            atlas.seeds.len(),
+            solver.particles.capacity
+        );
+        let phase = crate::phase::sim::PhaseSim::new(
+            ctx,
+            settings,
+            atlas,
+            air,
+            &solver,
+            material,
+            particle_mass,
+        )?;
+        solver.attach(std::sync::Arc::new(phase));
+    }
+    Ok(solver)
+}
+
+/// The material emitted particles are made of: the one named "water", else the first fluid
+/// block's, else the first.
+pub fn water_material(settings: &Settings) -> u32 {
+    let named = |name: &str| settings.materials.iter().position(|m| m.name == name);
+    named("water")
+        .or_else(|| settings.fluids.first().and_then(|f| named(&f.material)))
+        .unwrap_or(0) as u32
 }

@@ -69,6 +69,9 @@ pub struct EmitPass {
     /// `u32` per seed: the request slots after the scan.
     pub slots: wgpu::Buffer,
     seed_count: u32,
+    /// The `EmitParams` uniform and what it was made with.
+    params: wgpu::Buffer,
+    gpu_params: EmitParamsGpu,
 }
 
 fn groups(n: u32) -> u32 {
@@ -120,7 +123,7 @@ impl EmitPass {
         let uniform_buffer = init(
             "emit params",
             bytemuck::bytes_of(&gpu_params),
-            wgpu::BufferUsages::UNIFORM,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         );
         let seeds: Vec<[f32; 4]> = footprints
             .positions
@@ -281,7 +284,21 @@ impl EmitPass {
             decision,
             slots,
             seed_count,
+            params: uniform_buffer,
+            gpu_params,
         })
+    }
+
+    /// A live edit of the emission threshold or the wetting time (from the next recorded step
+    /// on; the particle mass and the contact radius are the scene's).
+    pub fn set_params(&self, ctx: &GpuContext, params: &EmitParams) {
+        let p = EmitParamsGpu {
+            emit_weight: params.emit_weight as f32,
+            wetting_time: params.wetting_time as f32,
+            ..self.gpu_params
+        };
+        ctx.queue
+            .write_buffer(&self.params, 0, bytemuck::bytes_of(&p));
     }
 
     /// Records the four steps (nothing without seeds). Record the [`AppendPass`] after it.

@@ -1,5 +1,7 @@
 //! The phase coupling's passes on the GPU (one struct per pass, WGSL in `shaders/phase_*.wgsl`).
 //!
+//! - [`contact`]: the wetting history (`phase_texel_contact`), twin of
+//!   [`crate::phase::contact`];
 //! - [`texels`]: Alg. 4.2, texels ↔ cells (`phase_texel_estimate`, `_cell_balance`,
 //!   `_update`, `_cell_update`), twin of [`crate::phase::exchange`];
 //! - [`particles`]: particle evaporation (`phase_evap_particles`, `phase_evap_cells`), twin of
@@ -9,6 +11,7 @@
 //! - [`texel_temperature`]: T_t of every texel from the rigid particles (Eq. 3.12), twin of
 //!   [`crate::phase::atlas::TexelAtlas::texel_temperatures`].
 
+pub mod contact;
 pub mod emit;
 pub mod particles;
 pub mod texel_temperature;

@@ -325,17 +325,39 @@ impl GpuSolver {
     /// absurd frame times), so that an oversized scene is refused before it is sampled. The
     /// set-up logs its progress; the checks' warnings wait in [`Self::take_warnings`].
     pub fn from_settings(ctx: &GpuContext, settings: &Settings) -> Result<Self, SimError> {
+        Self::from_settings_with_room(ctx, settings, |_| Ok(0))
+    }
+
+    /// [`Self::from_settings`] with room for `room(setup)` particles beyond the scene's (the
+    /// particles condensation may add, ch. 4), decided once the set-up is sampled.
+    pub fn from_settings_with_room(
+        ctx: &GpuContext,
+        settings: &Settings,
+        room: impl FnOnce(&SolverSetup) -> Result<usize, SimError>,
+    ) -> Result<Self, SimError> {
         let warnings = guard::check_scene(settings, &ctx.device.limits())?;
         let setup = SolverSetup::from_settings(settings);
-        let mut solver = Self::new(ctx, &setup)?;
+        let extra = room(&setup)?;
+        let mut solver = Self::with_capacity(ctx, &setup, setup.fluid.len() + extra)?;
         solver.warnings.extend(warnings);
         Ok(solver)
+    }
+
+    /// The set-up index of each boundary particle in the GPU's sorted order (empty when no
+    /// solid's temperature is dynamic: then no pass reads boundary particles by index).
+    pub fn boundary_order(&self) -> &[u32] {
+        &self.boundary_order
     }
 
     /// The warnings (bounded degradations, slow set-ups) since the last call: each kind once
     /// per run.
     pub fn take_warnings(&mut self) -> Vec<Warning> {
         std::mem::take(&mut self.warnings)
+    }
+
+    /// A warning of a stage built on the solver (kept with the solver's own).
+    pub fn add_warning(&mut self, warning: Warning) {
+        self.warnings.push(warning);
     }
 
     /// A solver whose per-particle buffers have room for `capacity` particles (at least the
