@@ -40,7 +40,8 @@ use crate::settings::{PhaseSettings, Settings};
 use crate::sim::gpu::append::AppendPass;
 use crate::sim::gpu::{GpuSolver, StepExtension};
 
-/// The per-texel state on the GPU (index t of [`TexelAtlas`]).
+/// The per-texel state on the GPU (index t of [`TexelAtlas`]), with one dry texel more at
+/// index `count` that no pass touches (the untextured surfaces' film when drawn).
 pub struct TexelBuffers {
     /// `vec4<f32>` (x_t, A_t).
     pub position: wgpu::Buffer,
@@ -71,11 +72,13 @@ impl TexelBuffers {
                 })
         };
         let n = atlas.texel_count();
+        // One dry texel more at index n: the untextured boundaries' surfaces draw it.
         let position: Vec<[f32; 4]> = atlas
             .positions
             .iter()
             .zip(&atlas.areas)
             .map(|(x, a)| x.as_vec3().extend(*a as f32).to_array())
+            .chain([[0.0; 4]])
             .collect();
         // The atlas is built for water of 1000 kg/m³; the film's own density scales it.
         let scale = film_density / WATER_DENSITY;
@@ -83,16 +86,17 @@ impl TexelBuffers {
             .max_masses
             .iter()
             .map(|m| (m * scale) as f32)
+            .chain([0.0])
             .collect();
         TexelBuffers {
             position: init("texel position", bytemuck::cast_slice(&position)),
             max_mass: init("texel max mass", bytemuck::cast_slice(&max_mass)),
-            mass: init("texel mass", bytemuck::cast_slice(&vec![0f32; n])),
+            mass: init("texel mass", bytemuck::cast_slice(&vec![0f32; n + 1])),
             last_contact: init(
                 "texel last contact",
-                bytemuck::cast_slice(&vec![NEVER as f32; n]),
+                bytemuck::cast_slice(&vec![NEVER as f32; n + 1]),
             ),
-            wetted: init("texel wetted", bytemuck::cast_slice(&vec![0u32; n])),
+            wetted: init("texel wetted", bytemuck::cast_slice(&vec![0u32; n + 1])),
             count: n as u32,
         }
     }
@@ -205,6 +209,9 @@ fn adjust_params(s: &PhaseSettings, spacing: f64, h: f64) -> AdjustParams {
 pub struct PhaseSim {
     pub settings: std::sync::Mutex<PhaseSettings>,
     pub atlas: TexelAtlas,
+    /// What the rigid renderer draws: the atlas's charts and, for every untextured boundary,
+    /// its surfaces on the dry texel.
+    pub render_charts: Vec<crate::phase::chart::Chart>,
     pub texels: TexelBuffers,
     air: Arc<AirSim>,
     evaporation: ParticleEvaporation,
@@ -360,7 +367,22 @@ impl PhaseSim {
             &params,
         )?;
         let adjust = AdjustPasses::for_solver(ctx, solver, &adjust_params(settings, spacing, h))?;
+        let render_charts = atlas
+            .charts
+            .iter()
+            .copied()
+            .chain(
+                crate::render::rigid::surface_charts(&scene.boundaries)
+                    .into_iter()
+                    .filter(|c| scene.boundaries[c.boundary as usize].texture().is_none())
+                    .map(|c| crate::phase::chart::Chart {
+                        offset: texels.count,
+                        ..c
+                    }),
+            )
+            .collect();
         Ok(PhaseSim {
+            render_charts,
             settings: std::sync::Mutex::new(settings.clone()),
             emission: AtomicBool::new(settings.emission),
             atlas,
@@ -537,6 +559,19 @@ impl PhaseSim {
             emitted: counters.appended_total,
             emission_dropped: counters.dropped_total,
         })
+    }
+
+    /// What the rigid renderer draws at scene time `time`: the charts and the films.
+    pub fn rigid_view(&self, time: f32) -> crate::render::rigid::RigidView<'_> {
+        crate::render::rigid::RigidView {
+            charts: &self.render_charts,
+            texels: Some(crate::render::rigid::RigidTexels {
+                film_mass: &self.texels.mass,
+                max_mass: &self.texels.max_mass,
+                last_contact: &self.texels.last_contact,
+            }),
+            time,
+        }
     }
 
     /// Texel positions on the CPU (x_t).

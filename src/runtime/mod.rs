@@ -577,6 +577,6 @@ fn frame_inputs<'a>(
         air: source
             .air()
             .map(|a| crate::render::air::AirView::new(&a.buffers)),
-        rigid: None,
+        rigid: source.phase().map(|p| p.rigid_view(source.time())),
     }
 }
