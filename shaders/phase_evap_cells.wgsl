@@ -42,8 +42,15 @@ fn evap_cells(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
     }
     let cc = vec3<i32>(air_cell_coords(air_grid, c));
     let centre = air_cell_centre(air_grid, vec3<u32>(cc));
-    let lo = sph_cell(centre - vec3<f32>(air_grid.dx));
-    let hi = sph_cell(centre + vec3<f32>(air_grid.dx));
+    // The particles are listed in the SPH cells of this step's start, but their stencils are
+    // taken where the step moved them (less than h: the CFL condition): one SPH cell more on
+    // every side, or a particle that crossed out of the range loses its vapour (the total
+    // water then dropped in steps of ~1e-6 of the scene's water).
+    let lo = max(sph_cell(centre - vec3<f32>(air_grid.dx)) - vec3<i32>(1), vec3<i32>(0));
+    let hi = min(
+        sph_cell(centre + vec3<f32>(air_grid.dx)) + vec3<i32>(1),
+        vec3<i32>(sph.dims) - vec3<i32>(1),
+    );
     var gain = 0.0;
     for (var z = lo.z; z <= hi.z; z++) {
         for (var y = lo.y; y <= hi.y; y++) {

@@ -65,6 +65,10 @@ fn evap_particles(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
         e_hat = held;
         w = 0.0;
     }
-    evaporated[i] = e_hat;
+    // The cells get exactly what the particle lost: w rounds to f32, so the loss is
+    // (x.w − w) m0 (exact in f32 for w ≥ x.w / 2, Sterbenz), not e_hat. Without this the total
+    // water drifted 2e-5 over 2 s of a drop evaporating (every step rounds w by up to half an
+    // ulp, 6e-8 of w, against a loss of ~1e-4 of w).
+    evaporated[i] = (x.w - w) * m0;
     position[i] = vec4<f32>(x.xyz, w);
 }

@@ -262,6 +262,7 @@ impl HeadlessUi {
             camera,
             size,
             pixels_per_point: 1.0,
+            water: None,
         };
         // The panels show the settings; edits (there is no input) would go nowhere.
         let mut shown = settings.clone();

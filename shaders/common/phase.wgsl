@@ -72,11 +72,19 @@ fn phase_thread(gid: vec3<u32>, groups: vec3<u32>, wg: u32) -> u32 {
     return gid.x + gid.y * groups.x * wg;
 }
 
-// rho + y with the rounding carried (Kahan/Fast2Sum, |rho| >= |y|) and never below 0 (what
-// would be negative stays in the residual): (new rho, new residual).
+// rho + y with the rounding carried and never below 0 (what would be negative stays in the
+// residual): (new rho, new residual), rho + y = new rho + new residual exactly. Knuth's
+// TwoSum, exact for any magnitudes: Fast2Sum (y - (sum - rho)) needs |rho| >= |y|, which a
+// cell drained by condensation or filled by a drop's evaporation breaks (the total water then
+// drifted 2e-5 over 2 s of a scene with every process on).
 fn phase_compensated_add(rho: f32, y: f32) -> vec2<f32> {
-    let sum = max(rho + y, 0.0);
-    return vec2<f32>(sum, y - (sum - rho));
+    let sum = rho + y;
+    let y_part = sum - rho;
+    let err = (rho - (sum - y_part)) + (y - y_part);
+    if sum < 0.0 {
+        return vec2<f32>(0.0, sum + err);
+    }
+    return vec2<f32>(sum, err);
 }
 
 // Kept in sync with PhaseSphGridGpu in src/phase/gpu/particles.rs: the SPH neighbour grid

@@ -663,6 +663,7 @@ fn run_panels(
     camera: &crate::camera::Camera,
 ) -> (egui::FullOutput, Vec<Action>) {
     let raw = st.gui.state.take_egui_input(&st.surface.window);
+    let water = st.live.poll_water(&st.ctx);
     let info = PanelInfo {
         status: &st.live.status,
         simulated: st.live.solver().is_some(),
@@ -681,6 +682,7 @@ fn run_panels(
         camera: *camera,
         size: st.surface.size(),
         pixels_per_point: st.surface.window.scale_factor() as f32,
+        water,
     };
     let mut actions = Vec::new();
     let panel = &mut st.gui.panel;

@@ -372,7 +372,7 @@ impl PhaseSim {
             .iter()
             .copied()
             .chain(
-                crate::render::rigid::surface_charts(&scene.boundaries)
+                crate::phase::chart::surface_charts(&scene.boundaries)
                     .into_iter()
                     .filter(|c| scene.boundaries[c.boundary as usize].texture().is_none())
                     .map(|c| crate::phase::chart::Chart {
@@ -559,19 +559,6 @@ impl PhaseSim {
             emitted: counters.appended_total,
             emission_dropped: counters.dropped_total,
         })
-    }
-
-    /// What the rigid renderer draws at scene time `time`: the charts and the films.
-    pub fn rigid_view(&self, time: f32) -> crate::render::rigid::RigidView<'_> {
-        crate::render::rigid::RigidView {
-            charts: &self.render_charts,
-            texels: Some(crate::render::rigid::RigidTexels {
-                film_mass: &self.texels.mass,
-                max_mass: &self.texels.max_mass,
-                last_contact: &self.texels.last_contact,
-            }),
-            time,
-        }
     }
 
     /// Texel positions on the CPU (x_t).

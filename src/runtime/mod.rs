@@ -83,6 +83,7 @@ fn needs_rebuild(a: &Settings, b: &Settings) -> bool {
         || a.fluids != b.fluids
         || a.boundaries != b.boundaries
         || crate::settings::AirSettings::needs_restart(&a.air, &b.air)
+        || crate::settings::PhaseSettings::needs_restart(&a.phase, &b.phase)
         || a.materials.len() != b.materials.len()
         || a.materials
             .iter()
@@ -138,6 +139,13 @@ pub struct Runtime {
     /// The ray caster's counters of a recent frame (samples, cells), when it ran.
     pub counters: Option<FrameCounters>,
     pub pass_times: Vec<PassTiming>,
+    /// The water balance shown in the Statistics panel: the first of the run and the latest,
+    /// with when it was read ([`Self::poll_water`]).
+    water: Option<(
+        crate::phase::sim::WaterRecord,
+        crate::phase::sim::WaterRecord,
+        std::time::Instant,
+    )>,
 }
 
 impl Runtime {
@@ -166,6 +174,7 @@ impl Runtime {
             status: SimStatus::default(),
             counters: None,
             pass_times: Vec::new(),
+            water: None,
         })
     }
 
@@ -178,6 +187,7 @@ impl Runtime {
         self.applied = settings.clone();
         self.pacing = Pacing::new();
         self.status = SimStatus::default();
+        self.water = None;
         Ok(())
     }
 
@@ -193,6 +203,7 @@ impl Runtime {
             && self.applied.fluids == settings.fluids
             && self.applied.boundaries == settings.boundaries
             && self.applied.air == settings.air
+            && self.applied.phase == settings.phase
         {
             // Nothing the solver was built from changed (render and view edits need no sync).
             return Ok(SyncOutcome::Unchanged);
@@ -218,6 +229,10 @@ impl Runtime {
             air.buffers.write_params(ctx, &params, inlets.len());
             air.buffers.write_inlets(ctx, &inlets);
             air.set_max_iterations(ctx, params.pressure_max_iterations);
+        }
+        if let Some(phase) = self.source.phase() {
+            // Rates, thresholds, merging, emission, wetting time: uniform writes.
+            phase.set_settings(ctx, &settings.phase);
         }
         self.applied = settings.clone();
         Ok(SyncOutcome::Updated)
@@ -248,6 +263,32 @@ impl Runtime {
             (Some(phase), Some(solver)) => Ok(Some(phase.water_record(ctx, solver)?)),
             _ => Ok(None),
         }
+    }
+
+    /// The window's water balance: (at the start, now), read again at most twice a second
+    /// (a small readback that waits for the GPU); None without the phase coupling or when the
+    /// read fails (the panel then shows nothing rather than stale figures).
+    pub fn poll_water(
+        &mut self,
+        ctx: &GpuContext,
+    ) -> Option<(
+        crate::phase::sim::WaterRecord,
+        crate::phase::sim::WaterRecord,
+    )> {
+        let fresh = self
+            .water
+            .as_ref()
+            .is_some_and(|(_, _, at)| at.elapsed().as_secs_f64() < 0.5);
+        if !fresh {
+            match self.water_record(ctx) {
+                Ok(Some(now)) => {
+                    let start = self.water.map_or(now, |(s, _, _)| s);
+                    self.water = Some((start, now, std::time::Instant::now()));
+                }
+                _ => self.water = None,
+            }
+        }
+        self.water.map(|(s, n, _)| (s, n))
     }
 
     /// The solver, when the scene is simulated.
@@ -577,6 +618,15 @@ fn frame_inputs<'a>(
         air: source
             .air()
             .map(|a| crate::render::air::AirView::new(&a.buffers)),
-        rigid: source.phase().map(|p| p.rigid_view(source.time())),
+        // The atlas's charts and films (ch. 4): the surfaces fog and show the wetting trails.
+        rigid: source.phase().map(|p| crate::render::rigid::RigidView {
+            charts: &p.render_charts,
+            texels: Some(crate::render::rigid::RigidTexels {
+                film_mass: &p.texels.mass,
+                max_mass: &p.texels.max_mass,
+                last_contact: &p.texels.last_contact,
+            }),
+            time: source.time(),
+        }),
     }
 }

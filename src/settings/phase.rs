@@ -78,6 +78,13 @@ impl Default for PhaseSettings {
 pub const MAX_EXTRA_PARTICLES: u32 = 4_000_000;
 
 impl PhaseSettings {
+    /// Whether going from `a` to `b` needs the run built again: switching the process on or
+    /// off, or the room for emitted particles (the particle buffers' capacity). Everything
+    /// else is taken live ([`crate::phase::sim::PhaseSim::set_settings`]).
+    pub fn needs_restart(a: &PhaseSettings, b: &PhaseSettings) -> bool {
+        a.enabled != b.enabled || a.extra_particles != b.extra_particles
+    }
+
     /// The effective a and b of Eq. 4.6 (× `exaggeration`).
     pub fn rates(&self) -> (f64, f64) {
         (self.a * self.exaggeration, self.b * self.exaggeration)

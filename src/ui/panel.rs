@@ -2,6 +2,7 @@
 //! set here a scene file and `--set key.path=value` can set too; buttons that do something
 //! (reset, screenshot, save) come back as [`Action`]s for the window to carry out.
 
+use crate::phase::sim::WaterRecord;
 use std::collections::{BTreeMap, VecDeque};
 
 use glam::{Vec2, Vec3};
@@ -134,6 +135,9 @@ pub struct PanelInfo<'a> {
     /// The frame's size in pixels and egui's points per pixel.
     pub size: (u32, u32),
     pub pixels_per_point: f32,
+    /// Where the water is (ch. 4), at the start of the run and now; None without
+    /// `phase.enabled`.
+    pub water: Option<(WaterRecord, WaterRecord)>,
 }
 
 /// Draws the panels (when `settings.view.panels`) and the seed-plane handle; returns the
@@ -842,6 +846,9 @@ fn statistics(
             if info.simulated {
                 ui.label(format!("{:.0} solver steps/s", info.status.steps_per_s));
             }
+            if let Some((start, now)) = &info.water {
+                water_balance(ui, start, now);
+            }
             ui.checkbox(&mut state.plots_open, "Plots")
                 .on_hover_text("density error, Δt, iterations, steps/s and times over the session");
             if info.pass_times.is_empty() {
@@ -917,6 +924,47 @@ fn statistics(
             }
         });
     state.note_open("Statistics", &shown);
+}
+
+/// The water in its three places (ch. 4) and the total's change since the start.
+fn water_balance(ui: &mut egui::Ui, start: &WaterRecord, now: &WaterRecord) {
+    egui::Grid::new("water balance")
+        .striped(true)
+        .show(ui, |ui| {
+            for (label, kg) in [
+                ("liquid", now.liquid_kg),
+                ("vapour", now.vapour_kg),
+                ("films", now.film_kg),
+                ("total water", now.total_kg),
+            ] {
+                ui.label(label);
+                ui.label(format!("{:.6} g", kg * 1e3));
+                ui.end_row();
+            }
+        });
+    let change = if start.total_kg > 0.0 {
+        (now.total_kg - start.total_kg) / start.total_kg
+    } else {
+        0.0
+    };
+    ui.small(format!(
+        "total {:+.2e} of the start's · {} particles, {} emitted{}",
+        change,
+        now.particles,
+        now.emitted,
+        if now.emission_dropped > 0 {
+            format!(
+                ", {} emissions dropped (no room: raise phase.extra_particles)",
+                now.emission_dropped
+            )
+        } else {
+            String::new()
+        }
+    ))
+    .on_hover_text(
+        "liquid particles + vapour in the air cells + films in the texels; only open air faces \
+         and inlets change the total",
+    );
 }
 
 fn camera(
