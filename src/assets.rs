@@ -8,6 +8,13 @@ pub struct EmbeddedAsset {
     pub text: &'static str,
 }
 
+/// One embedded binary asset (an image).
+pub struct EmbeddedBinary {
+    /// Path relative to `assets/`, e.g. `masks/sphlux_logo.png`.
+    pub path: &'static str,
+    pub bytes: &'static [u8],
+}
+
 macro_rules! embed {
     ($($p:literal),* $(,)?) => {
         &[$(EmbeddedAsset { path: $p, text: include_str!(concat!("../assets/", $p)) }),*]
@@ -33,6 +40,10 @@ pub const SCENES: &[EmbeddedAsset] = embed!(
     "scenes/feather_checker.toml",
     "scenes/warm_plume.toml",
     "scenes/moist_inlet.toml",
+    "scenes/evaporating_drop.toml",
+    "scenes/steamed_mirror.toml",
+    "scenes/mirror_condensation.toml",
+    "scenes/cold_glass.toml",
     "scenes/tiny.toml",
 );
 
@@ -48,6 +59,22 @@ pub const TRANSFER_FUNCTIONS: &[EmbeddedAsset] = embed!(
     "transfer_functions/grayscale.toml",
     "transfer_functions/bands.toml",
 );
+
+/// Film masks (greyscale PNGs, `boundaries.N.texture.mask`): a scene's mask path that names no
+/// file on disk falls back to the one of the same path here (`masks/sphlux_logo.png`), so the
+/// built-in scenes run from any directory. `scripts/make_mask.py` writes them.
+pub const MASKS: &[EmbeddedBinary] = &[EmbeddedBinary {
+    path: "masks/sphlux_logo.png",
+    bytes: include_bytes!("../assets/masks/sphlux_logo.png"),
+}];
+
+/// The embedded binary of `list` at `path` relative to `assets/` (an `assets/` prefix is
+/// allowed, as is a `./`).
+pub fn find_binary<'a>(list: &'a [EmbeddedBinary], path: &str) -> Option<&'a EmbeddedBinary> {
+    let path = path.strip_prefix("./").unwrap_or(path);
+    let path = path.strip_prefix("assets/").unwrap_or(path);
+    list.iter().find(|a| a.path == path)
+}
 
 /// Name of the default scene (`cargo run --release` renders it).
 pub const DEFAULT_SCENE: &str = "dam_break";

@@ -143,7 +143,8 @@ impl TexelAtlas {
     /// charts of every boundary with a `texture` table, their texels, seeds and footprints, and
     /// the texel → rigid neighbourhood over `rigid` (the set-up's boundary particles, sampled
     /// from the same boundaries). Mask files are read relative to `scene_dir` (the scene file's
-    /// folder; None = the working directory). Errors name the settings key (a missing or
+    /// folder; None = the working directory), or else from the embedded masks of that path
+    /// ([`crate::assets::MASKS`], for the built-in scenes). Errors name the settings key (a missing or
     /// unreadable mask, an atlas of more than [`MAX_TEXELS`] texels).
     pub fn build(
         boundaries: &[Boundary],
@@ -183,7 +184,7 @@ impl TexelAtlas {
                 });
             }
             let mask = match &texture.mask {
-                Some(file) => Some(Mask::load(&resolve(scene_dir, file), &path)?),
+                Some(file) => Some(Mask::find(scene_dir, file, &path)?),
                 None => None,
             };
             let mask_normal = texture
@@ -672,21 +673,50 @@ struct Mask {
 }
 
 impl Mask {
+    /// The mask `file` of the texture at `path` (`boundaries.0.texture`): the PNG at `file`
+    /// relative to `scene_dir`, or, where no file is there, the embedded asset of that path
+    /// (`masks/sphlux_logo.png`, [`crate::assets::MASKS`]). Errors name `{path}.mask` and the
+    /// file.
+    fn find(scene_dir: Option<&Path>, file: &str, path: &str) -> Result<Self, AtlasError> {
+        let on_disk = resolve(scene_dir, file);
+        if !on_disk.exists() {
+            if let Some(asset) = crate::assets::find_binary(crate::assets::MASKS, file) {
+                let shown = format!("assets/{}", asset.path);
+                let reader = image::ImageReader::new(std::io::Cursor::new(asset.bytes));
+                return Self::decode(reader, &shown, path);
+            }
+        }
+        Self::load(&on_disk, path)
+    }
+
     /// Reads the PNG at `file`; errors name `{path}.mask` and the file.
     fn load(file: &Path, path: &str) -> Result<Self, AtlasError> {
+        let shown = file.display().to_string();
+        let reader = image::ImageReader::open(file).map_err(|e| AtlasError {
+            path: format!("{path}.mask"),
+            message: format!("cannot open `{shown}`: {e}"),
+        })?;
+        Self::decode(reader, &shown, path)
+    }
+
+    /// Decodes the image `shown` (its name in messages) from `reader`.
+    fn decode<R: std::io::BufRead + std::io::Seek>(
+        reader: image::ImageReader<R>,
+        shown: &str,
+        path: &str,
+    ) -> Result<Self, AtlasError> {
         let fail = |message: String| AtlasError {
             path: format!("{path}.mask"),
             message,
         };
-        let image = image::ImageReader::open(file)
-            .map_err(|e| fail(format!("cannot open `{}`: {e}", file.display())))?
+        let image = reader
             .with_guessed_format()
-            .map_err(|e| fail(format!("cannot read `{}`: {e}", file.display())))?
+            .map_err(|e| fail(format!("cannot read `{shown}`: {e}")))?
             .decode()
-            .map_err(|e| fail(format!("`{}` is not a readable PNG: {e}", file.display())))?;
+            .map_err(|e| fail(format!("`{shown}` is not a readable PNG: {e}")))?;
         let grey = image.to_luma32f();
         if grey.width() == 0 || grey.height() == 0 {
-            return Err(fail(format!("`{}` has no pixels", file.display())));
+            return Err(fail(format!("`{shown}` has no pixels")));
         }
         Ok(Self {
             width: grey.width(),

@@ -53,11 +53,13 @@ pub fn load(name_or_path: &str) -> Result<LoadedScene, SettingsError> {
     if path.is_file() {
         let text = read_file(path, name_or_path)?;
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("scene");
-        let settings = settings::parse_settings(&text, name_or_path, stem)?;
+        let mut settings = settings::parse_settings(&text, name_or_path, stem)?;
+        let base_dir = path.parent().map(Path::to_path_buf);
+        resolve_masks(&mut settings, base_dir.as_deref());
         return Ok(LoadedScene {
             settings,
             source: name_or_path.to_string(),
-            base_dir: path.parent().map(Path::to_path_buf),
+            base_dir,
         });
     }
     if let Some(asset) = assets::find(assets::SCENES, name_or_path) {
@@ -79,6 +81,29 @@ pub fn load(name_or_path: &str) -> Result<LoadedScene, SettingsError> {
         name: name_or_path.to_string(),
         available: builtin_names(assets::SCENES),
     })
+}
+
+/// Rewrites every relative `boundaries.N.texture.mask` that names a file in `base_dir` (the
+/// scene file's folder) to that file's absolute path, so that the atlas finds it whatever the
+/// working directory, and a run's `run.json` (which records these settings) replays with it.
+/// Other paths stay as written: the atlas reads them relative to the working directory, or
+/// takes the embedded mask of that path (`masks/sphlux_logo.png`).
+pub fn resolve_masks(settings: &mut Settings, base_dir: Option<&Path>) {
+    let Some(dir) = base_dir else {
+        return;
+    };
+    for b in &mut settings.boundaries {
+        let Some(mask) = b.texture_mut().and_then(|t| t.mask.as_mut()) else {
+            continue;
+        };
+        if Path::new(mask.as_str()).is_absolute() {
+            continue;
+        }
+        let beside = dir.join(mask.as_str());
+        if beside.is_file() {
+            *mask = replay::absolute(&beside).display().to_string();
+        }
+    }
 }
 
 fn builtin_names(list: &[assets::EmbeddedAsset]) -> Vec<String> {

@@ -440,6 +440,16 @@ impl Boundary {
         }
     }
 
+    /// The texture settings for editing (a scene's mask path resolved against its folder).
+    pub fn texture_mut(&mut self) -> Option<&mut TextureSettings> {
+        match self {
+            Boundary::Container { texture, .. }
+            | Boundary::Box { texture, .. }
+            | Boundary::Sphere { texture, .. }
+            | Boundary::Cup { texture, .. } => texture.as_mut(),
+        }
+    }
+
     /// The smallest wall thickness the boundary needs at spacing `s` with `layers` boundary
     /// layers, and the field it applies to (a cup's `wall`: at least `layers`·s thick, so that
     /// its sampled layers fit inside the solid).
