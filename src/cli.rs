@@ -192,7 +192,8 @@ pub struct Cli {
 
 #[derive(clap::Subcommand, Debug, Clone)]
 pub enum Command {
-    /// Measure a stage: the SPH solver, the volume ray caster, stream feathers or the air grid.
+    /// Measure a stage: the SPH solver, the volume ray caster, stream feathers, the air grid or
+    /// the phase coupling.
     Bench {
         #[command(subcommand)]
         what: Bench,
@@ -226,6 +227,31 @@ pub enum Bench {
     /// (Table 4.1), and the pressure solve's CG iterations with and without the multigrid
     /// preconditioner.
     Air(BenchAirArgs),
+    /// The phase coupling of ch. 4: Table 4.1's columns (SPH, grid, neighbour search, heat,
+    /// evaporation, time step) per scene beside the thesis's, and the coupling's share of the
+    /// SPH step.
+    Evaporation(BenchEvaporationArgs),
+}
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct BenchEvaporationArgs {
+    /// Scene names or files, e.g. --scenes evaporating_drop,cold_glass (default: the ch. 4
+    /// scenes evaporating_drop, steamed_mirror, mirror_condensation, cold_glass).
+    #[arg(long, value_delimiter = ',', num_args = 1.., value_name = "NAME|PATH",
+          value_hint = ValueHint::FilePath)]
+    pub scenes: Vec<String>,
+    /// Steps measured per scene (the medians are over these).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub steps: u32,
+    /// Whole coupled steps before measuring.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=100_000))]
+    pub warmup: u32,
+    /// Print the report as JSON, to FILE when given.
+    #[arg(long, num_args = 0..=1, value_name = "FILE", value_hint = ValueHint::FilePath)]
+    pub json: Option<Option<PathBuf>>,
+    /// Settings overrides for every scene, as with the main command.
+    #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+    pub set: Vec<String>,
 }
 
 #[derive(clap::Args, Debug, Clone)]
@@ -549,6 +575,45 @@ mod tests {
         assert_eq!(a.json, Some(Some(PathBuf::from("out.json"))));
         assert!(parse(&["bench", "air", "--sizes", "0"]).is_err());
         assert!(parse(&["bench", "air", "--sizes", "3"]).is_err());
+    }
+
+    #[test]
+    fn bench_evaporation_takes_scenes_steps_warmup_overrides_and_an_optional_json_file() {
+        let Some(Command::Bench {
+            what: Bench::Evaporation(a),
+        }) = parse(&[
+            "bench",
+            "evaporation",
+            "--scenes",
+            "evaporating_drop,tests/data/x.toml",
+            "--steps",
+            "2",
+            "--warmup",
+            "0",
+            "--set",
+            "phase.enabled=true",
+            "--json",
+        ])
+        .unwrap()
+        .command
+        else {
+            panic!("bench evaporation")
+        };
+        assert_eq!(a.scenes, ["evaporating_drop", "tests/data/x.toml"]);
+        assert_eq!((a.steps, a.warmup, a.json), (2, 0, Some(None)));
+        assert_eq!(a.set, ["phase.enabled=true"]);
+        let Some(Command::Bench {
+            what: Bench::Evaporation(a),
+        }) = parse(&["bench", "evaporation", "--json", "out.json"])
+            .unwrap()
+            .command
+        else {
+            panic!("bench evaporation")
+        };
+        assert!(a.scenes.is_empty());
+        assert_eq!((a.steps, a.warmup), (3, 3));
+        assert_eq!(a.json, Some(Some(PathBuf::from("out.json"))));
+        assert!(parse(&["bench", "evaporation", "--steps", "0"]).is_err());
     }
 
     #[test]

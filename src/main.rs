@@ -220,6 +220,28 @@ fn run_bench(what: &Bench, gpu: &GpuOptions) -> anyhow::Result<()> {
                 None => print!("{}", bench::air::format_report(&report)),
             }
         }
+        Bench::Evaporation(b) => {
+            let mut opts = bench::evaporation::EvaporationBenchOptions {
+                steps: b.steps,
+                warmup_steps: b.warmup,
+                overrides: b.set.clone(),
+                ..Default::default()
+            };
+            if !b.scenes.is_empty() {
+                opts.scenes = b.scenes.clone();
+            }
+            let report = bench::evaporation::run(gpu, &opts, b.json.is_none())?;
+            let table = bench::evaporation::format_report(&report);
+            match &b.json {
+                Some(Some(path)) => {
+                    std::fs::write(path, serde_json::to_string_pretty(&report)?)
+                        .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))?;
+                    print!("{table}");
+                }
+                Some(None) => println!("{}", serde_json::to_string_pretty(&report)?),
+                None => print!("{table}"),
+            }
+        }
     }
     Ok(())
 }

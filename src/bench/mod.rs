@@ -1,9 +1,11 @@
 //! `sphlux bench ...`: measurements that report and never assert a time. `sph` (here) measures
 //! the GPU solver on dam breaks of several sizes; [`raycast`] adaptive ray casting against full
 //! rate (Table 5.1); [`feathers`] streamline integration and stream feather frames (Table 6.1);
-//! [`air`] the air grid's step by phase beside the SPH step (ch. 4, Table 4.1).
+//! [`air`] the air grid's step by phase beside the SPH step (ch. 4, Table 4.1); [`evaporation`]
+//! Table 4.1's columns (SPH, grid, neighbours, heat, evaporation) for the ch. 4 scenes.
 
 pub mod air;
+pub mod evaporation;
 pub mod feathers;
 pub mod raycast;
 

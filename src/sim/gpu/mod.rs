@@ -861,3 +861,99 @@ impl GpuSolver {
         ))
     }
 }
+
+/// The passes of one SPH step in [`GpuSolver::encode_steps`]'s order, each recordable alone
+/// with [`GpuSolver::encode_step_phase`] (`sphlux bench evaporation` times them one by one;
+/// [`PHASES`] names the GPU timer's passes, which hold the first two together).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SphPhase {
+    /// CFL Δt from the last step's maxima, and the indirect dispatch arguments.
+    TimeStep,
+    /// The neighbour grid: count, scan, scatter, sort, reorder.
+    Grid,
+    /// Density and the surface measure (the neighbour search of the step).
+    Density,
+    /// Non-pressure forces (viscosity, surface tension, adhesion, diffusion, heat) and the
+    /// rigid bodies.
+    Forces,
+    /// The PCISPH pressure iterations.
+    Pressure,
+    /// Time integration and the step state.
+    Integrate,
+}
+
+impl SphPhase {
+    pub const ALL: [SphPhase; 6] = [
+        SphPhase::TimeStep,
+        SphPhase::Grid,
+        SphPhase::Density,
+        SphPhase::Forces,
+        SphPhase::Pressure,
+        SphPhase::Integrate,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SphPhase::TimeStep => "time step",
+            SphPhase::Grid => "grid",
+            SphPhase::Density => "density",
+            SphPhase::Forces => "non-pressure",
+            SphPhase::Pressure => "pcisph",
+            SphPhase::Integrate => "integrate",
+        }
+    }
+}
+
+impl GpuSolver {
+    /// Records `phase` of one step alone, as [`Self::encode_steps`] records it (recording every
+    /// phase of [`SphPhase::ALL`] in order between [`Self::begin_phased_step`] and
+    /// [`Self::end_phased_step`] is one step). The attached extensions are not recorded.
+    pub fn encode_step_phase(&self, phase: SphPhase, encoder: &mut wgpu::CommandEncoder) {
+        let p = &self.passes;
+        let args = &self.buffers.args;
+        let mut c = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some(phase.name()),
+                timestamp_writes: None,
+            })
+            .forget_lifetime();
+        match phase {
+            SphPhase::TimeStep => p.time_step.encode(&mut c),
+            SphPhase::Grid => p.grid.encode(&mut c, args),
+            SphPhase::Density => {
+                p.density.encode(&mut c, args);
+                p.surface.encode(&mut c, args);
+            }
+            SphPhase::Forces => {
+                p.forces.encode(&mut c, args);
+                if let Some(rigid) = &p.rigid {
+                    rigid.encode(&mut c, args);
+                }
+            }
+            SphPhase::Pressure => {
+                let iterations = self
+                    .stepping
+                    .recorded_iterations()
+                    .min(self.params.max_iterations);
+                p.pressure.encode(&mut c, args, iterations);
+            }
+            SphPhase::Integrate => p.integrate.encode(&mut c, args),
+        }
+    }
+
+    /// Begins a step recorded phase by phase ([`Self::encode_step_phase`]) towards `target`,
+    /// as a batch of [`Self::run_batch`] begins.
+    pub fn begin_phased_step(&mut self, ctx: &GpuContext, target: f32) {
+        self.set_target_time(ctx, target);
+        self.stepping.begin_batch(ctx, &self.buffers.state);
+    }
+
+    /// Ends a step begun with [`Self::begin_phased_step`] once its phases are submitted: reads
+    /// the step state back and takes it, as a batch ends (but no extension's
+    /// [`StepExtension::after_batch`] runs). Fails when the run blew up.
+    pub fn end_phased_step(&mut self, ctx: &GpuContext) -> Result<StepState, SimError> {
+        let read = self.read_state(ctx)?;
+        ctx.check_errors()?;
+        self.stepping.accept(read, &self.params)
+    }
+}
