@@ -250,6 +250,7 @@ const SUBCOMMANDS: &[&str] = &[
     "bench raycast",
     "bench feathers",
     "bench air",
+    "bench evaporation",
     "compare",
     "completions",
     "man",
