@@ -44,13 +44,11 @@ use std::time::Instant;
 use anyhow::Context;
 use serde::Serialize;
 
-use crate::air::setup::AirSetup;
 use crate::air::sim::{AirPhase, AirSim};
 use crate::gpu::{GpuContext, GpuOptions};
-use crate::phase::atlas::TexelAtlas;
 use crate::phase::sim::{PhaseSim, PhaseStage};
 use crate::settings::{apply_overrides, Settings};
-use crate::sim::gpu::{GpuSolver, SimError, SphPhase, StepExtension};
+use crate::sim::gpu::{GpuSolver, SphPhase, StepExtension};
 
 use super::{median, ratio};
 
@@ -308,66 +306,31 @@ struct Coupled {
     air_cells: u64,
 }
 
-fn setup_error(path: &str, message: &str) -> SimError {
-    SimError::Setup(format!("{path}: {message}"))
-}
-
-/// The material emitted particles are made of, as `runtime::source::water_material` picks it
-/// (private to the runtime): the one named "water", else the first fluid block's, else the
-/// first.
-fn water_material(settings: &Settings) -> u32 {
-    let named = |name: &str| settings.materials.iter().position(|m| m.name == name);
-    named("water")
-        .or_else(|| settings.fluids.first().and_then(|f| named(&f.material)))
-        .unwrap_or(0) as u32
-}
-
-/// Builds `settings` as `runtime::source::simulated` does, without attaching the air and the
-/// phase coupling to the solver.
+/// Builds `settings` as a run does (`runtime::build_coupled`), without attaching the air and
+/// the phase coupling to the solver.
 fn build(ctx: &GpuContext, settings: &Settings) -> anyhow::Result<Coupled> {
     anyhow::ensure!(
         settings.simulation.enabled,
         "the scene is not simulated (simulation.enabled = false)"
     );
-    let air = AirSetup::from_settings(settings)
-        .map_err(|e| setup_error(&e.path, &e.message))?
-        .context("the scene has no air (air.enabled = false)")?;
+    anyhow::ensure!(
+        settings.air.enabled,
+        "the scene has no air (air.enabled = false)"
+    );
     anyhow::ensure!(
         settings.phase.enabled,
         "the scene has no phase coupling (phase.enabled = false)"
     );
-    let air_cells = air.air_cell_count() as u64;
-    let mut atlas: Option<TexelAtlas> = None;
-    let mut particle_mass = 0.0;
-    let material = water_material(settings);
-    let solver = GpuSolver::from_settings_with_room(ctx, settings, |setup| {
-        let p = &setup.params;
-        particle_mass = p.rest_volume()
-            * p.materials
-                .get(material as usize)
-                .map_or(1000.0, |m| m.rest_density);
-        let built = TexelAtlas::build(&settings.boundaries, p.spacing, p.h, None, &setup.boundary)
-            .map_err(|e| setup_error(&e.path, &e.message))?;
-        let room = match settings.phase.extra_particles {
-            0 => built.seeds.len(),
-            n => n as usize,
-        };
-        atlas = Some(built);
-        Ok(room)
-    })?;
-    let atlas = atlas.context("the solver was built without the atlas")?;
-    let air = Arc::new(AirSim::new(ctx, air, &solver)?);
-    let phase = PhaseSim::new(
-        ctx,
-        settings,
-        atlas,
-        air.clone(),
-        &solver,
-        material,
-        particle_mass,
-    )?;
+    let built = crate::runtime::build_coupled(ctx, settings)?;
+    let air = built
+        .air
+        .context("the scene has no air (air.enabled = false)")?;
+    let phase = built
+        .phase
+        .context("the phase coupling was not built (phase.enabled needs air.enabled)")?;
+    let air_cells = air.setup.air_cell_count() as u64;
     Ok(Coupled {
-        solver,
+        solver: built.solver,
         air,
         phase,
         air_cells,

@@ -10,7 +10,7 @@
 pub mod measure;
 mod source;
 
-pub use source::ParticleSource;
+pub use source::{build_coupled, water_material, CoupledSolver, ParticleSource};
 
 use crate::camera::Camera;
 use crate::feathers::gpu::{concentration_ref, FeatherTracer, FIRST_FLUX_TIME};

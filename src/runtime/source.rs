@@ -95,9 +95,39 @@ impl ParticleSource {
     }
 }
 
+/// A solver with the couplings of ch. 4 built on it, not yet attached (the bench times them
+/// apart; a run attaches them, [`CoupledSolver::attach`]).
+pub struct CoupledSolver {
+    pub solver: GpuSolver,
+    /// `air.enabled`.
+    pub air: Option<std::sync::Arc<crate::air::sim::AirSim>>,
+    /// `phase.enabled` with air.
+    pub phase: Option<crate::phase::sim::PhaseSim>,
+}
+
+impl CoupledSolver {
+    /// The solver with the air and then the phase coupling stepping after every SPH step.
+    pub fn attach(self) -> GpuSolver {
+        let mut solver = self.solver;
+        if let Some(air) = self.air {
+            solver.attach(air);
+        }
+        if let Some(phase) = self.phase {
+            solver.attach(std::sync::Arc::new(phase));
+        }
+        solver
+    }
+}
+
 /// The solver of `settings` with the air of ch. 4 (`air.enabled`) and the phase coupling
 /// (`phase.enabled`) attached: each steps after every SPH step, on the solver's buffers.
 fn simulated(ctx: &GpuContext, settings: &Settings) -> Result<GpuSolver, SimError> {
+    Ok(build_coupled(ctx, settings)?.attach())
+}
+
+/// The solver of `settings` and, built on its buffers, the air (`air.enabled`) and the phase
+/// coupling (`phase.enabled` with air), as a run has them.
+pub fn build_coupled(ctx: &GpuContext, settings: &Settings) -> Result<CoupledSolver, SimError> {
     use crate::phase::atlas::TexelAtlas;
     let setup_error = |path: &str, message: &str| SimError::Setup(format!("{path}: {message}"));
     let air = crate::air::setup::AirSetup::from_settings(settings)
@@ -127,11 +157,15 @@ fn simulated(ctx: &GpuContext, settings: &Settings) -> Result<GpuSolver, SimErro
         Ok(room)
     })?;
     let Some(setup) = air else {
-        return Ok(solver);
+        return Ok(CoupledSolver {
+            solver,
+            air: None,
+            phase: None,
+        });
     };
     log::info!("air: {}", setup.describe());
     let air = std::sync::Arc::new(crate::air::sim::AirSim::new(ctx, setup, &solver)?);
-    solver.attach(air.clone());
+    let mut phase = None;
     if let Some(atlas) = atlas {
         if settings.phase.emission {
             let threshold = settings.phase.emit_weight as f64 * particle_mass;
@@ -147,18 +181,21 @@ fn simulated(ctx: &GpuContext, settings: &Settings) -> Result<GpuSolver, SimErro
             atlas.seeds.len(),
             solver.particles.capacity
         );
-        let phase = crate::phase::sim::PhaseSim::new(
+        phase = Some(crate::phase::sim::PhaseSim::new(
             ctx,
             settings,
             atlas,
-            air,
+            air.clone(),
             &solver,
             material,
             particle_mass,
-        )?;
-        solver.attach(std::sync::Arc::new(phase));
+        )?);
     }
-    Ok(solver)
+    Ok(CoupledSolver {
+        solver,
+        air: Some(air),
+        phase,
+    })
 }
 
 /// The material emitted particles are made of: the one named "water", else the first fluid
