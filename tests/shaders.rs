@@ -913,6 +913,19 @@ fn phase_adjust_structs_match_wgsl() {
 }
 
 #[test]
+fn phase_contact_params_match_wgsl() {
+    let module =
+        validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/phase_texel_contact.wgsl"))
+            .unwrap();
+    assert_layout!(
+        &module,
+        "ContactParams",
+        sphlux::phase::gpu::contact::ContactParamsGpu,
+        [texel_count, radius, wetting_time, _pad0]
+    );
+}
+
+#[test]
 fn phase_emit_struct_matches_wgsl() {
     let module =
         validate(&Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/phase_emit_select.wgsl"))
