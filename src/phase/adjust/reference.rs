@@ -210,6 +210,15 @@ pub fn accepted(target: &[u32], slot: &[u32], i: u32) -> bool {
     (back == NONE || (back == i && i < j)) && (si == NONE || si == j)
 }
 
+/// Applies accepted `operations` (of [`adjust`], indices into `s`) to a state the caller holds
+/// in f64, e.g. the weights of an f64 pipeline that [`adjust`]'s f32 input would round (the
+/// decisions are the f32 ones, the arithmetic is [`adjust`]'s own).
+pub fn apply_operations(s: &mut Adjusted, operations: &[Operation]) {
+    for op in operations {
+        apply(s, op.proposer as usize, op.partner as usize, op.kind);
+    }
+}
+
 /// Merges or redistributes i and j in `s` (each particle in one operation only, so the
 /// order of the operations does not matter).
 fn apply(s: &mut Adjusted, i: usize, j: usize, kind: Kind) {
