@@ -14,8 +14,11 @@
 @group(0) @binding(6) var<storage, read> position: array<vec4<f32>>;
 @group(0) @binding(7) var<storage, read> live: array<u32>;
 @group(0) @binding(8) var<storage, read> evaporated: array<f32>;
+// Cell kinds: only air cells take vapour (common/phase_air_cells.wgsl).
+@group(0) @binding(9) var<storage, read> air_kind: array<u32>;
 
 //!include common/phase.wgsl
+//!include common/phase_air_cells.wgsl
 
 fn sph_cell(p: vec3<f32>) -> vec3<i32> {
     let q = vec3<i32>(floor((p - sph.origin) / sph.h));
@@ -37,7 +40,7 @@ fn sph_row(lo: i32, hi: i32, y: i32, z: i32) -> vec2<u32> {
 @compute @workgroup_size(AIR_WG)
 fn evap_cells(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let c = phase_thread(gid, groups, AIR_WG);
-    if c >= air_grid.cell_count {
+    if c >= air_grid.cell_count || air_kind[c] != CELL_AIR {
         return;
     }
     let cc = vec3<i32>(air_cell_coords(air_grid, c));
@@ -58,7 +61,7 @@ fn evap_cells(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
             for (var j = r.x; j < r.y; j++) {
                 let e = evaporated[j];
                 if e > 0.0 {
-                    let st = phase_stencil(air_grid, position[j].xyz);
+                    let st = phase_air_stencil(air_grid, position[j].xyz);
                     gain += phase_weight_for(st, cc) * e;
                 }
             }

@@ -14,7 +14,7 @@
 @group(0) @binding(5) var<storage, read> air_velocity_x: array<f32>;
 @group(0) @binding(6) var<storage, read> air_velocity_y: array<f32>;
 @group(0) @binding(7) var<storage, read> air_velocity_z: array<f32>;
-// Unused here; air_sample.wgsl's cell sampling names it.
+// Cell kinds: only air cells take vapour (common/phase_air_cells.wgsl).
 @group(0) @binding(8) var<storage, read> air_kind: array<u32>;
 // Sorted SPH state: position and mass weight (w updated), velocity, (rho, p, q, A), T.
 @group(0) @binding(9) var<storage, read_write> position: array<vec4<f32>>;
@@ -25,6 +25,7 @@
 @group(0) @binding(14) var<storage, read_write> evaporated: array<f32>;
 
 //!include common/air_sample.wgsl
+//!include common/phase_air_cells.wgsl
 
 @compute @workgroup_size(PHASE_WG)
 fn evap_particles(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -34,7 +35,7 @@ fn evap_particles(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
     }
     let x = position[i];
     let area = max(fields[i].w, 0.0) * phase.area_scale;
-    let st = phase_stencil(air_grid, x.xyz);
+    let st = phase_air_stencil(air_grid, x.xyz);
     if !(x.w > 0.0) || !(area > 0.0) || !(st.sum > 0.0) {
         evaporated[i] = 0.0;
         return;
@@ -44,7 +45,7 @@ fn evap_particles(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
         let o = phase_corner(n);
         let c = phase_corner_cell(air_grid, st, o);
         let w = phase_corner_weight(st, o);
-        if w > 0.0 && c >= 0 {
+        if w > 0.0 && c >= 0 && air_kind[c] == CELL_AIR {
             p_c += (w / st.sum) * phase_vapour_pressure(air_vapour[c], air_temperature[c]);
         }
     }

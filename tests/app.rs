@@ -252,6 +252,7 @@ fn info<'a>(status: &'a sphlux::ui::SimStatus) -> PanelInfo<'a> {
         },
         size: (900, 1400),
         pixels_per_point: 1.0,
+        water: None,
     }
 }
 

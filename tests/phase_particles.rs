@@ -13,7 +13,9 @@ use sphlux::air::{AirFields, AirGrid, AirParams, FaceBoundary};
 use sphlux::gpu::{read_buffer, GpuContext};
 use sphlux::phase::exchange::ExchangeAir;
 use sphlux::phase::gpu::particles::{EvapSources, ParticleEvaporation};
-use sphlux::phase::particles::{evaporate_particles, particle_evaporation, EvapParticle};
+use sphlux::phase::particles::{
+    evaporate_particles, evaporate_particles_into, particle_evaporation, EvapParticle,
+};
 use sphlux::phase::PhaseParams;
 use wgpu::util::DeviceExt;
 
@@ -292,13 +294,18 @@ fn gpu_matches_the_reference_and_conserves_mass() {
         temperature: &sc.air.temperature,
         velocity: &sc.air.velocity,
     };
-    let e_cpu = evaporate_particles(&mut ea, &mut parts, &p, M0, dt);
+    // Only air cells take vapour (the grid's uniform fields: every cell is air, but the GPU
+    // reads the kinds, so the twin does too).
+    let air_cells: Vec<bool> = sc.air.kind.iter().map(|k| k.is_air()).collect();
+    let e_cpu = evaporate_particles_into(&mut ea, &mut parts, &p, M0, dt, Some(&air_cells));
     step();
     let e_gpu = read(&evap.evaporated);
     let (x, _) = gpu_total();
     let mut worst = 0.0f64;
     for i in 0..n {
-        let tol = 1e-4 * e_cpu[i] + 1e-20;
+        // The GPU gives the cells what the particle lost after w rounded to f32, (w_old −
+        // w_new) m0: within one ulp of w (2⁻²³ at w ≤ 1) times m0 of the exact Ê.
+        let tol = 1e-4 * e_cpu[i] + 2f64.powi(-23) * M0 + 1e-20;
         assert!(
             (e_gpu[i] as f64 - e_cpu[i]).abs() <= tol,
             "particle {i}: Ê GPU {} CPU {}",

@@ -65,6 +65,9 @@ fn force_step(ctx: &GpuContext, state: &wgpu::Buffer, dt: f32) {
     }
 }
 
+/// Records one stage into an encoder.
+type Record<'a> = Box<dyn Fn(&mut wgpu::CommandEncoder) + 'a>;
+
 #[test]
 fn every_stage_conserves_the_water_in_a_running_scene() {
     let ctx = gpu();
@@ -77,16 +80,14 @@ fn every_stage_conserves_the_water_in_a_running_scene() {
     let mut moved = Vec::new();
     // Each stage of the air step and of the phase step alone, one step's worth, on the state of
     // a scene 0.3 s in (a drop evaporating into supersaturated cells, films filling).
-    let stages: Vec<(&str, Box<dyn Fn(&mut wgpu::CommandEncoder)>)> = AirPhase::ALL
+    let stages: Vec<(&str, Record)> = AirPhase::ALL
         .iter()
         .map(|&a| {
-            let f: Box<dyn Fn(&mut wgpu::CommandEncoder)> =
-                Box::new(move |e| air.encode_phase(a, e));
+            let f: Record = Box::new(move |e| air.encode_phase(a, e));
             (a.name(), f)
         })
         .chain(PhaseStage::ALL.iter().map(|&st| {
-            let f: Box<dyn Fn(&mut wgpu::CommandEncoder)> =
-                Box::new(move |e| phase.encode_stage(st, e));
+            let f: Record = Box::new(move |e| phase.encode_stage(st, e));
             (st.name(), f)
         }))
         .collect();

@@ -207,6 +207,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/common/phase_chart.wgsl"),
     ),
     (
+        "common/phase_air_cells.wgsl",
+        include_str!("../../shaders/common/phase_air_cells.wgsl"),
+    ),
+    (
         "common/phase_emit.wgsl",
         include_str!("../../shaders/common/phase_emit.wgsl"),
     ),

@@ -62,6 +62,33 @@ impl CellStencil {
     }
 
     /// The pairs (cell, α).
+    /// The stencil over the cells `keep` accepts, its weights renormalised (empty when it
+    /// accepts none): particle evaporation's stencil over air cells only
+    /// (`shaders/common/phase_air_cells.wgsl`).
+    pub fn restricted(&self, keep: impl Fn(usize) -> bool) -> CellStencil {
+        let mut out = CellStencil {
+            cells: [0; 8],
+            weights: [0.0; 8],
+            len: 0,
+        };
+        for (c, w) in self.pairs() {
+            if keep(c) {
+                out.cells[out.len] = c as u32;
+                out.weights[out.len] = w;
+                out.len += 1;
+            }
+        }
+        let sum: f64 = out.weights[..out.len].iter().sum();
+        if sum > 0.0 {
+            for w in &mut out.weights[..out.len] {
+                *w /= sum;
+            }
+        } else {
+            out.len = 0;
+        }
+        out
+    }
+
     pub fn pairs(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
         (0..self.len).map(|k| (self.cells[k] as usize, self.weights[k]))
     }

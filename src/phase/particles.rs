@@ -65,10 +65,27 @@ pub fn evaporate_particles(
     m0: f64,
     dt: f64,
 ) -> Vec<f64> {
+    evaporate_particles_into(air, particles, p, m0, dt, None)
+}
+
+/// [`evaporate_particles`] into the cells `air_cells` marks only (the air cells of the step:
+/// liquid, solid and inlet cells take no vapour, `shaders/common/phase_air_cells.wgsl`);
+/// `None`: every cell.
+pub fn evaporate_particles_into(
+    air: &mut ExchangeAir,
+    particles: &mut [EvapParticle],
+    p: &PhaseParams,
+    m0: f64,
+    dt: f64,
+    air_cells: Option<&[bool]>,
+) -> Vec<f64> {
     let mut gain = vec![0.0; air.vapour_mass.len()];
     let mut out = Vec::with_capacity(particles.len());
     for q in particles.iter_mut() {
-        let st = cell_stencil(air.grid, q.x);
+        let mut st = cell_stencil(air.grid, q.x);
+        if let Some(cells) = air_cells {
+            st = st.restricted(|c| cells[c]);
+        }
         if st.len == 0 {
             out.push(0.0);
             continue;

@@ -134,6 +134,7 @@ impl ParticleEvaporation {
                     storage_read("temperature"),
                     storage_read("live"),
                     storage_rw("evaporated"),
+                    storage_read("air_kind"),
                 ],
             )?
             .bind(
@@ -153,6 +154,7 @@ impl ParticleEvaporation {
                     ("temperature", sources.temperature),
                     ("live", sources.live),
                     ("evaporated", &evaporated),
+                    ("air_kind", &air.kind),
                 ],
             )?;
         let slot = air.dispatch_slot_for(ctx, sources.capacity, PHASE_WORKGROUP);
@@ -171,6 +173,7 @@ impl ParticleEvaporation {
                     storage_read("position"),
                     storage_read("live"),
                     storage_read("evaporated"),
+                    storage_read("air_kind"),
                 ],
             )?
             .bind(
@@ -185,6 +188,7 @@ impl ParticleEvaporation {
                     ("position", sources.position),
                     ("live", sources.live),
                     ("evaporated", &evaporated),
+                    ("air_kind", &air.kind),
                 ],
             )?;
         Ok(ParticleEvaporation {
