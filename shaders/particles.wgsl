@@ -37,6 +37,9 @@ struct VsOut {
     @location(1) @interpolate(flat) center: vec3<f32>,
     // Quantity mapped to [0, 1].
     @location(2) @interpolate(flat) t: f32,
+    // This particle's radius: the impostor radius times w^(1/3), so that a particle of mass
+    // weight w (ch. 4: evaporating, merged, emitted) shows its volume; w <= 0 (dead) shows none.
+    @location(3) @interpolate(flat) radius: f32,
 }
 
 fn quantity_value(i: u32) -> f32 {
@@ -59,8 +62,10 @@ fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) -> 
     let corner = corners[vi];
     let center = (camera.view * vec4(positions[ii].xyz, 1.0)).xyz;
     let span = max(params.range_max - params.range_min, 1e-12);
+    let radius = params.radius * pow(clamp(positions[ii].w, 0.0, 1.0), 1.0 / 3.0);
     var out: VsOut;
-    out.clip = camera.proj * vec4(center + vec3(corner * params.radius, 0.0), 1.0);
+    out.radius = radius;
+    out.clip = camera.proj * vec4(center + vec3(corner * radius, 0.0), 1.0);
     out.uv = corner;
     out.center = center;
     out.t = clamp((quantity_value(ii) - params.range_min) / span, 0.0, 1.0);
@@ -96,7 +101,7 @@ fn fs_main(in: VsOut) -> FsOut {
         discard;
     }
     let n = vec3(in.uv, sqrt(1.0 - d2));
-    let surface = in.center + params.radius * n;
+    let surface = in.center + in.radius * n;
     let clip = camera.proj * vec4(surface, 1.0);
     var out: FsOut;
     out.color = vec4(shade(n, sample_colormap(in.t)), 1.0);
