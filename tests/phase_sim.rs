@@ -397,3 +397,56 @@ fn wetting_history_matches_the_reference_and_wetted_texels_take_no_condensate() 
     }
     assert!(gained_dry > 0, "no dry texel condensed either");
 }
+
+/// E5: a flat pool (a resting slab of free area L² in a container) at 90 °C under dry 90 °C air
+/// at the physical rate loses −dM/dt = L² a (p_sat(T) − p_c) with the particles' calibrated areas
+/// (the vapour stays far below saturation over the 0.1 s measured).
+#[test]
+fn e5_a_flat_pool_evaporates_at_the_rate_of_its_free_area() {
+    let text = r#"
+name = "pool"
+[simulation]
+particle_spacing = 0.005
+[[materials]]
+name = "water"
+[[fluids]]
+shape = { kind = "box", min = [0.0, 0.0, 0.0], max = [0.06, 0.015, 0.06] }
+temperature = { kind = "constant", value = 90.0 }
+[[boundaries]]
+kind = "container"
+min = [0.0, 0.0, 0.0]
+max = [0.06, 0.04, 0.06]
+open_top = true
+[air]
+enabled = true
+temperature = 90.0
+relative_humidity = 0.0
+[phase]
+enabled = true
+merge = false
+"#;
+    let ctx = gpu();
+    let s = settings(text);
+    let mut source = ParticleSource::new(&ctx, &s).unwrap();
+    // Let the slab settle first (its surface particles and their areas), then measure.
+    source.solver_mut().unwrap().advance_to(&ctx, 0.05).unwrap();
+    let m0 = phase(&source)
+        .read_water_balance(&ctx, source.solver().unwrap())
+        .unwrap();
+    source.solver_mut().unwrap().advance_to(&ctx, 0.15).unwrap();
+    let m1 = phase(&source)
+        .read_water_balance(&ctx, source.solver().unwrap())
+        .unwrap();
+    let rate = (m0.liquid - m1.liquid) / 0.1;
+    let area = 0.06 * 0.06;
+    let dp = sphlux::air::humidity::saturation_pressure(90.0);
+    let expected = area * s.phase.a * dp;
+    println!(
+        "E5: pool loses {rate:.4e} kg/s vs L² a Δp = {expected:.4e} ({:+.1} %)",
+        100.0 * (rate / expected - 1.0)
+    );
+    assert!(
+        (rate / expected - 1.0).abs() < 0.05,
+        "rate {rate} vs {expected}"
+    );
+}
