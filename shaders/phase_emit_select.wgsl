@@ -28,25 +28,7 @@
 @group(0) @binding(12) var<storage, read_write> slots: array<u32>;
 
 //!include common/sph_grid.wgsl
-
-// A live liquid particle within the contact radius (< h) of x?
-fn liquid_near(x: vec3<f32>) -> bool {
-    let c = cell_of(x);
-    let r2 = emit.contact_radius * emit.contact_radius;
-    for (var dz = -1; dz <= 1; dz++) {
-        for (var dy = -1; dy <= 1; dy++) {
-            let r = fluid_row(c, dy, dz);
-            for (var j = r.x; j < r.y; j++) {
-                let p = sorted_position[j];
-                let d = x - p.xyz;
-                if p.w > 0.0 && dot(d, d) < r2 {
-                    return true;
-                }
-            }
-        }
-    }
-    return false;
-}
+//!include common/phase_liquid_near.wgsl
 
 @compute @workgroup_size(WG)
 fn select_seeds(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -66,7 +48,7 @@ fn select_seeds(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_work
         touched = touched || (now - texel_contact[t] < emit.wetting_time);
     }
     let wants = state.stepping != 0u && mass > 0.0 && mass >= emit.emit_weight * emit.particle_mass
-        && !touched && !liquid_near(seeds[s].xyz);
+        && !touched && !phase_liquid_near(seeds[s].xyz, emit.contact_radius);
     if wants {
         // Below a full particle the footprint gives all it holds (keep = 0 exactly).
         if mass >= emit.particle_mass {

@@ -31,25 +31,7 @@ struct ContactParams {
 @group(0) @binding(7) var<storage, read_write> texel_wetted: array<u32>;
 
 //!include common/sph_grid.wgsl
-
-// A live liquid particle within the contact radius (< h) of x?
-fn touched(x: vec3<f32>) -> bool {
-    let c = cell_of(x);
-    let r2 = contact.radius * contact.radius;
-    for (var dz = -1; dz <= 1; dz++) {
-        for (var dy = -1; dy <= 1; dy++) {
-            let r = fluid_row(c, dy, dz);
-            for (var j = r.x; j < r.y; j++) {
-                let p = sorted_position[j];
-                let d = x - p.xyz;
-                if p.w > 0.0 && dot(d, d) < r2 {
-                    return true;
-                }
-            }
-        }
-    }
-    return false;
-}
+//!include common/phase_liquid_near.wgsl
 
 @compute @workgroup_size(WG)
 fn texel_contact_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -59,7 +41,7 @@ fn texel_contact_main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(nu
     }
     let now = state.time;
     var last = texel_contact[t];
-    if touched(texel_position[t].xyz) {
+    if phase_liquid_near(texel_position[t].xyz, contact.radius) {
         last = now;
         texel_contact[t] = now;
     }

@@ -211,6 +211,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/common/phase_air_cells.wgsl"),
     ),
     (
+        "common/phase_liquid_near.wgsl",
+        include_str!("../../shaders/common/phase_liquid_near.wgsl"),
+    ),
+    (
         "common/phase_emit.wgsl",
         include_str!("../../shaders/common/phase_emit.wgsl"),
     ),

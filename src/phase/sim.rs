@@ -19,7 +19,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use glam::DVec3;
-use wgpu::util::DeviceExt;
 
 use crate::air::heat::area_calibration;
 use crate::air::sim::AirSim;
@@ -61,16 +60,8 @@ impl TexelBuffers {
         let usage = wgpu::BufferUsages::STORAGE
             | wgpu::BufferUsages::COPY_DST
             | wgpu::BufferUsages::COPY_SRC;
-        let init = |label: &str, bytes: &[u8]| {
-            let mut padded = bytes.to_vec();
-            padded.resize(bytes.len().max(16), 0);
-            ctx.device
-                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some(label),
-                    contents: &padded,
-                    usage,
-                })
-        };
+        let init =
+            |label: &str, bytes: &[u8]| crate::phase::gpu::texels::init(ctx, label, bytes, usage);
         let n = atlas.texel_count();
         // One dry texel more at index n: the untextured boundaries' surfaces draw it.
         let position: Vec<[f32; 4]> = atlas

@@ -97,7 +97,13 @@ pub struct TexelExchangeBuffers {
     pub texel_count: u32,
 }
 
-fn init(ctx: &GpuContext, label: &str, bytes: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+/// A buffer holding `bytes`, padded to at least 16 bytes (bindings may not be empty).
+pub(crate) fn init(
+    ctx: &GpuContext,
+    label: &str,
+    bytes: &[u8],
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
     let mut padded = bytes.to_vec();
     padded.resize(bytes.len().max(16), 0);
     ctx.device
