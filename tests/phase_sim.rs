@@ -450,3 +450,41 @@ merge = false
         "rate {rate} vs {expected}"
     );
 }
+
+/// E8, the "balanced" glass of Fig. 4.8 (the built-in `cold_glass`): the 4 °C water lies below
+/// the moist air's dew point, so it loses no mass, while the glass's outside gathers a film that
+/// only grows.
+#[test]
+fn e8_the_cold_glass_condenses_outside_and_its_water_does_not_evaporate() {
+    let ctx = gpu();
+    let scene = sphlux::scene::load("cold_glass").unwrap();
+    let mut source = ParticleSource::new(&ctx, &scene.settings).unwrap();
+    let mut records = Vec::new();
+    for k in 0..=5 {
+        if k > 0 {
+            let t = 0.05 * k as f32;
+            source.solver_mut().unwrap().advance_to(&ctx, t).unwrap();
+        }
+        records.push(
+            phase(&source)
+                .water_record(&ctx, source.solver().unwrap())
+                .unwrap(),
+        );
+    }
+    let (first, last) = (records[0], *records.last().unwrap());
+    let change = (last.liquid_kg - first.liquid_kg).abs() / first.liquid_kg;
+    println!(
+        "E8: liquid {:.9e} → {:.9e} kg (change {change:.1e}), films {:?} kg",
+        first.liquid_kg,
+        last.liquid_kg,
+        records.iter().map(|r| r.film_kg).collect::<Vec<_>>()
+    );
+    assert!(change < 1e-6, "the cold water changed by {change:e}");
+    assert!(last.film_kg > 0.0, "nothing condensed on the glass");
+    for pair in records.windows(2) {
+        assert!(
+            pair[1].film_kg >= pair[0].film_kg,
+            "the glass's film shrank"
+        );
+    }
+}
