@@ -776,3 +776,91 @@ fn texel_rigid(
     }
     Ok(out)
 }
+
+/// The surfaces of `boundaries` as charts of one texel each, for frames without a texel atlas
+/// (`FrameInputs::rigid` absent): the six faces of a box (normals out of the box), the inner
+/// faces of a container (normals into it, the +y face left out when it is open) and the six
+/// cube-sphere faces of a sphere, a cup's sides, floor, bottom and rim. With one texel per
+/// chart nothing is wet.
+pub fn surface_charts(boundaries: &[Boundary]) -> Vec<Chart> {
+    let mut charts = Vec::new();
+    for (index, b) in boundaries.iter().enumerate() {
+        let chart = |shape| Chart {
+            shape,
+            nu: 1,
+            nv: 1,
+            offset: 0,
+            boundary: index as u32,
+            outward: 1.0,
+        };
+        match b {
+            Boundary::Box { min, max, .. } | Boundary::Container { min, max, .. } => {
+                let (lo, hi) = (
+                    glam::Vec3::from(*min).as_dvec3(),
+                    glam::Vec3::from(*max).as_dvec3(),
+                );
+                let inward = matches!(b, Boundary::Container { .. });
+                let open_top = matches!(b, Boundary::Container { open_top: true, .. });
+                let size = hi - lo;
+                for axis in 0..3 {
+                    for high in [false, true] {
+                        if open_top && axis == 1 && high {
+                            continue;
+                        }
+                        // u, v along the other two axes, ordered so that u × v points out of
+                        // the box; a container's wall faces the other way.
+                        let (a, c) = ((axis + 1) % 3, (axis + 2) % 3);
+                        let mut axis_u = DVec3::ZERO;
+                        axis_u[a] = size[a];
+                        let mut axis_v = DVec3::ZERO;
+                        axis_v[c] = size[c];
+                        let mut origin = lo;
+                        if high {
+                            origin[axis] = hi[axis];
+                        } else {
+                            std::mem::swap(&mut axis_u, &mut axis_v);
+                        }
+                        let mut face = chart(ChartShape::Plane {
+                            origin,
+                            axis_u,
+                            axis_v,
+                        });
+                        if inward {
+                            face.outward = -1.0;
+                        }
+                        charts.push(face);
+                    }
+                }
+            }
+            Boundary::Sphere { center, radius, .. } => {
+                let centre = glam::Vec3::from(*center).as_dvec3();
+                for (face, axis_u) in [
+                    (DVec3::X, DVec3::Y),
+                    (DVec3::NEG_X, DVec3::Z),
+                    (DVec3::Y, DVec3::Z),
+                    (DVec3::NEG_Y, DVec3::X),
+                    (DVec3::Z, DVec3::X),
+                    (DVec3::NEG_Z, DVec3::Y),
+                ] {
+                    charts.push(chart(ChartShape::SphereFace {
+                        centre,
+                        radius: *radius as f64,
+                        face,
+                        axis_u,
+                        axis_v: face.cross(axis_u),
+                    }));
+                }
+            }
+            // The cup's five surfaces as the atlas charts them (they do not depend on the
+            // spacing).
+            Boundary::Cup { .. } => {
+                for (shape, outward) in crate::phase::atlas::chart_shapes(b, 0.0, 0) {
+                    let mut c = chart(shape);
+                    c.outward = outward;
+                    charts.push(c);
+                }
+            }
+        }
+    }
+    charts
+}

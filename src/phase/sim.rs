@@ -363,7 +363,7 @@ impl PhaseSim {
             .iter()
             .copied()
             .chain(
-                crate::phase::chart::surface_charts(&scene.boundaries)
+                crate::phase::atlas::surface_charts(&scene.boundaries)
                     .into_iter()
                     .filter(|c| scene.boundaries[c.boundary as usize].texture().is_none())
                     .map(|c| crate::phase::chart::Chart {

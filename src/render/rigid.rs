@@ -101,8 +101,8 @@ pub fn tessellation(chart: &Chart) -> (u32, u32) {
     }
 }
 
-/// See [`crate::phase::chart::surface_charts`] (geometry, kept beside the atlas's charts).
-pub use crate::phase::chart::surface_charts;
+/// See [`crate::phase::atlas::surface_charts`] (geometry, kept beside the atlas's charts).
+pub use crate::phase::atlas::surface_charts;
 
 /// The exact area of atlas texel `texel` of `chart` (as `rigid_texel_area` in WGSL).
 pub fn texel_area(chart: &Chart, texel: u32) -> f64 {
