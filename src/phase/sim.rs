@@ -557,11 +557,6 @@ impl PhaseSim {
         &self.atlas.positions
     }
 
-    /// The texel temperatures' buffer (`f32` °C), if there are texels.
-    pub fn texel_temperature(&self) -> Option<&wgpu::Buffer> {
-        self.texel_side.as_ref().map(|t| &t.temperature.temperature)
-    }
-
     /// Particles appended and requests dropped for want of room since the start (one
     /// readback), or None without seeds.
     pub fn read_emitted(
