@@ -143,9 +143,12 @@ fn a_tiny_run_times_every_phase_and_its_json_parses() {
     }
     let r = &report.scenes[0];
     let c = &r.columns;
-    assert_eq!(r.coupling_ms, c.heat_ms + c.eva_ms);
-    assert_eq!(r.air_phase_ms, c.grid_ms + r.coupling_ms);
-    assert_eq!(r.coupling_over_sph_pct, 100.0 * r.coupling_ms / c.ptcl_ms);
+    // Within rounding: the JSON's parse need not round-trip the last bit.
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+    assert!(close(r.coupling_ms, c.heat_ms + c.eva_ms), "{row}");
+    assert!(close(r.air_phase_ms, c.grid_ms + r.coupling_ms), "{row}");
+    let pct = 100.0 * r.coupling_ms / c.ptcl_ms;
+    assert!(close(r.coupling_over_sph_pct, pct), "{row}");
     let sph_sum: f64 = r.sph_phases.iter().map(|p| p.wall_ms).sum();
     assert!((c.ptcl_ms - sph_sum).abs() <= 1e-9 * sph_sum);
     // Counts: the scene's drop, plate and 8-cell grid; the plate is textured and seeded.
