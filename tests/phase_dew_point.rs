@@ -193,6 +193,7 @@ fn e3_the_onset_is_the_mirrors_dew_point_gpu() {
             wetted: &wetted,
             mass: &mass,
             positions: &positions,
+            solid: &[],
         },
         &p,
     )

@@ -13,7 +13,8 @@ use sphlux::air::humidity::{
 use sphlux::air::{AirFields, AirGrid, AirParams, Axis, FaceBoundary};
 use sphlux::gpu::{read_buffer, GpuContext};
 use sphlux::phase::exchange::{
-    cell_stencil, cell_texels, exchange_step, texel_stencils, CellStencil, ExchangeAir, Texel,
+    cell_stencil, cell_texels, exchange_step, texel_stencils, texel_stencils_in_air, CellStencil,
+    ExchangeAir, Texel,
 };
 use sphlux::phase::gpu::texels::{TexelExchange, TexelSources};
 use sphlux::phase::PhaseParams;
@@ -193,6 +194,7 @@ fn upload(ctx: &GpuContext, sc: &Scene, p: &PhaseParams, dt: f32, compensate: bo
         wetted: &wetted,
         mass: &mass,
         positions: &positions,
+        solid: &[],
     };
     let exchange = TexelExchange::new(ctx, &air, &sources, p).unwrap();
     exchange
@@ -652,6 +654,32 @@ fn gpu_runs_are_deterministic() {
         })
         .collect();
     assert_eq!(runs[0], runs[1]);
+}
+
+/// A texel on the face of a solid cell exchanges with the air cells of its stencil only (a solid
+/// cell's vapour is not transported), renormalised; with every corner solid it keeps them all.
+#[test]
+fn texel_stencils_leave_out_solid_cells() {
+    let g = grid(4);
+    // x between the centres of cells i = 1 (0.03, weight 3/4) and i = 2 (0.05, weight 1/4);
+    // y and z on a centre.
+    let x = [DVec3::new(0.035, 0.03, 0.03)];
+    let (solid_cell, air_cell) = (g.cell_index(1, 1, 1), g.cell_index(2, 1, 1));
+    let full = texel_stencils(&g, &x)[0];
+    let pairs: Vec<_> = full.pairs().collect();
+    assert_eq!(pairs.len(), 2, "{pairs:?}");
+    let weight = |c| pairs.iter().find(|p| p.0 == c).map_or(0.0, |p| p.1);
+    assert!((weight(solid_cell) - 0.75).abs() < 1e-12, "{pairs:?}");
+    assert!((weight(air_cell) - 0.25).abs() < 1e-12, "{pairs:?}");
+
+    let mut solid = vec![false; g.cell_count()];
+    solid[solid_cell] = true;
+    let in_air = texel_stencils_in_air(&g, &solid, &x)[0];
+    assert_eq!(in_air.pairs().collect::<Vec<_>>(), vec![(air_cell, 1.0)]);
+    // No solid cells: the plain stencil; every corner solid: the plain stencil too.
+    assert_eq!(texel_stencils_in_air(&g, &[], &x)[0], full);
+    solid[air_cell] = true;
+    assert_eq!(texel_stencils_in_air(&g, &solid, &x)[0], full);
 }
 
 #[test]

@@ -112,7 +112,7 @@ fn the_ch4_scenes_atlases_build_and_the_mirror_is_masked() {
         }
     }
     // The mirror's front holds the logo: texels of m^max 0 (or below full) and full ones; the
-    // other faces are unmasked.
+    // other faces are unmasked, the underside (on the counter) holds nothing.
     for name in ["steamed_mirror", "mirror_condensation"] {
         let s = load(name);
         let (atlas, _) = scene_atlas(&s, None);
@@ -131,10 +131,17 @@ fn the_ch4_scenes_atlases_build_and_the_mirror_is_masked() {
                 } else if (ratio - 1.0).abs() < 1e-9 {
                     full += 1;
                 }
+            } else if atlas.normals[t].y < -0.99 {
+                // The underside stands on the counter: no film.
+                assert_eq!(ratio, 0.0, "{name}: texel {t} under the mirror");
+            } else if ratio == 0.0 {
+                // Or in the footprint of a seed under the mirror, within r_P of its edge.
+                let r = atlas.seed_radii[0];
+                assert!(atlas.positions[t].y < r, "{name}: texel {t} cleared");
             } else {
                 assert!(
                     (ratio - 1.0).abs() < 1e-9,
-                    "{name}: texel {t} off the front"
+                    "{name}: texel {t} off the front at {} n {} ratio {ratio}", atlas.positions[t], atlas.normals[t]
                 );
             }
         }
@@ -148,6 +155,47 @@ fn the_ch4_scenes_atlases_build_and_the_mirror_is_masked() {
     }
     // The films-only mirror emits nothing.
     assert!(!load("steamed_mirror").phase.emission);
+}
+
+/// No seed that can emit lies inside another body, and no texel pressed against one holds film:
+/// the mirror's underside stands on the counter (a particle emitted there, inside the counter,
+/// blew the scene up).
+#[test]
+fn no_film_or_emission_where_a_face_touches_another_body() {
+    for name in SCENES {
+        let s = load(name);
+        let (atlas, setup) = scene_atlas(&s, None);
+        let spacing = setup.params.spacing;
+        let inside_other = |own: u32, p: glam::DVec3| {
+            s.boundaries
+                .iter()
+                .enumerate()
+                .any(|(b, other)| b != own as usize && scene::inside_boundary(other, p.as_vec3()))
+        };
+        let footprint_max = atlas.footprint_max_masses();
+        for (k, seed) in atlas.seeds.iter().enumerate() {
+            if inside_other(seed.boundary, seed.position) {
+                assert_eq!(
+                    footprint_max[k], 0.0,
+                    "{name}: seed {k} at {}",
+                    seed.position
+                );
+            }
+        }
+        let mut covered = 0;
+        for t in 0..atlas.texel_count() {
+            let off = atlas.positions[t] + 0.5 * spacing * atlas.normals[t];
+            if inside_other(atlas.boundaries[t], off) {
+                assert_eq!(atlas.max_masses[t], 0.0, "{name}: texel {t}");
+                covered += 1;
+            }
+        }
+        eprintln!("{name}: {covered} texels pressed against another body");
+        if name.contains("mirror") {
+            // The underside: 12 cm × 8 mm of 0.75 mm texels, at least.
+            assert!(covered >= 160 * 10, "{name}: {covered}");
+        }
+    }
 }
 
 #[test]

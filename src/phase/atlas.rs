@@ -23,6 +23,7 @@ use std::path::{Path, PathBuf};
 use glam::{DVec3, Vec3};
 
 use super::chart::{Chart, ChartShape};
+use crate::scene::inside_boundary;
 use crate::settings::{Boundary, TextureSettings};
 use crate::sim::setup::BoundaryParticles;
 
@@ -216,8 +217,35 @@ impl TexelAtlas {
             atlas.seed_radii[b] = radius;
             atlas.seed_boundary(b as u32, first_chart, radius, spacing);
         }
+        atlas.clear_covered_texels(boundaries, spacing);
         atlas.rigid = texel_rigid(&atlas, boundaries, h, rigid)?;
         Ok(atlas)
+    }
+
+    /// Texels pressed against another body hold no film (m^max_t = 0): those where a particle
+    /// half a spacing off the surface would lie in that body's solid (the mirror's underside on
+    /// the counter), and the footprints of seeds that lie in one. Such a seed then never emits:
+    /// a particle emitted inside the counter blew `mirror_condensation` up once the underside
+    /// could condense.
+    fn clear_covered_texels(&mut self, boundaries: &[Boundary], spacing: f64) {
+        let covered = |own: u32, p: DVec3| {
+            boundaries
+                .iter()
+                .enumerate()
+                .any(|(b, other)| b != own as usize && inside_boundary(other, p.as_vec3()))
+        };
+        let blocked: Vec<bool> = self
+            .seeds
+            .iter()
+            .map(|s| covered(s.boundary, s.position))
+            .collect();
+        for t in 0..self.positions.len() {
+            let off = self.positions[t] + 0.5 * spacing * self.normals[t];
+            let seed_blocked = self.footprints.get(t).is_some_and(|&s| blocked[s as usize]);
+            if seed_blocked || covered(self.boundaries[t], off) {
+                self.max_masses[t] = 0.0;
+            }
+        }
     }
 
     pub fn texel_count(&self) -> usize {

@@ -3,8 +3,11 @@
 //! over plain arrays.
 //!
 //! Implementation form (design note §1.3, §2.7, A5, A6, A9):
-//! - "for all Cell c" = the ≤ 8 cells with trilinear weight α_tc > 0 around x_t (every kind of
-//!   cell, A9; corners outside the grid dropped and the rest renormalised, so Σ_c α_tc = 1);
+//! - "for all Cell c" = the ≤ 8 cells with trilinear weight α_tc > 0 around x_t; corners outside
+//!   the grid and, where a scene has them, static solid cells dropped and the rest renormalised,
+//!   so Σ_c α_tc = 1 ([`texel_stencils_in_air`]: A9's "air cells only" alternative, since a solid
+//!   cell's vapour is neither advected nor diffused: a mirror thinner than a cell had 7/8 of its
+//!   front's weight in its own solid cell, which drained and starved the face);
 //! - one rate per texel (A6) from the interpolated p_c(x_t) = Σ_c α_tc ρ_c R_w T_c,K (Eq. 4.4
 //!   per cell, then interpolated) and the air speed ‖u(x_t)‖ (trilinear from the faces, A7):
 //!   E_t = max(r_t, 0) dτ (Eq. 4.10), C_t = max(−A_t a (p_sat(T_t) − p_c), 0) dτ (Eq. 4.11;
@@ -170,7 +173,48 @@ pub fn cell_texels(cell_count: usize, stencils: &[CellStencil]) -> CellTexels {
 
 /// The stencils of texels at `positions` ([`cell_stencil`] each).
 pub fn texel_stencils(grid: &AirGrid, positions: &[DVec3]) -> Vec<CellStencil> {
-    positions.iter().map(|&x| cell_stencil(grid, x)).collect()
+    texel_stencils_in_air(grid, &[], positions)
+}
+
+/// The stencils of texels at `positions` over the cells that are not `solid` (per cell; empty
+/// for none): each [`cell_stencil`] without its solid corners, renormalised. A texel whose
+/// corners are all solid keeps its full stencil (it still exchanges, and conserves, but with
+/// the solid cells).
+///
+/// A solid cell's vapour is neither advected nor diffused (`air::reference::transport`), so a
+/// texel that exchanges with one takes the vapour of that cell only: the front of a mirror
+/// thinner than a cell weighted it 7/8 and stayed dry while its back, 3/8 in air, fogged.
+pub fn texel_stencils_in_air(
+    grid: &AirGrid,
+    solid: &[bool],
+    positions: &[DVec3],
+) -> Vec<CellStencil> {
+    positions
+        .iter()
+        .map(|&x| {
+            let full = cell_stencil(grid, x);
+            if solid.is_empty() {
+                return full;
+            }
+            let mut air = CellStencil::default();
+            let mut sum = 0.0;
+            for (c, w) in full.pairs() {
+                if !solid[c] {
+                    air.cells[air.len] = c as u32;
+                    air.weights[air.len] = w;
+                    air.len += 1;
+                    sum += w;
+                }
+            }
+            if sum <= 0.0 {
+                return full;
+            }
+            for w in &mut air.weights[..air.len] {
+                *w /= sum;
+            }
+            air
+        })
+        .collect()
 }
 
 /// The air as the exchange reads it: per cell the vapour mass m_c = ρ_c Δx³ [kg] (updated)

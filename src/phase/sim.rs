@@ -286,6 +286,7 @@ impl PhaseSim {
                     wetted: &texels.wetted,
                     mass: &texels.mass,
                     positions: &atlas.positions,
+                    solid: &air.setup.solid,
                 },
                 &params,
             )?;

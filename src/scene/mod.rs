@@ -6,7 +6,7 @@ pub mod replay;
 mod sampling;
 
 pub use cup::CupShape;
-pub use sampling::{sample_particles, ParticleSet};
+pub use sampling::{inside_boundary, sample_particles, ParticleSet};
 
 use std::path::{Path, PathBuf};
 

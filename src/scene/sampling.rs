@@ -109,12 +109,17 @@ fn block_box(shape: &Shape) -> (Vec3, Vec3) {
 }
 
 fn inside_obstacle(settings: &Settings, p: Vec3) -> bool {
-    settings.boundaries.iter().any(|b| match b {
+    settings.boundaries.iter().any(|b| inside_boundary(b, p))
+}
+
+/// Whether `p` lies in the solid of boundary `b`: a box or sphere, a cup's wall or bottom (its
+/// inside is free); never a container (fluid fills it).
+pub fn inside_boundary(b: &Boundary, p: Vec3) -> bool {
+    match b {
         Boundary::Box { min, max, .. } => {
             p.cmpge(Vec3::from(*min)).all() && p.cmple(Vec3::from(*max)).all()
         }
         Boundary::Sphere { center, radius, .. } => p.distance(Vec3::from(*center)) <= *radius,
-        // The wall and the bottom; fluid may fill the inside.
         Boundary::Cup {
             bottom,
             radius,
@@ -123,5 +128,5 @@ fn inside_obstacle(settings: &Settings, p: Vec3) -> bool {
             ..
         } => super::CupShape::new(*bottom, *radius, *height, *wall).contains(p.as_dvec3()),
         Boundary::Container { .. } => false,
-    })
+    }
 }

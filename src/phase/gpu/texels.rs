@@ -10,7 +10,8 @@
 //!    the per-cell f32 residual (module doc of the WGSL file, figures in `docs/phase.md`).
 //!
 //! The texels' stencils (8 (cell, α) each) and the static cell → texel list (CSR) are built
-//! on the CPU from the texel positions ([`crate::phase::exchange::texel_stencils`],
+//! on the CPU from the texel positions and the static solid cells
+//! ([`crate::phase::exchange::texel_stencils_in_air`],
 //! [`crate::phase::exchange::cell_texels`]) with the same f32 weights on both sides, so every
 //! pair's transfer is the same number for its texel and its cell.
 
@@ -23,7 +24,7 @@ use crate::air::gpu::AirBuffers;
 use crate::air::gpu_types::args;
 use crate::gpu::pass::{storage_read, storage_rw, uniform};
 use crate::gpu::{BoundKernel, GpuContext, Shader, ShaderError};
-use crate::phase::exchange::{cell_texels, texel_stencils, CellStencil, CellTexels};
+use crate::phase::exchange::{cell_texels, texel_stencils_in_air, CellStencil, CellTexels};
 use crate::phase::PhaseParams;
 
 /// `PhaseParams` of `shaders/common/phase.wgsl` (uniform).
@@ -72,6 +73,9 @@ pub struct TexelSources<'a> {
     pub mass: &'a wgpu::Buffer,
     /// The texel positions on the CPU (the static stencils and cell lists are built from them).
     pub positions: &'a [DVec3],
+    /// The air's static solid cells, per cell (`AirSetup::solid`; empty for none): the stencils
+    /// leave them out ([`crate::phase::exchange::texel_stencils_in_air`]).
+    pub solid: &'a [bool],
 }
 
 /// The exchange's own buffers: stencils, the cell → texel list and the scratch between passes.
@@ -119,12 +123,13 @@ impl TexelExchangeBuffers {
         ctx: &GpuContext,
         air: &AirBuffers,
         positions: &[DVec3],
+        solid: &[bool],
         params: &PhaseParams,
     ) -> Self {
         let storage = wgpu::BufferUsages::STORAGE
             | wgpu::BufferUsages::COPY_DST
             | wgpu::BufferUsages::COPY_SRC;
-        let stencils: Vec<CellStencil> = texel_stencils(&air.grid, positions)
+        let stencils: Vec<CellStencil> = texel_stencils_in_air(&air.grid, solid, positions)
             .iter()
             .map(CellStencil::rounded)
             .collect();
@@ -452,7 +457,7 @@ impl TexelExchange {
         texels: &TexelSources,
         params: &PhaseParams,
     ) -> Result<Self, ShaderError> {
-        let buffers = TexelExchangeBuffers::new(ctx, air, texels.positions, params);
+        let buffers = TexelExchangeBuffers::new(ctx, air, texels.positions, texels.solid, params);
         Ok(TexelExchange {
             estimate: TexelEstimatePass::new(ctx, air, texels, &buffers)?,
             balance: TexelCellBalancePass::new(ctx, air, &buffers)?,
