@@ -141,7 +141,9 @@ fn the_ch4_scenes_atlases_build_and_the_mirror_is_masked() {
             } else {
                 assert!(
                     (ratio - 1.0).abs() < 1e-9,
-                    "{name}: texel {t} off the front at {} n {} ratio {ratio}", atlas.positions[t], atlas.normals[t]
+                    "{name}: texel {t} off the front at {} n {} ratio {ratio}",
+                    atlas.positions[t],
+                    atlas.normals[t]
                 );
             }
         }

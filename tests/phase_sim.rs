@@ -44,6 +44,10 @@ relative_humidity = 0.8
 [phase]
 enabled = true
 exaggeration = 10000.0
+# Small drops (a footprint emits at 0.07 kg/m², at the default 0.25 none did in 2 s once the
+# films spread over every face of the plate, the texels exchanging with air cells only): 2 s
+# see emission and merging.
+emit_weight = 0.05
 "#;
 
 fn settings(text: &str) -> Settings {
@@ -188,16 +192,17 @@ fn e7_water_is_conserved_over_2_s_with_every_process_and_runs_are_bit_identical(
         first.liquid_kg - last.liquid_kg > 1e-4,
         "the drop barely evaporated"
     );
+    // (What the films keep after emission: measured 0.094 g with 36 particles emitted.)
     assert!(
-        last.film_kg > 1e-4,
+        last.film_kg > 5e-5,
         "the films hold only {} kg",
         last.film_kg
     );
     assert!(last.emitted > 0, "no particle was emitted");
-    // The count follows emission, merging and removal (merges are counted by P1 and the f64
-    // E7; in this scene's 2 s the drop's particles lose ~5 %, too little to merge).
+    // The count follows emission and merging: the small emitted drops merge (measured: 44 +
+    // 36 emitted → 59).
     assert!(
-        last.particles <= first.particles + last.emitted,
+        last.particles < first.particles + last.emitted,
         "{} particles from {} and {} emitted",
         last.particles,
         first.particles,
