@@ -68,7 +68,7 @@ fn evap_cells(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
         }
     }
     if gain > 0.0 {
-        let r = phase_compensated_add(air_vapour[c], gain / phase.cell_volume + vapour_residual[c]);
+        let r = phase_compensated_add(air_vapour[c], gain / phase.cell_volume + vapour_residual[c], select(0.0, 1.0, phase.cell_volume > 0.0));
         air_vapour[c] = r.x;
         vapour_residual[c] = r.y;
     }

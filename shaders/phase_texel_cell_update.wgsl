@@ -41,7 +41,7 @@ fn texel_cell_update(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num
     let d_rho = -delta / phase.cell_volume;
     let rho = air_vapour[c];
     if phase.compensate == 1u {
-        let r = phase_compensated_add(rho, d_rho + vapour_residual[c]);
+        let r = phase_compensated_add(rho, d_rho + vapour_residual[c], select(0.0, 1.0, phase.cell_volume > 0.0));
         air_vapour[c] = r.x;
         vapour_residual[c] = r.y;
     } else {

@@ -637,6 +637,11 @@ fn gpu_drift_over_1000_steps() {
         );
         assert!(cpu_drift < 1e-13);
         assert!(drift[1] <= 1e-5, "{name}: {drift:?}");
+        // The residual works: the cells follow the f64 ones (measured 5.1e-6 and 5.6e-7 of
+        // their change; plain 2.3e-2 and 1.0). A compiler that folds the error term to 0
+        // (Mesa's NIR did, for inexact float ops) makes the two runs alike.
+        assert!(follow[1] < 1e-4, "{name}: cells vs f64 {follow:?}");
+        assert!(drift[1] < 0.1 * drift[0], "{name}: {drift:?}");
     }
 }
 

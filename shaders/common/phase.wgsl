@@ -77,8 +77,13 @@ fn phase_thread(gid: vec3<u32>, groups: vec3<u32>, wg: u32) -> u32 {
 // TwoSum, exact for any magnitudes: Fast2Sum (y - (sum - rho)) needs |rho| >= |y|, which a
 // cell drained by condensation or filled by a drop's evaporation breaks (the total water then
 // drifted 2e-5 over 2 s of a scene with every process on).
-fn phase_compensated_add(rho: f32, y: f32) -> vec2<f32> {
-    let sum = rho + y;
+//
+// `one` must be 1.0 computed from a uniform (a value the shader compiler cannot know): without
+// it the compiler may fold (sum - rho) into y for inexact float ops and the error term to 0.
+// Mesa's NIR did: the residual read back 0 in every cell (tests/phase_exchange.rs
+// gpu_drift_over_1000_steps checks that it works).
+fn phase_compensated_add(rho: f32, y: f32, one: f32) -> vec2<f32> {
+    let sum = (rho + y) * one;
     let y_part = sum - rho;
     let err = (rho - (sum - y_part)) + (y - y_part);
     if sum < 0.0 {
