@@ -192,7 +192,7 @@ fn e7_water_is_conserved_over_2_s_with_every_process_and_runs_are_bit_identical(
         first.liquid_kg - last.liquid_kg > 1e-4,
         "the drop barely evaporated"
     );
-    // (What the films keep after emission: measured 0.094 g with 36 particles emitted.)
+    // (What the films keep after emission: measured 0.09–0.14 g with 36 particles emitted.)
     assert!(
         last.film_kg > 5e-5,
         "the films hold only {} kg",
@@ -200,7 +200,7 @@ fn e7_water_is_conserved_over_2_s_with_every_process_and_runs_are_bit_identical(
     );
     assert!(last.emitted > 0, "no particle was emitted");
     // The count follows emission and merging: the small emitted drops merge (measured: 44 +
-    // 36 emitted → 59).
+    // 36 emitted → 59–60).
     assert!(
         last.particles < first.particles + last.emitted,
         "{} particles from {} and {} emitted",
