@@ -4,7 +4,7 @@
 
 use sphlux::air::sim::{AirPhase, AirSim};
 use sphlux::gpu::GpuContext;
-use sphlux::phase::sim::{PhaseSim, PhaseStage};
+use sphlux::phase::sim::{PhaseSim, PhaseStage, WaterRecord};
 use sphlux::runtime::ParticleSource;
 use sphlux::settings::{parse_settings, Settings};
 use sphlux::sim::gpu_types::StepState;
@@ -145,23 +145,34 @@ fn state_bits(ctx: &GpuContext, source: &ParticleSource) -> Vec<Vec<u8>> {
     sphlux::gpu::read_buffers(ctx, &buffers).unwrap()
 }
 
+/// The water records at t = 0, every, 2 every, …, frames × every [s].
+fn water_records(
+    ctx: &GpuContext,
+    source: &mut ParticleSource,
+    every: f32,
+    frames: u32,
+) -> Vec<WaterRecord> {
+    let mut records = Vec::new();
+    for frame in 0..=frames {
+        if frame > 0 {
+            let t = every * frame as f32;
+            source.solver_mut().unwrap().advance_to(ctx, t).unwrap();
+        }
+        records.push(
+            phase(source)
+                .water_record(ctx, source.solver().unwrap())
+                .unwrap(),
+        );
+    }
+    records
+}
+
 #[test]
 fn e7_water_is_conserved_over_2_s_with_every_process_and_runs_are_bit_identical() {
     let ctx = gpu();
     let run = || {
         let mut source = ParticleSource::new(&ctx, &settings(EVERY_PROCESS)).unwrap();
-        let mut records = Vec::new();
-        for frame in 0..=20 {
-            if frame > 0 {
-                let t = 0.1 * frame as f32;
-                source.solver_mut().unwrap().advance_to(&ctx, t).unwrap();
-            }
-            records.push(
-                phase(&source)
-                    .water_record(&ctx, source.solver().unwrap())
-                    .unwrap(),
-            );
-        }
+        let records = water_records(&ctx, &mut source, 0.1, 20);
         (records, state_bits(&ctx, &source))
     };
     let (records, bits) = run();
@@ -467,18 +478,7 @@ fn e8_the_cold_glass_condenses_outside_and_its_water_does_not_evaporate() {
     let ctx = gpu();
     let scene = sphlux::scene::load("cold_glass").unwrap();
     let mut source = ParticleSource::new(&ctx, &scene.settings).unwrap();
-    let mut records = Vec::new();
-    for k in 0..=5 {
-        if k > 0 {
-            let t = 0.05 * k as f32;
-            source.solver_mut().unwrap().advance_to(&ctx, t).unwrap();
-        }
-        records.push(
-            phase(&source)
-                .water_record(&ctx, source.solver().unwrap())
-                .unwrap(),
-        );
-    }
+    let records = water_records(&ctx, &mut source, 0.05, 5);
     let (first, last) = (records[0], *records.last().unwrap());
     let change = (last.liquid_kg - first.liquid_kg).abs() / first.liquid_kg;
     println!(
